@@ -1,0 +1,166 @@
+//! The whole loop in one process: the offline simulation. The process set runs the very same
+//! steps in the very same order, one per process, so both produce bit-identical traces.
+
+use crate::config::ControllerKind;
+use crate::control::{position_surface_m, ControlOutput, MssController};
+use crate::estimator::{Estimator, StateEstimate};
+use crate::friction::{FrictionEstimate, LugreObserver};
+use crate::gains::{design, MssGains};
+use crate::metrics::{self, MetricSample, Metrics};
+use crate::params::Params;
+use crate::plant::{Plant, PlantTruth};
+use crate::sensor::SensorReading;
+use crate::trace::TraceRow;
+use crate::trajectory::{ReferenceSample, Trajectory, TrajectoryError};
+
+/// Everything that happened in one cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleRecord {
+    /// Cycle index k.
+    pub seq: u64,
+    /// t = k Ts, s.
+    pub t_s: f64,
+    pub reference: ReferenceSample,
+    /// True state at t (before the command of this cycle acts).
+    pub truth: PlantTruth,
+    pub reading: SensorReading,
+    pub estimate: StateEstimate,
+    pub friction: FrictionEstimate,
+    pub control: ControlOutput,
+}
+
+impl CycleRecord {
+    pub fn trace_row(&self) -> TraceRow {
+        TraceRow {
+            t_s: self.t_s,
+            x_ref_m: self.reference.x_m,
+            x_m: self.estimate.x1_m,
+            v_m_s: self.estimate.x2_m_s,
+            p1_pa: self.estimate.p1_pa,
+            p2_pa: self.estimate.p2_pa,
+            u_v: self.control.u_v,
+            u1_v: self.control.u1_v,
+            u2_v: self.control.u2_v,
+            u_unsat_v: self.control.u_unsat_v,
+            friction_hat_n: self.friction.friction_hat_n,
+            s1_m: self.control.s1_m,
+            s2_m_s: self.control.s2_m_s,
+            s3_n: self.control.s3_n,
+            x_true_m: self.truth.state.x_m,
+            v_true_m_s: self.truth.state.v_m_s,
+            friction_true_n: self.truth.friction_n,
+        }
+    }
+
+    pub fn metric_sample(&self) -> MetricSample {
+        MetricSample {
+            t_s: self.t_s,
+            x_ref_m: self.reference.x_m,
+            x_m: self.truth.state.x_m,
+            u_v: self.control.u_v,
+            saturated: self.control.saturated,
+        }
+    }
+}
+
+/// The friction compensator's part of a cycle: the observer for `lugre`, nothing for `mss`.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Compensator {
+    None,
+    Lugre(LugreObserver),
+}
+
+impl Compensator {
+    pub fn new(params: &Params) -> Compensator {
+        match params.controller.kind {
+            ControllerKind::Mss => Compensator::None,
+            ControllerKind::Lugre => Compensator::Lugre(LugreObserver::new(params.friction, params.tau_z_per_s)),
+        }
+    }
+
+    pub fn step(&mut self, estimate: &StateEstimate, reference: &ReferenceSample, ts_s: f64) -> FrictionEstimate {
+        match self {
+            Compensator::None => FrictionEstimate::default(),
+            Compensator::Lugre(observer) => {
+                observer.step(estimate.x2_m_s, position_surface_m(estimate.x1_m, reference), ts_s)
+            }
+        }
+    }
+}
+
+/// Builds the controller for a trajectory (gains depend on its derivative bounds).
+pub fn controller_for(params: &Params, trajectory: &Trajectory) -> MssController {
+    let gains: MssGains = design(&params.controller, &params.rig, &params.friction, &trajectory.bounds());
+    MssController::new(gains, &params.rig, params.controller.u_limit_v)
+}
+
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    params: Params,
+    trajectory: Trajectory,
+    plant: Plant,
+    estimator: Estimator,
+    compensator: Compensator,
+    controller: MssController,
+    seq: u64,
+}
+
+impl ClosedLoop {
+    pub fn new(params: &Params, trajectory: Trajectory) -> Result<ClosedLoop, TrajectoryError> {
+        trajectory.check_stroke(params.rig.stroke_m)?;
+        Ok(ClosedLoop {
+            plant: Plant::new(params),
+            estimator: Estimator::new(&params.estimator, &params.rig, params.period.s),
+            compensator: Compensator::new(params),
+            controller: controller_for(params, &trajectory),
+            params: params.clone(),
+            trajectory,
+            seq: 0,
+        })
+    }
+
+    pub fn controller(&self) -> &MssController {
+        &self.controller
+    }
+
+    /// Runs cycle k and advances the plant to k + 1.
+    pub fn step(&mut self) -> CycleRecord {
+        let ts = self.params.period.s;
+        let t_s = self.params.period.cycle_time_s(self.seq);
+        let reference = self.trajectory.sample(t_s);
+        let truth = self.plant.truth();
+        let reading = self.plant.measure();
+        let estimate = self.estimator.step(&reading, ts);
+        let friction = self.compensator.step(&estimate, &reference, ts);
+        let control = self.controller.step(&reference, &estimate, friction.friction_hat_n);
+        self.plant.advance(control.u1_v, control.u2_v, ts);
+        let record = CycleRecord { seq: self.seq, t_s, reference, truth, reading, estimate, friction, control };
+        self.seq += 1;
+        record
+    }
+}
+
+/// Number of whole cycles in `duration_s`.
+pub fn cycles_in(duration_s: f64, period_s: f64) -> u64 {
+    (duration_s / period_s).round().max(1.0) as u64
+}
+
+/// A finished offline run.
+#[derive(Debug, Clone)]
+pub struct Run {
+    pub records: Vec<CycleRecord>,
+    pub metrics: Metrics,
+    pub gains: MssGains,
+}
+
+/// Simulates `trajectory` for `duration_s` (default: the trajectory's own) and computes the metrics.
+pub fn simulate(params: &Params, trajectory: &Trajectory, duration_s: Option<f64>) -> Result<Run, TrajectoryError> {
+    let duration = duration_s.unwrap_or_else(|| trajectory.default_duration_s());
+    let cycles = cycles_in(duration, params.period.s);
+    let mut lp = ClosedLoop::new(params, trajectory.clone())?;
+    let records: Vec<CycleRecord> = (0..cycles).map(|_| lp.step()).collect();
+    let samples: Vec<MetricSample> = records.iter().map(CycleRecord::metric_sample).collect();
+    let shape = trajectory.metric_shape(params.plant.initial.x_m);
+    let metrics = metrics::compute(&samples, &shape, params.period.s);
+    Ok(Run { records, metrics, gains: *lp.controller().gains() })
+}

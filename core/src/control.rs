@@ -1,0 +1,167 @@
+//! The multiple-surface sliding law (Eqs. 22-24, 28, 37), with or without F̂.
+
+use crate::estimator::StateEstimate;
+use crate::gains::MssGains;
+use crate::gas::VALVE_NEUTRAL_V;
+use crate::params::Rig;
+use crate::trajectory::ReferenceSample;
+
+/// Every term of one control step, for the logger and the viewer.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlOutput {
+    /// s1 = x1 - x1d, m.
+    pub s1_m: f64,
+    /// s2 = x2 - x2d, m/s.
+    pub s2_m_s: f64,
+    /// s3 = x3 - x3d, N.
+    pub s3_n: f64,
+    /// Desired velocity x2d, m/s.
+    pub x2d_m_s: f64,
+    /// ẋ2d, m/s².
+    pub x2d_dot_m_s2: f64,
+    /// Desired force x3d, N.
+    pub x3d_n: f64,
+    /// Known part of ẋ3d, N/s.
+    pub x3d1_dot_n_per_s: f64,
+    /// P(x, t), N/s.
+    pub p_term_n_per_s: f64,
+    /// u before saturation, V.
+    pub u_unsat_v: f64,
+    /// u after saturation, V.
+    pub u_v: f64,
+    /// Valve 1 command 2.5 + u, V.
+    pub u1_v: f64,
+    /// Valve 2 command 2.5 - u, V.
+    pub u2_v: f64,
+    /// The command was saturated.
+    pub saturated: bool,
+    /// An input or intermediate was not finite: the command was replaced by neutral (u = 0).
+    pub non_finite: bool,
+}
+
+/// s1 = x1 - x1d: the one definition shared by the observer and the controller.
+pub fn position_surface_m(x1_m: f64, reference: &ReferenceSample) -> f64 {
+    x1_m - reference.x_m
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct MssController {
+    gains: MssGains,
+    mass_kg: f64,
+    heat_ratio: f64,
+    area1_m2: f64,
+    area2_m2: f64,
+    dead_volume1_m3: f64,
+    dead_volume2_m3: f64,
+    stroke_m: f64,
+    u_limit_v: f64,
+}
+
+impl MssController {
+    pub fn new(gains: MssGains, rig: &Rig, u_limit_v: f64) -> MssController {
+        MssController {
+            gains,
+            mass_kg: rig.mass_kg,
+            heat_ratio: rig.gas.heat_ratio,
+            area1_m2: rig.area1_m2,
+            area2_m2: rig.area2_m2,
+            dead_volume1_m3: rig.dead_volume1_m3,
+            dead_volume2_m3: rig.dead_volume2_m3,
+            stroke_m: rig.stroke_m,
+            u_limit_v,
+        }
+    }
+
+    pub fn gains(&self) -> &MssGains {
+        &self.gains
+    }
+
+    /// One step on this cycle's reference, state estimate and friction estimate (0 for plain MSS).
+    pub fn step(&self, r: &ReferenceSample, x: &StateEstimate, friction_hat_n: f64) -> ControlOutput {
+        let g = &self.gains;
+        let m = self.mass_kg;
+        let k = self.heat_ratio;
+        let r1 = g.tau1_m_s / g.theta1_m;
+        let r2 = g.tau2_n / g.theta2_m_s;
+        let r3 = g.tau3_n_per_s / g.theta3_n;
+
+        let s1 = position_surface_m(x.x1_m, r);
+        let x2d = r.v_m_s - r1 * s1;
+        let s2 = x.x2_m_s - x2d;
+        let x2d_dot = r.a_m_s2 - r1 * (x.x2_m_s - r.v_m_s);
+        let x3d = m * x2d_dot + friction_hat_n - r2 * s2;
+        let s3 = x.x3_n - x3d;
+        let x3d1_dot = m * r.j_m_s3 + m * r1 * r.a_m_s2 + r2 * x2d_dot - (m * r1 + r2) * x.x3_n / m;
+        let pos = x.x1_m.clamp(0.0, self.stroke_m);
+        let v1 = self.dead_volume1_m3 + self.area1_m2 * pos;
+        let v2 = self.dead_volume2_m3 + self.area2_m2 * (self.stroke_m - pos);
+        let p_term = -k * self.area1_m2 * self.area1_m2 * x.p1_pa * x.x2_m_s / v1
+            - k * self.area2_m2 * self.area2_m2 * x.p2_pa * x.x2_m_s / v2;
+        let u_unsat = (x3d1_dot - p_term - r3 * s3) / g.b_hat_n_per_s_v;
+
+        let non_finite = !u_unsat.is_finite();
+        let u = if non_finite { 0.0 } else { u_unsat.clamp(-self.u_limit_v, self.u_limit_v) };
+        ControlOutput {
+            s1_m: s1,
+            s2_m_s: s2,
+            s3_n: s3,
+            x2d_m_s: x2d,
+            x2d_dot_m_s2: x2d_dot,
+            x3d_n: x3d,
+            x3d1_dot_n_per_s: x3d1_dot,
+            p_term_n_per_s: p_term,
+            u_unsat_v: u_unsat,
+            u_v: u,
+            u1_v: VALVE_NEUTRAL_V + u,
+            u2_v: VALVE_NEUTRAL_V - u,
+            saturated: !non_finite && u_unsat.abs() > self.u_limit_v,
+            non_finite,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::gains::design;
+    use crate::params::Params;
+    use crate::trajectory::Trajectory;
+
+    fn controller() -> MssController {
+        let p = Params::new(&Config::default()).expect("defaults");
+        let t = Trajectory::parse("step:0.1").expect("ok");
+        MssController::new(design(&p.controller, &p.rig, &p.friction, &t.bounds()), &p.rig, 2.5)
+    }
+
+    #[test]
+    fn behind_the_reference_it_charges_chamber_1() {
+        let c = controller();
+        let r = ReferenceSample { x_m: 0.1, ..Default::default() };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5 };
+        let out = c.step(&r, &x, 0.0);
+        assert!(out.u_v > 0.0 && out.u1_v > 2.5 && out.u2_v < 2.5);
+        assert!((out.u1_v + out.u2_v - 5.0).abs() < 1e-12);
+        let ahead = c.step(&r, &StateEstimate { x1_m: 0.15, ..x }, 0.0);
+        assert!(ahead.u_v < 0.0);
+    }
+
+    #[test]
+    fn non_finite_inputs_give_a_neutral_command() {
+        let c = controller();
+        let r = ReferenceSample { x_m: 0.1, ..Default::default() };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5 };
+        let out = c.step(&r, &x, 0.0);
+        assert!(out.non_finite);
+        assert_eq!((out.u_v, out.u1_v, out.u2_v), (0.0, 2.5, 2.5));
+    }
+
+    #[test]
+    fn saturation_is_reported_with_the_unsaturated_value() {
+        let c = controller();
+        let r = ReferenceSample { x_m: 0.3, ..Default::default() };
+        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5 };
+        let out = c.step(&r, &x, 0.0);
+        assert!(out.saturated && out.u_unsat_v > 2.5 && out.u_v == 2.5);
+    }
+}

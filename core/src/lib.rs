@@ -1,0 +1,19 @@
+//! pneuservo-core: every equation of the pneumatic servo, as pure step functions.
+//!
+//! No IPC, no clock, no threads, no file I/O: time is an argument, so the offline simulation
+//! ([`closed_loop`]) and the process set call the same functions and produce the same bits.
+
+pub mod closed_loop;
+pub mod config;
+pub mod control;
+pub mod estimator;
+pub mod friction;
+pub mod gains;
+pub mod gas;
+pub mod metrics;
+pub mod noise;
+pub mod params;
+pub mod plant;
+pub mod sensor;
+pub mod trace;
+pub mod trajectory;

@@ -1,0 +1,127 @@
+//! The figures of DESIGN §5: one definition for tests, benchmarks and the report.
+
+use crate::trajectory::MetricShape;
+
+/// What the metrics need of one cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MetricSample {
+    pub t_s: f64,
+    /// Reference x1d, m.
+    pub x_ref_m: f64,
+    /// Position, m: the true one where a simulator ran, else the measured one.
+    pub x_m: f64,
+    /// Command after saturation, V.
+    pub u_v: f64,
+    pub saturated: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metrics {
+    /// 10 %-90 % rise time of the (final) step, s; None for sines or when never reached.
+    pub rise_time_s: Option<f64>,
+    /// Steady-state peak |error|, m.
+    pub ss_peak_error_m: f64,
+    /// Steady-state RMS error, m.
+    pub ss_rms_error_m: f64,
+    /// Mean |u_k - u_{k-1}| in the steady-state window, V.
+    pub mean_abs_du_v: f64,
+    /// Fraction of saturated samples in the steady-state window.
+    pub saturated_fraction: f64,
+    pub cycles: usize,
+    /// Length of the steady-state window, s.
+    pub window_s: f64,
+}
+
+/// Steady-state window length for a shape: steps the last 1 s, sines the last two full periods.
+pub fn window_s(shape: &MetricShape) -> f64 {
+    match shape {
+        MetricShape::Step { .. } => 1.0,
+        MetricShape::Sine { period_s } => 2.0 * period_s,
+    }
+}
+
+fn first_crossing(samples: &[MetricSample], after_s: f64, level: f64, rising: bool) -> Option<f64> {
+    samples
+        .iter()
+        .filter(|s| s.t_s >= after_s)
+        .find(|s| if rising { s.x_m >= level } else { s.x_m <= level })
+        .map(|s| s.t_s)
+}
+
+/// Computes the metrics of a run of `samples` (one per cycle, period `ts_s`).
+pub fn compute(samples: &[MetricSample], shape: &MetricShape, ts_s: f64) -> Metrics {
+    let duration_s = samples.len() as f64 * ts_s;
+    let window = window_s(shape);
+    // Half a period of slack so that rounding of k·Ts never drops the first sample of the window.
+    let start_s = duration_s - window - 0.5 * ts_s;
+    let in_window: Vec<&MetricSample> = samples.iter().filter(|s| s.t_s > start_s).collect();
+    let error = |s: &MetricSample| match shape {
+        MetricShape::Step { to_m, .. } => s.x_m - to_m,
+        MetricShape::Sine { .. } => s.x_m - s.x_ref_m,
+    };
+    let n = in_window.len().max(1) as f64;
+    let ss_peak_error_m = in_window.iter().map(|s| error(s).abs()).fold(0.0, f64::max);
+    let ss_rms_error_m = (in_window.iter().map(|s| error(s).powi(2)).sum::<f64>() / n).sqrt();
+    let du: Vec<f64> = in_window.windows(2).map(|w| (w[1].u_v - w[0].u_v).abs()).collect();
+    let mean_abs_du_v = if du.is_empty() { 0.0 } else { du.iter().sum::<f64>() / du.len() as f64 };
+    let saturated_fraction = in_window.iter().filter(|s| s.saturated).count() as f64 / n;
+    let rise_time_s = match shape {
+        MetricShape::Step { from_m, to_m, at_s } => {
+            let d = to_m - from_m;
+            let rising = d >= 0.0;
+            let t10 = first_crossing(samples, *at_s, from_m + 0.1 * d, rising);
+            let t90 = first_crossing(samples, *at_s, from_m + 0.9 * d, rising);
+            match (t10, t90) {
+                (Some(a), Some(b)) if d != 0.0 => Some(b - a),
+                _ => None,
+            }
+        }
+        MetricShape::Sine { .. } => None,
+    };
+    Metrics { rise_time_s, ss_peak_error_m, ss_rms_error_m, mean_abs_du_v, saturated_fraction, cycles: samples.len(), window_s: window }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_metrics_on_a_known_response() {
+        let ts = 0.001;
+        // Linear rise from 0 to 0.2 over 1 s, then held 1 mm short with a +-0.5 V dither.
+        let samples: Vec<MetricSample> = (0..3000)
+            .map(|k| {
+                let t = f64::from(k) * ts;
+                let x = if t < 1.0 { 0.2 * t } else { 0.199 };
+                MetricSample { t_s: t, x_ref_m: 0.2, x_m: x, u_v: if k % 2 == 0 { 0.5 } else { -0.5 }, saturated: k % 4 == 0 }
+            })
+            .collect();
+        let m = compute(&samples, &MetricShape::Step { from_m: 0.0, to_m: 0.2, at_s: 0.0 }, ts);
+        assert!((m.rise_time_s.expect("rises") - 0.8).abs() < 2e-3);
+        assert!((m.ss_peak_error_m - 0.001).abs() < 1e-12);
+        assert!((m.ss_rms_error_m - 0.001).abs() < 1e-12);
+        assert!((m.mean_abs_du_v - 1.0).abs() < 1e-12);
+        assert!((m.saturated_fraction - 0.25).abs() < 1e-3);
+        assert_eq!(m.cycles, 3000);
+    }
+
+    #[test]
+    fn sine_metrics_use_the_last_two_periods() {
+        let ts = 0.001;
+        let f = 0.5;
+        let samples: Vec<MetricSample> = (0..6000)
+            .map(|k| {
+                let t = f64::from(k) * ts;
+                let r = 0.15 + 0.1 * (std::f64::consts::TAU * f * t).sin();
+                // Large error in the first 2 s, a 2 mm amplitude sine error afterwards.
+                let e = if t < 2.0 { 0.05 } else { 0.002 * (std::f64::consts::TAU * f * t).cos() };
+                MetricSample { t_s: t, x_ref_m: r, x_m: r + e, u_v: 0.0, saturated: false }
+            })
+            .collect();
+        let m = compute(&samples, &MetricShape::Sine { period_s: 2.0 }, ts);
+        assert_eq!(m.window_s, 4.0);
+        assert!((m.ss_peak_error_m - 0.002).abs() < 1e-9);
+        assert!((m.ss_rms_error_m - 0.002 / 2f64.sqrt()).abs() < 1e-6);
+        assert!(m.rise_time_s.is_none());
+    }
+}

@@ -1,0 +1,455 @@
+//! Validated parameters. [`Params::new`] is the only way to build them, so every step function
+//! downstream works on values that are finite and within range and can never fail.
+
+use crate::config::{
+    Config, ControllerConfig, ControllerKind, EstimatorChoice, GainDesign, GainProfile, LugreSetConfig,
+    SafeState, SensorProfile,
+};
+use crate::friction::{LugreModel, LugreSet};
+use crate::gas::Gas;
+use thiserror::Error;
+
+/// Default RK4 substeps per control period: the largest step whose steady-state metrics stay
+/// within 1 % of a 16x finer one (see `core/tests/substep_convergence.rs`).
+pub const DEFAULT_SUBSTEPS: u32 = 4;
+
+/// A configuration value outside what is allowed.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error("invalid config: {key} = {value}: {allowed}")]
+pub struct ParamError {
+    /// The dotted key, e.g. `rig.mass_kg`.
+    pub key: String,
+    /// The offending value as written.
+    pub value: String,
+    /// What is allowed.
+    pub allowed: String,
+}
+
+impl ParamError {
+    pub fn new(key: &str, value: impl std::fmt::Display, allowed: impl Into<String>) -> ParamError {
+        ParamError { key: key.to_string(), value: value.to_string(), allowed: allowed.into() }
+    }
+}
+
+fn finite(key: &str, v: f64) -> Result<f64, ParamError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(ParamError::new(key, v, "must be a finite number"))
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<f64, ParamError> {
+    if finite(key, v)? > 0.0 {
+        Ok(v)
+    } else {
+        Err(ParamError::new(key, v, "must be > 0"))
+    }
+}
+
+fn non_negative(key: &str, v: f64) -> Result<f64, ParamError> {
+    if finite(key, v)? >= 0.0 {
+        Ok(v)
+    } else {
+        Err(ParamError::new(key, v, "must be >= 0"))
+    }
+}
+
+fn within(key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ParamError> {
+    if (lo..=hi).contains(&finite(key, v)?) {
+        Ok(v)
+    } else {
+        Err(ParamError::new(key, v, format!("must be within [{lo}, {hi}]")))
+    }
+}
+
+fn within_u32(key: &str, v: u32, lo: u32, hi: u32) -> Result<u32, ParamError> {
+    if (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(ParamError::new(key, v, format!("must be within [{lo}, {hi}]")))
+    }
+}
+
+/// The cylinder and valves, with the constants the equations need precomputed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rig {
+    pub mass_kg: f64,
+    pub area1_m2: f64,
+    pub area2_m2: f64,
+    pub stroke_m: f64,
+    pub dead_volume1_m3: f64,
+    pub dead_volume2_m3: f64,
+    pub valve_charge_gain_m2_per_v: f64,
+    pub valve_vent_gain_m2_per_v: f64,
+    pub supply_pressure_pa: f64,
+    pub atmosphere_pa: f64,
+    /// External force on the piston from the atmosphere on the rod annulus, N (0 when disabled).
+    pub rod_atmosphere_force_n: f64,
+    pub gas: Gas,
+}
+
+/// Realism of simulated sensors and valves, with the profile resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorModel {
+    pub profile: SensorProfile,
+    pub velocity_measured: bool,
+    pub valve_time_constant_s: f64,
+    /// Dead time in whole control periods.
+    pub valve_dead_time_cycles: u32,
+    pub adc_bits: u32,
+    pub dac_bits: u32,
+    pub position_range_m: f64,
+    pub pressure_range_gauge_pa: f64,
+    pub position_noise_m: f64,
+    pub pressure_noise_pa: f64,
+    pub position_offset_m: f64,
+    pub pressure_offset_pa: f64,
+    pub seed: u64,
+}
+
+/// Initial plant state and integration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantSetup {
+    pub substeps: u32,
+    pub initial: crate::plant::PlantState,
+}
+
+/// The control period, exact in nanoseconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Period {
+    pub ns: u64,
+    pub s: f64,
+}
+
+impl Period {
+    pub fn from_us(us: u32) -> Period {
+        Period { ns: u64::from(us) * 1000, s: f64::from(us) * 1e-6 }
+    }
+
+    /// Cycle time of cycle `k` in seconds: the one definition used by every process.
+    pub fn cycle_time_s(&self, k: u64) -> f64 {
+        k as f64 * self.s
+    }
+
+    pub fn cycle_time_ns(&self, k: u64) -> u64 {
+        k * self.ns
+    }
+}
+
+/// Which estimator runs, resolved from `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EstimatorKind {
+    Measured,
+    Differentiator,
+}
+
+impl std::fmt::Display for EstimatorKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            EstimatorKind::Measured => "measured",
+            EstimatorKind::Differentiator => "differentiator",
+        })
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorSetup {
+    pub kind: EstimatorKind,
+    pub cutoff_hz: f64,
+}
+
+/// Controller settings; the gains are designed per trajectory by [`crate::gains::design`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerSetup {
+    pub kind: ControllerKind,
+    pub profile: GainProfile,
+    pub gain_design: GainDesign,
+    pub theta1_m: f64,
+    pub theta2_m_s: f64,
+    pub theta3_n: f64,
+    pub gamma1_m_s: f64,
+    pub gamma2_n_per_kg: f64,
+    pub gamma3_n_per_s: f64,
+    pub alpha1_m_s: f64,
+    pub mass_min_kg: f64,
+    pub mass_max_kg: f64,
+    pub tau1_m_s: Option<f64>,
+    pub tau2_n: Option<f64>,
+    pub tau3_n_per_s: Option<f64>,
+    pub b_hat_n_per_s_v: Option<f64>,
+    pub u_limit_v: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetySetup {
+    pub max_missed_cycles: u32,
+    pub safe_state: SafeState,
+}
+
+/// Everything validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    pub rig: Rig,
+    pub friction: LugreModel,
+    pub sensors: SensorModel,
+    pub plant: PlantSetup,
+    pub period: Period,
+    pub estimator: EstimatorSetup,
+    /// Observer gain τz, 1/s.
+    pub tau_z_per_s: f64,
+    pub controller: ControllerSetup,
+    pub safety: SafetySetup,
+    pub flush_interval_ms: u32,
+}
+
+impl Params {
+    pub fn new(config: &Config) -> Result<Params, ParamError> {
+        let rig = rig(config)?;
+        let friction = LugreModel::new(
+            positive("friction.sigma0_n_per_m", config.friction.sigma0_n_per_m)?,
+            non_negative("friction.sigma1_n_s_per_m", config.friction.sigma1_n_s_per_m)?,
+            lugre_set("friction.extend", &config.friction.extend)?,
+            lugre_set("friction.retract", &config.friction.retract)?,
+        );
+        let period = Period::from_us(within_u32("timing.period_us", config.timing.period_us, 100, 100_000)?);
+        let sensors = sensors(config, period)?;
+        let plant = plant(config, &rig)?;
+        let estimator = estimator(config, &sensors, period)?;
+        let controller = controller(&config.controller, &rig)?;
+        let tau_z_per_s = match config.observer.tau_z_per_s {
+            Some(v) => non_negative("observer.tau_z_per_s", v)?,
+            None => match controller.profile {
+                GainProfile::Tuned => 50.0,
+                GainProfile::Paper => 5000.0,
+            },
+        };
+        let safety = SafetySetup {
+            max_missed_cycles: within_u32("safety.max_missed_cycles", config.safety.max_missed_cycles, 1, 10_000)?,
+            safe_state: config.safety.safe_state,
+        };
+        let flush_interval_ms = within_u32("logger.flush_interval_ms", config.logger.flush_interval_ms, 1, 10_000)?;
+        Ok(Params { rig, friction, sensors, plant, period, estimator, tau_z_per_s, controller, safety, flush_interval_ms })
+    }
+}
+
+fn rig(config: &Config) -> Result<Rig, ParamError> {
+    let r = &config.rig;
+    let atmosphere_pa = positive("rig.atmosphere_pa", r.atmosphere_pa)?;
+    let supply_pressure_pa = positive("rig.supply_pressure_pa", r.supply_pressure_pa)?;
+    if supply_pressure_pa <= atmosphere_pa {
+        return Err(ParamError::new("rig.supply_pressure_pa", supply_pressure_pa, format!("must be > rig.atmosphere_pa ({atmosphere_pa})")));
+    }
+    let area1_m2 = positive("rig.area1_m2", r.area1_m2)?;
+    let area2_m2 = positive("rig.area2_m2", r.area2_m2)?;
+    let gas = Gas::new(
+        within("rig.heat_ratio", r.heat_ratio, 1.0 + 1e-6, 2.0)?,
+        positive("rig.gas_constant_j_per_kg_k", r.gas_constant_j_per_kg_k)?,
+        positive("rig.temperature_k", r.temperature_k)?,
+    );
+    Ok(Rig {
+        mass_kg: positive("rig.mass_kg", r.mass_kg)?,
+        area1_m2,
+        area2_m2,
+        stroke_m: positive("rig.stroke_m", r.stroke_m)?,
+        dead_volume1_m3: positive("rig.dead_volume1_m3", r.dead_volume1_m3)?,
+        dead_volume2_m3: positive("rig.dead_volume2_m3", r.dead_volume2_m3)?,
+        valve_charge_gain_m2_per_v: positive("rig.valve_charge_gain_m2_per_v", r.valve_charge_gain_m2_per_v)?,
+        valve_vent_gain_m2_per_v: positive("rig.valve_vent_gain_m2_per_v", r.valve_vent_gain_m2_per_v)?,
+        supply_pressure_pa,
+        atmosphere_pa,
+        rod_atmosphere_force_n: if r.rod_atmosphere_force { -atmosphere_pa * (area1_m2 - area2_m2) } else { 0.0 },
+        gas,
+    })
+}
+
+fn lugre_set(section: &str, s: &LugreSetConfig) -> Result<LugreSet, ParamError> {
+    let key = |k: &str| format!("{section}.{k}");
+    let coulomb = positive(&key("coulomb_force_n"), s.coulomb_force_n)?;
+    let stat = finite(&key("static_force_n"), s.static_force_n)?;
+    if stat < coulomb {
+        return Err(ParamError::new(&key("static_force_n"), stat, format!("must be >= {section}.coulomb_force_n ({coulomb})")));
+    }
+    Ok(LugreSet {
+        static_force_n: stat,
+        coulomb_force_n: coulomb,
+        stribeck_velocity_m_s: positive(&key("stribeck_velocity_m_s"), s.stribeck_velocity_m_s)?,
+        stribeck_exponent: within(&key("stribeck_exponent"), s.stribeck_exponent, 1e-3, 100.0)?,
+        viscous_n_s_per_m: non_negative(&key("viscous_n_s_per_m"), s.viscous_n_s_per_m)?,
+    })
+}
+
+fn sensors(config: &Config, period: Period) -> Result<SensorModel, ParamError> {
+    let s = &config.sensors;
+    let rig = s.profile == SensorProfile::Rig;
+    let pick = |v: Option<f64>, paper: f64, rig_v: f64| v.unwrap_or(if rig { rig_v } else { paper });
+    let bits = |key: &str, v: Option<u32>| -> Result<u32, ParamError> {
+        let b = v.unwrap_or(if rig { 12 } else { 0 });
+        if b > 24 {
+            return Err(ParamError::new(key, b, "must be 0 (ideal) or 1 to 24"));
+        }
+        Ok(b)
+    };
+    let dead_time_s = within("sensors.valve_dead_time_s", pick(s.valve_dead_time_s, 0.0, 0.00116), 0.0, 1.0)?;
+    Ok(SensorModel {
+        profile: s.profile,
+        velocity_measured: s.velocity_measured.unwrap_or(!rig),
+        valve_time_constant_s: within("sensors.valve_time_constant_s", pick(s.valve_time_constant_s, 0.0, 0.003), 0.0, 10.0)?,
+        valve_dead_time_cycles: (dead_time_s / period.s).round() as u32,
+        adc_bits: bits("sensors.adc_bits", s.adc_bits)?,
+        dac_bits: bits("sensors.dac_bits", s.dac_bits)?,
+        position_range_m: positive("sensors.position_range_m", s.position_range_m)?,
+        pressure_range_gauge_pa: positive("sensors.pressure_range_gauge_pa", s.pressure_range_gauge_pa)?,
+        position_noise_m: non_negative("sensors.position_noise_m", pick(s.position_noise_m, 0.0, 2e-5))?,
+        pressure_noise_pa: non_negative("sensors.pressure_noise_pa", pick(s.pressure_noise_pa, 0.0, 300.0))?,
+        position_offset_m: finite("sensors.position_offset_m", pick(s.position_offset_m, 0.0, 0.0))?,
+        pressure_offset_pa: finite("sensors.pressure_offset_pa", pick(s.pressure_offset_pa, 0.0, 0.0))?,
+        seed: s.seed,
+    })
+}
+
+fn plant(config: &Config, rig: &Rig) -> Result<PlantSetup, ParamError> {
+    let p = &config.plant;
+    let x = within("plant.initial_position_m", p.initial_position_m, 0.0, rig.stroke_m)?;
+    Ok(PlantSetup {
+        substeps: within_u32("plant.substeps", p.substeps, 1, 1000)?,
+        initial: crate::plant::PlantState {
+            x_m: x,
+            v_m_s: finite("plant.initial_velocity_m_s", p.initial_velocity_m_s)?,
+            p1_pa: positive("plant.initial_p1_pa", p.initial_p1_pa.unwrap_or(rig.atmosphere_pa))?,
+            p2_pa: positive("plant.initial_p2_pa", p.initial_p2_pa.unwrap_or(rig.atmosphere_pa))?,
+            w_m: finite("plant.initial_bristle_m", p.initial_bristle_m)?,
+        },
+    })
+}
+
+fn estimator(config: &Config, sensors: &SensorModel, period: Period) -> Result<EstimatorSetup, ParamError> {
+    let e = &config.estimator;
+    let nyquist_margin = 0.45 / period.s;
+    let cutoff_hz = positive("estimator.cutoff_hz", e.cutoff_hz)?;
+    if cutoff_hz >= nyquist_margin {
+        return Err(ParamError::new("estimator.cutoff_hz", cutoff_hz, format!("must be < 0.45 / Ts = {nyquist_margin:.1} Hz")));
+    }
+    let kind = match e.kind {
+        EstimatorChoice::Auto if sensors.velocity_measured => EstimatorKind::Measured,
+        EstimatorChoice::Auto | EstimatorChoice::Differentiator => EstimatorKind::Differentiator,
+        EstimatorChoice::Measured if sensors.velocity_measured => EstimatorKind::Measured,
+        EstimatorChoice::Measured => {
+            return Err(ParamError::new(
+                "estimator.kind",
+                "\"measured\"",
+                "needs a velocity measurement, and sensors.velocity_measured is false (the rig profile has none): use \"differentiator\"",
+            ))
+        }
+    };
+    Ok(EstimatorSetup { kind, cutoff_hz })
+}
+
+fn controller(c: &ControllerConfig, rig: &Rig) -> Result<ControllerSetup, ParamError> {
+    let mass_min_kg = positive("controller.mass_min_kg", c.mass_min_kg.unwrap_or(rig.mass_kg))?;
+    let mass_max_kg = positive("controller.mass_max_kg", c.mass_max_kg.unwrap_or(rig.mass_kg))?;
+    if mass_max_kg < mass_min_kg {
+        return Err(ParamError::new("controller.mass_max_kg", mass_max_kg, format!("must be >= controller.mass_min_kg ({mass_min_kg})")));
+    }
+    let opt = |key: &str, v: Option<f64>| v.map(|v| positive(key, v)).transpose();
+    let setup = ControllerSetup {
+        kind: c.kind,
+        profile: c.profile,
+        gain_design: c.gain_design,
+        theta1_m: positive("controller.theta1_m", c.theta1_m)?,
+        theta2_m_s: positive("controller.theta2_m_s", c.theta2_m_s)?,
+        theta3_n: positive("controller.theta3_n", c.theta3_n)?,
+        gamma1_m_s: positive("controller.gamma1_m_s", c.gamma1_m_s)?,
+        gamma2_n_per_kg: positive("controller.gamma2_n_per_kg", c.gamma2_n_per_kg)?,
+        gamma3_n_per_s: positive("controller.gamma3_n_per_s", c.gamma3_n_per_s)?,
+        alpha1_m_s: positive("controller.alpha1_m_s", c.alpha1_m_s)?,
+        mass_min_kg,
+        mass_max_kg,
+        tau1_m_s: opt("controller.tau1_m_s", c.tau1_m_s)?,
+        tau2_n: opt("controller.tau2_n", c.tau2_n)?,
+        tau3_n_per_s: opt("controller.tau3_n_per_s", c.tau3_n_per_s)?,
+        b_hat_n_per_s_v: opt("controller.b_hat_n_per_s_v", c.b_hat_n_per_s_v)?,
+        u_limit_v: finite("controller.u_limit_v", c.u_limit_v).and_then(|v| {
+            if v > 0.0 && v <= 2.5 {
+                Ok(v)
+            } else {
+                Err(ParamError::new("controller.u_limit_v", v, "must be > 0 and <= 2.5 (valve commands stay within 0-5 V)"))
+            }
+        })?,
+    };
+    if setup.gain_design == GainDesign::Explicit {
+        for (key, v) in [
+            ("controller.tau1_m_s", setup.tau1_m_s),
+            ("controller.tau2_n", setup.tau2_n),
+            ("controller.tau3_n_per_s", setup.tau3_n_per_s),
+            ("controller.b_hat_n_per_s_v", setup.b_hat_n_per_s_v),
+        ] {
+            if v.is_none() {
+                return Err(ParamError::new(key, "(unset)", "must be set when controller.gain_design = \"explicit\""));
+            }
+        }
+    }
+    Ok(setup)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err_of(edit: impl FnOnce(&mut Config)) -> ParamError {
+        let mut c = Config::default();
+        edit(&mut c);
+        Params::new(&c).expect_err("config should be rejected")
+    }
+
+    #[test]
+    fn defaults_are_valid() {
+        let p = Params::new(&Config::default()).expect("defaults valid");
+        assert_eq!(p.estimator.kind, EstimatorKind::Measured);
+        assert_eq!(p.tau_z_per_s, 50.0);
+        assert_eq!(p.period.ns, 1_160_000);
+    }
+
+    #[test]
+    fn bad_values_name_their_key() {
+        let cases: Vec<(Box<dyn FnOnce(&mut Config)>, &str)> = vec![
+            (Box::new(|c| c.rig.mass_kg = -0.5), "rig.mass_kg"),
+            (Box::new(|c| c.rig.area1_m2 = 0.0), "rig.area1_m2"),
+            (Box::new(|c| c.rig.temperature_k = f64::NAN), "rig.temperature_k"),
+            (Box::new(|c| c.rig.dead_volume1_m3 = 0.0), "rig.dead_volume1_m3"),
+            (Box::new(|c| c.rig.supply_pressure_pa = 0.9e5), "rig.supply_pressure_pa"),
+            (Box::new(|c| c.timing.period_us = 0), "timing.period_us"),
+            (Box::new(|c| c.controller.u_limit_v = 6.0), "controller.u_limit_v"),
+            (Box::new(|c| c.controller.theta1_m = f64::INFINITY), "controller.theta1_m"),
+            (Box::new(|c| c.friction.extend.static_force_n = 1.0), "friction.extend.static_force_n"),
+            (Box::new(|c| c.plant.initial_position_m = 0.5), "plant.initial_position_m"),
+            (Box::new(|c| c.plant.substeps = 0), "plant.substeps"),
+            (Box::new(|c| c.sensors.adc_bits = Some(40)), "sensors.adc_bits"),
+            (Box::new(|c| c.estimator.cutoff_hz = 1000.0), "estimator.cutoff_hz"),
+            (Box::new(|c| c.controller.gain_design = GainDesign::Explicit), "controller.tau1_m_s"),
+            (
+                Box::new(|c| {
+                    c.sensors.profile = SensorProfile::Rig;
+                    c.estimator.kind = EstimatorChoice::Measured;
+                }),
+                "estimator.kind",
+            ),
+        ];
+        for (edit, key) in cases {
+            let e = err_of(edit);
+            assert_eq!(e.key, key, "{e}");
+            assert!(e.to_string().contains(key));
+        }
+    }
+
+    #[test]
+    fn rig_profile_resolves_realism() {
+        let mut c = Config::default();
+        c.sensors.profile = SensorProfile::Rig;
+        let p = Params::new(&c).expect("valid");
+        assert!(!p.sensors.velocity_measured);
+        assert_eq!(p.sensors.adc_bits, 12);
+        assert_eq!(p.sensors.valve_dead_time_cycles, 1);
+        assert_eq!(p.estimator.kind, EstimatorKind::Differentiator);
+    }
+}

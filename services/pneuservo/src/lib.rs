@@ -1,0 +1,36 @@
+//! `pneuservo`: the user's front door. The binary's `main.rs` only parses and dispatches here.
+
+pub mod cli;
+pub mod figures;
+pub mod model;
+pub mod plot;
+pub mod report;
+pub mod reproduce;
+pub mod sim;
+
+use std::io::Write;
+
+use anyhow::{Context, Result};
+use cli::{Cli, Command, ConfigCommand};
+use pneuservo_core::config::DEFAULT_CONFIG_TOML;
+use pneuservo_core::params::Params;
+
+/// Runs one parsed command line, writing its normal output to `out`.
+pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
+    match cli.command {
+        Command::Sim(args) => {
+            let model = model::resolve(&args.model)?;
+            sim::run(&model, args.csv.as_deref(), args.json, out)
+        }
+        Command::Reproduce(args) => reproduce::run(&args.out),
+        Command::Config(ConfigCommand::Default) => {
+            out.write_all(DEFAULT_CONFIG_TOML.as_bytes()).context("cannot write to stdout")
+        }
+        Command::Config(ConfigCommand::Check { file }) => {
+            let config = model::load_config(&file)?;
+            Params::new(&config).with_context(|| format!("invalid config file {}", file.display()))?;
+            writeln!(out, "{}: valid\n\n{}", file.display(), config.to_toml_string())?;
+            Ok(())
+        }
+    }
+}

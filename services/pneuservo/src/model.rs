@@ -1,0 +1,71 @@
+//! Turning the model flags and the config file into validated parameters.
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use pneuservo_core::config::{Config, ControllerKind, EstimatorChoice, GainProfile, SensorProfile};
+use pneuservo_core::params::Params;
+use pneuservo_core::trajectory::Trajectory;
+
+use crate::cli::{ControllerArg, EstimatorArg, ModelArgs, ProfileArg, SensorsArg};
+
+/// Everything a run needs, resolved and checked.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub config: Config,
+    pub params: Params,
+    pub trajectory: Trajectory,
+    pub duration_s: f64,
+}
+
+/// Reads a config file; errors name the file and the offending key.
+pub fn load_config(path: &Path) -> Result<Config> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config file {}", path.display()))?;
+    Config::from_toml_str(&text).with_context(|| format!("invalid config file {}", path.display()))
+}
+
+/// Applies the flags on top of the config file (or the defaults).
+pub fn resolve(args: &ModelArgs) -> Result<Model> {
+    let mut config = match &args.config {
+        Some(path) => load_config(path)?,
+        None => Config::default(),
+    };
+    if let Some(c) = args.controller {
+        config.controller.kind = match c {
+            ControllerArg::Mss => ControllerKind::Mss,
+            ControllerArg::Lugre => ControllerKind::Lugre,
+        };
+    }
+    if let Some(p) = args.profile {
+        config.controller.profile = match p {
+            ProfileArg::Tuned => GainProfile::Tuned,
+            ProfileArg::Paper => GainProfile::Paper,
+        };
+    }
+    if let Some(s) = args.sensors {
+        config.sensors.profile = match s {
+            SensorsArg::Paper => SensorProfile::Paper,
+            SensorsArg::Rig => SensorProfile::Rig,
+        };
+    }
+    if let Some(e) = args.estimator {
+        config.estimator.kind = match e {
+            EstimatorArg::Measured => EstimatorChoice::Measured,
+            EstimatorArg::Differentiator => EstimatorChoice::Differentiator,
+        };
+    }
+    if let Some(us) = args.period_us {
+        config.timing.period_us = us;
+    }
+    let params = Params::new(&config)?;
+    let trajectory = Trajectory::parse(&args.trajectory)?;
+    trajectory.check_stroke(params.rig.stroke_m)?;
+    let duration_s = match args.duration {
+        Some(d) if !(d.is_finite() && d > 0.0 && d <= 86_400.0) => {
+            bail!("invalid --duration {d}: must be > 0 and <= 86400 s")
+        }
+        Some(d) => d,
+        None => trajectory.default_duration_s(),
+    };
+    Ok(Model { config, params, trajectory, duration_s })
+}

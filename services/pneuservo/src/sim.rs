@@ -1,0 +1,80 @@
+//! `pneuservo sim`: the whole loop in one process.
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use pneuservo_core::closed_loop::{simulate, Run};
+use pneuservo_core::metrics::Metrics;
+use pneuservo_core::trace::CSV_HEADER;
+
+use crate::model::Model;
+
+/// The `--json` object of DESIGN §7.
+pub fn metrics_json(m: &Metrics, wall_s: f64) -> serde_json::Value {
+    serde_json::json!({
+        "rise_time_s": m.rise_time_s,
+        "ss_peak_error_mm": m.ss_peak_error_m * 1e3,
+        "ss_rms_error_mm": m.ss_rms_error_m * 1e3,
+        "mean_abs_du_v": m.mean_abs_du_v,
+        "saturated_fraction": m.saturated_fraction,
+        "cycles": m.cycles,
+        "wall_s": wall_s,
+    })
+}
+
+/// The trace as CSV text: header and one row per cycle.
+pub fn trace_csv(run: &Run) -> String {
+    let mut text = String::with_capacity(run.records.len() * 256 + CSV_HEADER.len() + 1);
+    text.push_str(CSV_HEADER);
+    text.push('\n');
+    for r in &run.records {
+        r.trace_row().write_csv(&mut text);
+    }
+    text
+}
+
+pub fn run(model: &Model, csv: Option<&Path>, json: bool, out: &mut dyn Write) -> Result<()> {
+    let started = Instant::now();
+    let run = simulate(&model.params, &model.trajectory, Some(model.duration_s))?;
+    let wall_s = started.elapsed().as_secs_f64();
+    if let Some(path) = csv {
+        std::fs::write(path, trace_csv(&run)).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    let m = &run.metrics;
+    if json {
+        writeln!(out, "{}", metrics_json(m, wall_s))?;
+        return Ok(());
+    }
+    let p = &model.params;
+    let g = &run.gains;
+    writeln!(
+        out,
+        "pneuservo sim: {:?} controller, {:?} gains, {:?} sensors, {} estimator",
+        p.controller.kind, p.controller.profile, p.sensors.profile, p.estimator.kind
+    )?;
+    writeln!(out, "trajectory {} for {} s: {} cycles of {} µs", model.trajectory, model.duration_s, m.cycles, p.period.ns / 1000)?;
+    match m.rise_time_s {
+        Some(r) => writeln!(out, "  rise time        {r:.3} s")?,
+        None => writeln!(out, "  rise time        -")?,
+    }
+    writeln!(out, "  ss peak error    {:.3} mm   (last {} s)", m.ss_peak_error_m * 1e3, m.window_s)?;
+    writeln!(out, "  ss RMS error     {:.3} mm", m.ss_rms_error_m * 1e3)?;
+    writeln!(out, "  mean |du|        {:.4} V", m.mean_abs_du_v)?;
+    writeln!(out, "  saturated        {:.1} %", m.saturated_fraction * 100.0)?;
+    writeln!(out, "  wall             {wall_s:.3} s ({:.0}x real time)", model.duration_s / wall_s.max(1e-9))?;
+    writeln!(
+        out,
+        "  gains            tau1 {:.4} m/s, tau2 {:.2} N, tau3 {:.1} N/s (tau3/theta3 = {:.0}/s), B_hat {:.1} N/(s V)",
+        g.tau1_m_s,
+        g.tau2_n,
+        g.tau3_n_per_s,
+        g.tau3_n_per_s / g.theta3_n,
+        g.b_hat_n_per_s_v
+    )?;
+    if let Some(path) = csv {
+        writeln!(out, "  trace            {}", path.display())?;
+    }
+    Ok(())
+}
