@@ -76,7 +76,7 @@ pub struct ModelArgs {
     #[arg(long, value_enum)]
     pub estimator: Option<EstimatorArg>,
     /// Run length, s [default: steps 3 s, sines three periods and at least 6 s].
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub duration: Option<f64>,
     /// Control period, µs [config: timing.period_us, default 1160].
     #[arg(long)]

@@ -166,10 +166,10 @@ pub fn draw_all(r: &Reproduction, out: &Path) -> Result<Vec<Figure>> {
                         series: vec![series("MSS", MSS, &mw, |p| p.u_v), series("MSS + LuGre", LUGRE, &nw, |p| p.u_v)],
                     },
                     Panel {
-                        title: "friction estimate F̂ (MSS + LuGre)".into(),
+                        title: "friction estimate F_hat (MSS + LuGre)".into(),
                         x_label: "t [s]".into(),
-                        y_label: "F̂ [N]".into(),
-                        series: vec![series("F̂", LUGRE, new, |p| p.friction_hat_n)],
+                        y_label: "F_hat [N]".into(),
+                        series: vec![series("F_hat", LUGRE, new, |p| p.friction_hat_n)],
                     },
                     error_panel("tracking error".into(), mss, new, (MSS, LUGRE), window_of(r, i)),
                 ],

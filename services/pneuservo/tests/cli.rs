@@ -1,0 +1,126 @@
+//! The `pneuservo` binary as a user runs it: outputs, files and error messages.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn pneuservo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pneuservo")).args(args).output().expect("pneuservo runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pneuservo-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn write_config(name: &str, text: &str) -> PathBuf {
+    let path = temp_dir(name).join("pneuservo.toml");
+    std::fs::write(&path, text).expect("write config");
+    path
+}
+
+#[test]
+fn config_default_prints_a_complete_valid_config() {
+    let o = pneuservo(&["config", "default"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).expect("utf-8");
+    let parsed = pneuservo_core::config::Config::from_toml_str(&text).expect("parses");
+    assert_eq!(parsed, pneuservo_core::config::Config::default());
+    assert!(text.contains("mass_kg = 0.5") && text.contains("# tau_z_per_s"));
+    let path = write_config("default", &text);
+    let o = pneuservo(&["config", "check", path.to_str().expect("utf-8 path")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn sim_json_has_the_documented_keys() {
+    let o = pneuservo(&["sim", "--controller", "lugre", "--trajectory", "sine:0.15,0.1,0.5", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    for key in ["rise_time_s", "ss_peak_error_mm", "ss_rms_error_mm", "mean_abs_du_v", "saturated_fraction", "cycles", "wall_s"] {
+        assert!(v.get(key).is_some(), "missing {key} in {v}");
+    }
+    assert!(v["rise_time_s"].is_null(), "sines have no rise time");
+    assert_eq!(v["cycles"], 5172, "6 s of 1.16 ms cycles");
+    assert!(v["ss_peak_error_mm"].as_f64().expect("number") < 1.0);
+
+    let o = pneuservo(&["sim", "--controller", "mss", "--trajectory", "step:0.25", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert!(v["rise_time_s"].as_f64().expect("a step rises") > 0.0);
+}
+
+#[test]
+fn sim_csv_has_one_row_per_cycle_and_the_documented_columns() {
+    let dir = temp_dir("csv");
+    let csv = dir.join("run.csv");
+    let o = pneuservo(&["sim", "--trajectory", "step:0.1", "--duration", "0.5", "--period-us", "1000", "--csv", csv.to_str().expect("utf-8")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).expect("csv written");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    for col in ["t_s", "x_ref_m", "x_m", "v_m_s", "p1_pa", "p2_pa", "u_v", "friction_hat_n", "x_true_m", "v_true_m_s", "friction_true_n"] {
+        assert!(header.contains(&col), "missing column {col}");
+    }
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 500);
+    let second: Vec<f64> = rows[1].split(',').map(|f| f.parse().expect("float")).collect();
+    assert_eq!(second[0], 0.001, "t = k Ts");
+    assert_eq!(second[1], 0.1, "x_ref");
+}
+
+#[test]
+fn rig_sensors_default_to_the_differentiator() {
+    let o = pneuservo(&["sim", "--sensors", "rig", "--trajectory", "step:0.1", "--duration", "0.2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("differentiator estimator"));
+}
+
+#[test]
+fn bad_input_fails_and_names_what_was_wrong() {
+    let unknown = write_config("unknown", "[rig]\nmass_kgg = 0.5\n");
+    let negative = write_config("negative", "[rig]\nmass_kg = -0.5\n");
+    let nan = write_config("nan", "[friction]\nsigma0_n_per_m = nan\n");
+    let volt = write_config("volt", "[controller]\nu_limit_v = 6.0\n");
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (vec!["sim".into(), "--config".into(), unknown.display().to_string()], "mass_kgg"),
+        (vec!["sim".into(), "--config".into(), negative.display().to_string()], "rig.mass_kg"),
+        (vec!["sim".into(), "--config".into(), nan.display().to_string()], "friction.sigma0_n_per_m"),
+        (vec!["sim".into(), "--config".into(), volt.display().to_string()], "controller.u_limit_v"),
+        (vec!["sim".into(), "--config".into(), "/nonexistent/pneuservo.toml".into()], "/nonexistent/pneuservo.toml"),
+        (vec!["sim".into(), "--period-us".into(), "0".into()], "timing.period_us"),
+        (vec!["sim".into(), "--trajectory".into(), "step:0.4".into()], "outside [0, 0.3]"),
+        (vec!["sim".into(), "--trajectory".into(), "ramp:0.1".into()], "unknown kind `ramp`"),
+        (vec!["sim".into(), "--duration".into(), "-1".into()], "--duration"),
+        (vec!["sim".into(), "--controller".into(), "pid".into()], "pid"),
+        (vec!["sim".into(), "--sensors".into(), "rig".into(), "--estimator".into(), "measured".into()], "estimator.kind"),
+    ];
+    for (args, needle) in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = pneuservo(&args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(stderr(&o).contains(needle), "{args:?}: stderr does not name `{needle}`: {}", stderr(&o));
+        assert!(o.stdout.is_empty(), "{args:?}: nothing on stdout on error");
+    }
+}
+
+#[test]
+fn reproduce_writes_the_report_and_figures() {
+    let dir = temp_dir("reproduce");
+    let o = pneuservo(&["reproduce", "--out", dir.to_str().expect("utf-8")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report = std::fs::read_to_string(dir.join("report.md")).expect("report written");
+    for needle in ["## Tuned gains, ideal sensors", "## Where the paper's literal gains fail", "## Amplitude sweep", "## Frequency sweep", "0.26 / 0.5", "4.8 / 8.4"] {
+        assert!(report.contains(needle), "report lacks {needle}");
+    }
+    assert!(report.contains("MSS + LuGre has the lower steady-state peak error in every scenario"));
+    for fig in ["fig3_step.png", "fig4_steps.png", "fig5_sine_0.1hz.png", "fig6_sine_0.5hz.png", "fig7_sine_1hz.png", "fig13_amplitude.png", "fig14_frequency.png", "fig_paper_gains.png"] {
+        let bytes = std::fs::read(dir.join(fig)).unwrap_or_else(|e| panic!("{fig}: {e}"));
+        assert!(bytes.starts_with(b"\x89PNG"), "{fig} is a PNG");
+        assert!(report.contains(fig), "report links {fig}");
+    }
+}
