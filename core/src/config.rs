@@ -262,6 +262,8 @@ pub enum EstimatorChoice {
     Auto,
     Measured,
     Differentiator,
+    /// Kalman filter on [x, v, d] driven by the measured force (ours; not in the paper).
+    Kalman,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -270,11 +272,23 @@ pub struct EstimatorConfig {
     pub kind: EstimatorChoice,
     /// Cut-off of the differentiator's 2nd-order Butterworth low-pass, Hz (below half the sample rate).
     pub cutoff_hz: f64,
+    /// Kalman: position measurement noise (1σ), m (default: the sensor noise and ADC step combined, at least 1 µm).
+    pub kalman_position_noise_m: Option<f64>,
+    /// Kalman: unmodelled acceleration, m/s² per sqrt(Hz).
+    pub kalman_accel_noise_m_s2: f64,
+    /// Kalman: rate of change of the disturbance force, N/s per sqrt(Hz).
+    pub kalman_disturbance_rate_n_per_s: f64,
 }
 
 impl Default for EstimatorConfig {
     fn default() -> Self {
-        EstimatorConfig { kind: EstimatorChoice::Auto, cutoff_hz: 30.0 }
+        EstimatorConfig {
+            kind: EstimatorChoice::Auto,
+            cutoff_hz: 30.0,
+            kalman_position_noise_m: None,
+            kalman_accel_noise_m_s2: 1.0,
+            kalman_disturbance_rate_n_per_s: 3000.0,
+        }
     }
 }
 
@@ -437,9 +451,9 @@ mod tests {
 
     #[test]
     fn unknown_keys_are_rejected_by_name() {
-        let err = Config::from_toml_str("[rig]\nmass_kgg = 1.0\n").unwrap_err().to_string();
+        let err = Config::from_toml_str("[rig]\nmass_kgg = 1.0\n").expect_err("unknown key").to_string();
         assert!(err.contains("mass_kgg"), "{err}");
-        let err = Config::from_toml_str("[rigg]\n").unwrap_err().to_string();
+        let err = Config::from_toml_str("[rigg]\n").expect_err("unknown section").to_string();
         assert!(err.contains("rigg"), "{err}");
     }
 }

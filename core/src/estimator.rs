@@ -1,5 +1,6 @@
 //! State estimators: measured position and pressures → x1, x2, x3 = p1 A1 - p2 A2.
 
+use crate::kalman::KalmanVelocity;
 use crate::params::{EstimatorKind, EstimatorSetup, Rig};
 use crate::sensor::SensorReading;
 
@@ -61,6 +62,7 @@ pub struct Estimator {
     area1_m2: f64,
     area2_m2: f64,
     low_pass: Butterworth2,
+    kalman: KalmanVelocity,
     last_position_m: Option<f64>,
 }
 
@@ -71,6 +73,7 @@ impl Estimator {
             area1_m2: rig.area1_m2,
             area2_m2: rig.area2_m2,
             low_pass: Butterworth2::new(setup.cutoff_hz, ts_s),
+            kalman: KalmanVelocity::new(&setup.kalman, rig.mass_kg, ts_s),
             last_position_m: None,
         }
     }
@@ -81,6 +84,7 @@ impl Estimator {
 
     /// One cycle on that cycle's reading.
     pub fn step(&mut self, reading: &SensorReading, ts_s: f64) -> StateEstimate {
+        let x3_n = reading.p1_pa * self.area1_m2 - reading.p2_pa * self.area2_m2;
         let velocity = match self.kind {
             EstimatorKind::Measured => reading.velocity_m_s,
             EstimatorKind::Differentiator => {
@@ -88,12 +92,13 @@ impl Estimator {
                 let raw = self.last_position_m.map_or(0.0, |last| (reading.position_m - last) / ts_s);
                 self.low_pass.filter(raw)
             }
+            EstimatorKind::Kalman => self.kalman.step(reading.position_m, x3_n).1,
         };
         self.last_position_m = Some(reading.position_m);
         StateEstimate {
             x1_m: reading.position_m,
             x2_m_s: velocity,
-            x3_n: reading.p1_pa * self.area1_m2 - reading.p2_pa * self.area2_m2,
+            x3_n,
             p1_pa: reading.p1_pa,
             p2_pa: reading.p2_pa,
         }
@@ -129,7 +134,8 @@ mod tests {
     #[test]
     fn differentiator_tracks_a_ramp() {
         let rig = crate::params::Params::new(&crate::config::Config::default()).expect("defaults").rig;
-        let setup = EstimatorSetup { kind: EstimatorKind::Differentiator, cutoff_hz: 30.0 };
+        let mut setup = crate::params::Params::new(&crate::config::Config::default()).expect("defaults").estimator;
+        setup.kind = EstimatorKind::Differentiator;
         let ts = 1.16e-3;
         let mut e = Estimator::new(&setup, &rig, ts);
         let mut v = 0.0;

@@ -10,6 +10,7 @@ pub mod estimator;
 pub mod friction;
 pub mod gains;
 pub mod gas;
+pub mod kalman;
 pub mod metrics;
 pub mod noise;
 pub mod params;

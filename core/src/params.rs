@@ -142,6 +142,7 @@ impl Period {
 pub enum EstimatorKind {
     Measured,
     Differentiator,
+    Kalman,
 }
 
 impl std::fmt::Display for EstimatorKind {
@@ -149,6 +150,7 @@ impl std::fmt::Display for EstimatorKind {
         f.write_str(match self {
             EstimatorKind::Measured => "measured",
             EstimatorKind::Differentiator => "differentiator",
+            EstimatorKind::Kalman => "kalman",
         })
     }
 }
@@ -157,6 +159,7 @@ impl std::fmt::Display for EstimatorKind {
 pub struct EstimatorSetup {
     pub kind: EstimatorKind,
     pub cutoff_hz: f64,
+    pub kalman: crate::kalman::KalmanTuning,
 }
 
 /// Controller settings; the gains are designed per trajectory by [`crate::gains::design`].
@@ -334,6 +337,7 @@ fn estimator(config: &Config, sensors: &SensorModel, period: Period) -> Result<E
         EstimatorChoice::Auto if sensors.velocity_measured => EstimatorKind::Measured,
         EstimatorChoice::Auto | EstimatorChoice::Differentiator => EstimatorKind::Differentiator,
         EstimatorChoice::Measured if sensors.velocity_measured => EstimatorKind::Measured,
+        EstimatorChoice::Kalman => EstimatorKind::Kalman,
         EstimatorChoice::Measured => {
             return Err(ParamError::new(
                 "estimator.kind",
@@ -342,7 +346,17 @@ fn estimator(config: &Config, sensors: &SensorModel, period: Period) -> Result<E
             ))
         }
     };
-    Ok(EstimatorSetup { kind, cutoff_hz })
+    let adc_step_m = if sensors.adc_bits == 0 { 0.0 } else { sensors.position_range_m / ((1u64 << sensors.adc_bits) - 1) as f64 };
+    let sensor_noise_m = (sensors.position_noise_m.powi(2) + adc_step_m.powi(2) / 12.0).sqrt().max(1e-6);
+    let kalman = crate::kalman::KalmanTuning {
+        position_noise_m: match e.kalman_position_noise_m {
+            Some(v) => positive("estimator.kalman_position_noise_m", v)?,
+            None => sensor_noise_m,
+        },
+        accel_noise_m_s2: positive("estimator.kalman_accel_noise_m_s2", e.kalman_accel_noise_m_s2)?,
+        disturbance_rate_n_per_s: positive("estimator.kalman_disturbance_rate_n_per_s", e.kalman_disturbance_rate_n_per_s)?,
+    };
+    Ok(EstimatorSetup { kind, cutoff_hz, kalman })
 }
 
 fn controller(c: &ControllerConfig, rig: &Rig) -> Result<ControllerSetup, ParamError> {
@@ -412,7 +426,8 @@ mod tests {
 
     #[test]
     fn bad_values_name_their_key() {
-        let cases: Vec<(Box<dyn FnOnce(&mut Config)>, &str)> = vec![
+        type Edit = Box<dyn FnOnce(&mut Config)>;
+        let cases: Vec<(Edit, &str)> = vec![
             (Box::new(|c| c.rig.mass_kg = -0.5), "rig.mass_kg"),
             (Box::new(|c| c.rig.area1_m2 = 0.0), "rig.area1_m2"),
             (Box::new(|c| c.rig.temperature_k = f64::NAN), "rig.temperature_k"),

@@ -78,3 +78,22 @@ fn the_rig_stand_in_stays_finite_and_within_the_valve_range() {
     }
     assert!(r.metrics.ss_peak_error_m < 0.05);
 }
+
+#[test]
+fn the_kalman_estimator_beats_the_differentiator_on_the_rig_stand_in() {
+    use pneuservo_core::config::EstimatorChoice;
+    for spec in ["step:0.25", "sine:0.15,0.1,0.1"] {
+        for kind in [ControllerKind::Mss, ControllerKind::Lugre] {
+            let mut c = config(kind, GainProfile::Tuned, SensorProfile::Rig);
+            let differentiator = run(&c, spec).metrics;
+            c.estimator.kind = EstimatorChoice::Kalman;
+            let kalman = run(&c, spec).metrics;
+            assert!(
+                kalman.ss_peak_error_m < 0.6 * differentiator.ss_peak_error_m,
+                "{spec} {kind:?}: Kalman {} mm vs differentiator {} mm",
+                kalman.ss_peak_error_m * 1e3,
+                differentiator.ss_peak_error_m * 1e3
+            );
+        }
+    }
+}

@@ -1,4 +1,5 @@
 //! Helpers shared by the scenario tests.
+#![allow(dead_code)] // each test binary uses its own subset
 
 use pneuservo_core::closed_loop::{simulate, Run};
 use pneuservo_core::config::{Config, ControllerKind, GainProfile, SensorProfile};

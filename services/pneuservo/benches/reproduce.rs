@@ -1,4 +1,4 @@
-//! Wall time of the whole reproduction (224 runs), median of 3.
+//! Wall time of the whole reproduction (280 runs), median of 3.
 //! `cargo bench -p pneuservo --bench reproduce`
 
 fn main() -> anyhow::Result<()> {

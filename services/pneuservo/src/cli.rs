@@ -55,6 +55,8 @@ pub enum SensorsArg {
 pub enum EstimatorArg {
     Measured,
     Differentiator,
+    /// Kalman filter on [x, v, d] driven by the measured force (ours).
+    Kalman,
 }
 
 /// The model flags shared by `sim` and `up`; each overrides the config file.

@@ -3,14 +3,14 @@
 use std::path::Path;
 
 use anyhow::Result;
-use pneuservo_core::config::{ControllerKind, GainProfile, SensorProfile};
+use pneuservo_core::config::ControllerKind;
 
 use crate::plot::{decimate, draw, Panel, Series, LUGRE, LUGRE_RIG, MSS, MSS_RIG, REFERENCE};
 use crate::reproduce::{Reproduction, Scenario, TracePoint, Variant};
 
-const IDEAL: Variant = Variant { profile: GainProfile::Tuned, sensors: SensorProfile::Paper };
-const RIG: Variant = Variant { profile: GainProfile::Tuned, sensors: SensorProfile::Rig };
-const LITERAL: Variant = Variant { profile: GainProfile::Paper, sensors: SensorProfile::Paper };
+const IDEAL: Variant = Variant::IDEAL;
+const RIG: Variant = Variant::RIG;
+const LITERAL: Variant = Variant::LITERAL;
 const MAX_POINTS: usize = 3000;
 
 /// A drawn figure: its file name and what it shows.
@@ -24,7 +24,7 @@ fn series(name: &str, color: plotters::style::RGBColor, trace: &[TracePoint], f:
     Series { name: name.to_string(), color, points: decimate(trace.iter().map(|p| (p.t_s, f(p))).collect(), MAX_POINTS) }
 }
 
-fn traces<'a>(r: &'a Reproduction, case: usize, v: Variant) -> Option<(&'a [TracePoint], &'a [TracePoint])> {
+fn traces(r: &Reproduction, case: usize, v: Variant) -> Option<(&[TracePoint], &[TracePoint])> {
     let mss = r.find(case, v, ControllerKind::Mss)?;
     let new = r.find(case, v, ControllerKind::Lugre)?;
     Some((&mss.trace, &new.trace))

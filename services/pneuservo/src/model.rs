@@ -52,6 +52,7 @@ pub fn resolve(args: &ModelArgs) -> Result<Model> {
         config.estimator.kind = match e {
             EstimatorArg::Measured => EstimatorChoice::Measured,
             EstimatorArg::Differentiator => EstimatorChoice::Differentiator,
+            EstimatorArg::Kalman => EstimatorChoice::Kalman,
         };
     }
     if let Some(us) = args.period_us {

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use pneuservo_core::closed_loop::{simulate, CycleRecord};
-use pneuservo_core::config::{Config, ControllerKind, GainProfile, SensorProfile};
+use pneuservo_core::config::{Config, ControllerKind, EstimatorChoice, GainProfile, SensorProfile};
 use pneuservo_core::gains::MssGains;
 use pneuservo_core::metrics::Metrics;
 use pneuservo_core::params::Params;
@@ -32,32 +32,26 @@ pub struct Case {
     pub value: f64,
 }
 
-/// Gain profile and sensor profile of a run.
+/// Gain profile, sensor profile and estimator of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Variant {
     pub profile: GainProfile,
     pub sensors: SensorProfile,
+    pub estimator: EstimatorChoice,
 }
 
 impl Variant {
-    pub const ALL: [Variant; 4] = [
-        Variant { profile: GainProfile::Tuned, sensors: SensorProfile::Paper },
-        Variant { profile: GainProfile::Paper, sensors: SensorProfile::Paper },
-        Variant { profile: GainProfile::Tuned, sensors: SensorProfile::Rig },
-        Variant { profile: GainProfile::Paper, sensors: SensorProfile::Rig },
-    ];
-
-    pub fn label(&self) -> String {
-        let gains = match self.profile {
-            GainProfile::Tuned => "tuned gains",
-            GainProfile::Paper => "paper's literal gains",
-        };
-        let sensors = match self.sensors {
-            SensorProfile::Paper => "ideal sensors, measured velocity",
-            SensorProfile::Rig => "rig sensors, differentiator",
-        };
-        format!("{gains}, {sensors}")
-    }
+    /// Tuned gains, ideal sensors, measured velocity: the default.
+    pub const IDEAL: Variant = Variant { profile: GainProfile::Tuned, sensors: SensorProfile::Paper, estimator: EstimatorChoice::Auto };
+    /// The paper's literal gains, ideal sensors.
+    pub const LITERAL: Variant = Variant { profile: GainProfile::Paper, sensors: SensorProfile::Paper, estimator: EstimatorChoice::Auto };
+    /// Tuned gains on the rig stand-in with the paper's differentiator.
+    pub const RIG: Variant = Variant { profile: GainProfile::Tuned, sensors: SensorProfile::Rig, estimator: EstimatorChoice::Auto };
+    /// The paper's literal gains on the rig stand-in.
+    pub const RIG_LITERAL: Variant = Variant { profile: GainProfile::Paper, sensors: SensorProfile::Rig, estimator: EstimatorChoice::Auto };
+    /// Tuned gains on the rig stand-in with our Kalman velocity estimator.
+    pub const RIG_KALMAN: Variant = Variant { profile: GainProfile::Tuned, sensors: SensorProfile::Rig, estimator: EstimatorChoice::Kalman };
+    pub const ALL: [Variant; 5] = [Variant::IDEAL, Variant::LITERAL, Variant::RIG, Variant::RIG_LITERAL, Variant::RIG_KALMAN];
 }
 
 /// Amplitudes of the amplitude sweep (Fig. 13), m.
@@ -120,6 +114,7 @@ fn run_one(cases: &[Case], case: usize, variant: Variant, controller: Controller
     config.controller.kind = controller;
     config.controller.profile = variant.profile;
     config.sensors.profile = variant.sensors;
+    config.estimator.kind = variant.estimator;
     let params = Params::new(&config)?;
     let c = &cases[case];
     let run = simulate(&params, &c.trajectory, None)?;

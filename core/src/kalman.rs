@@ -1,0 +1,118 @@
+//! A model-based velocity estimator: a Kalman filter on [x, v, d] driven by the measured
+//! pneumatic force x3 = p1 A1 - p2 A2.
+//!
+//! The piston obeys M v̇ = x3 - d, where the disturbance d (friction, the rod's atmosphere, model
+//! error) is a random walk. Because the force is measured, the filter needs no differentiation of
+//! the position and has far less lag than a low-pass differentiator of the same noise.
+
+use nalgebra::{Matrix3, RowVector3, Vector3};
+
+/// Tuning of the filter, with units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KalmanTuning {
+    /// Standard deviation of the position measurement, m.
+    pub position_noise_m: f64,
+    /// Spectral density of unmodelled acceleration, m/s² per sqrt(Hz).
+    pub accel_noise_m_s2: f64,
+    /// Spectral density of the disturbance's rate of change, N/s per sqrt(Hz).
+    pub disturbance_rate_n_per_s: f64,
+}
+
+/// Steady-state Kalman filter (the gain is solved once, at construction, so a step is a few
+/// multiply-adds and cannot fail).
+#[derive(Debug, Clone, PartialEq)]
+pub struct KalmanVelocity {
+    a: Matrix3<f64>,
+    b: Vector3<f64>,
+    gain: Vector3<f64>,
+    state: Vector3<f64>,
+    last_force_n: Option<f64>,
+}
+
+impl KalmanVelocity {
+    pub fn new(tuning: &KalmanTuning, mass_kg: f64, ts_s: f64) -> KalmanVelocity {
+        let t = ts_s;
+        let m = mass_kg;
+        // x⁺ = x + t v + t²/2 (F - d)/M, v⁺ = v + t (F - d)/M, d⁺ = d.
+        let a = Matrix3::new(1.0, t, -t * t / (2.0 * m), 0.0, 1.0, -t / m, 0.0, 0.0, 1.0);
+        let b = Vector3::new(t * t / (2.0 * m), t / m, 0.0);
+        let qa = tuning.accel_noise_m_s2.powi(2);
+        let qd = tuning.disturbance_rate_n_per_s.powi(2);
+        // Discretised white acceleration noise plus a random-walk disturbance.
+        let q = Matrix3::new(
+            qa * t.powi(3) / 3.0,
+            qa * t * t / 2.0,
+            0.0,
+            qa * t * t / 2.0,
+            qa * t,
+            0.0,
+            0.0,
+            0.0,
+            qd * t,
+        );
+        let h = RowVector3::new(1.0, 0.0, 0.0);
+        let r = tuning.position_noise_m.powi(2);
+        let mut p = Matrix3::identity() * 1e-2;
+        let mut gain = Vector3::zeros();
+        for _ in 0..100_000 {
+            let predicted = a * p * a.transpose() + q;
+            let innovation = (h * predicted * h.transpose())[(0, 0)] + r;
+            let next_gain = predicted * h.transpose() / innovation;
+            p = (Matrix3::identity() - next_gain * h) * predicted;
+            let converged = (next_gain - gain).norm() <= 1e-14 * next_gain.norm();
+            gain = next_gain;
+            if converged {
+                break;
+            }
+        }
+        KalmanVelocity { a, b, gain, state: Vector3::zeros(), last_force_n: None }
+    }
+
+    /// The steady-state gain [x, v, d] per metre of innovation.
+    pub fn gain(&self) -> Vector3<f64> {
+        self.gain
+    }
+
+    /// One cycle on the measured position and force; returns (x̂, v̂, d̂).
+    pub fn step(&mut self, position_m: f64, force_n: f64) -> (f64, f64, f64) {
+        let Some(last) = self.last_force_n else {
+            self.state = Vector3::new(position_m, 0.0, 0.0);
+            self.last_force_n = Some(force_n);
+            return (position_m, 0.0, 0.0);
+        };
+        // The force over the last period, taken as the mean of its ends.
+        let mean_force_n = 0.5 * (last + force_n);
+        let predicted = self.a * self.state + self.b * mean_force_n;
+        let next = predicted + self.gain * (position_m - predicted[0]);
+        // A non-finite input must not poison every later cycle.
+        self.state = if next.iter().all(|v| v.is_finite()) { next } else { Vector3::new(position_m, 0.0, 0.0) };
+        self.last_force_n = Some(force_n);
+        (self.state[0], self.state[1], self.state[2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tracks_a_forced_motion_with_a_constant_disturbance() {
+        let (m, ts) = (0.5, 1e-3);
+        let tuning = KalmanTuning { position_noise_m: 1e-5, accel_noise_m_s2: 1.0, disturbance_rate_n_per_s: 2000.0 };
+        let mut kf = KalmanVelocity::new(&tuning, m, ts);
+        // True motion: force 20 N, friction 8 N → a = 24 m/s².
+        let (mut x, mut v) = (0.0f64, 0.0f64);
+        let (force, friction) = (20.0, 8.0);
+        let mut last = (0.0, 0.0, 0.0);
+        for _ in 0..100 {
+            last = kf.step(x, force);
+            let acc = (force - friction) / m;
+            x += v * ts + 0.5 * acc * ts * ts;
+            v += acc * ts;
+        }
+        // `last` is the estimate at the sample before the final update of (x, v).
+        let v_at_last = v - (force - friction) / m * ts;
+        assert!((last.1 - v_at_last).abs() < 1e-3 * v_at_last.abs().max(1.0), "v̂ {} vs {v_at_last}", last.1);
+        assert!((last.2 - friction).abs() < 0.5, "d̂ {} vs {friction}", last.2);
+    }
+}
