@@ -1,5 +1,7 @@
 //! The figures of DESIGN §5: one definition for tests, benchmarks and the report.
 
+use serde::Serialize;
+
 use crate::trajectory::MetricShape;
 
 /// What the metrics need of one cycle.
@@ -30,6 +32,33 @@ pub struct Metrics {
     pub cycles: usize,
     /// Length of the steady-state window, s.
     pub window_s: f64,
+}
+
+/// The metrics as `--json` prints them (DESIGN §7): errors in mm, plus cycles and wall time.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MetricsSummary {
+    pub rise_time_s: Option<f64>,
+    pub ss_peak_error_mm: f64,
+    pub ss_rms_error_mm: f64,
+    pub mean_abs_du_v: f64,
+    pub saturated_fraction: f64,
+    pub cycles: u64,
+    pub wall_s: f64,
+}
+
+impl Metrics {
+    /// The summary of a run of `cycles` cycles that took `wall_s` seconds of wall time.
+    pub fn summary(&self, cycles: u64, wall_s: f64) -> MetricsSummary {
+        MetricsSummary {
+            rise_time_s: self.rise_time_s,
+            ss_peak_error_mm: self.ss_peak_error_m * 1e3,
+            ss_rms_error_mm: self.ss_rms_error_m * 1e3,
+            mean_abs_du_v: self.mean_abs_du_v,
+            saturated_fraction: self.saturated_fraction,
+            cycles,
+            wall_s,
+        }
+    }
 }
 
 /// Steady-state window length for a shape: steps the last 1 s, sines the last two full periods.

@@ -31,6 +31,17 @@ pub struct TraceRow {
 pub const CSV_HEADER: &str =
     "t_s,x_ref_m,x_m,v_m_s,p1_pa,p2_pa,u_v,friction_hat_n,x_true_m,v_true_m_s,friction_true_n,u1_v,u2_v,u_unsat_v,s1_m,s2_m_s,s3_n";
 
+/// The CSV text of a run: the header, then one line per row. `pneuservo sim --csv` and
+/// `pneuservo log export` both write exactly this, so their files can be compared byte for byte.
+pub fn to_csv<'a>(rows: impl IntoIterator<Item = &'a TraceRow>) -> String {
+    let mut out = String::from(CSV_HEADER);
+    out.push('\n');
+    for row in rows {
+        row.write_csv(&mut out);
+    }
+    out
+}
+
 impl TraceRow {
     /// Appends the row and a newline; floats in Rust's shortest round-trip form.
     pub fn write_csv(&self, out: &mut String) {

@@ -15,8 +15,16 @@ pub struct Cli {
 pub enum Command {
     /// Run the whole loop in one process (offline simulation) and print its metrics.
     Sim(SimArgs),
+    /// Start the process set (plant simulator or DAQ bridge, estimator, observer, controller,
+    /// logger) over iceoryx2, run it, and print the metrics, loop latency and log counts.
+    Up(UpArgs),
+    /// Change the reference of a running set (`pneuservo up` in the same domain).
+    Trajectory(TrajectoryArgs),
     /// Run every scenario of the paper for both controllers and write DIR/report.md with PNG figures.
     Reproduce(ReproduceArgs),
+    /// Logged runs.
+    #[command(subcommand)]
+    Log(LogCommand),
     /// Configuration helpers.
     #[command(subcommand)]
     Config(ConfigCommand),
@@ -31,6 +39,77 @@ pub enum ConfigCommand {
         /// The TOML file to check.
         file: PathBuf,
     },
+}
+
+#[derive(Debug, Subcommand)]
+pub enum LogCommand {
+    /// Write a logged run as the CSV of `pneuservo sim --csv`.
+    Export {
+        /// The run's log file (`runs/*.pslog`).
+        run: PathBuf,
+        /// The CSV file to write.
+        #[arg(long)]
+        csv: PathBuf,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PlantArg {
+    /// The plant simulator (the default when no rig is attached).
+    Sim,
+    /// The DAQ bridge on the rig.
+    Daq,
+}
+
+#[derive(Debug, Args)]
+pub struct UpArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Clock master.
+    #[arg(long, value_enum, default_value = "sim")]
+    pub plant: PlantArg,
+    /// The DAQ board to open (with `--plant daq`).
+    #[arg(long)]
+    pub daq_board: Option<String>,
+    /// Run as fast as the processes allow: the plant waits for each command (simulator only).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// Directory of the run's log file.
+    #[arg(long, default_value = "runs")]
+    pub log: PathBuf,
+    /// Print one JSON object when the run ends.
+    #[arg(long)]
+    pub json: bool,
+    /// Live viewer: spawn | connect[=URL] | save=FILE | off.
+    #[arg(long, default_value = "off")]
+    pub viewer: String,
+    /// iceoryx2 domain (prefix) of the set: runs in different domains never see each other.
+    #[arg(long, default_value = "pneuservo")]
+    pub domain: String,
+    /// iceoryx2 config file passed to every service (e.g. deploy/iceoryx2.toml).
+    #[arg(long)]
+    pub iceoryx2_config: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct TrajectoryArgs {
+    /// The new reference: step:X[,RAMP_S[,FROM]] | steps:X1,X2,...[@DWELL_S] | sine:X0,A,F.
+    pub spec: String,
+    /// iceoryx2 domain of the running set.
+    #[arg(long, default_value = "pneuservo")]
+    pub domain: String,
+    /// Configuration file of the running set (for its period and stroke).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Control period of the running set, µs [config: timing.period_us].
+    #[arg(long)]
+    pub period_us: Option<u32>,
+    /// Start this long after the cycle the set last reported, ms.
+    #[arg(long, default_value = "50")]
+    pub lead_ms: u64,
+    /// iceoryx2 config file.
+    #[arg(long)]
+    pub iceoryx2_config: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

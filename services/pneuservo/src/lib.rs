@@ -7,11 +7,12 @@ pub mod plot;
 pub mod report;
 pub mod reproduce;
 pub mod sim;
+pub mod up;
 
 use std::io::Write;
 
 use anyhow::{Context, Result};
-use cli::{Cli, Command, ConfigCommand};
+use cli::{Cli, Command, ConfigCommand, LogCommand};
 use pneuservo_core::config::DEFAULT_CONFIG_TOML;
 use pneuservo_core::params::Params;
 
@@ -22,7 +23,14 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             let model = model::resolve(&args.model)?;
             sim::run(&model, args.csv.as_deref(), args.json, out)
         }
+        Command::Up(args) => up::run(&args, out),
+        Command::Trajectory(args) => up::set_trajectory(&args, out),
         Command::Reproduce(args) => reproduce::run(&args.out),
+        Command::Log(LogCommand::Export { run, csv }) => {
+            let report = pneuservo_launcher::log_export(&run, &csv)?;
+            writeln!(out, "{}: {report}; wrote {}", run.display(), csv.display())?;
+            Ok(())
+        }
         Command::Config(ConfigCommand::Default) => {
             out.write_all(DEFAULT_CONFIG_TOML.as_bytes()).context("cannot write to stdout")
         }

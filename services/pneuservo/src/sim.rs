@@ -6,33 +6,14 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use pneuservo_core::closed_loop::{simulate, Run};
-use pneuservo_core::metrics::Metrics;
-use pneuservo_core::trace::CSV_HEADER;
+use pneuservo_core::trace::to_csv;
 
 use crate::model::Model;
 
-/// The `--json` object of DESIGN §7.
-pub fn metrics_json(m: &Metrics, wall_s: f64) -> serde_json::Value {
-    serde_json::json!({
-        "rise_time_s": m.rise_time_s,
-        "ss_peak_error_mm": m.ss_peak_error_m * 1e3,
-        "ss_rms_error_mm": m.ss_rms_error_m * 1e3,
-        "mean_abs_du_v": m.mean_abs_du_v,
-        "saturated_fraction": m.saturated_fraction,
-        "cycles": m.cycles,
-        "wall_s": wall_s,
-    })
-}
-
 /// The trace as CSV text: header and one row per cycle.
 pub fn trace_csv(run: &Run) -> String {
-    let mut text = String::with_capacity(run.records.len() * 256 + CSV_HEADER.len() + 1);
-    text.push_str(CSV_HEADER);
-    text.push('\n');
-    for r in &run.records {
-        r.trace_row().write_csv(&mut text);
-    }
-    text
+    let rows: Vec<_> = run.records.iter().map(|r| r.trace_row()).collect();
+    to_csv(&rows)
 }
 
 pub fn run(model: &Model, csv: Option<&Path>, json: bool, out: &mut dyn Write) -> Result<()> {
@@ -44,7 +25,7 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, out: &mut dyn Write) -
     }
     let m = &run.metrics;
     if json {
-        writeln!(out, "{}", metrics_json(m, wall_s))?;
+        writeln!(out, "{}", serde_json::to_string(&m.summary(m.cycles as u64, wall_s))?)?;
         return Ok(());
     }
     let p = &model.params;

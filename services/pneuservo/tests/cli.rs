@@ -98,6 +98,10 @@ fn bad_input_fails_and_names_what_was_wrong() {
         (vec!["sim".into(), "--duration".into(), "-1".into()], "--duration"),
         (vec!["sim".into(), "--controller".into(), "pid".into()], "pid"),
         (vec!["sim".into(), "--sensors".into(), "rig".into(), "--estimator".into(), "measured".into()], "estimator.kind"),
+        (vec!["up".into(), "--config".into(), negative.display().to_string()], "rig.mass_kg"),
+        (vec!["up".into(), "--config".into(), unknown.display().to_string()], "mass_kgg"),
+        (vec!["up".into(), "--trajectory".into(), "sine:0.15,0.2,0.5".into()], "outside [0, 0.3]"),
+        (vec!["log".into(), "export".into(), "/nonexistent/run.pnlog".into(), "--csv".into(), "/tmp/x.csv".into()], "/nonexistent/run.pnlog"),
     ];
     for (args, needle) in cases {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();

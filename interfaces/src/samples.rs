@@ -1,0 +1,282 @@
+//! The samples of DESIGN §6: one `#[repr(C)]`, `ZeroCopySend` type per topic, each starting with
+//! the [`CycleHeader`] of the cycle it belongs to. Units are in the field names.
+//!
+//! The `type_name`s are stable strings (`pneuservo.<Type>.v1`): iceoryx2 compares them when a
+//! process opens a service, so a process built from another version of a struct cannot connect.
+//! Bump the suffix whenever a layout changes.
+
+use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
+
+/// The cycle a sample belongs to: `seq` is the cycle index k (the same number through the whole
+/// chain), `t_ns` = k Ts in nanoseconds from run start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pneuservo.CycleHeader.v1")]
+pub struct CycleHeader {
+    pub seq: u64,
+    pub t_ns: u64,
+}
+
+impl CycleHeader {
+    pub fn new(seq: u64, period_ns: u64) -> CycleHeader {
+        CycleHeader { seq, t_ns: seq.wrapping_mul(period_ns) }
+    }
+}
+
+/// `Measurement::status` bits.
+pub mod status_bits {
+    /// The measurement comes from the plant simulator, not a rig.
+    pub const SIMULATED: u32 = 1;
+    /// The valves are in the safe state (the watchdog tripped).
+    pub const SAFE_STATE: u32 = 1 << 1;
+    /// The command of the previous cycle did not arrive in time; the last one was held.
+    pub const COMMAND_MISSED: u32 = 1 << 2;
+    /// The clock master runs in lockstep (no wall-clock pacing).
+    pub const LOCKSTEP: u32 = 1 << 3;
+}
+
+/// `pneuservo/io/measurement`: what the DAQ board (or the simulated sensors) read at t = k Ts.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pneuservo.Measurement.v1")]
+pub struct Measurement {
+    pub header: CycleHeader,
+    pub position_m: f64,
+    /// Chamber 1 pressure, Pa absolute.
+    pub p1_pa: f64,
+    /// Chamber 2 pressure, Pa absolute.
+    pub p2_pa: f64,
+    /// Measured velocity, m/s; NaN where none is measured.
+    pub velocity_m_s: f64,
+    /// [`status_bits`].
+    pub status: u32,
+    pub reserved: u32,
+}
+
+/// `pneuservo/plant/truth`: the simulator's true state at t = k Ts (before command k acts).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pneuservo.PlantTruth.v1")]
+pub struct PlantTruth {
+    pub header: CycleHeader,
+    pub x_m: f64,
+    pub v_m_s: f64,
+    pub p1_pa: f64,
+    pub p2_pa: f64,
+    /// LuGre bristle deflection w, m.
+    pub w_m: f64,
+    /// F_fr, N.
+    pub friction_n: f64,
+}
+
+/// `pneuservo/estimator/state`: x1, x2, x3 = p1 A1 - p2 A2 and the pressures used.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pneuservo.EstimatorState.v1")]
+pub struct EstimatorState {
+    pub header: CycleHeader,
+    pub x1_m: f64,
+    pub x2_m_s: f64,
+    pub x3_n: f64,
+    pub p1_pa: f64,
+    pub p2_pa: f64,
+}
+
+/// `pneuservo/observer/friction`: F̂, ŵ (the value used for F̂), dŵ/dt and q(x2).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pneuservo.ObserverFriction.v1")]
+pub struct ObserverFriction {
+    pub header: CycleHeader,
+    pub friction_hat_n: f64,
+    pub bristle_hat_m: f64,
+    pub bristle_rate_hat_m_s: f64,
+    pub stribeck_n: f64,
+}
+
+/// `ValveCommand::mode` / `ControllerTrace::mode`.
+pub mod command_mode {
+    /// Plain MSS (`controller.kind = "mss"`).
+    pub const MSS: u32 = 0;
+    /// MSS with the LuGre compensator, F̂ from the observer of this very cycle.
+    pub const LUGRE: u32 = 1;
+    /// `lugre` configured but no friction estimate of this cycle: plain MSS for this cycle.
+    pub const LUGRE_FALLBACK_MSS: u32 = 2;
+}
+
+/// `ValveCommand::flags` bits.
+pub mod command_flags {
+    /// The command was saturated at ±u_limit.
+    pub const SATURATED: u32 = 1;
+    /// An input or intermediate was not finite: the command is neutral (u = 0).
+    pub const NON_FINITE: u32 = 1 << 1;
+}
+
+/// `pneuservo/controller/command`: the command of cycle k, applied over [t, t + Ts).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pneuservo.ValveCommand.v2")]
+pub struct ValveCommand {
+    pub header: CycleHeader,
+    /// u after saturation, V.
+    pub u_v: f64,
+    /// Valve 1: 2.5 + u, V.
+    pub u1_v: f64,
+    /// Valve 2: 2.5 - u, V.
+    pub u2_v: f64,
+    /// [`command_mode`].
+    pub mode: u32,
+    /// [`command_flags`].
+    pub flags: u32,
+    /// Commands this controller published before this one. The controller skips stale cycles,
+    /// so `seq` may jump; a jump here means the sample was lost on the way.
+    pub publish_count: u64,
+}
+
+/// `pneuservo/controller/trace`: every term of the control law of cycle k.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pneuservo.ControllerTrace.v2")]
+pub struct ControllerTrace {
+    pub header: CycleHeader,
+    /// x1d, m.
+    pub x1d_m: f64,
+    /// ẋ1d, m/s.
+    pub x1d_dot_m_s: f64,
+    /// ẍ1d, m/s².
+    pub x1d_ddot_m_s2: f64,
+    /// x1d⃛, m/s³.
+    pub x1d_dddot_m_s3: f64,
+    pub s1_m: f64,
+    pub s2_m_s: f64,
+    pub s3_n: f64,
+    pub x2d_m_s: f64,
+    pub x2d_dot_m_s2: f64,
+    pub x3d_n: f64,
+    pub x3d1_dot_n_per_s: f64,
+    pub p_term_n_per_s: f64,
+    /// u before saturation, V.
+    pub u_unsat_v: f64,
+    /// The F̂ the law used (0 for MSS and for a fallback cycle), N.
+    pub friction_hat_n: f64,
+    /// [`command_mode`].
+    pub mode: u32,
+    /// Generation of the trajectory the reference came from.
+    pub trajectory_generation: u32,
+    /// Traces this controller published before this one (see [`ValveCommand::publish_count`]).
+    pub publish_count: u64,
+}
+
+/// Capacity of [`OperatorTrajectory::spec`], bytes.
+pub const TRAJECTORY_SPEC_CAPACITY: usize = 256;
+
+/// `pneuservo/operator/trajectory` (history 1): the reference every service evaluates.
+///
+/// `spec` is the canonical text of `pneuservo_core::trajectory::Trajectory` (its `Display`,
+/// which prints floats in shortest round-trip form, so parsing it gives the very same bits).
+/// The trajectory's t = 0 is the cycle `header.seq` (0 for the one the launcher publishes before
+/// the clock starts; a later change names a cycle a little ahead of the running one).
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pneuservo.OperatorTrajectory.v1")]
+pub struct OperatorTrajectory {
+    /// `seq` = the cycle at which this trajectory starts (its t = 0).
+    pub header: CycleHeader,
+    /// Increases with every published trajectory.
+    pub generation: u64,
+    pub spec_len: u32,
+    pub reserved: u32,
+    pub spec: [u8; TRAJECTORY_SPEC_CAPACITY],
+}
+
+/// The spec does not fit into [`OperatorTrajectory::spec`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("trajectory spec is {0} bytes long; at most {TRAJECTORY_SPEC_CAPACITY} fit into a sample")]
+pub struct SpecTooLong(pub usize);
+
+impl OperatorTrajectory {
+    pub fn new(spec: &str, generation: u64, start_seq: u64, period_ns: u64) -> Result<OperatorTrajectory, SpecTooLong> {
+        let bytes = spec.as_bytes();
+        if bytes.len() > TRAJECTORY_SPEC_CAPACITY {
+            return Err(SpecTooLong(bytes.len()));
+        }
+        let mut buf = [0u8; TRAJECTORY_SPEC_CAPACITY];
+        buf[..bytes.len()].copy_from_slice(bytes);
+        Ok(OperatorTrajectory {
+            header: CycleHeader::new(start_seq, period_ns),
+            generation,
+            spec_len: bytes.len() as u32,
+            reserved: 0,
+            spec: buf,
+        })
+    }
+
+    /// The spec text (empty if the bytes are not UTF-8, which a parser then rejects).
+    pub fn spec_str(&self) -> &str {
+        let n = (self.spec_len as usize).min(TRAJECTORY_SPEC_CAPACITY);
+        std::str::from_utf8(&self.spec[..n]).unwrap_or("")
+    }
+}
+
+/// `IoStatus::watchdog` values.
+pub mod watchdog {
+    /// Commands arrive in time.
+    pub const OK: u32 = 0;
+    /// At least one command missed: the last one is held.
+    pub const HOLDING: u32 = 1;
+    /// More than `safety.max_missed_cycles` in a row missed: the valves are in the safe state.
+    pub const SAFE_STATE: u32 = 2;
+}
+
+/// `IoStatus::flags` bits.
+pub mod io_status_flags {
+    pub const LOCKSTEP: u32 = 1;
+    /// The clock master has run all the cycles it was asked for and stopped the loop.
+    pub const FINISHED: u32 = 1 << 1;
+    pub const SIMULATED: u32 = 1 << 2;
+}
+
+/// Marks "no command arrived" in [`IoStatus::command_latency_ns`].
+pub const NO_LATENCY: u64 = u64::MAX;
+
+/// `pneuservo/io/status`: published once per cycle by the clock master, after the command of
+/// cycle `header.seq` was received (or missed): cycle timing, late/missed commands, watchdog.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pneuservo.IoStatus.v1")]
+pub struct IoStatus {
+    pub header: CycleHeader,
+    /// Measurement publish → arrival of the command of this cycle, ns; [`NO_LATENCY`] if missed.
+    pub command_latency_ns: u64,
+    /// How late the clock master woke for this cycle, ns (0 in lockstep).
+    pub wake_late_ns: u64,
+    /// Commands that arrived after their cycle ended (or with a wrong seq), total.
+    pub late_commands: u64,
+    /// Cycles in which the command of the cycle did not arrive in time, total.
+    pub missed_cycles: u64,
+    /// Cycles applied in the safe state, total.
+    pub safe_state_cycles: u64,
+    /// Consecutive missed cycles now.
+    pub consecutive_missed: u32,
+    /// [`watchdog`].
+    pub watchdog: u32,
+    /// Running latency figures over the run so far, ns (updated every few hundred cycles).
+    pub latency_p50_ns: u64,
+    pub latency_p99_ns: u64,
+    pub latency_max_ns: u64,
+    /// [`io_status_flags`].
+    pub flags: u32,
+    pub reserved: u32,
+}
+
+impl ValveCommand {
+    /// Every voltage is a finite number.
+    pub fn is_finite(&self) -> bool {
+        self.u_v.is_finite() && self.u1_v.is_finite() && self.u2_v.is_finite()
+    }
+
+    pub fn saturated(&self) -> bool {
+        self.flags & command_flags::SATURATED != 0
+    }
+}

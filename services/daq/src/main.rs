@@ -1,0 +1,25 @@
+use clap::Parser;
+use pneuservo_runtime::cli::{service_main, CommonArgs};
+
+/// pneuservo DAQ bridge: the rig's clock master (io/measurement out, controller/command in).
+#[derive(Debug, Parser)]
+#[command(name = "pneuservo-daq", version)]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+    /// The DAQ board backend to open.
+    #[arg(long, value_name = "NAME")]
+    board: Option<String>,
+    /// Run this many cycles, then stop the loop and idle until SIGTERM (default: run forever).
+    #[arg(long, value_name = "N")]
+    cycles: Option<u64>,
+}
+
+fn main() -> std::process::ExitCode {
+    let args = Args::parse();
+    service_main("daq", || {
+        let loaded = args.common.load()?;
+        let opts = pneuservo_plant::ClockOptions { lockstep: false, cycles: args.cycles };
+        pneuservo_daq::run(&loaded.params, args.board.as_deref(), &opts, &args.common.domain, args.common.iceoryx2_config.as_deref()).map(|_| ())
+    })
+}

@@ -1,0 +1,66 @@
+//! Changing the reference of a running set from a second `pneuservo` command: a new trajectory
+//! on `pneuservo/operator/trajectory` with the next generation and a start cycle a little in the
+//! future, so that every service has it before that cycle comes.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use pneuservo_core::params::Period;
+use pneuservo_core::trajectory::Trajectory;
+use pneuservo_interfaces::ports::{self, Ports};
+use pneuservo_interfaces::topics::{IO_STATUS, OPERATOR_TRAJECTORY};
+use pneuservo_interfaces::OperatorTrajectory;
+
+/// What was published.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Retarget {
+    pub generation: u64,
+    /// The cycle at which the new trajectory's t = 0 lies.
+    pub start_seq: u64,
+    /// The cycle the set was at when we looked.
+    pub current_seq: u64,
+}
+
+/// Publishes `trajectory` to the set running in `domain`, to start `lead` after the cycle the
+/// clock master last reported. Fails if no set answers within `timeout`.
+pub fn set_trajectory(
+    domain: &str,
+    iceoryx2_config: Option<&Path>,
+    trajectory: &Trajectory,
+    period: Period,
+    lead: Duration,
+    timeout: Duration,
+) -> anyhow::Result<Retarget> {
+    let ports = Ports::new(domain, "operator", iceoryx2_config).with_context(|| format!("cannot join domain `{domain}`"))?;
+    let current = ports.subscriber(&OPERATOR_TRAJECTORY, 4)?;
+    let status = ports.subscriber(&IO_STATUS, 64)?;
+    let started = Instant::now();
+    let mut last_generation = None;
+    let mut current_seq = None;
+    // The status subscriber only sees samples published after it connected: wait for one.
+    while current_seq.is_none() && started.elapsed() < timeout {
+        while let Ok(Some(sample)) = current.receive() {
+            let g = sample.payload().generation;
+            last_generation = Some(last_generation.map_or(g, |l: u64| l.max(g)));
+        }
+        while let Ok(Some(sample)) = status.receive() {
+            current_seq = Some(sample.payload().header.seq);
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let Some(current_seq) = current_seq else {
+        bail!("no running set in domain `{domain}` answered within {timeout:?} (is `pneuservo up --domain {domain}` running, and not in lockstep?)");
+    };
+    let Some(last_generation) = last_generation else {
+        bail!("the set in domain `{domain}` has no trajectory yet");
+    };
+    let lead_cycles = lead.as_nanos().div_ceil(u128::from(period.ns)) as u64;
+    let retarget = Retarget { generation: last_generation + 1, start_seq: current_seq + lead_cycles.max(1), current_seq };
+    let publisher = ports.publisher(&OPERATOR_TRAJECTORY)?;
+    let wake = ports.wake_notifier(&OPERATOR_TRAJECTORY)?;
+    let sample = OperatorTrajectory::new(&trajectory.to_string(), retarget.generation, retarget.start_seq, period.ns)?;
+    publisher.send_copy(sample).map_err(|e| anyhow::anyhow!("publish the trajectory: {e:?}"))?;
+    ports::wake(&wake);
+    Ok(retarget)
+}

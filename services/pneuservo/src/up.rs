@@ -1,0 +1,62 @@
+//! `pneuservo up` and `pneuservo trajectory`: the process set, through `pneuservo-launcher`.
+
+use std::io::Write;
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use pneuservo_core::params::Params;
+use pneuservo_core::trajectory::Trajectory;
+use pneuservo_launcher::{PlantKind, UpOptions};
+
+use crate::cli::{PlantArg, TrajectoryArgs, UpArgs};
+use crate::model;
+
+pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
+    let model = model::resolve(&args.model)?;
+    // The services read the resolved config (file plus flags), so they run what was asked for.
+    let config_toml = model.config.to_toml_string();
+    let mut opts = UpOptions::new(model.config.clone(), config_toml, model.trajectory.clone());
+    opts.duration_s = Some(model.duration_s);
+    opts.lockstep = args.lockstep;
+    opts.plant = match args.plant {
+        PlantArg::Sim => PlantKind::Sim,
+        PlantArg::Daq => PlantKind::Daq,
+    };
+    opts.daq_board = args.daq_board.clone();
+    opts.log_dir = args.log.clone();
+    opts.domain = args.domain.clone();
+    opts.viewer = args.viewer.clone();
+    opts.json = args.json;
+    opts.iceoryx2_config = args.iceoryx2_config.clone();
+    let report = pneuservo_launcher::up(&opts)?;
+    if args.json {
+        writeln!(out, "{}", report.to_json())?;
+    } else {
+        write!(out, "{}", report.to_text())?;
+    }
+    Ok(())
+}
+
+pub fn set_trajectory(args: &TrajectoryArgs, out: &mut dyn Write) -> Result<()> {
+    let mut config = match &args.config {
+        Some(path) => model::load_config(path)?,
+        None => pneuservo_core::config::Config::default(),
+    };
+    if let Some(us) = args.period_us {
+        config.timing.period_us = us;
+    }
+    let params = Params::new(&config)?;
+    let trajectory = Trajectory::parse(&args.spec)?;
+    trajectory.check_stroke(params.rig.stroke_m)?;
+    let r = pneuservo_launcher::set_trajectory(
+        &args.domain,
+        args.iceoryx2_config.as_deref(),
+        &trajectory,
+        params.period,
+        Duration::from_millis(args.lead_ms),
+        Duration::from_secs(2),
+    )
+    .with_context(|| format!("cannot change the trajectory in domain `{}`", args.domain))?;
+    writeln!(out, "trajectory {trajectory} (generation {}) starts at cycle {} (the set was at cycle {})", r.generation, r.start_seq, r.current_seq)?;
+    Ok(())
+}

@@ -1,0 +1,73 @@
+//! The arguments every service binary takes, and loading its config.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use pneuservo_core::config::Config;
+use pneuservo_core::params::Params;
+
+use pneuservo_interfaces::domain::DEFAULT_DOMAIN;
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct CommonArgs {
+    /// The pneuservo TOML config (default: the built-in defaults).
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// The iceoryx2 domain (prefix) of the run; all processes of a run use the same.
+    #[arg(long, value_name = "NAME", default_value = DEFAULT_DOMAIN)]
+    pub domain: String,
+    /// An iceoryx2 config file (deploy/iceoryx2.toml); the domain's prefix is applied on top.
+    #[arg(long, value_name = "FILE")]
+    pub iceoryx2_config: Option<PathBuf>,
+}
+
+/// A config as read, parsed and validated.
+#[derive(Debug, Clone)]
+pub struct LoadedConfig {
+    pub config: Config,
+    /// The text as written (empty for the defaults).
+    pub toml: String,
+    pub params: Params,
+}
+
+/// Reads, parses and validates a config file; errors name the file and the offending key.
+pub fn load_config(path: Option<&Path>) -> anyhow::Result<LoadedConfig> {
+    let Some(path) = path else {
+        let config = Config::default();
+        let params = Params::new(&config)?;
+        return Ok(LoadedConfig { config, toml: String::new(), params });
+    };
+    let toml = std::fs::read_to_string(path).with_context(|| format!("cannot read config {}", path.display()))?;
+    let config = Config::from_toml_str(&toml).map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
+    let params = Params::new(&config).map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
+    Ok(LoadedConfig { config, toml, params })
+}
+
+impl CommonArgs {
+    pub fn load(&self) -> anyhow::Result<LoadedConfig> {
+        load_config(self.config.as_deref())
+    }
+}
+
+/// `tracing` to stderr, filtered by `RUST_LOG` (default `info`).
+pub fn init_tracing() {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).try_init();
+}
+
+/// Runs a service's `main`: tracing, signal handlers, then `body`; an error is printed to stderr
+/// with its causes and the process exits with code 1.
+pub fn service_main(role: &str, body: impl FnOnce() -> anyhow::Result<()>) -> std::process::ExitCode {
+    init_tracing();
+    if let Err(e) = crate::signals::install_signal_handlers() {
+        eprintln!("pneuservo-{role}: cannot install signal handlers: {e}");
+        return std::process::ExitCode::from(1);
+    }
+    match body() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("pneuservo-{role}: error: {e:#}");
+            std::process::ExitCode::from(1)
+        }
+    }
+}

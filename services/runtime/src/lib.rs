@@ -1,0 +1,11 @@
+//! pneuservo-runtime: what every service process shares, joining `core` and `interfaces`.
+//!
+//! * [`convert`]: bit-exact conversions between `core` values and samples;
+//! * [`trajectory`]: following the operator/trajectory topic;
+//! * [`cli`]: the arguments every service takes (`--config`, `--domain`, ...);
+//! * [`signals`]: SIGTERM/SIGINT handling and the monotonic clock shared by the services.
+
+pub mod cli;
+pub mod convert;
+pub mod signals;
+pub mod trajectory;

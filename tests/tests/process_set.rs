@@ -1,0 +1,238 @@
+//! Process-level tests: the real service binaries, an isolated iceoryx2 domain per test.
+
+use std::time::Duration;
+
+use pneuservo_core::closed_loop::simulate;
+use pneuservo_core::config::{Config, ControllerKind};
+use pneuservo_core::params::Params;
+use pneuservo_core::trajectory::Trajectory;
+use pneuservo_interfaces::samples::watchdog;
+use pneuservo_interfaces::topics::lifecycle;
+use pneuservo_interfaces::Role;
+use pneuservo_launcher::{trace_csv, UpOptions};
+use pneuservo_logger::{Log, LogEnd, Record};
+use pneuservo_process_tests::{bin_dir, domain, temp_dir, with_watchdog, Harness};
+
+const WATCHDOG: Duration = Duration::from_secs(240);
+
+fn config_toml(kind: ControllerKind) -> String {
+    let kind = match kind {
+        ControllerKind::Mss => "mss",
+        ControllerKind::Lugre => "lugre",
+    };
+    format!("[controller]\nkind = \"{kind}\"\n")
+}
+
+fn lockstep_matches_offline(kind: ControllerKind, spec: &'static str, duration_s: f64, test: &'static str) {
+    with_watchdog(WATCHDOG, move || {
+        let toml = config_toml(kind);
+        let config = Config::from_toml_str(&toml).expect("config");
+        let params = Params::new(&config).expect("params");
+        let trajectory = Trajectory::parse(spec).expect("trajectory");
+        let offline = simulate(&params, &trajectory, Some(duration_s)).expect("offline run");
+        let expected = trace_csv(&offline.records.iter().map(|r| r.trace_row()).collect::<Vec<_>>());
+
+        let dir = temp_dir(test);
+        let mut opts = UpOptions::new(config, toml, trajectory);
+        opts.duration_s = Some(duration_s);
+        opts.lockstep = true;
+        opts.log_dir = dir.clone();
+        opts.domain = domain(test);
+        opts.bin_dir = Some(bin_dir());
+        let report = pneuservo_launcher::up(&opts).expect("up --lockstep");
+        let csv = dir.join("run.csv");
+        let export = pneuservo_launcher::log_export(&report.log_path, &csv).expect("log export");
+        assert_eq!(export.end, LogEnd::Clean);
+        assert_eq!(report.log.lost, 0, "lost log samples");
+        assert_eq!(export.rows, offline.records.len());
+        let got = std::fs::read_to_string(&csv).expect("csv");
+        if got != expected {
+            let line = got.lines().zip(expected.lines()).position(|(a, b)| a != b);
+            panic!("lockstep CSV differs from the offline one (first differing line {line:?}, {} vs {} lines)", got.lines().count(), expected.lines().count());
+        }
+        assert_eq!(report.metrics, offline.metrics);
+        let left = pneuservo_process_tests::leftovers(&opts.domain);
+        assert!(left.is_empty(), "the set left iceoryx2 resources behind: {left:?}");
+        eprintln!("{test}: {} cycles in {:.3} s = {:.0} cycles/s", report.cycles, report.wall_s, report.cycles as f64 / report.wall_s);
+        let _ = std::fs::remove_dir_all(&dir);
+    });
+}
+
+#[test]
+fn lockstep_is_byte_identical_to_the_offline_sim_mss() {
+    lockstep_matches_offline(ControllerKind::Mss, "step:0.25", 1.0, "ls-mss");
+}
+
+#[test]
+fn lockstep_is_byte_identical_to_the_offline_sim_lugre() {
+    lockstep_matches_offline(ControllerKind::Lugre, "sine:0.15,0.1,0.5", 1.0, "ls-lugre");
+}
+
+#[test]
+fn a_second_publisher_on_controller_command_is_refused() {
+    with_watchdog(WATCHDOG, || {
+        let dir = temp_dir("second-pub");
+        let mut h = Harness::new(&domain("second-pub"), &dir, "");
+        h.spawn(Role::Controller, &[]);
+        h.wait_ready(&[Role::Controller], Duration::from_secs(60));
+        let out = std::process::Command::new(bin_dir().join(Role::Controller.binary()))
+            .arg("--config")
+            .arg(&h.config_path)
+            .arg("--domain")
+            .arg(&h.domain)
+            .output()
+            .expect("run a second controller");
+        assert!(!out.status.success(), "the second controller must not start");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains("pneuservo/controller/command") && stderr.contains("refused"), "{stderr}");
+        let statuses = h.stop(&[Role::Controller]);
+        assert!(statuses.iter().all(|(_, s)| s.success()), "{statuses:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    });
+}
+
+#[test]
+fn a_killed_controller_sends_the_plant_to_the_safe_state_in_time() {
+    with_watchdog(WATCHDOG, || {
+        let max_missed = 5u64;
+        let toml = format!("[controller]\nkind = \"mss\"\n[safety]\nmax_missed_cycles = {max_missed}\n[timing]\nperiod_us = 2000\n");
+        let dir = temp_dir("kill-ctl");
+        let log_path = dir.join("run.pnlog");
+        let mut h = Harness::new(&domain("kill-ctl"), &dir, &toml);
+        h.spawn(Role::Logger, &["--out", log_path.to_str().expect("utf8")]);
+        h.spawn(Role::Estimator, &[]);
+        h.spawn(Role::Observer, &[]);
+        h.spawn(Role::Controller, &[]);
+        h.spawn(Role::Plant, &[]);
+        h.wait_ready(&[Role::Logger, Role::Estimator, Role::Observer, Role::Controller, Role::Plant], Duration::from_secs(60));
+        h.start("step:0.1", 2_000_000);
+        std::thread::sleep(Duration::from_millis(500));
+        h.signal(Role::Controller, libc::SIGKILL);
+        h.wait_event(lifecycle::SAFE_STATE, Duration::from_secs(60));
+        std::thread::sleep(Duration::from_millis(100));
+        let statuses = h.stop(&[Role::Plant, Role::Controller, Role::Observer, Role::Estimator, Role::Logger]);
+        for (role, st) in &statuses {
+            if *role != Role::Controller {
+                assert!(st.success(), "{} {st}", role.name());
+            }
+        }
+        let log = Log::read(&log_path).expect("log");
+        let last_command = log.records.iter().filter_map(|r| if let Record::Command(c) = r { Some(c.header.seq) } else { None }).max().expect("some commands");
+        let first_safe = log
+            .records
+            .iter()
+            .filter_map(|r| if let Record::Status(s) = r { (s.watchdog == watchdog::SAFE_STATE && s.header.seq > last_command).then_some(s.header.seq) } else { None })
+            .min()
+            .expect("the plant reached the safe state after the controller died");
+        assert!(first_safe > last_command, "safe state {first_safe} before the last command {last_command}?");
+        assert!(first_safe - last_command <= max_missed, "safe state at cycle {first_safe}, last command at {last_command}, max_missed_cycles {max_missed}");
+        // From then on every cycle is in the safe state, and the measurements say so.
+        let after: Vec<_> = log.records.iter().filter_map(|r| if let Record::Status(s) = r { (s.header.seq >= first_safe).then_some(s.watchdog) } else { None }).collect();
+        assert!(after.iter().all(|w| *w == watchdog::SAFE_STATE));
+        let _ = std::fs::remove_dir_all(&dir);
+    });
+}
+
+#[test]
+fn a_killed_logger_leaves_a_readable_log() {
+    with_watchdog(WATCHDOG, || {
+        let dir = temp_dir("kill-log");
+        let log_path = dir.join("run.pnlog");
+        let mut h = Harness::new(&domain("kill-log"), &dir, "[logger]\nflush_interval_ms = 20\n");
+        h.spawn(Role::Logger, &["--out", log_path.to_str().expect("utf8")]);
+        h.spawn(Role::Estimator, &[]);
+        h.spawn(Role::Observer, &[]);
+        h.spawn(Role::Controller, &["--lockstep"]);
+        h.spawn(Role::Plant, &["--lockstep"]);
+        h.wait_ready(&[Role::Logger, Role::Estimator, Role::Observer, Role::Controller, Role::Plant], Duration::from_secs(60));
+        h.start("sine:0.15,0.1,0.5", 1_160_000);
+        // Wait until the log has grown well past its header, then kill the logger mid-write.
+        let start = std::time::Instant::now();
+        while std::fs::metadata(&log_path).map_or(0, |m| m.len()) < 200_000 {
+            assert!(start.elapsed() < Duration::from_secs(120), "the log does not grow");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        h.signal(Role::Logger, libc::SIGKILL);
+        let _ = h.stop(&[Role::Plant, Role::Controller, Role::Observer, Role::Estimator, Role::Logger]);
+        let log = Log::read(&log_path).expect("the log stays readable");
+        assert!(log.records.len() > 1000, "{} records", log.records.len());
+        assert!(matches!(log.end, LogEnd::Clean | LogEnd::Truncated { .. }), "{:?}", log.end);
+        assert!(log.logger_stats().is_none(), "a killed logger cannot have written its stats");
+        let export = pneuservo_launcher::log_export(&log_path, &dir.join("run.csv")).expect("export a killed run");
+        assert!(export.rows > 100);
+        eprintln!("killed logger: {} records, end {:?}", log.records.len(), log.end);
+        let _ = std::fs::remove_dir_all(&dir);
+    });
+}
+
+#[test]
+fn a_broken_config_fails_fast_and_names_the_key() {
+    with_watchdog(WATCHDOG, || {
+        let dir = temp_dir("bad-config");
+        for (text, key) in [("[rig]\nmass_kgg = 1.0\n", "mass_kgg"), ("[rig]\nmass_kg = -0.5\n", "rig.mass_kg"), ("[safety]\nmax_missed_cycles = 0\n", "safety.max_missed_cycles")] {
+            let path = dir.join("bad.toml");
+            std::fs::write(&path, text).expect("write");
+            let err = pneuservo_launcher::load_config_file(&path).expect_err("rejected").to_string();
+            assert!(err.contains(key), "{err}");
+            for role in [Role::Plant, Role::Controller, Role::Logger] {
+                let out = std::process::Command::new(bin_dir().join(role.binary()))
+                    .arg("--config")
+                    .arg(&path)
+                    .arg("--domain")
+                    .arg(domain("bad-config"))
+                    .args(if role == Role::Logger { vec!["--out", "/nonexistent/x.pnlog"] } else { vec![] })
+                    .output()
+                    .expect("run");
+                assert!(!out.status.success());
+                let stderr = String::from_utf8_lossy(&out.stderr);
+                assert!(stderr.contains(key), "{}: {stderr}", role.name());
+            }
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    });
+}
+
+#[test]
+fn the_daq_bridge_refuses_to_start_without_a_board() {
+    let out = std::process::Command::new(bin_dir().join(Role::Daq.binary())).arg("--domain").arg(domain("daq")).output().expect("run daq");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no DAQ board configured"));
+}
+
+#[test]
+fn a_second_command_changes_the_reference_of_a_running_set() {
+    with_watchdog(WATCHDOG, || {
+        let toml = "[controller]\nkind = \"lugre\"\n".to_string();
+        let config = Config::from_toml_str(&toml).expect("config");
+        let params = Params::new(&config).expect("params");
+        let dir = temp_dir("retarget");
+        let mut opts = UpOptions::new(config, toml, Trajectory::parse("step:0.05").expect("trajectory"));
+        opts.duration_s = Some(3.0);
+        opts.log_dir = dir.clone();
+        opts.domain = domain("retarget");
+        opts.bin_dir = Some(bin_dir());
+        let domain_name = opts.domain.clone();
+        let running = std::thread::spawn(move || pneuservo_launcher::up(&opts));
+        // Retry until the set is up and answers.
+        let new_reference = Trajectory::parse("step:0.2").expect("trajectory");
+        let started = std::time::Instant::now();
+        let retarget = loop {
+            match pneuservo_launcher::set_trajectory(&domain_name, None, &new_reference, params.period, Duration::from_millis(50), Duration::from_millis(500)) {
+                Ok(r) => break r,
+                Err(e) => {
+                    assert!(started.elapsed() < Duration::from_secs(60), "the running set never answered: {e:#}");
+                    std::thread::sleep(Duration::from_millis(100));
+                }
+            }
+        };
+        assert_eq!(retarget.generation, 2);
+        let report = running.join().expect("up thread").expect("up");
+        let log = Log::read(&report.log_path).expect("log");
+        let references: Vec<(u64, f64)> =
+            log.records.iter().filter_map(|r| if let Record::Trace(t) = r { Some((t.header.seq, t.x1d_m)) } else { None }).collect();
+        assert!(references.iter().any(|&(k, x)| k < retarget.start_seq && x == 0.05), "the first reference ran");
+        let after: Vec<f64> = references.iter().filter(|&&(k, _)| k >= retarget.start_seq).map(|&(_, x)| x).collect();
+        assert!(!after.is_empty() && after.iter().all(|&x| x == 0.2), "the new reference applies from cycle {} on", retarget.start_seq);
+        let _ = std::fs::remove_dir_all(&dir);
+    });
+}
