@@ -81,6 +81,9 @@ pub struct EstimatorState {
     pub x3_n: f64,
     pub p1_pa: f64,
     pub p2_pa: f64,
+    /// Samples this estimator has published, this one included: the logger counts its losses on
+    /// this, since a `seq` gap can also be a measurement the estimator itself never received.
+    pub publish_count: u64,
 }
 
 /// `pneuservo/observer/friction`: F̂, ŵ (the value used for F̂), dŵ/dt and q(x2).
@@ -93,6 +96,8 @@ pub struct ObserverFriction {
     pub bristle_hat_m: f64,
     pub bristle_rate_hat_m_s: f64,
     pub stribeck_n: f64,
+    /// Samples this observer has published, this one included (see [`EstimatorState::publish_count`]).
+    pub publish_count: u64,
 }
 
 /// `ValveCommand::mode` / `ControllerTrace::mode`.

@@ -207,7 +207,7 @@ fn a_second_command_changes_the_reference_of_a_running_set() {
         let params = Params::new(&config).expect("params");
         let dir = temp_dir("retarget");
         let mut opts = UpOptions::new(config, toml, Trajectory::parse("step:0.05").expect("trajectory"));
-        opts.duration_s = Some(3.0);
+        opts.duration_s = Some(4.0);
         opts.log_dir = dir.clone();
         opts.domain = domain("retarget");
         opts.bin_dir = Some(bin_dir());
@@ -217,7 +217,8 @@ fn a_second_command_changes_the_reference_of_a_running_set() {
         let new_reference = Trajectory::parse("step:0.2").expect("trajectory");
         let started = std::time::Instant::now();
         let retarget = loop {
-            match pneuservo_launcher::set_trajectory(&domain_name, None, &new_reference, params.period, Duration::from_millis(50), Duration::from_millis(500)) {
+            // A generous lead: on a loaded machine a service can be off the CPU for tens of ms.
+            match pneuservo_launcher::set_trajectory(&domain_name, None, &new_reference, params.period, Duration::from_millis(1000), Duration::from_millis(500)) {
                 Ok(r) => break r,
                 Err(e) => {
                     assert!(started.elapsed() < Duration::from_secs(60), "the running set never answered: {e:#}");

@@ -27,6 +27,7 @@ pub fn run(params: &Params, domain: &str, iceoryx2_config: Option<&std::path::Pa
     tracing::info!(kind = %estimator.kind(), domain, "estimator up");
     let mut last_seq: Option<u64> = None;
     let mut gaps = 0u64;
+    let mut published = 0u64;
     let mut events = Vec::new();
     while !shutdown_requested() {
         ports::wait_events(&wake_in, POLL_SHUTDOWN, &mut events).map_err(|e| anyhow::anyhow!("measurement listener: {e}"))?;
@@ -47,8 +48,10 @@ pub fn run(params: &Params, domain: &str, iceoryx2_config: Option<&std::path::Pa
             }
             last_seq = Some(m.header.seq);
             let estimate = estimator.step(&m.reading(), ts);
+            published += 1;
+            let sample = EstimatorState { publish_count: published, ..EstimatorState::from_core(m.header, &estimate) };
             publisher
-                .send_copy(EstimatorState::from_core(m.header, &estimate))
+                .send_copy(sample)
                 .map_err(|e| anyhow::anyhow!("publish estimator/state: {e:?}"))?;
             ports::wake(&wake_out);
         }

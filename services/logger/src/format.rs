@@ -81,14 +81,15 @@ pub enum Record {
 }
 
 impl Record {
-    /// The topic's short name and the sample's sequence number: `seq` for the topics published
-    /// once per cycle, the publish count for the controller's (it skips stale cycles).
+    /// The topic's short name and the sample's sequence number: `seq` for the clock master's
+    /// topics (published every cycle), the publish count for the stages' (a stage can skip a cycle
+    /// it never received, which is no loss of the log).
     pub fn topic_seq(&self) -> Option<(&'static str, u64)> {
         Some(match self {
             Record::Measurement(s) => ("io/measurement", s.header.seq),
             Record::Truth(s) => ("plant/truth", s.header.seq),
-            Record::State(s) => ("estimator/state", s.header.seq),
-            Record::Friction(s) => ("observer/friction", s.header.seq),
+            Record::State(s) => ("estimator/state", s.publish_count),
+            Record::Friction(s) => ("observer/friction", s.publish_count),
             Record::Command(s) => ("controller/command", s.publish_count),
             Record::Trace(s) => ("controller/trace", s.publish_count),
             Record::Status(s) => ("io/status", s.header.seq),

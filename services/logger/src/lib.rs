@@ -107,8 +107,8 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
         n += trajectory.drain(&mut log, |_| None, |t| Record::Trajectory(TrajectoryRecord::from(t)))?;
         n += measurement.drain(&mut log, |s| Some(s.header.seq), |s| Record::Measurement(*s))?;
         n += truth.drain(&mut log, |s| Some(s.header.seq), |s| Record::Truth(*s))?;
-        n += state.drain(&mut log, |s| Some(s.header.seq), |s| Record::State(*s))?;
-        n += friction.drain(&mut log, |s| Some(s.header.seq), |s| Record::Friction(*s))?;
+        n += state.drain(&mut log, |s| Some(s.publish_count), |s| Record::State(*s))?;
+        n += friction.drain(&mut log, |s| Some(s.publish_count), |s| Record::Friction(*s))?;
         n += trace.drain(&mut log, |s| Some(s.publish_count), |s| Record::Trace(*s))?;
         n += command.drain(&mut log, |s| Some(s.publish_count), |s| Record::Command(*s))?;
         n += status.drain(&mut log, |s| Some(s.header.seq), |s| Record::Status(*s))?;

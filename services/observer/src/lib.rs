@@ -29,6 +29,7 @@ pub fn run(params: &Params, domain: &str, iceoryx2_config: Option<&std::path::Pa
     tracing::info!(kind = ?params.controller.kind, tau_z_per_s = params.tau_z_per_s, domain, "observer up");
     let mut last_seq: Option<u64> = None;
     let mut without_reference = 0u64;
+    let mut published = 0u64;
     let mut events = Vec::new();
     while !shutdown_requested() {
         ports::wait_events(&wake_in, POLL_SHUTDOWN, &mut events).map_err(|e| anyhow::anyhow!("state listener: {e}"))?;
@@ -50,8 +51,10 @@ pub fn run(params: &Params, domain: &str, iceoryx2_config: Option<&std::path::Pa
                 continue;
             };
             let friction = compensator.step(&s.estimate(), &reference, ts);
+            published += 1;
+            let sample = ObserverFriction { publish_count: published, ..ObserverFriction::from_core(s.header, &friction) };
             publisher
-                .send_copy(ObserverFriction::from_core(s.header, &friction))
+                .send_copy(sample)
                 .map_err(|e| anyhow::anyhow!("publish observer/friction: {e:?}"))?;
             ports::wake(&wake_out);
             follower.prune(s.header.seq);

@@ -58,7 +58,7 @@ impl FromCore<CoreTruth> for PlantTruth {
 
 impl FromCore<StateEstimate> for EstimatorState {
     fn from_core(header: CycleHeader, e: &StateEstimate) -> EstimatorState {
-        EstimatorState { header, x1_m: e.x1_m, x2_m_s: e.x2_m_s, x3_n: e.x3_n, p1_pa: e.p1_pa, p2_pa: e.p2_pa }
+        EstimatorState { header, x1_m: e.x1_m, x2_m_s: e.x2_m_s, x3_n: e.x3_n, p1_pa: e.p1_pa, p2_pa: e.p2_pa, publish_count: 0 }
     }
 }
 
@@ -81,6 +81,7 @@ impl FromCore<FrictionEstimate> for ObserverFriction {
             bristle_hat_m: f.bristle_hat_m,
             bristle_rate_hat_m_s: f.bristle_rate_hat_m_s,
             stribeck_n: f.stribeck_n,
+            publish_count: 0,
         }
     }
 }
