@@ -169,6 +169,27 @@ pub fn wait_events(listener: &Listener, timeout: Duration, ids: &mut Vec<usize>)
     }
 }
 
+/// Blocks on `listener` until an event arrives or a signal interrupts the wait (a real
+/// `sem_wait`, no spinning); returns the ids of the events that arrived (empty when interrupted:
+/// the caller then looks at its shutdown flag).
+pub fn wait_events_blocking(listener: &Listener, ids: &mut Vec<usize>) -> Result<(), String> {
+    ids.clear();
+    match listener.blocking_wait(|activation| ids.push(activation.id.as_value())) {
+        Ok(_) | Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(()),
+        Err(e) => Err(format!("{e:?}")),
+    }
+}
+
+/// Takes the events that are pending, without waiting; for coarse waits (start-up, idle) a
+/// caller sleeps between polls, since [`wait_events`] spins through `sched_yield` first.
+pub fn poll_events(listener: &Listener, ids: &mut Vec<usize>) -> Result<(), String> {
+    ids.clear();
+    match listener.try_wait(|activation| ids.push(activation.id.as_value())) {
+        Ok(_) | Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(()),
+        Err(e) => Err(format!("{e:?}")),
+    }
+}
+
 /// Consumes pending events without blocking.
 pub fn drain_events(listener: &Listener) {
     let _ = listener.try_wait(|_| {});

@@ -11,8 +11,15 @@ use pneuservo_interfaces::ports::{self, Listener, Ports};
 use pneuservo_interfaces::Role;
 
 /// The service binaries a test needs.
-pub const BINARIES: [&str; 6] =
-    ["pneuservo-plant", "pneuservo-estimator", "pneuservo-observer", "pneuservo-controller", "pneuservo-logger", "pneuservo-daq"];
+pub const BINARIES: [&str; 7] = [
+    "pneuservo-plant",
+    "pneuservo-estimator",
+    "pneuservo-observer",
+    "pneuservo-controller",
+    "pneuservo-logger",
+    "pneuservo-daq",
+    "pneuservo-viewer",
+];
 
 /// The directory holding the service binaries: `PNEUSERVO_BIN_DIR` (taken as is), else the
 /// profile directory of the target dir this test runs from, where the binaries are (re)built once
@@ -134,7 +141,8 @@ impl Harness {
                 }
             }
             assert!(start.elapsed() < limit, "services not up within {limit:?}: have {seen:?}, want {roles:?}");
-            ports::wait_events(&self.lifecycle, Duration::from_millis(20), &mut events).expect("wait");
+            std::thread::sleep(Duration::from_millis(10));
+            ports::poll_events(&self.lifecycle, &mut events).expect("wait");
             seen.extend(events.iter().filter_map(|id| Role::from_id(*id)));
         }
     }
@@ -144,7 +152,8 @@ impl Harness {
         let mut events = Vec::new();
         let start = Instant::now();
         loop {
-            ports::wait_events(&self.lifecycle, Duration::from_millis(20), &mut events).expect("wait");
+            std::thread::sleep(Duration::from_millis(10));
+            ports::poll_events(&self.lifecycle, &mut events).expect("wait");
             if events.contains(&id) {
                 return;
             }

@@ -70,10 +70,11 @@ pub fn run(params: &Params, opts: &ControllerOptions, domain: &str, iceoryx2_con
     let mut newest_measurement: Option<u64> = None;
     let mut pending_friction: Option<ObserverFriction> = None;
     let mut events = Vec::new();
+    let mut waiter = pneuservo_runtime::wait::InputWaiter::new(params.period.ns);
     let err = |what: &str, e: &dyn std::fmt::Debug| anyhow::anyhow!("{what}: {e:?}");
 
     while !shutdown_requested() {
-        ports::wait_events(&wake_state, POLL_SHUTDOWN, &mut events).map_err(|e| anyhow::anyhow!("state listener: {e}"))?;
+        waiter.wait(&wake_state, &mut events).map_err(|e| anyhow::anyhow!("state listener: {e}"))?;
         follower.poll();
         while let Some(m) = measurements.receive().map_err(|e| err("receive measurement", &e))? {
             // One publisher, in order: the last received is the newest (also across a restart).

@@ -8,7 +8,7 @@ use pneuservo_core::estimator::Estimator;
 use pneuservo_core::params::Params;
 use pneuservo_runtime::convert::{FromCore, MeasurementExt};
 use pneuservo_interfaces::ports::{self, Ports};
-use pneuservo_runtime::signals::{shutdown_requested, POLL_SHUTDOWN};
+use pneuservo_runtime::signals::shutdown_requested;
 use pneuservo_interfaces::topics::{ESTIMATOR_STATE, MEASUREMENT, STAGE_BUFFER};
 use pneuservo_interfaces::{EstimatorState, Role};
 
@@ -29,8 +29,9 @@ pub fn run(params: &Params, domain: &str, iceoryx2_config: Option<&std::path::Pa
     let mut gaps = 0u64;
     let mut published = 0u64;
     let mut events = Vec::new();
+    let mut waiter = pneuservo_runtime::wait::InputWaiter::new(params.period.ns);
     while !shutdown_requested() {
-        ports::wait_events(&wake_in, POLL_SHUTDOWN, &mut events).map_err(|e| anyhow::anyhow!("measurement listener: {e}"))?;
+        waiter.wait(&wake_in, &mut events).map_err(|e| anyhow::anyhow!("measurement listener: {e}"))?;
         while let Some(sample) = measurements.receive().map_err(|e| anyhow::anyhow!("receive measurement: {e:?}"))? {
             let m = *sample.payload();
             drop(sample);

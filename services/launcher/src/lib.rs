@@ -227,15 +227,27 @@ impl ProcessSet {
                 if s.exited.is_some() {
                     continue;
                 }
-                // SAFETY: plain kill(2) on our own child's pid.
-                unsafe {
-                    libc::kill(s.child.id() as libc::pid_t, libc::SIGTERM);
-                }
-                let deadline = Instant::now() + grace;
+                let sigterm = |pid: u32| {
+                    // SAFETY: plain kill(2) on our own child's pid.
+                    unsafe {
+                        libc::kill(pid as libc::pid_t, libc::SIGTERM);
+                    }
+                };
+                sigterm(s.child.id());
+                let started = Instant::now();
+                let mut resent = started;
                 let status = loop {
                     match s.child.try_wait() {
                         Ok(Some(st)) => break Some(st),
-                        Ok(None) if Instant::now() < deadline => std::thread::sleep(Duration::from_millis(5)),
+                        Ok(None) if started.elapsed() < grace => {
+                            // A signal that lands just before a service enters its blocking wait
+                            // would be missed; a second one is not.
+                            if resent.elapsed() >= Duration::from_millis(100) {
+                                sigterm(s.child.id());
+                                resent = Instant::now();
+                            }
+                            std::thread::sleep(Duration::from_millis(5));
+                        }
                         _ => break None,
                     }
                 };
@@ -359,6 +371,12 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
     let mut set = ProcessSet { services: Vec::new() };
     for role in &roles {
         let mut cmd = Command::new(bin_dir.join(role.binary()));
+        if *role == Role::Viewer {
+            // One recording per run, named after its log: a restarted bridge continues it.
+            let run_id = log_path.file_stem().map_or_else(|| opts.domain.clone(), |s| s.to_string_lossy().into_owned());
+            cmd.arg("--viewer").arg(&opts.viewer).arg("--recording-id").arg(&run_id);
+            cmd.arg("--fallback").arg(log_path.with_extension("rrd")).arg("live");
+        }
         cmd.arg("--config").arg(&config_path).arg("--domain").arg(&opts.domain);
         if let Some(c) = &opts.iceoryx2_config {
             cmd.arg("--iceoryx2-config").arg(c);
@@ -381,9 +399,6 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
             }
             Role::Controller if opts.lockstep => {
                 cmd.arg("--lockstep");
-            }
-            Role::Viewer => {
-                cmd.arg("--mode").arg(&opts.viewer);
             }
             _ => {}
         }
@@ -413,7 +428,7 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
             set.stop(&STOP_ORDER, Duration::from_secs(2));
             bail!("the set did not come up within {:?}: no word from {}", opts.startup_timeout, missing.join(", "));
         }
-        ports::wait_events(&lifecycle_in, Duration::from_millis(20), &mut events).map_err(|e| anyhow::anyhow!("lifecycle listener: {e}"))?;
+        lifecycle_events(&lifecycle_in, &mut events)?;
         for id in &events {
             if let Some(role) = Role::from_id(*id) {
                 if roles.contains(&role) && !ready.contains(&role) {
@@ -441,7 +456,7 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
             interrupted = true;
             break;
         }
-        ports::wait_events(&lifecycle_in, Duration::from_millis(20), &mut events).map_err(|e| anyhow::anyhow!("lifecycle listener: {e}"))?;
+        lifecycle_events(&lifecycle_in, &mut events)?;
         for id in &events {
             match *id {
                 lifecycle::CLOCK_FINISHED => finished = true,
@@ -459,6 +474,15 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
 
     report(&log_path, &opts.trajectory, wall_s, interrupted, opts.lockstep)
 }
+
+/// The lifecycle events of the last few milliseconds. The launcher needs no low latency here, so
+/// it polls and sleeps rather than spin in iceoryx2's timed wait.
+fn lifecycle_events(listener: &ports::Listener, events: &mut Vec<usize>) -> anyhow::Result<()> {
+    std::thread::sleep(LIFECYCLE_POLL);
+    ports::poll_events(listener, events).map_err(|e| anyhow::anyhow!("lifecycle listener: {e}"))
+}
+
+const LIFECYCLE_POLL: Duration = Duration::from_millis(10);
 
 fn extra(problems: &[String]) -> String {
     if problems.is_empty() {

@@ -8,7 +8,7 @@ use pneuservo_core::closed_loop::Compensator;
 use pneuservo_core::params::Params;
 use pneuservo_runtime::convert::{EstimatorStateExt, FromCore};
 use pneuservo_interfaces::ports::{self, Ports};
-use pneuservo_runtime::signals::{shutdown_requested, POLL_SHUTDOWN};
+use pneuservo_runtime::signals::shutdown_requested;
 use pneuservo_interfaces::topics::{ESTIMATOR_STATE, OBSERVER_FRICTION, STAGE_BUFFER};
 use pneuservo_runtime::trajectory::TrajectoryFollower;
 use pneuservo_interfaces::{ObserverFriction, Role};
@@ -31,8 +31,9 @@ pub fn run(params: &Params, domain: &str, iceoryx2_config: Option<&std::path::Pa
     let mut without_reference = 0u64;
     let mut published = 0u64;
     let mut events = Vec::new();
+    let mut waiter = pneuservo_runtime::wait::InputWaiter::new(params.period.ns);
     while !shutdown_requested() {
-        ports::wait_events(&wake_in, POLL_SHUTDOWN, &mut events).map_err(|e| anyhow::anyhow!("state listener: {e}"))?;
+        waiter.wait(&wake_in, &mut events).map_err(|e| anyhow::anyhow!("state listener: {e}"))?;
         follower.poll();
         while let Some(sample) = states.receive().map_err(|e| anyhow::anyhow!("receive estimator/state: {e:?}"))? {
             let s = *sample.payload();

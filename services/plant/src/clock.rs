@@ -77,7 +77,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         if shutdown_requested() {
             return Ok(ClockReport::default());
         }
-        ports::wait_events(&wake_trajectory, POLL_SHUTDOWN, &mut events).map_err(|e| anyhow::anyhow!("trajectory listener: {e}"))?;
+        ports::wait_events_blocking(&wake_trajectory, &mut events).map_err(|e| anyhow::anyhow!("trajectory listener: {e}"))?;
         follower.poll();
     }
     // Commands from before the start are not for this run.
@@ -230,7 +230,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         backend.apply(safe.0, safe.1, ts);
         ports::notify(&lifecycle_out, lifecycle::CLOCK_FINISHED);
         while !shutdown_requested() {
-            ports::wait_events(&wake_trajectory, POLL_SHUTDOWN, &mut events).map_err(|e| anyhow::anyhow!("trajectory listener: {e}"))?;
+            ports::wait_events_blocking(&wake_trajectory, &mut events).map_err(|e| anyhow::anyhow!("trajectory listener: {e}"))?;
         }
     }
     Ok(report)

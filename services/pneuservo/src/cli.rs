@@ -51,6 +51,16 @@ pub enum LogCommand {
         #[arg(long)]
         csv: PathBuf,
     },
+    /// Turn a logged run into a Rerun recording (.rrd) with the live viewer's entities and layout.
+    ToRrd {
+        /// The run's log file (`runs/*.pnlog`).
+        run: PathBuf,
+        /// The .rrd file to write (open it with `rerun FILE`).
+        file: PathBuf,
+        /// Keep every Nth cycle.
+        #[arg(long, default_value_t = 1)]
+        decimate: u32,
+    },
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -31,6 +31,11 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             writeln!(out, "{}: {report}; wrote {}", run.display(), csv.display())?;
             Ok(())
         }
+        Command::Log(LogCommand::ToRrd { run, file, decimate }) => {
+            let stats = pneuservo_viewer::log_to_rrd(&run, &file, decimate).with_context(|| format!("cannot turn {} into a recording", run.display()))?;
+            writeln!(out, "{}: {} cycles into {}", run.display(), stats.kept, file.display())?;
+            Ok(())
+        }
         Command::Config(ConfigCommand::Default) => {
             out.write_all(DEFAULT_CONFIG_TOML.as_bytes()).context("cannot write to stdout")
         }

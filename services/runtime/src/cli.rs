@@ -63,6 +63,7 @@ pub fn service_main(role: &str, body: impl FnOnce() -> anyhow::Result<()>) -> st
         eprintln!("pneuservo-{role}: cannot install signal handlers: {e}");
         return std::process::ExitCode::from(1);
     }
+    crate::signals::tighten_timer_slack();
     match body() {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

@@ -3,9 +3,11 @@
 //! * [`convert`]: bit-exact conversions between `core` values and samples;
 //! * [`trajectory`]: following the operator/trajectory topic;
 //! * [`cli`]: the arguments every service takes (`--config`, `--domain`, ...);
-//! * [`signals`]: SIGTERM/SIGINT handling and the monotonic clock shared by the services.
+//! * [`signals`]: SIGTERM/SIGINT handling and the monotonic clock shared by the services;
+//! * [`wait`]: waiting for a stage's periodic input.
 
 pub mod cli;
 pub mod convert;
 pub mod signals;
 pub mod trajectory;
+pub mod wait;

@@ -1,5 +1,11 @@
 //! What every service process needs around its loop: SIGTERM/SIGINT handling and the monotonic
 //! clock.
+//!
+//! The stages block on their input event with iceoryx2's `blocking_wait` (a plain `sem_wait`):
+//! its `timed_wait` spins through 10,000 `sched_yield`s before it sleeps, which on this 2-core
+//! machine cost half a core per stage and starved the loop. A blocked `sem_wait` is woken by a
+//! signal only if the signal handler is installed without `SA_RESTART` and runs on the waiting
+//! thread; the services are single-threaded, so a plain `sigaction` here does both.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
@@ -7,13 +13,45 @@ use std::sync::OnceLock;
 static SHUTDOWN: AtomicBool = AtomicBool::new(false);
 static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
 
-/// Installs the SIGTERM/SIGINT/SIGHUP handler that sets the shutdown flag (idempotent).
-/// Loops block on their listeners with timeouts of at most [`POLL_SHUTDOWN`], so a process stops
-/// within that time and drops its ports: nothing is left behind in the domain.
+extern "C" fn on_signal(_: libc::c_int) {
+    // Only an atomic store: async-signal-safe.
+    SHUTDOWN.store(true, Ordering::SeqCst);
+}
+
+/// Installs the SIGTERM/SIGINT/SIGHUP handler that sets the shutdown flag (idempotent). It
+/// interrupts a blocking wait (no `SA_RESTART`), so a loop sees the flag at once and drops its
+/// ports: nothing is left behind in the domain.
 pub fn install_signal_handlers() -> Result<(), String> {
     INSTALLED
-        .get_or_init(|| ctrlc::set_handler(|| SHUTDOWN.store(true, Ordering::SeqCst)).map_err(|e| e.to_string()))
+        .get_or_init(|| {
+            for sig in [libc::SIGTERM, libc::SIGINT, libc::SIGHUP] {
+                // SAFETY: a zeroed sigaction with a valid handler and an empty mask is a valid
+                // argument; the handler only performs an atomic store.
+                let rc = unsafe {
+                    let mut action: libc::sigaction = std::mem::zeroed();
+                    action.sa_sigaction = on_signal as *const () as libc::sighandler_t;
+                    libc::sigemptyset(&mut action.sa_mask);
+                    action.sa_flags = 0;
+                    libc::sigaction(sig, &action, std::ptr::null_mut())
+                };
+                if rc != 0 {
+                    return Err(format!("cannot install the handler of signal {sig}: {}", std::io::Error::last_os_error()));
+                }
+            }
+            Ok(())
+        })
         .clone()
+}
+
+/// Sets this thread's timer slack to 1 ns. Linux lets a normal thread's sleeps end up to 50 µs
+/// late by default (to batch wake-ups); a 1 kHz loop wants its deadlines exactly. Best effort:
+/// the loop still runs, with the default slack, where the kernel refuses.
+pub fn tighten_timer_slack() {
+    // SAFETY: prctl(PR_SET_TIMERSLACK) takes a plain integer and touches no memory of ours.
+    let rc = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) };
+    if rc != 0 {
+        tracing::warn!("cannot set the timer slack: {}", std::io::Error::last_os_error());
+    }
 }
 
 /// Longest a loop blocks before it looks at the shutdown flag again.

@@ -1,0 +1,39 @@
+//! `pneuservo log to-rrd`: a logged run as a recording with the same entities and blueprint as
+//! the live bridge makes, from the same samples through the same [`CycleAssembler`].
+
+use std::path::Path;
+
+use pneuservo_logger::{Log, Record};
+
+use crate::assemble::CycleAssembler;
+use crate::{Recorder, RecorderOptions, RecorderStats, ViewerError, ViewerMode};
+
+/// Writes the run logged at `run` to the recording `rrd`; the recording id is the log's name.
+pub fn log_to_rrd(run: &Path, rrd: &Path, decimation: u32) -> Result<RecorderStats, ViewerError> {
+    let log = Log::read(run).map_err(|e| ViewerError::Ipc(format!("{e:#}")))?;
+    let config = pneuservo_core::config::Config::from_toml_str(&log.header.config_toml)
+        .map_err(|e| ViewerError::Config { path: run.to_path_buf(), message: e.to_string() })?;
+    let params = pneuservo_core::params::Params::new(&config)?;
+    let mut assembler = CycleAssembler::new(params.period.ns);
+    for record in &log.records {
+        match record {
+            Record::Measurement(m) => assembler.measurement(m),
+            Record::Truth(t) => assembler.truth(t),
+            Record::Friction(f) => assembler.friction(f),
+            Record::Command(c) => assembler.command(c),
+            Record::Trace(t) => assembler.trace(t),
+            Record::Status(s) => assembler.status(s),
+            Record::State(_) | Record::Trajectory(_) | Record::Stats(_) => {}
+        }
+    }
+    let id = run.file_stem().map_or_else(|| "pneuservo-log".to_string(), |s| s.to_string_lossy().into_owned());
+    let mut options = RecorderOptions::new(id);
+    options.recording_name = Some(format!("log {}", run.display()));
+    options.decimation = decimation;
+    options.overwrite = true;
+    let mut recorder = Recorder::open(&ViewerMode::Save(rrd.to_path_buf()), &options)?;
+    for cycle in assembler.drain_all() {
+        recorder.push(&cycle)?;
+    }
+    recorder.finish(std::time::Duration::from_secs(30))
+}

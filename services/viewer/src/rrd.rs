@@ -1,0 +1,158 @@
+//! Reads an .rrd back (tests, `log to-rrd` checks): the series per entity on both timelines, their
+//! static styling, and what blueprint the file carries.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::io::BufReader;
+use std::path::Path;
+
+use re_log_encoding::rrd::DecoderApp;
+use rerun::blueprint::components::ViewClass;
+use rerun::components::Name;
+use rerun::log::{Chunk, LogMsg};
+use rerun::{Component as _, Scalars, SeriesLines, TimelineName};
+
+use crate::recorder::{TIMELINE_SEQ, TIMELINE_TIME};
+use crate::ViewerError;
+
+/// One series as stored: rows sorted by `seq`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SeriesData {
+    /// Cycle time per row, ns.
+    pub t_ns: Vec<i64>,
+    /// Cycle index per row.
+    pub seq: Vec<i64>,
+    /// The scalar per row.
+    pub values: Vec<f64>,
+}
+
+impl SeriesData {
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+}
+
+/// What an .rrd holds.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RrdContents {
+    /// Recording ids of the data stores.
+    pub recording_ids: BTreeSet<String>,
+    /// Application ids of all stores.
+    pub application_ids: BTreeSet<String>,
+    /// Temporal scalar series by entity path (without the leading `/`).
+    pub series: BTreeMap<String, SeriesData>,
+    /// Static `SeriesLines` names by entity path.
+    pub series_names: BTreeMap<String, String>,
+    /// Blueprint stores announced (`SetStoreInfo` of kind blueprint), by id.
+    pub blueprint_stores: BTreeSet<String>,
+    /// Blueprint activation commands: (make_active, make_default).
+    pub blueprint_activations: Vec<(bool, bool)>,
+    /// Display names of the blueprint's views, by view class (e.g. `TimeSeries`).
+    pub views: BTreeMap<String, Vec<String>>,
+    /// View properties (`view/<id>/<Archetype>`) by archetype: how many views have one.
+    pub view_properties: BTreeMap<String, usize>,
+    /// Display names of the blueprint's containers.
+    pub containers: Vec<String>,
+    /// Rows whose chunk had no `cycle_time` or `seq` timeline (should be none).
+    pub rows_without_timelines: usize,
+}
+
+fn component_names<'a>(chunk: &'a Chunk, component: rerun::ComponentIdentifier) -> impl Iterator<Item = String> + 'a {
+    chunk.iter_slices::<String>(component).flatten().map(|s| s.to_string())
+}
+
+/// Decodes `path` completely.
+pub fn read_rrd(path: &Path) -> Result<RrdContents, ViewerError> {
+    let file = std::fs::File::open(path).map_err(|source| ViewerError::Io { path: path.to_path_buf(), source })?;
+    let mut contents = RrdContents::default();
+    let time_name = TimelineName::from(TIMELINE_TIME);
+    let seq_name = TimelineName::from(TIMELINE_SEQ);
+    let scalars = Scalars::descriptor_scalars().component;
+    let line_names = SeriesLines::descriptor_names().component;
+    let mut rows: BTreeMap<String, Vec<(i64, i64, f64)>> = BTreeMap::new();
+
+    for msg in DecoderApp::decode_lazy(BufReader::new(file)) {
+        match msg? {
+            LogMsg::SetStoreInfo(info) => {
+                let id = &info.info.store_id;
+                contents.application_ids.insert(id.application_id().to_string());
+                if id.is_blueprint() {
+                    contents.blueprint_stores.insert(id.recording_id().to_string());
+                } else {
+                    contents.recording_ids.insert(id.recording_id().to_string());
+                }
+            }
+            LogMsg::BlueprintActivationCommand(cmd) => contents.blueprint_activations.push((cmd.make_active, cmd.make_default)),
+            LogMsg::ArrowMsg(store_id, msg) => {
+                let chunk = Chunk::from_arrow_msg(&msg)?;
+                let entity = chunk.entity_path().to_string().trim_start_matches('/').to_owned();
+                if store_id.is_blueprint() {
+                    read_blueprint_chunk(&chunk, &entity, &mut contents);
+                    continue;
+                }
+                if chunk.is_static() {
+                    if let Some(name) = component_names(&chunk, line_names).next() {
+                        contents.series_names.insert(entity, name);
+                    }
+                    continue;
+                }
+                let values: Vec<f64> = chunk.iter_slices::<f64>(scalars).flat_map(|s| s.first().copied()).collect();
+                if values.is_empty() {
+                    continue;
+                }
+                match (chunk.timelines().get(&time_name), chunk.timelines().get(&seq_name)) {
+                    (Some(t), Some(s)) => {
+                        let entry = rows.entry(entity).or_default();
+                        entry.extend(t.times_raw().iter().zip(s.times_raw()).zip(values).map(|((t, s), v)| (*t, *s, v)));
+                    }
+                    _ => contents.rows_without_timelines += values.len(),
+                }
+            }
+        }
+    }
+    for (entity, mut r) in rows {
+        r.sort_by_key(|(_, seq, _)| *seq);
+        contents.series.insert(
+            entity,
+            SeriesData {
+                t_ns: r.iter().map(|(t, _, _)| *t).collect(),
+                seq: r.iter().map(|(_, s, _)| *s).collect(),
+                values: r.iter().map(|(_, _, v)| *v).collect(),
+            },
+        );
+    }
+    Ok(contents)
+}
+
+fn read_blueprint_chunk(chunk: &Chunk, entity: &str, contents: &mut RrdContents) {
+    let name_of = |archetype: &str| {
+        chunk
+            .component_descriptors()
+            .find(|d| d.component_type == Some(Name::name()) && d.archetype.is_some_and(|a| a.as_str().ends_with(archetype)))
+            .map(|d| d.component)
+    };
+    let parts: Vec<&str> = entity.split('/').collect();
+    if let ["view", _, property] = parts.as_slice() {
+        if *property != "ViewContents" {
+            *contents.view_properties.entry((*property).to_owned()).or_default() += 1;
+        }
+        return;
+    }
+    if entity.starts_with("view/") && !entity.contains("/ViewContents") {
+        let class = chunk
+            .component_descriptors()
+            .find(|d| d.component_type == Some(ViewClass::name()))
+            .and_then(|d| component_names(chunk, d.component).next());
+        let name = name_of("ViewBlueprint").and_then(|c| component_names(chunk, c).next());
+        if let (Some(class), Some(name)) = (class, name) {
+            contents.views.entry(class).or_default().push(name);
+        }
+    } else if entity.starts_with("container/") {
+        if let Some(name) = name_of("ContainerBlueprint").and_then(|c| component_names(chunk, c).next()) {
+            contents.containers.push(name);
+        }
+    }
+}

@@ -1,0 +1,215 @@
+//! The `pneuservo-viewer` command line. `sim` plays an offline run of the very loop the process
+//! set runs (`pneuservo_core::closed_loop::simulate`) through the [`Recorder`]: a viewer demo and
+//! the source of the README screenshot. The live bridge (iceoryx2 subscriptions) feeds the same
+//! [`Recorder`] with the same [`ViewerCycle`]s.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use clap::{Parser, Subcommand};
+use pneuservo_core::config::{Config, ControllerKind};
+use pneuservo_core::params::Params;
+use pneuservo_core::trajectory::Trajectory;
+
+use crate::cycle::ViewerCycle;
+use crate::mode::ViewerMode;
+use crate::recorder::{Recorder, RecorderOptions, RecorderStats};
+use crate::ViewerError;
+
+/// pneuservo viewer bridge: the loop's traces in a Rerun viewer.
+#[derive(Debug, Parser)]
+#[command(name = "pneuservo-viewer", version)]
+pub struct Cli {
+    /// Where the traces go: spawn | connect[=URL] | save=FILE | off.
+    #[arg(long, default_value = "spawn", global = true)]
+    pub viewer: ViewerMode,
+    /// Recording id (one per run; a restarted bridge passes the same id). Default: a new id.
+    #[arg(long, global = true)]
+    pub recording_id: Option<String>,
+    /// Keep every Nth cycle.
+    #[arg(long, default_value_t = 1, global = true)]
+    pub decimate: u32,
+    /// Send a batch every N kept cycles …
+    #[arg(long, default_value_t = 1000, global = true)]
+    pub batch: usize,
+    /// … or when the oldest buffered cycle is this old, ms.
+    #[arg(long, default_value_t = 100, global = true)]
+    pub max_delay_ms: u64,
+    /// Show only the last SECONDS of cycle time in every view (live: scrolling with the newest
+    /// data; a file: its end). Default: 10 s live, the whole run in a file; 0: the whole run.
+    #[arg(long, global = true)]
+    pub window: Option<f64>,
+    /// `spawn` without a `rerun` binary saves here (default: pneuservo-<recording id>.rrd).
+    #[arg(long, global = true)]
+    pub fallback: Option<PathBuf>,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Bridge a running set (`pneuservo up --viewer ...` starts this) until SIGTERM/SIGINT.
+    Live(pneuservo_runtime::cli::CommonArgs),
+    /// Simulate offline (the same code as `pneuservo sim`) and show the run.
+    Sim(SimArgs),
+    /// Summarize an .rrd: series, sample counts, ranges, blueprint.
+    Inspect {
+        file: PathBuf,
+        /// Also print the samples of this series with seq in FROM..TO, e.g. friction/true:470:700.
+        #[arg(long)]
+        dump: Option<String>,
+    },
+}
+
+#[derive(Debug, clap::Args)]
+pub struct SimArgs {
+    /// step:X | sine:X0,A,F | ... (see `pneuservo sim`).
+    #[arg(long, default_value = "sine:0.15,0.1,0.5")]
+    pub trajectory: String,
+    /// mss | lugre (default: the config's).
+    #[arg(long)]
+    pub controller: Option<String>,
+    /// Run length, s (default: the trajectory's).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Config file (TOML); default: the built-in defaults.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Send the cycles at the loop's pace (as a live run would) instead of all at once.
+    #[arg(long)]
+    pub realtime: bool,
+}
+
+/// A recording id unique to this start: `pneuservo-<unix ms>-<pid>`.
+pub fn new_recording_id() -> String {
+    let ms = SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_millis()).unwrap_or(0);
+    format!("pneuservo-{ms}-{}", std::process::id())
+}
+
+/// Builds the parameters of `args` (config file, controller override).
+pub fn sim_params(args: &SimArgs) -> Result<Params, ViewerError> {
+    let mut config = match &args.config {
+        Some(path) => {
+            let text = std::fs::read_to_string(path).map_err(|source| ViewerError::Io { path: path.clone(), source })?;
+            Config::from_toml_str(&text).map_err(|e| ViewerError::Config { path: path.clone(), message: e.to_string() })?
+        }
+        None => Config::default(),
+    };
+    if let Some(kind) = &args.controller {
+        config.controller.kind = match kind.as_str() {
+            "mss" => ControllerKind::Mss,
+            "lugre" => ControllerKind::Lugre,
+            other => {
+                return Err(ViewerError::Config {
+                    path: PathBuf::from("--controller"),
+                    message: format!("unknown controller {other:?}: expected mss or lugre"),
+                })
+            }
+        };
+    }
+    Ok(Params::new(&config)?)
+}
+
+/// Simulates offline and records every cycle.
+pub fn record_sim(args: &SimArgs, recorder: &mut Recorder) -> Result<u64, ViewerError> {
+    let params = sim_params(args)?;
+    let trajectory = Trajectory::parse(&args.trajectory)?;
+    let run = pneuservo_core::closed_loop::simulate(&params, &trajectory, args.duration)?;
+    let period_ns = params.period.ns;
+    let start = Instant::now();
+    for record in &run.records {
+        let cycle = ViewerCycle::from_record(record, period_ns);
+        recorder.push(&cycle)?;
+        if args.realtime {
+            let due = start + Duration::from_nanos(cycle.t_ns);
+            let now = Instant::now();
+            if due > now {
+                std::thread::sleep(due - now);
+            }
+        }
+    }
+    Ok(run.records.len() as u64)
+}
+
+/// Prints what [`crate::rrd::read_rrd`] finds in `file`.
+pub fn inspect(file: &std::path::Path, dump: Option<&str>) -> Result<(), ViewerError> {
+    let contents = crate::rrd::read_rrd(file)?;
+    println!("recordings: {:?}, applications: {:?}", contents.recording_ids, contents.application_ids);
+    println!("blueprint stores: {}, activations (active, default): {:?}", contents.blueprint_stores.len(), contents.blueprint_activations);
+    for (class, views) in &contents.views {
+        println!("{class} views: {}", views.join(" | "));
+    }
+    println!("containers: {}", contents.containers.join(" | "));
+    println!("{:<22} {:>8} {:>10} {:>10} {:>12} {:>12}  name", "series", "samples", "first seq", "last seq", "min", "max");
+    for (path, data) in &contents.series {
+        let min = data.values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = data.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        println!(
+            "{path:<22} {:>8} {:>10} {:>10} {min:>12.4} {max:>12.4}  {}",
+            data.len(),
+            data.seq.first().copied().unwrap_or(-1),
+            data.seq.last().copied().unwrap_or(-1),
+            contents.series_names.get(path).map(String::as_str).unwrap_or("-")
+        );
+    }
+    if let Some(spec) = dump {
+        let mut parts = spec.split(':');
+        let path = parts.next().unwrap_or_default();
+        let from: i64 = parts.next().and_then(|v| v.parse().ok()).unwrap_or(0);
+        let to: i64 = parts.next().and_then(|v| v.parse().ok()).unwrap_or(i64::MAX);
+        if let Some(data) = contents.series.get(path) {
+            for ((seq, t), v) in data.seq.iter().zip(&data.t_ns).zip(&data.values) {
+                if (from..to).contains(seq) {
+                    println!("{path} seq {seq} t {:.6} s: {v}", *t as f64 * 1e-9);
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The whole program: open the destination, play the command, report.
+/// Returns the recorder's counters, `None` for `inspect`.
+pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
+    if let Command::Inspect { file, dump } = &cli.command {
+        inspect(file, dump.as_deref())?;
+        return Ok(None);
+    }
+    let mut options = RecorderOptions::new(cli.recording_id.clone().unwrap_or_else(new_recording_id));
+    options.decimation = cli.decimate;
+    options.batch_cycles = cli.batch;
+    options.max_delay = Duration::from_millis(cli.max_delay_ms);
+    if let Some(window) = cli.window {
+        let window = (window > 0.0).then(|| Duration::from_secs_f64(window));
+        options.live_window = window;
+        options.file_window = window;
+    }
+    if let Some(path) = &cli.fallback {
+        options.spawn_fallback = path.clone();
+    }
+    options.recording_name = match &cli.command {
+        Command::Sim(args) => Some(format!("sim {}", args.trajectory)),
+        Command::Live(args) => Some(format!("live {}", args.domain)),
+        Command::Inspect { .. } => None,
+    };
+    if let Command::Live(_) = &cli.command {
+        pneuservo_runtime::signals::install_signal_handlers().map_err(ViewerError::Ipc)?;
+    }
+    let mut recorder = Recorder::open(&cli.viewer, &options)?;
+    eprintln!("pneuservo-viewer: {} (recording id {})", recorder.destination(), options.recording_id);
+    match &cli.command {
+        Command::Sim(args) => {
+            let cycles = record_sim(args, &mut recorder)?;
+            eprintln!("pneuservo-viewer: {cycles} cycles");
+        }
+        Command::Live(args) => {
+            let live = crate::live::run_live(args, &mut recorder)?;
+            eprintln!(
+                "pneuservo-viewer: {} cycles shown, {} measurements dropped while behind, {} samples too late",
+                live.cycles, live.behind_drops, live.late_samples
+            );
+        }
+        Command::Inspect { .. } => {}
+    }
+    recorder.finish(Duration::from_secs(10)).map(Some)
+}
