@@ -405,6 +405,10 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
         // Own process group: a Ctrl-C in the terminal reaches the launcher only, which then
         // stops the set in order.
         std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+        // The services' start-up chatter is for `RUST_LOG=info`; by default only warnings show.
+        if std::env::var_os("RUST_LOG").is_none() {
+            cmd.env("RUST_LOG", "warn");
+        }
         cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::inherit());
         let child = cmd.spawn().with_context(|| format!("cannot start {}", role.binary()))?;
         set.services.push(Service { role: *role, child, exited: None });

@@ -110,6 +110,11 @@ impl CycleAssembler {
         }
     }
 
+    /// Cycles being filled.
+    pub fn open_cycles(&self) -> usize {
+        self.open.len()
+    }
+
     /// Samples that came after their cycle had been handed out.
     pub fn late(&self) -> u64 {
         self.late

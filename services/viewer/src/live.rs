@@ -31,6 +31,9 @@ pub struct LiveStats {
     pub behind_drops: u64,
     /// Samples that came after their cycle had been shown.
     pub late_samples: u64,
+    /// Most cycles the bridge ever held that the viewer had not been sent yet (assembling plus
+    /// batching): how far the viewer fell behind the loop, in cycles.
+    pub max_backlog_cycles: u64,
 }
 
 fn ipc(e: impl std::fmt::Display) -> ViewerError {
@@ -42,6 +45,16 @@ fn drain<T: std::fmt::Debug + Copy + ZeroCopySend + 'static>(sub: &Subscriber<T>
         f(sample.payload());
     }
     Ok(())
+}
+
+/// Gives this thread, and every thread it starts afterwards (Rerun's encoder and sink threads),
+/// the lowest CPU priority: on a 2-core PC the bridge must never take a core from the loop; it
+/// catches up within its 4096-sample buffers. Call it before opening the recorder.
+pub fn lower_priority() {
+    // SAFETY: setpriority with plain integers; on Linux PRIO_PROCESS with 0 is the calling thread.
+    if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, 19) } != 0 {
+        eprintln!("pneuservo-viewer: cannot lower the bridge's priority: {}", std::io::Error::last_os_error());
+    }
 }
 
 /// Runs until SIGTERM/SIGINT, then hands out the cycles still open.
@@ -80,6 +93,8 @@ pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats,
         }
         stats.cycles += ready.len() as u64;
         recorder.tick()?;
+        let backlog = (assembler.open_cycles() + recorder.pending()) as u64;
+        stats.max_backlog_cycles = stats.max_backlog_cycles.max(backlog);
         if stopping {
             break;
         }

@@ -194,6 +194,7 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
     };
     if let Command::Live(_) = &cli.command {
         pneuservo_runtime::signals::install_signal_handlers().map_err(ViewerError::Ipc)?;
+        crate::live::lower_priority();
     }
     let mut recorder = Recorder::open(&cli.viewer, &options)?;
     eprintln!("pneuservo-viewer: {} (recording id {})", recorder.destination(), options.recording_id);
@@ -203,10 +204,17 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
             eprintln!("pneuservo-viewer: {cycles} cycles");
         }
         Command::Live(args) => {
+            let started = Instant::now();
             let live = crate::live::run_live(args, &mut recorder)?;
+            let cpu = crate::cpu::process_cpu_time().as_secs_f64();
             eprintln!(
-                "pneuservo-viewer: {} cycles shown, {} measurements dropped while behind, {} samples too late",
-                live.cycles, live.behind_drops, live.late_samples
+                "pneuservo-viewer: {} cycles shown, {} measurements dropped while behind, {} samples too late, at most {} cycles behind the loop; CPU {cpu:.2} s in {:.1} s ({:.1} % of a core)",
+                live.cycles,
+                live.behind_drops,
+                live.late_samples,
+                live.max_backlog_cycles,
+                started.elapsed().as_secs_f64(),
+                100.0 * cpu / started.elapsed().as_secs_f64().max(1e-9)
             );
         }
         Command::Inspect { .. } => {}
