@@ -4,7 +4,6 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::Context;
-use pneuservo_core::config::Config;
 use pneuservo_core::metrics::MetricSample;
 use pneuservo_core::params::Params;
 use pneuservo_core::trace::TraceRow;
@@ -32,8 +31,7 @@ struct Cycle {
 
 /// The validated parameters stored in a log's header.
 pub fn params_of(log: &Log) -> anyhow::Result<Params> {
-    let config = Config::from_toml_str(&log.header.config_toml).map_err(|e| anyhow::anyhow!("config stored in the log: {e}"))?;
-    Params::new(&config).map_err(|e| anyhow::anyhow!("config stored in the log: {e}"))
+    log.header.params().map_err(anyhow::Error::msg)
 }
 
 /// Joins the samples of each cycle by seq.

@@ -38,6 +38,14 @@ pub struct LogHeader {
     pub writer: String,
 }
 
+impl LogHeader {
+    /// The validated parameters of the config stored in the header: what the run ran with.
+    pub fn params(&self) -> Result<pneuservo_core::params::Params, String> {
+        let config = pneuservo_core::config::Config::from_toml_str(&self.config_toml).map_err(|e| format!("config stored in the log: {e}"))?;
+        pneuservo_core::params::Params::new(&config).map_err(|e| format!("config stored in the log: {e}"))
+    }
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrajectoryRecord {
     pub generation: u64,

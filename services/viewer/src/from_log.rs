@@ -11,9 +11,7 @@ use crate::{Recorder, RecorderOptions, RecorderStats, ViewerError, ViewerMode};
 /// Writes the run logged at `run` to the recording `rrd`; the recording id is the log's name.
 pub fn log_to_rrd(run: &Path, rrd: &Path, decimation: u32) -> Result<RecorderStats, ViewerError> {
     let log = Log::read(run).map_err(|e| ViewerError::Ipc(format!("{e:#}")))?;
-    let config = pneuservo_core::config::Config::from_toml_str(&log.header.config_toml)
-        .map_err(|e| ViewerError::Config { path: run.to_path_buf(), message: e.to_string() })?;
-    let params = pneuservo_core::params::Params::new(&config)?;
+    let params = log.header.params().map_err(|message| ViewerError::Config { path: run.to_path_buf(), message })?;
     let mut assembler = CycleAssembler::new(params.period.ns);
     for record in &log.records {
         match record {
