@@ -109,7 +109,7 @@ fn keeps_trace(case: &Case, variant: &Variant) -> bool {
     figure_case && (variant.sensors == SensorProfile::Paper || case.scenario == Scenario::Sine)
 }
 
-fn run_one(cases: &[Case], case: usize, variant: Variant, controller: ControllerKind) -> Result<Outcome> {
+fn run_one(cases: &[Case], case: usize, variant: Variant, controller: ControllerKind, keep_trace: bool) -> Result<Outcome> {
     let mut config = Config::default();
     config.controller.kind = controller;
     config.controller.profile = variant.profile;
@@ -119,7 +119,7 @@ fn run_one(cases: &[Case], case: usize, variant: Variant, controller: Controller
     let c = &cases[case];
     let run = simulate(&params, &c.trajectory, None)?;
     let max_abs_friction_hat_n = run.records.iter().map(|r| r.friction.friction_hat_n.abs()).fold(0.0, f64::max);
-    let trace = if keeps_trace(c, &variant) {
+    let trace = if keep_trace {
         run.records
             .iter()
             .map(|r: &CycleRecord| TracePoint {
@@ -141,7 +141,11 @@ fn run_one(cases: &[Case], case: usize, variant: Variant, controller: Controller
 pub struct Reproduction {
     pub cases: Vec<Case>,
     pub outcomes: Vec<Outcome>,
+    /// Distinct simulations behind the outcomes (a trajectory shared by several scenario
+    /// groups, e.g. the 0.1 Hz, 0.1 m sine, is simulated once).
+    pub simulated_runs: usize,
     pub wall_s: f64,
+    /// Cycles simulated.
     pub cycles: u64,
     pub period_us: u32,
 }
@@ -159,12 +163,30 @@ impl Reproduction {
 pub fn run_all() -> Result<Reproduction> {
     let started = Instant::now();
     let cases = cases();
+    // The first case with each trajectory stands for all cases with it.
+    let first_with: Vec<usize> = cases.iter().map(|c| cases.iter().position(|o| o.trajectory == c.trajectory).unwrap_or(0)).collect();
     let jobs: Vec<(usize, Variant, ControllerKind)> = (0..cases.len())
+        .filter(|&c| first_with[c] == c)
         .flat_map(|c| Variant::ALL.into_iter().flat_map(move |v| [ControllerKind::Mss, ControllerKind::Lugre].map(|k| (c, v, k))))
         .collect();
-    let outcomes = jobs.par_iter().map(|&(c, v, k)| run_one(&cases, c, v, k)).collect::<Result<Vec<_>>>()?;
-    let cycles = outcomes.iter().map(|o| o.metrics.cycles as u64).sum();
-    Ok(Reproduction { cases, outcomes, wall_s: started.elapsed().as_secs_f64(), cycles, period_us: Config::default().timing.period_us })
+    let keep = |c: usize, v: &Variant| (0..cases.len()).any(|d| first_with[d] == c && keeps_trace(&cases[d], v));
+    let simulated = jobs.par_iter().map(|&(c, v, k)| run_one(&cases, c, v, k, keep(c, &v))).collect::<Result<Vec<_>>>()?;
+    let cycles = simulated.iter().map(|o| o.metrics.cycles as u64).sum();
+    let mut outcomes = Vec::with_capacity(cases.len() * jobs.len() / simulated.len().max(1));
+    for (case, &first) in first_with.iter().enumerate() {
+        for o in simulated.iter().filter(|o| o.case == first) {
+            let trace = if keeps_trace(&cases[case], &o.variant) { o.trace.clone() } else { Vec::new() };
+            outcomes.push(Outcome { case, trace, ..o.clone() });
+        }
+    }
+    Ok(Reproduction {
+        cases,
+        outcomes,
+        simulated_runs: simulated.len(),
+        wall_s: started.elapsed().as_secs_f64(),
+        cycles,
+        period_us: Config::default().timing.period_us,
+    })
 }
 
 /// Runs everything and writes `out/report.md` and the figures.
@@ -176,8 +198,9 @@ pub fn run(out: &Path) -> Result<()> {
     let path = out.join("report.md");
     std::fs::write(&path, report).with_context(|| format!("cannot write {}", path.display()))?;
     println!(
-        "pneuservo reproduce: {} runs, {} cycles in {:.1} s; wrote {} and {} figures",
+        "pneuservo reproduce: {} results from {} runs, {} cycles in {:.1} s; wrote {} and {} figures",
         repro.outcomes.len(),
+        repro.simulated_runs,
         repro.cycles,
         repro.wall_s,
         path.display(),
