@@ -67,7 +67,9 @@ pub const CONTROLLER_TRACE: Topic<ControllerTrace> = Topic::new("pneuservo/contr
 /// publishers: the launcher and a second `pneuservo` command changing the reference.
 pub const OPERATOR_TRAJECTORY: Topic<OperatorTrajectory> =
     Topic::new("pneuservo/operator/trajectory", Some("pneuservo/operator/trajectory/wake"), 4, 1);
-pub const IO_STATUS: Topic<IoStatus> = Topic::new("pneuservo/io/status", None, 1, 0);
+/// Its wake-up rings once the cycle is over (command applied, status out): the loop is idle for
+/// most of a period from then on, the time the viewer bridge works in.
+pub const IO_STATUS: Topic<IoStatus> = Topic::new("pneuservo/io/status", Some("pneuservo/io/status/wake"), 1, 0);
 
 /// Every service announces itself here once all its ports exist; the clock master also says
 /// when it has run its cycles. The event id is a [`Lifecycle`] value.

@@ -238,40 +238,67 @@ fn a_second_command_changes_the_reference_of_a_running_set() {
     });
 }
 
+/// Runs the set with `--viewer save=live.rrd`, turns its log into a second recording with
+/// `log to-rrd`, and returns (cycles, live, to-rrd).
+fn viewer_run(name: &str, lockstep: bool, duration_s: f64) -> (usize, pneuservo_viewer::rrd::RrdContents, pneuservo_viewer::rrd::RrdContents) {
+    let toml = config_toml(ControllerKind::Lugre);
+    let config = Config::from_toml_str(&toml).expect("config");
+    let dir = temp_dir(name);
+    let live_rrd = dir.join("live.rrd");
+    let mut opts = UpOptions::new(config, toml, Trajectory::parse("sine:0.15,0.1,0.5").expect("trajectory"));
+    opts.duration_s = Some(duration_s);
+    opts.lockstep = lockstep;
+    opts.log_dir = dir.clone();
+    opts.domain = domain(name);
+    opts.bin_dir = Some(bin_dir());
+    opts.viewer = format!("save={}", live_rrd.display());
+    let report = pneuservo_launcher::up(&opts).expect("up --viewer save=");
+    assert_eq!(report.log.lost, 0);
+    let from_log = dir.join("from-log.rrd");
+    pneuservo_viewer::log_to_rrd(&report.log_path, &from_log, 1).expect("log to-rrd");
+    let live = pneuservo_viewer::rrd::read_rrd(&live_rrd).expect("read the live recording");
+    let offline = pneuservo_viewer::rrd::read_rrd(&from_log).expect("read the to-rrd recording");
+    let _ = std::fs::remove_dir_all(&dir);
+    (report.cycles as usize, live, offline)
+}
+
+/// Both recordings have the same series, cycles and bits.
+fn assert_same_recordings(live: &pneuservo_viewer::rrd::RrdContents, offline: &pneuservo_viewer::rrd::RrdContents) {
+    assert_eq!(live.series.keys().collect::<Vec<_>>(), offline.series.keys().collect::<Vec<_>>());
+    for (path, l) in &live.series {
+        let o = &offline.series[path];
+        assert_eq!(l.seq, o.seq, "{path}: same cycles");
+        let same = l.values.iter().zip(&o.values).all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(same, "{path}: the live and the to-rrd recordings differ");
+    }
+    assert!(!live.views.is_empty() && live.views.len() == offline.views.len(), "both carry the blueprint");
+}
+
+/// Real time: the bridge sends in the loop's idle time, a series after each cycle (the paced
+/// path); the recording still holds every cycle the log holds.
+#[test]
+fn a_real_time_run_streams_to_rrd_and_to_rrd_of_its_log_holds_the_same_data() {
+    with_watchdog(WATCHDOG, || {
+        let (cycles, live, offline) = viewer_run("viewer-rt", false, 2.0);
+        assert_eq!(cycles, 1724, "2 s of 1.16 ms cycles");
+        // Every cycle has a measurement, missed or not.
+        let measured = live.series.get("position/measured").expect("position/measured");
+        assert_eq!(measured.seq, (0..cycles as i64).collect::<Vec<_>>());
+        assert_same_recordings(&live, &offline);
+    });
+}
+
 #[test]
 fn a_lockstep_run_streams_to_rrd_and_to_rrd_of_its_log_holds_the_same_data() {
     with_watchdog(WATCHDOG, || {
-        let toml = config_toml(ControllerKind::Lugre);
-        let config = Config::from_toml_str(&toml).expect("config");
-        let dir = temp_dir("viewer");
-        let live_rrd = dir.join("live.rrd");
-        let mut opts = UpOptions::new(config, toml, Trajectory::parse("sine:0.15,0.1,0.5").expect("trajectory"));
-        opts.duration_s = Some(1.0);
-        opts.lockstep = true;
-        opts.log_dir = dir.clone();
-        opts.domain = domain("viewer");
-        opts.bin_dir = Some(bin_dir());
-        opts.viewer = format!("save={}", live_rrd.display());
-        let report = pneuservo_launcher::up(&opts).expect("up --lockstep --viewer save=");
-        assert_eq!(report.log.lost, 0);
-        let from_log = dir.join("from-log.rrd");
-        pneuservo_viewer::log_to_rrd(&report.log_path, &from_log, 1).expect("log to-rrd");
-
-        let live = pneuservo_viewer::rrd::read_rrd(&live_rrd).expect("read the live recording");
-        let offline = pneuservo_viewer::rrd::read_rrd(&from_log).expect("read the to-rrd recording");
-        let cycles = report.cycles as usize;
+        let (cycles, live, offline) = viewer_run("viewer", true, 1.0);
         assert_eq!(cycles, 862);
-        let expected: Vec<&str> = pneuservo_viewer::SERIES.iter().map(|s| s.path).collect();
-        assert_eq!(live.series.keys().map(String::as_str).collect::<Vec<_>>().len(), expected.len(), "{:?}", live.series.keys());
-        for path in &expected {
-            let l = live.series.get(*path).unwrap_or_else(|| panic!("live recording lacks {path}"));
-            let o = offline.series.get(*path).unwrap_or_else(|| panic!("to-rrd recording lacks {path}"));
+        let mut expected: Vec<&str> = pneuservo_viewer::SERIES.iter().map(|s| s.path).collect();
+        expected.sort_unstable();
+        assert_eq!(live.series.keys().map(String::as_str).collect::<Vec<_>>(), expected, "every series");
+        for (path, l) in &live.series {
             assert_eq!(l.values.len(), cycles, "{path}: one sample per cycle");
-            assert_eq!(l.seq, o.seq, "{path}: same cycles");
-            let same = l.values.iter().zip(&o.values).all(|(a, b)| a.to_bits() == b.to_bits());
-            assert!(same, "{path}: the live and the to-rrd recordings differ");
         }
-        assert!(!live.views.is_empty() && live.views.len() == offline.views.len(), "both carry the blueprint");
-        let _ = std::fs::remove_dir_all(&dir);
+        assert_same_recordings(&live, &offline);
     });
 }

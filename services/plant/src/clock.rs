@@ -63,6 +63,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
     let wake_out = ports.wake_notifier(&MEASUREMENT)?;
     let truths = if backend.simulated() { Some(ports.publisher(&PLANT_TRUTH)?) } else { None };
     let statuses = ports.publisher(&IO_STATUS)?;
+    let cycle_over = ports.wake_notifier(&IO_STATUS)?;
     let commands = ports.subscriber(&CONTROLLER_COMMAND, STAGE_BUFFER)?;
     let wake_in = ports.wake_listener(&CONTROLLER_COMMAND)?;
     let mut follower = TrajectoryFollower::new(ports, params.rig.stroke_m, params.period)?;
@@ -217,6 +218,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
             reserved: 0,
         };
         statuses.send_copy(status).map_err(|e| err("publish io/status", &e))?;
+        ports::wake(&cycle_over);
         k += 1;
         report.cycles = k;
     }

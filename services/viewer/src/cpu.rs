@@ -22,3 +22,31 @@ pub fn process_cpu_time() -> Duration {
 pub fn thread_cpu_time() -> Duration {
     clock(libc::CLOCK_THREAD_CPUTIME_ID)
 }
+
+/// What the kernel did for this process: user and system CPU time, page faults, context switches.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Usage {
+    pub user: Duration,
+    pub system: Duration,
+    pub minor_faults: u64,
+    pub voluntary_switches: u64,
+    pub involuntary_switches: u64,
+}
+
+/// `getrusage(RUSAGE_SELF)`: all threads of this process.
+pub fn usage() -> Usage {
+    // SAFETY: an all-zero rusage is a valid value; getrusage writes only into it.
+    let mut ru: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: `ru` is a valid, writable rusage.
+    if unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut ru) } != 0 {
+        return Usage::default();
+    }
+    let tv = |t: libc::timeval| Duration::from_micros(u64::try_from(t.tv_sec).unwrap_or(0) * 1_000_000 + u64::try_from(t.tv_usec).unwrap_or(0));
+    Usage {
+        user: tv(ru.ru_utime),
+        system: tv(ru.ru_stime),
+        minor_faults: u64::try_from(ru.ru_minflt).unwrap_or(0),
+        voluntary_switches: u64::try_from(ru.ru_nvcsw).unwrap_or(0),
+        involuntary_switches: u64::try_from(ru.ru_nivcsw).unwrap_or(0),
+    }
+}

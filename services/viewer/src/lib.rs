@@ -20,6 +20,7 @@
 use std::path::PathBuf;
 
 pub mod assemble;
+pub mod batch;
 pub mod blueprint;
 pub mod cpu;
 pub mod cycle;

@@ -1,16 +1,24 @@
 //! The live bridge: every topic of the set, with the viewer's own buffers, into the recorder.
 //!
-//! The viewer never slows the loop: it subscribes with large buffers of its own (a slow viewer
+//! The viewer never slows the loop. It subscribes with large buffers of its own (a slow viewer
 //! overwrites its oldest samples, iceoryx2's safe overflow, and the gaps are counted; the logger,
-//! not the viewer, is the record), needs no per-cycle wake-up and drains every few milliseconds.
+//! not the viewer, is the record) and drains them every few milliseconds, which costs the loop
+//! nothing measurable. Sending to Rerun is another matter: a batch is ~2 ms of CPU, and on a
+//! 2-core machine any such burst, even at the lowest priority, delays the loop, because a stage
+//! polling for its input yields its core to whatever else is runnable and gets it back only at
+//! the next scheduler tick (measured: a 2 ms spin every 100 ms at SCHED_IDLE raised the loop's
+//! p99 latency from 180 to 590 µs). So sealed batches go out a series at a time, each right
+//! after the clock master rings `io/status` at the end of a cycle, within
+//! [`WORK_SHARE`] of the period: the part of the period in which the loop is idle.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use pneuservo_interfaces::ports::{Ports, Subscriber};
 use pneuservo_interfaces::topics::{
     CONTROLLER_COMMAND, CONTROLLER_TRACE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, PLANT_TRUTH,
 };
-use pneuservo_interfaces::{Role, ZeroCopySend};
+use pneuservo_interfaces::samples::io_status_flags;
+use pneuservo_interfaces::{ports, Role, ZeroCopySend};
 use pneuservo_runtime::cli::CommonArgs;
 use pneuservo_runtime::signals::shutdown_requested;
 
@@ -21,6 +29,10 @@ use crate::{Recorder, ViewerError};
 pub const DRAIN_INTERVAL: Duration = Duration::from_millis(5);
 /// A cycle is shown once the clock master has reported this many newer cycles.
 pub const STATUS_LAG: u64 = 4;
+/// Share of the period the bridge sends to Rerun after each cycle (at least one series). The
+/// stages start polling for their next input 250 µs before it is due, the clock master's
+/// cycle takes 30-200 µs, and Rerun's own threads encode and write what was sent after it.
+pub const WORK_SHARE: f64 = 0.1;
 
 /// What the bridge saw.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -47,13 +59,24 @@ fn drain<T: std::fmt::Debug + Copy + ZeroCopySend + 'static>(sub: &Subscriber<T>
     Ok(())
 }
 
-/// Gives this thread, and every thread it starts afterwards (Rerun's encoder and sink threads),
-/// the lowest CPU priority: on a 2-core PC the bridge must never take a core from the loop; it
-/// catches up within its 4096-sample buffers. Call it before opening the recorder.
+/// Puts this thread, and every thread it starts afterwards (Rerun's batcher, encoder and sink
+/// threads), in SCHED_IDLE: it runs only on a core nothing else wants, and any loop stage that
+/// wakes takes the core at once (a nice-19 thread may keep it for its whole slice). It catches up
+/// within its 4096-sample buffers. Call it before opening the recorder. Falls back to nice 19.
 pub fn lower_priority() {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: sched_setscheduler with pid 0 (the calling thread) and a valid sched_param;
+    // lowering one's own policy needs no privilege.
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) } == 0 {
+        return;
+    }
+    let idle_error = std::io::Error::last_os_error();
     // SAFETY: setpriority with plain integers; on Linux PRIO_PROCESS with 0 is the calling thread.
     if unsafe { libc::setpriority(libc::PRIO_PROCESS, 0, 19) } != 0 {
-        eprintln!("pneuservo-viewer: cannot lower the bridge's priority: {}", std::io::Error::last_os_error());
+        eprintln!(
+            "pneuservo-viewer: cannot lower the bridge's priority (SCHED_IDLE: {idle_error}; nice 19: {})",
+            std::io::Error::last_os_error()
+        );
     }
 }
 
@@ -67,14 +90,27 @@ pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats,
     let command = ports.subscriber(&CONTROLLER_COMMAND, LOGGER_BUFFER).map_err(ipc)?;
     let trace = ports.subscriber(&CONTROLLER_TRACE, LOGGER_BUFFER).map_err(ipc)?;
     let status = ports.subscriber(&IO_STATUS, LOGGER_BUFFER).map_err(ipc)?;
+    let cycle_over = ports.wake_listener(&IO_STATUS).map_err(ipc)?;
     let lifecycle = ports.lifecycle_notifier().map_err(ipc)?;
     ports.announce_ready(&lifecycle, Role::Viewer);
 
     let mut assembler = CycleAssembler::new(loaded.params.period.ns);
     let mut stats = LiveStats::default();
     let mut last_measurement: Option<u64> = None;
+    let budget = Duration::from_nanos((loaded.params.period.ns as f64 * WORK_SHARE) as u64);
+    let mut lockstep = false;
+    // The bridge was woken by the end of a cycle: the loop is idle now.
+    let mut after_cycle = false;
+    let mut woke = Instant::now();
+    let mut events = Vec::new();
     loop {
         let stopping = shutdown_requested();
+        // The status first: every other sample of the cycles it reports is published by then, so
+        // a pause of the bridge between two drains cannot show a cycle before its samples.
+        drain(&status, |s| {
+            lockstep |= s.flags & io_status_flags::LOCKSTEP != 0;
+            assembler.status(s);
+        })?;
         drain(&measurement, |m| {
             if let Some(last) = last_measurement {
                 stats.behind_drops += m.header.seq.saturating_sub(last + 1);
@@ -86,19 +122,33 @@ pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats,
         drain(&friction, |f| assembler.friction(f))?;
         drain(&command, |c| assembler.command(c))?;
         drain(&trace, |t| assembler.trace(t))?;
-        drain(&status, |s| assembler.status(s))?;
         let ready = if stopping { assembler.drain_all() } else { assembler.ready(STATUS_LAG) };
         for cycle in &ready {
             recorder.push(cycle)?;
         }
         stats.cycles += ready.len() as u64;
         recorder.tick()?;
+        if lockstep {
+            // No idle time to wait for: the loop runs as fast as it can.
+            recorder.send_sealed(None)?;
+        } else if after_cycle {
+            recorder.send_sealed(Some(woke + budget))?;
+        }
         let backlog = (assembler.open_cycles() + recorder.pending()) as u64;
         stats.max_backlog_cycles = stats.max_backlog_cycles.max(backlog);
         if stopping {
             break;
         }
-        std::thread::sleep(DRAIN_INTERVAL);
+        if recorder.has_sealed() && !lockstep {
+            // Wait for the end of the next cycle, not one that ended while the bridge worked.
+            ports::drain_events(&cycle_over);
+            ports::wait_events_blocking(&cycle_over, &mut events).map_err(ipc)?;
+            after_cycle = !events.is_empty();
+        } else {
+            std::thread::sleep(DRAIN_INTERVAL);
+            after_cycle = false;
+        }
+        woke = Instant::now();
     }
     stats.late_samples = assembler.late();
     Ok(stats)

@@ -15,6 +15,7 @@ use rerun::log::{ChunkBatcherConfig, LogMsg};
 use rerun::sink::{GrpcSink, GrpcSinkConnectionState, LogSink, SinkFlushError};
 use rerun::{RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, SpawnError, SpawnOptions};
 
+use crate::batch::{Batch, BatchQueue};
 use crate::blueprint::send_default_blueprint;
 use crate::cycle::ViewerCycle;
 use crate::mode::{ModeError, ViewerMode};
@@ -59,6 +60,13 @@ pub struct RecorderOptions {
     /// Every batch costs one chunk per series (~50 µs of CPU each, whatever its length), so
     /// batches of tens of milliseconds, not single cycles, keep 1 kHz cheap.
     pub max_delay: Duration,
+    /// Live bridge: a full batch is only sealed by [`Recorder::push`] / [`Recorder::tick`] and
+    /// goes out through [`Recorder::send_sealed`], a series at a time in the time the caller
+    /// gives it (the loop's idle part of a period). `false` (the default): sent at once.
+    pub paced: bool,
+    /// Paced: at most this many sealed batches wait; beyond, the oldest is dropped and counted
+    /// ([`RecorderStats::behind`]).
+    pub max_sealed_batches: usize,
     pub blueprint: BlueprintPolicy,
     /// `spawn`/`connect`: how long [`Recorder::open`] waits for the viewer's connection (it
     /// returns as soon as it is connected). Cycles pushed while not connected are dropped.
@@ -93,6 +101,8 @@ impl RecorderOptions {
             decimation: 1,
             batch_cycles: 1000,
             max_delay: Duration::from_millis(100),
+            paced: false,
+            max_sealed_batches: 20,
             blueprint: BlueprintPolicy::Activate,
             live_window: Some(Duration::from_secs(10)),
             file_window: None,
@@ -162,6 +172,9 @@ pub struct RecorderStats {
     pub dropped: u64,
     /// New connection attempts after the viewer went away.
     pub reconnects: u64,
+    /// Paced: kept cycles dropped because more than [`RecorderOptions::max_sealed_batches`]
+    /// waited to be sent.
+    pub behind: u64,
 }
 
 /// The batching logger. Feed it one [`ViewerCycle`] per `seq` ([`Recorder::push`]); it sends a
@@ -174,12 +187,13 @@ pub struct Recorder {
     decimation: u64,
     batch_cycles: usize,
     max_delay: Duration,
+    paced: bool,
     /// When the oldest buffered cycle was buffered.
     oldest: Option<Instant>,
     last_seq: Option<u64>,
-    times: Vec<i64>,
-    seqs: Vec<i64>,
-    values: Vec<Vec<f64>>,
+    /// The batch being filled.
+    open: Batch,
+    sealed: BatchQueue,
     peaks: [f64; SERIES_COUNT],
     styled: [bool; SERIES_COUNT],
     stats: RecorderStats,
@@ -323,11 +337,11 @@ impl Recorder {
             decimation: u64::from(options.decimation.max(1)),
             batch_cycles,
             max_delay: options.max_delay,
+            paced: options.paced,
             oldest: None,
             last_seq: None,
-            times: Vec::with_capacity(batch_cycles),
-            seqs: Vec::with_capacity(batch_cycles),
-            values: (0..SERIES_COUNT).map(|_| Vec::with_capacity(batch_cycles)).collect(),
+            open: Batch::with_capacity(batch_cycles),
+            sealed: BatchQueue::new(batch_cycles, options.max_sealed_batches),
             peaks: [f64::NAN; SERIES_COUNT],
             styled: [false; SERIES_COUNT],
             stats: RecorderStats::default(),
@@ -398,9 +412,14 @@ impl Recorder {
         self.stats
     }
 
-    /// Cycles buffered, not yet sent.
+    /// Cycles buffered or sealed, not yet (completely) sent.
     pub fn pending(&self) -> usize {
-        self.times.len()
+        self.open.len() + self.sealed.cycles()
+    }
+
+    /// Paced: sealed batches wait for [`Recorder::send_sealed`].
+    pub fn has_sealed(&self) -> bool {
+        !self.sealed.is_empty()
     }
 
     /// Buffers one cycle (if decimation keeps it); sends a batch when the buffer is full.
@@ -425,84 +444,100 @@ impl Recorder {
             return Ok(());
         }
         self.stats.kept += 1;
-        if self.times.is_empty() {
+        if self.open.is_empty() {
             self.oldest = Some(Instant::now());
         }
-        self.times.push(i64::try_from(cycle.t_ns).unwrap_or(i64::MAX));
-        self.seqs.push(i64::try_from(cycle.seq).unwrap_or(i64::MAX));
-        for ((column, peak), series) in self.values.iter_mut().zip(self.peaks.iter_mut()).zip(SERIES) {
+        self.open.times.push(i64::try_from(cycle.t_ns).unwrap_or(i64::MAX));
+        self.open.seqs.push(i64::try_from(cycle.seq).unwrap_or(i64::MAX));
+        for ((column, peak), series) in self.open.values.iter_mut().zip(self.peaks.iter_mut()).zip(SERIES) {
             let value = if series.peak_over_decimation { std::mem::replace(peak, f64::NAN) } else { (series.value)(cycle) };
             column.push(value);
         }
-        if self.times.len() >= self.batch_cycles {
-            self.flush()?;
+        if self.open.len() >= self.batch_cycles {
+            self.batch_due()
         } else {
-            self.tick()?;
+            self.tick()
         }
-        Ok(())
     }
 
     /// Sends the buffered cycles if the oldest has waited [`RecorderOptions::max_delay`]. Call it
     /// from the bridge's drain loop, so that the last cycles show even when no new ones come.
     pub fn tick(&mut self) -> Result<(), ViewerError> {
         match self.oldest {
-            Some(oldest) if oldest.elapsed() >= self.max_delay => self.flush(),
+            Some(oldest) if oldest.elapsed() >= self.max_delay => self.batch_due(),
             _ => Ok(()),
         }
     }
 
-    /// Sends what is buffered now: one `send_columns` per series that has finite values.
+    /// The open batch is full or old enough: seal it, and unless paced, send it.
+    fn batch_due(&mut self) -> Result<(), ViewerError> {
+        self.seal()?;
+        if self.paced {
+            Ok(())
+        } else {
+            self.send_sealed(None)
+        }
+    }
+
+    /// Sends everything buffered now: one `send_columns` per series that has finite values.
     /// Streaming to a viewer that is not connected (yet, or any more), the batch is dropped and
     /// counted ([`RecorderStats::dropped`]).
     pub fn flush(&mut self) -> Result<(), ViewerError> {
+        self.seal()?;
+        self.send_sealed(None)
+    }
+
+    /// Moves the open batch to the queue of batches to send.
+    fn seal(&mut self) -> Result<(), ViewerError> {
         self.oldest = None;
-        if self.times.is_empty() {
+        if self.open.is_empty() {
             return Ok(());
         }
+        let fresh = self.sealed.fresh();
+        let batch = std::mem::replace(&mut self.open, fresh);
         if !self.viewer_ready()? {
-            self.stats.dropped += self.times.len() as u64;
-            self.clear();
+            self.stats.dropped += batch.len() as u64;
+            self.sealed.discard(batch);
             return Ok(());
         }
-        let time = TimeColumn::new_duration_nanos(TIMELINE_TIME, self.times.iter().copied());
-        let seq = TimeColumn::new_sequence(TIMELINE_SEQ, self.seqs.iter().copied());
+        self.stats.behind += self.sealed.seal(batch);
+        Ok(())
+    }
+
+    /// Sends the sealed batches, a series (one chunk, ~0.1 ms of CPU) after the other, oldest
+    /// first, until `until` has passed (at least one series per call) or, with `None`, all of
+    /// them. The first error is returned after the rest of the call's series went out.
+    pub fn send_sealed(&mut self, until: Option<Instant>) -> Result<(), ViewerError> {
         let mut result = Ok(());
-        for ((series, column), styled) in SERIES.iter().zip(&self.values).zip(self.styled.iter_mut()) {
-            let finite = column.iter().filter(|v| v.is_finite()).count();
-            if finite == 0 {
-                continue;
-            }
-            let sent = if finite == column.len() {
-                send_series(&self.stream, series, styled, time.clone(), seq.clone(), column.iter().copied())
-            } else {
-                let keep = |i: &usize| column.get(*i).is_some_and(|v| v.is_finite());
-                let t = TimeColumn::new_duration_nanos(
-                    TIMELINE_TIME,
-                    self.times.iter().enumerate().filter(|(i, _)| keep(i)).map(|(_, t)| *t),
-                );
-                let s = TimeColumn::new_sequence(TIMELINE_SEQ, self.seqs.iter().enumerate().filter(|(i, _)| keep(i)).map(|(_, s)| *s));
-                send_series(&self.stream, series, styled, t, s, column.iter().copied().filter(|v| v.is_finite()))
+        while let Some(batch) = self.sealed.front() {
+            let index = batch.next_series;
+            batch.next_series += 1;
+            let finished = batch.done();
+            let sent = match (SERIES.get(index), self.styled.get_mut(index)) {
+                (Some(series), Some(styled)) => send_column(&self.stream, series, styled, batch, index),
+                _ => Ok(0),
             };
-            match sent {
-                Ok(()) => self.stats.samples += finite as u64,
+            if finished {
+                self.sealed.pop_sent();
+                self.stats.flushes += 1;
+            }
+            let worked = match sent {
+                Ok(samples) => {
+                    self.stats.samples += samples;
+                    samples > 0
+                }
                 Err(err) => {
                     if result.is_ok() {
                         result = Err(err);
                     }
+                    true
                 }
+            };
+            if worked && until.is_some_and(|t| Instant::now() >= t) {
+                break;
             }
         }
-        self.clear();
-        self.stats.flushes += 1;
         result
-    }
-
-    fn clear(&mut self) {
-        self.times.clear();
-        self.seqs.clear();
-        for column in &mut self.values {
-            column.clear();
-        }
     }
 
     /// Sends the rest and waits (at most `timeout`) until the sink has it: written to the file,
@@ -524,6 +559,26 @@ impl Drop for Recorder {
         // Best effort; `finish` reports errors. The stream flushes its sink when dropped.
         let _ = self.flush();
     }
+}
+
+/// Sends column `index` of `batch` (its finite values) as `series`; returns the samples sent.
+fn send_column(stream: &RecordingStream, series: &Series, styled: &mut bool, batch: &Batch, index: usize) -> Result<u64, ViewerError> {
+    let Some(column) = batch.values.get(index) else { return Ok(0) };
+    let finite = column.iter().filter(|v| v.is_finite()).count();
+    if finite == 0 {
+        return Ok(0);
+    }
+    if finite == column.len() {
+        let time = TimeColumn::new_duration_nanos(TIMELINE_TIME, batch.times.iter().copied());
+        let seq = TimeColumn::new_sequence(TIMELINE_SEQ, batch.seqs.iter().copied());
+        send_series(stream, series, styled, time, seq, column.iter().copied())?;
+    } else {
+        let keep = |i: &usize| column.get(*i).is_some_and(|v| v.is_finite());
+        let time = TimeColumn::new_duration_nanos(TIMELINE_TIME, batch.times.iter().enumerate().filter(|(i, _)| keep(i)).map(|(_, t)| *t));
+        let seq = TimeColumn::new_sequence(TIMELINE_SEQ, batch.seqs.iter().enumerate().filter(|(i, _)| keep(i)).map(|(_, s)| *s));
+        send_series(stream, series, styled, time, seq, column.iter().copied().filter(|v| v.is_finite()))?;
+    }
+    Ok(finite as u64)
 }
 
 /// Styles the series on its first data (static `SeriesLines`), then sends its values as one chunk.

@@ -193,6 +193,7 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
         Command::Inspect { .. } => None,
     };
     if let Command::Live(_) = &cli.command {
+        options.paced = true;
         pneuservo_runtime::signals::install_signal_handlers().map_err(ViewerError::Ipc)?;
         crate::live::lower_priority();
     }
@@ -215,6 +216,15 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
                 live.max_backlog_cycles,
                 started.elapsed().as_secs_f64(),
                 100.0 * cpu / started.elapsed().as_secs_f64().max(1e-9)
+            );
+            let u = crate::cpu::usage();
+            eprintln!(
+                "pneuservo-viewer: user {:.2} s, system {:.2} s, {} minor page faults, {} voluntary and {} involuntary context switches",
+                u.user.as_secs_f64(),
+                u.system.as_secs_f64(),
+                u.minor_faults,
+                u.voluntary_switches,
+                u.involuntary_switches
             );
         }
         Command::Inspect { .. } => {}

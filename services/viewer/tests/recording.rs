@@ -1,10 +1,11 @@
 //! Real recordings: runs saved to .rrd by the Recorder, decoded back, checked series by series.
 
 use std::collections::BTreeSet;
-use std::path::PathBuf;
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::Duration;
 
+mod common;
+
+use common::{synthetic, temp_path};
 use pneuservo_core::closed_loop::{simulate, CycleRecord};
 use pneuservo_core::config::Config;
 use pneuservo_core::params::Params;
@@ -13,13 +14,6 @@ use pneuservo_viewer::rrd::{read_rrd, RrdContents};
 use pneuservo_viewer::{
     series::series, BlueprintPolicy, Destination, Recorder, RecorderOptions, ViewerCycle, ViewerError, ViewerMode, SERIES,
 };
-
-fn temp_path(name: &str) -> PathBuf {
-    static N: AtomicU32 = AtomicU32::new(0);
-    let dir = std::env::temp_dir().join(format!("pneuservo-viewer-test-{}-{}", std::process::id(), N.fetch_add(1, Ordering::Relaxed)));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir.join(name)
-}
 
 fn sine_run() -> (Vec<CycleRecord>, u64) {
     let params = Params::new(&Config::default()).expect("default params");
@@ -138,32 +132,6 @@ fn the_recording_carries_the_default_blueprint() {
     let contents = read_rrd(&path).expect("decode");
     assert!(contents.blueprint_stores.is_empty());
     assert!(contents.blueprint_activations.is_empty());
-}
-
-fn synthetic(n: u64) -> Vec<ViewerCycle> {
-    (0..n)
-        .map(|k| {
-            let t = k as f64 * 1e-3;
-            ViewerCycle {
-                x_ref_m: 0.15 + 0.1 * (std::f64::consts::TAU * 0.5 * t).sin(),
-                x_m: 0.15 + 0.1 * (std::f64::consts::TAU * 0.5 * (t - 0.01)).sin(),
-                // The truth only on even cycles, friction truth never (a rig).
-                x_true_m: if k % 2 == 0 { 0.15 } else { f64::NAN },
-                p1_pa: 3.0e5,
-                p2_pa: 2.0e5,
-                u_v: 1.0,
-                u1_v: 3.5,
-                u2_v: 1.5,
-                friction_hat_n: 6.0,
-                s1_m: 1e-3,
-                s2_m_s: 0.01,
-                s3_n: 2.0,
-                latency_us: 20.0 + (k % 13) as f64,
-                missed_cycles: k / 500,
-                ..ViewerCycle::empty(k, k * 1_000_000)
-            }
-        })
-        .collect()
 }
 
 #[test]
