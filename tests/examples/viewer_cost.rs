@@ -82,6 +82,10 @@ fn run_once(variant: &str, seconds: f64, round: usize) -> anyhow::Result<Run> {
         .count() as u64;
     let _ = std::fs::remove_file(&report.log_path);
     let _ = std::fs::remove_file(report.log_path.with_extension("rrd"));
+    // `save=` never overwrites: remove the file so that every run writes the same name.
+    if let Some(file) = variant.strip_prefix("save=") {
+        let _ = std::fs::remove_file(file);
+    }
     let l = report.latency_us;
     Ok(Run { missed: report.missed_cycles, missed_clock_on_time, p50: l.p50, p99: l.p99, p999: l.p999, lost: report.log.lost })
 }

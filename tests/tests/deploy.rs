@@ -30,3 +30,20 @@ fn every_service_has_a_unit_in_the_target() {
         assert!(unit.contains("RemoveIPC=no") && unit.contains("Restart=") && unit.contains("PartOf=pneuservo.target"), "{s}");
     }
 }
+
+#[test]
+fn the_viewer_unit_starts_the_live_bridge_with_flags_it_accepts() {
+    let unit = std::fs::read_to_string(deploy("systemd/pneuservo-viewer.service")).expect("viewer unit");
+    assert!(unit.contains("RemoveIPC=no") && unit.contains("PartOf=pneuservo.target"));
+    let target = std::fs::read_to_string(deploy("systemd/pneuservo.target")).expect("target");
+    assert!(!target.contains("pneuservo-viewer"), "the viewer is started on demand, not with the set");
+    let exec = unit.lines().find_map(|l| l.strip_prefix("ExecStart=")).expect("ExecStart");
+    let command = exec.split("exec ").nth(1).expect("exec in the shell line").trim_end_matches('\'');
+    // The shell picks the mode; any valid one stands in for it here.
+    let mode = command.split('"').nth(1).expect("quoted --viewer value");
+    let command = command.replace(&format!("\"{mode}\""), "save=/tmp/x.rrd");
+    let args: Vec<&str> = command.split_whitespace().collect();
+    assert_eq!(args.first().copied(), Some("/usr/local/bin/pneuservo-viewer"));
+    <pneuservo_viewer::Cli as clap::Parser>::try_parse_from(&args).expect("the unit's flags parse");
+    assert!(args.contains(&"live") && args.contains(&"/etc/pneuservo/pneuservo.toml"));
+}

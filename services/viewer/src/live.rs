@@ -99,16 +99,20 @@ pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats,
     let mut last_measurement: Option<u64> = None;
     let budget = Duration::from_nanos((loaded.params.period.ns as f64 * WORK_SHARE) as u64);
     let mut lockstep = false;
+    let mut run_finished = false;
     // The bridge was woken by the end of a cycle: the loop is idle now.
     let mut after_cycle = false;
     let mut woke = Instant::now();
     let mut events = Vec::new();
     loop {
         let stopping = shutdown_requested();
+        // The run ended one drain ago: by now the samples of its last cycles are in.
+        let finish_run = std::mem::take(&mut run_finished);
         // The status first: every other sample of the cycles it reports is published by then, so
         // a pause of the bridge between two drains cannot show a cycle before its samples.
         drain(&status, |s| {
             lockstep |= s.flags & io_status_flags::LOCKSTEP != 0;
+            run_finished |= s.flags & io_status_flags::FINISHED != 0;
             assembler.status(s);
         })?;
         drain(&measurement, |m| {
@@ -122,13 +126,16 @@ pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats,
         drain(&friction, |f| assembler.friction(f))?;
         drain(&command, |c| assembler.command(c))?;
         drain(&trace, |t| assembler.trace(t))?;
-        let ready = if stopping { assembler.drain_all() } else { assembler.ready(STATUS_LAG) };
+        // A finished run has no newer cycles to wait for, and the loop no longer needs the CPU.
+        let ready = if stopping || finish_run { assembler.drain_all() } else { assembler.ready(STATUS_LAG) };
         for cycle in &ready {
             recorder.push(cycle)?;
         }
         stats.cycles += ready.len() as u64;
         recorder.tick()?;
-        if lockstep {
+        if finish_run {
+            recorder.flush()?;
+        } else if lockstep {
             // No idle time to wait for: the loop runs as fast as it can.
             recorder.send_sealed(None)?;
         } else if after_cycle {
@@ -139,7 +146,7 @@ pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats,
         if stopping {
             break;
         }
-        if recorder.has_sealed() && !lockstep {
+        if recorder.has_sealed() && !lockstep && !run_finished {
             // Wait for the end of the next cycle, not one that ended while the bridge worked.
             ports::drain_events(&cycle_over);
             ports::wait_events_blocking(&cycle_over, &mut events).map_err(ipc)?;
