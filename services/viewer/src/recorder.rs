@@ -179,7 +179,8 @@ pub struct RecorderStats {
 
 /// The batching logger. Feed it one [`ViewerCycle`] per `seq` ([`Recorder::push`]); it sends a
 /// batch every [`RecorderOptions::batch_cycles`] kept cycles and whenever [`Recorder::flush`] is
-/// called. [`Recorder::finish`] (or drop) sends the rest.
+/// called, or, [`RecorderOptions::paced`], seals it for [`Recorder::send_sealed`].
+/// [`Recorder::finish`] (or drop) sends the rest.
 #[derive(Debug)]
 pub struct Recorder {
     stream: RecordingStream,
