@@ -9,7 +9,7 @@ use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::samples::watchdog;
 use pneuservo_interfaces::topics::lifecycle;
 use pneuservo_interfaces::Role;
-use pneuservo_launcher::{trace_csv, UpOptions};
+use pneuservo_launcher::{trace_csv, UpOptions, UpReport};
 use pneuservo_logger::{Log, LogEnd, Record};
 use pneuservo_process_tests::{bin_dir, domain, temp_dir, with_watchdog, Harness};
 
@@ -239,8 +239,8 @@ fn a_second_command_changes_the_reference_of_a_running_set() {
 }
 
 /// Runs the set with `--viewer save=live.rrd`, turns its log into a second recording with
-/// `log to-rrd`, and returns (cycles, live, to-rrd).
-fn viewer_run(name: &str, lockstep: bool, duration_s: f64) -> (usize, pneuservo_viewer::rrd::RrdContents, pneuservo_viewer::rrd::RrdContents) {
+/// `log to-rrd`, and returns (report, live, to-rrd).
+fn viewer_run(name: &str, lockstep: bool, duration_s: f64) -> (UpReport, pneuservo_viewer::rrd::RrdContents, pneuservo_viewer::rrd::RrdContents) {
     let toml = config_toml(ControllerKind::Lugre);
     let config = Config::from_toml_str(&toml).expect("config");
     let dir = temp_dir(name);
@@ -259,17 +259,20 @@ fn viewer_run(name: &str, lockstep: bool, duration_s: f64) -> (usize, pneuservo_
     let live = pneuservo_viewer::rrd::read_rrd(&live_rrd).expect("read the live recording");
     let offline = pneuservo_viewer::rrd::read_rrd(&from_log).expect("read the to-rrd recording");
     let _ = std::fs::remove_dir_all(&dir);
-    (report.cycles as usize, live, offline)
+    (report, live, offline)
 }
 
-/// Both recordings have the same series, cycles and bits.
-fn assert_same_recordings(live: &pneuservo_viewer::rrd::RrdContents, offline: &pneuservo_viewer::rrd::RrdContents) {
+/// Both recordings have the same series, cycles and bits; except that the live one may lack, per
+/// series, up to `may_lack` samples the log has (a stage stalled past the bridge's status lag).
+fn assert_same_recordings(live: &pneuservo_viewer::rrd::RrdContents, offline: &pneuservo_viewer::rrd::RrdContents, may_lack: usize) {
     assert_eq!(live.series.keys().collect::<Vec<_>>(), offline.series.keys().collect::<Vec<_>>());
     for (path, l) in &live.series {
         let o = &offline.series[path];
-        assert_eq!(l.seq, o.seq, "{path}: same cycles");
-        let same = l.values.iter().zip(&o.values).all(|(a, b)| a.to_bits() == b.to_bits());
-        assert!(same, "{path}: the live and the to-rrd recordings differ");
+        let in_log: std::collections::BTreeMap<i64, u64> = o.seq.iter().copied().zip(o.values.iter().map(|v| v.to_bits())).collect();
+        for (seq, value) in l.seq.iter().zip(&l.values) {
+            assert_eq!(in_log.get(seq), Some(&value.to_bits()), "{path} cycle {seq}: the live and the to-rrd recordings differ");
+        }
+        assert!(o.seq.len() - l.seq.len() <= may_lack, "{path}: the live recording lacks {} of {} samples", o.seq.len() - l.seq.len(), o.seq.len());
     }
     assert!(!live.views.is_empty() && live.views.len() == offline.views.len(), "both carry the blueprint");
 }
@@ -279,19 +282,23 @@ fn assert_same_recordings(live: &pneuservo_viewer::rrd::RrdContents, offline: &p
 #[test]
 fn a_real_time_run_streams_to_rrd_and_to_rrd_of_its_log_holds_the_same_data() {
     with_watchdog(WATCHDOG, || {
-        let (cycles, live, offline) = viewer_run("viewer-rt", false, 2.0);
+        let (report, live, offline) = viewer_run("viewer-rt", false, 2.0);
+        let cycles = report.cycles as usize;
         assert_eq!(cycles, 1724, "2 s of 1.16 ms cycles");
-        // Every cycle has a measurement, missed or not.
+        // Every cycle has a measurement (published before the status), missed or not.
         let measured = live.series.get("position/measured").expect("position/measured");
         assert_eq!(measured.seq, (0..cycles as i64).collect::<Vec<_>>());
-        assert_same_recordings(&live, &offline);
+        // A sample can miss the live view only if its stage stalled past the status lag, which
+        // makes the cycles after it miss their deadline.
+        assert_same_recordings(&live, &offline, report.missed_cycles as usize);
     });
 }
 
 #[test]
 fn a_lockstep_run_streams_to_rrd_and_to_rrd_of_its_log_holds_the_same_data() {
     with_watchdog(WATCHDOG, || {
-        let (cycles, live, offline) = viewer_run("viewer", true, 1.0);
+        let (report, live, offline) = viewer_run("viewer", true, 1.0);
+        let cycles = report.cycles as usize;
         assert_eq!(cycles, 862);
         let mut expected: Vec<&str> = pneuservo_viewer::SERIES.iter().map(|s| s.path).collect();
         expected.sort_unstable();
@@ -299,6 +306,6 @@ fn a_lockstep_run_streams_to_rrd_and_to_rrd_of_its_log_holds_the_same_data() {
         for (path, l) in &live.series {
             assert_eq!(l.values.len(), cycles, "{path}: one sample per cycle");
         }
-        assert_same_recordings(&live, &offline);
+        assert_same_recordings(&live, &offline, 0);
     });
 }

@@ -27,8 +27,11 @@ use crate::{Recorder, ViewerError};
 
 /// How often the bridge drains its subscribers.
 pub const DRAIN_INTERVAL: Duration = Duration::from_millis(5);
-/// A cycle is shown once the clock master has reported this many newer cycles.
-pub const STATUS_LAG: u64 = 4;
+/// A cycle is shown once the clock master has reported this many newer cycles. A stage that
+/// stalls longer (this VM stalls for tens of ms at times) delivers its samples of the cycle too
+/// late for the viewer; they are counted as late, and the cycles after it were missed anyway.
+/// 16 cycles add 16 ms to the ~100 ms the viewer lags behind the loop.
+pub const STATUS_LAG: u64 = 16;
 /// Share of the period the bridge sends to Rerun after each cycle (at least one series). The
 /// stages start polling for their next input 250 µs before it is due, the clock master's
 /// cycle takes 30-200 µs, and Rerun's own threads encode and write what was sent after it.
