@@ -4,7 +4,7 @@
 use std::collections::BTreeMap;
 
 use pneuservo_interfaces::samples::NO_LATENCY;
-use pneuservo_interfaces::{ControllerTrace, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
+use pneuservo_interfaces::{ControllerTrace, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
 
 use crate::ViewerCycle;
 
@@ -45,7 +45,14 @@ impl CycleAssembler {
     pub fn truth(&mut self, t: &PlantTruth) {
         if let Some(c) = self.cycle(t.header.seq) {
             c.x_true_m = t.x_m;
+            c.v_true_m_s = t.v_m_s;
             c.friction_true_n = t.friction_n;
+        }
+    }
+
+    pub fn state(&mut self, s: &EstimatorState) {
+        if let Some(c) = self.cycle(s.header.seq) {
+            c.v_hat_m_s = s.x2_m_s;
         }
     }
 

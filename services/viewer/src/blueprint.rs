@@ -4,7 +4,7 @@
 //! ┌ Tracking ───────────────┬ Actuator ─────────┬ Controller ─────────┐
 //! │ Position [mm]           │ Pressures [bar]   │ s1 [mm]             │
 //! │  x_ref, x meas., x true │ Valve commands [V]│ s2 [m/s]            │
-//! │                         │ Friction [N]      │ s3 [N]              │
+//! │ Velocity [m/s]          │ Friction [N]      │ s3 [N]              │
 //! │ Tracking error [mm]     │                   │ Latency | Missed    │
 //! └─────────────────────────┴───────────────────┴─────────────────────┘
 //! ```
@@ -41,7 +41,8 @@ fn view(name: &str, origin: &str, views: &mut Vec<EntityPath>) -> ContainerLike 
     view
 }
 
-/// The servo-loop layout: tracking on the left (position + reference over the tracking error),
+/// The servo-loop layout: tracking on the left (position + reference over velocity and the
+/// tracking error),
 /// the actuator in the middle (pressures, valve commands, friction), the controller on the right
 /// (sliding surfaces, loop timing). Time panel on cycle time.
 ///
@@ -50,9 +51,13 @@ fn view(name: &str, origin: &str, views: &mut Vec<EntityPath>) -> ContainerLike 
 pub fn default_layout(live: bool) -> Layout {
     let mut views = Vec::new();
     let v = &mut views;
-    let tracking = Vertical::new([view("Position [mm]", "/position", v), view("Tracking error x - x_ref [mm]", "/error", v)])
-        .with_name("Tracking")
-        .with_row_shares([2.0, 1.0]);
+    let tracking = Vertical::new([
+        view("Position [mm]", "/position", v),
+        view("Velocity [m/s]", "/velocity", v),
+        view("Tracking error x - x_ref [mm]", "/error", v),
+    ])
+    .with_name("Tracking")
+    .with_row_shares([2.0, 1.0, 1.0]);
 
     let actuator = Vertical::new([
         view("Chamber pressures [bar abs]", "/pressure", v),

@@ -20,6 +20,10 @@ pub struct ViewerCycle {
     pub x_m: f64,
     /// True position (simulator only), m; NaN if none.
     pub x_true_m: f64,
+    /// Estimated velocity x2 (the estimator's), m/s.
+    pub v_hat_m_s: f64,
+    /// True velocity (simulator only), m/s; NaN if none.
+    pub v_true_m_s: f64,
     /// Chamber 1 pressure, Pa absolute.
     pub p1_pa: f64,
     /// Chamber 2 pressure, Pa absolute.
@@ -55,6 +59,8 @@ impl ViewerCycle {
             x_ref_m: f64::NAN,
             x_m: f64::NAN,
             x_true_m: f64::NAN,
+            v_hat_m_s: f64::NAN,
+            v_true_m_s: f64::NAN,
             p1_pa: f64::NAN,
             p2_pa: f64::NAN,
             u_v: f64::NAN,
@@ -80,6 +86,8 @@ impl ViewerCycle {
             x_ref_m: record.reference.x_m,
             x_m: record.reading.position_m,
             x_true_m: record.truth.state.x_m,
+            v_hat_m_s: record.estimate.x2_m_s,
+            v_true_m_s: record.truth.state.v_m_s,
             p1_pa: record.reading.p1_pa,
             p2_pa: record.reading.p2_pa,
             u_v: record.control.u_v,

@@ -21,7 +21,8 @@ pub fn log_to_rrd(run: &Path, rrd: &Path, decimation: u32) -> Result<RecorderSta
             Record::Command(c) => assembler.command(c),
             Record::Trace(t) => assembler.trace(t),
             Record::Status(s) => assembler.status(s),
-            Record::State(_) | Record::Trajectory(_) | Record::Stats(_) => {}
+            Record::State(s) => assembler.state(s),
+            Record::Trajectory(_) | Record::Stats(_) => {}
         }
     }
     let id = run.file_stem().map_or_else(|| "pneuservo-log".to_string(), |s| s.to_string_lossy().into_owned());

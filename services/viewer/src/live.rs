@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use pneuservo_interfaces::ports::{Ports, Subscriber};
 use pneuservo_interfaces::topics::{
-    CONTROLLER_COMMAND, CONTROLLER_TRACE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, PLANT_TRUTH,
+    CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, PLANT_TRUTH,
 };
 use pneuservo_interfaces::samples::io_status_flags;
 use pneuservo_interfaces::{ports, Role, ZeroCopySend};
@@ -89,6 +89,7 @@ pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats,
     let ports = Ports::new(&args.domain, Role::Viewer.name(), args.iceoryx2_config.as_deref()).map_err(ipc)?;
     let measurement = ports.subscriber(&MEASUREMENT, LOGGER_BUFFER).map_err(ipc)?;
     let truth = ports.subscriber(&PLANT_TRUTH, LOGGER_BUFFER).map_err(ipc)?;
+    let state = ports.subscriber(&ESTIMATOR_STATE, LOGGER_BUFFER).map_err(ipc)?;
     let friction = ports.subscriber(&OBSERVER_FRICTION, LOGGER_BUFFER).map_err(ipc)?;
     let command = ports.subscriber(&CONTROLLER_COMMAND, LOGGER_BUFFER).map_err(ipc)?;
     let trace = ports.subscriber(&CONTROLLER_TRACE, LOGGER_BUFFER).map_err(ipc)?;
@@ -126,6 +127,7 @@ pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats,
             assembler.measurement(m);
         })?;
         drain(&truth, |t| assembler.truth(t))?;
+        drain(&state, |s| assembler.state(s))?;
         drain(&friction, |f| assembler.friction(f))?;
         drain(&command, |c| assembler.command(c))?;
         drain(&trace, |t| assembler.trace(t))?;

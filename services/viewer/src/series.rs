@@ -49,6 +49,8 @@ pub const SERIES: &[Series] = &[
     Series { path: "position/reference", name: "x_ref [mm]", color: WHITE, unit: "mm", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.x_ref_m * MM_PER_M },
     Series { path: "position/measured", name: "x measured [mm]", color: BLUE, unit: "mm", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.x_m * MM_PER_M },
     Series { path: "position/true", name: "x true [mm]", color: GREEN, unit: "mm", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.x_true_m * MM_PER_M },
+    Series { path: "velocity/estimated", name: "v estimated [m/s]", color: BLUE, unit: "m/s", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.v_hat_m_s },
+    Series { path: "velocity/true", name: "v true [m/s]", color: GREEN, unit: "m/s", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.v_true_m_s },
     Series { path: "error/measured", name: "x - x_ref measured [mm]", color: BLUE, unit: "mm", aggregation: Aggregation::MinMax, peak_over_decimation: false, value: |c| (c.x_m - c.x_ref_m) * MM_PER_M },
     Series { path: "error/true", name: "x - x_ref true [mm]", color: GREEN, unit: "mm", aggregation: Aggregation::MinMax, peak_over_decimation: false, value: |c| (c.x_true_m - c.x_ref_m) * MM_PER_M },
     Series { path: "pressure/p1", name: "p1 [bar abs]", color: RED, unit: "bar", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.p1_pa / PA_PER_BAR },

@@ -53,6 +53,8 @@ const OFFLINE_SERIES: &[&str] = &[
     "valve/u",
     "valve/u1",
     "valve/u2",
+    "velocity/estimated",
+    "velocity/true",
 ];
 
 #[test]
@@ -112,6 +114,7 @@ fn the_recording_carries_the_default_blueprint() {
             "Sliding surface s3 [N]",
             "Tracking error x - x_ref [mm]",
             "Valve commands [V]",
+            "Velocity [m/s]",
         ]
     );
     let mut containers = contents.containers.clone();
@@ -230,8 +233,8 @@ fn a_live_blueprint_gives_every_time_series_view_a_trailing_window() {
     let contents = read_rrd(&path).expect("decode");
     assert_eq!(contents.blueprint_stores.len(), 1, "properties go into the layout's own blueprint store");
     assert_eq!(contents.blueprint_activations, vec![(true, true)]);
-    assert_eq!(contents.views.get("TimeSeries").map(Vec::len), Some(10));
-    assert_eq!(contents.view_properties.get("VisibleTimeRanges"), Some(&10));
+    assert_eq!(contents.views.get("TimeSeries").map(Vec::len), Some(11));
+    assert_eq!(contents.view_properties.get("VisibleTimeRanges"), Some(&11));
     let window = trailing_window(Duration::from_millis(2500));
     assert_eq!(window.0.timeline.as_str(), "cycle_time");
 }
