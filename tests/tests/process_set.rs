@@ -275,6 +275,8 @@ fn assert_same_recordings(live: &pneuservo_viewer::rrd::RrdContents, offline: &p
         assert!(o.seq.len() - l.seq.len() <= may_lack, "{path}: the live recording lacks {} of {} samples", o.seq.len() - l.seq.len(), o.seq.len());
     }
     assert!(!live.views.is_empty() && live.views.len() == offline.views.len(), "both carry the blueprint");
+    assert_eq!(live.events, [(0, "reference sine:0.15,0.1,0.5 from cycle 0 (generation 1)".to_owned())], "the reference as an event");
+    assert_eq!(live.events, offline.events);
 }
 
 /// Real time: the bridge sends in the loop's idle time, a series after each cycle (the paced

@@ -6,6 +6,7 @@
 //! │  x_ref, x meas., x true │ Valve commands [V]│ s2 [m/s]            │
 //! │ Velocity [m/s]          │ Friction [N]      │ s3 [N]              │
 //! │ Tracking error [mm]     │                   │ Latency | Missed    │
+//! │ Events (new reference)  │                   │                     │
 //! └─────────────────────────┴───────────────────┴─────────────────────┘
 //! ```
 
@@ -13,8 +14,8 @@ use std::time::Duration;
 
 use rerun::blueprint::components::{PanelState, PlayState};
 use rerun::blueprint::{
-    Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, TimePanel, TimeSeriesView,
-    Vertical,
+    Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, Horizontal, SelectionPanel, TextLogView, TimePanel,
+    TimeSeriesView, Vertical,
 };
 use rerun::external::re_sdk_types::blueprint::archetypes::VisibleTimeRanges;
 use rerun::external::re_sdk_types::blueprint::components::VisibleTimeRange;
@@ -55,9 +56,10 @@ pub fn default_layout(live: bool) -> Layout {
         view("Position [mm]", "/position", v),
         view("Velocity [m/s]", "/velocity", v),
         view("Tracking error x - x_ref [mm]", "/error", v),
+        TextLogView::new("Events").with_origin("/events").into(),
     ])
     .with_name("Tracking")
-    .with_row_shares([2.0, 1.0, 1.0]);
+    .with_row_shares([2.0, 1.0, 1.0, 0.4]);
 
     let actuator = Vertical::new([
         view("Chamber pressures [bar abs]", "/pressure", v),

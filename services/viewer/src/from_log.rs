@@ -13,6 +13,7 @@ pub fn log_to_rrd(run: &Path, rrd: &Path, decimation: u32) -> Result<RecorderSta
     let log = Log::read(run).map_err(|e| ViewerError::Ipc(format!("{e:#}")))?;
     let params = log.header.params().map_err(|message| ViewerError::Config { path: run.to_path_buf(), message })?;
     let mut assembler = CycleAssembler::new(params.period.ns);
+    let mut references = Vec::new();
     for record in &log.records {
         match record {
             Record::Measurement(m) => assembler.measurement(m),
@@ -22,7 +23,8 @@ pub fn log_to_rrd(run: &Path, rrd: &Path, decimation: u32) -> Result<RecorderSta
             Record::Trace(t) => assembler.trace(t),
             Record::Status(s) => assembler.status(s),
             Record::State(s) => assembler.state(s),
-            Record::Trajectory(_) | Record::Stats(_) => {}
+            Record::Trajectory(t) => references.push(t),
+            Record::Stats(_) => {}
         }
     }
     let id = run.file_stem().map_or_else(|| "pneuservo-log".to_string(), |s| s.to_string_lossy().into_owned());
@@ -31,6 +33,10 @@ pub fn log_to_rrd(run: &Path, rrd: &Path, decimation: u32) -> Result<RecorderSta
     options.decimation = decimation;
     options.overwrite = true;
     let mut recorder = Recorder::open(&ViewerMode::Save(rrd.to_path_buf()), &options)?;
+    for t in references {
+        let t_ns = t.start_seq.saturating_mul(params.period.ns);
+        recorder.event(t.start_seq, t_ns, &crate::live::reference_event(&t.spec, t.start_seq, t.generation))?;
+    }
     for cycle in assembler.drain_all() {
         recorder.push(&cycle)?;
     }

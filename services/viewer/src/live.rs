@@ -15,7 +15,8 @@ use std::time::{Duration, Instant};
 
 use pneuservo_interfaces::ports::{Ports, Subscriber};
 use pneuservo_interfaces::topics::{
-    CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, PLANT_TRUTH,
+    CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, OPERATOR_TRAJECTORY,
+    PLANT_TRUTH,
 };
 use pneuservo_interfaces::samples::io_status_flags;
 use pneuservo_interfaces::{ports, Role, ZeroCopySend};
@@ -83,6 +84,11 @@ pub fn lower_priority() {
     }
 }
 
+/// The text shown when a reference starts (live and from a log alike).
+pub fn reference_event(spec: &str, start_seq: u64, generation: u64) -> String {
+    format!("reference {spec} from cycle {start_seq} (generation {generation})")
+}
+
 /// Runs until SIGTERM/SIGINT, then hands out the cycles still open.
 pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats, ViewerError> {
     let loaded = pneuservo_runtime::cli::load_config(args.config.as_deref()).map_err(|e| ViewerError::Ipc(format!("{e:#}")))?;
@@ -94,6 +100,7 @@ pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats,
     let command = ports.subscriber(&CONTROLLER_COMMAND, LOGGER_BUFFER).map_err(ipc)?;
     let trace = ports.subscriber(&CONTROLLER_TRACE, LOGGER_BUFFER).map_err(ipc)?;
     let status = ports.subscriber(&IO_STATUS, LOGGER_BUFFER).map_err(ipc)?;
+    let trajectory = ports.subscriber(&OPERATOR_TRAJECTORY, 16).map_err(ipc)?;
     let cycle_over = ports.wake_listener(&IO_STATUS).map_err(ipc)?;
     let lifecycle = ports.lifecycle_notifier().map_err(ipc)?;
     ports.announce_ready(&lifecycle, Role::Viewer);
@@ -131,6 +138,11 @@ pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats,
         drain(&friction, |f| assembler.friction(f))?;
         drain(&command, |c| assembler.command(c))?;
         drain(&trace, |t| assembler.trace(t))?;
+        let mut references = Vec::new();
+        drain(&trajectory, |t| references.push(*t))?;
+        for t in &references {
+            recorder.event(t.header.seq, t.header.t_ns, &reference_event(t.spec_str(), t.header.seq, t.generation))?;
+        }
         // A finished run has no newer cycles to wait for, and the loop no longer needs the CPU.
         let ready = if stopping || finish_run { assembler.drain_all() } else { assembler.ready(STATUS_LAG) };
         for cycle in &ready {

@@ -13,7 +13,7 @@ use rerun::log::TimeColumn;
 use rerun::external::re_uri::{ProxyUri, RedapUri};
 use rerun::log::{ChunkBatcherConfig, LogMsg};
 use rerun::sink::{GrpcSink, GrpcSinkConnectionState, LogSink, SinkFlushError};
-use rerun::{RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, SpawnError, SpawnOptions};
+use rerun::{RecordingStream, RecordingStreamBuilder, Scalars, SeriesLines, SpawnError, SpawnOptions, TextLog};
 
 use crate::batch::{Batch, BatchQueue};
 use crate::blueprint::send_default_blueprint;
@@ -28,6 +28,8 @@ pub const APPLICATION_ID: &str = "pneuservo";
 pub const TIMELINE_TIME: &str = "cycle_time";
 /// Sequence timeline: cycle index `seq`.
 pub const TIMELINE_SEQ: &str = "seq";
+/// Entity of the run's text events ([`Recorder::event`]: a new reference, ...).
+pub const EVENTS_PATH: &str = "events";
 
 /// Install hint printed when no viewer is found.
 pub const INSTALL_HINT: &str = "install the viewer with `pip install rerun-sdk==0.36.3` (it provides the `rerun` binary)";
@@ -172,6 +174,8 @@ pub struct RecorderStats {
     pub dropped: u64,
     /// New connection attempts after the viewer went away.
     pub reconnects: u64,
+    /// Text events logged ([`Recorder::event`]).
+    pub events: u64,
     /// Paced: kept cycles dropped because more than [`RecorderOptions::max_sealed_batches`]
     /// waited to be sent.
     pub behind: u64,
@@ -411,6 +415,21 @@ impl Recorder {
 
     pub fn stats(&self) -> RecorderStats {
         self.stats
+    }
+
+    /// Logs a text event at cycle `seq` (cycle time `t_ns`) on [`EVENTS_PATH`], e.g. the start of
+    /// a new reference. Nothing while streaming to a viewer that is not connected.
+    pub fn event(&mut self, seq: u64, t_ns: u64, text: &str) -> Result<(), ViewerError> {
+        if matches!(self.destination, Destination::Off) || !self.viewer_ready()? {
+            return Ok(());
+        }
+        self.stream.set_time_sequence(TIMELINE_SEQ, i64::try_from(seq).unwrap_or(i64::MAX));
+        self.stream.set_time(TIMELINE_TIME, Duration::from_nanos(t_ns));
+        let logged = self.stream.log(EVENTS_PATH, &TextLog::new(text));
+        self.stream.reset_time();
+        logged?;
+        self.stats.events += 1;
+        Ok(())
     }
 
     /// Cycles buffered or sealed, not yet (completely) sent.

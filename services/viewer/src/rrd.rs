@@ -9,9 +9,9 @@ use re_log_encoding::rrd::DecoderApp;
 use rerun::blueprint::components::ViewClass;
 use rerun::components::Name;
 use rerun::log::{Chunk, LogMsg};
-use rerun::{Component as _, Scalars, SeriesLines, TimelineName};
+use rerun::{Component as _, Scalars, SeriesLines, TextLog, TimelineName};
 
-use crate::recorder::{TIMELINE_SEQ, TIMELINE_TIME};
+use crate::recorder::{EVENTS_PATH, TIMELINE_SEQ, TIMELINE_TIME};
 use crate::ViewerError;
 
 /// One series as stored: rows sorted by `seq`.
@@ -58,6 +58,8 @@ pub struct RrdContents {
     pub containers: Vec<String>,
     /// Rows whose chunk had no `cycle_time` or `seq` timeline (should be none).
     pub rows_without_timelines: usize,
+    /// Text events on [`EVENTS_PATH`]: (seq, text), sorted by seq.
+    pub events: Vec<(i64, String)>,
 }
 
 fn component_names<'a>(chunk: &'a Chunk, component: rerun::ComponentIdentifier) -> impl Iterator<Item = String> + 'a {
@@ -72,6 +74,7 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, ViewerError> {
     let seq_name = TimelineName::from(TIMELINE_SEQ);
     let scalars = Scalars::descriptor_scalars().component;
     let line_names = SeriesLines::descriptor_names().component;
+    let event_text = TextLog::descriptor_text().component;
     let mut rows: BTreeMap<String, Vec<(i64, i64, f64)>> = BTreeMap::new();
 
     for msg in DecoderApp::decode_lazy(BufReader::new(file)) {
@@ -99,6 +102,14 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, ViewerError> {
                     }
                     continue;
                 }
+                if entity == EVENTS_PATH {
+                    let texts = component_names(&chunk, event_text);
+                    match chunk.timelines().get(&seq_name) {
+                        Some(s) => contents.events.extend(s.times_raw().iter().copied().zip(texts)),
+                        None => contents.rows_without_timelines += texts.count(),
+                    }
+                    continue;
+                }
                 let values: Vec<f64> = chunk.iter_slices::<f64>(scalars).flat_map(|s| s.first().copied()).collect();
                 if values.is_empty() {
                     continue;
@@ -113,6 +124,7 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, ViewerError> {
             }
         }
     }
+    contents.events.sort();
     for (entity, mut r) in rows {
         r.sort_by_key(|(_, seq, _)| *seq);
         contents.series.insert(

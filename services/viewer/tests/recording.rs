@@ -253,3 +253,22 @@ fn connect_without_a_viewer_drops_and_counts_and_still_finishes() {
     let stats = rec.finish(Duration::from_secs(10)).expect("finish");
     assert_eq!((stats.kept, stats.dropped, stats.samples), (3000, 3000, 0));
 }
+
+#[test]
+fn events_are_recorded_at_their_cycle_and_the_layout_shows_them() {
+    let path = temp_path("events.rrd");
+    let mut rec = Recorder::open(&ViewerMode::Save(path.clone()), &RecorderOptions::new("test-events")).expect("open");
+    for c in &synthetic(300) {
+        rec.push(c).expect("push");
+    }
+    rec.event(0, 0, "reference step:0.2 from cycle 0").expect("event");
+    rec.event(250, 250_000_000, "reference sine:0.15,0.1,0.5 from cycle 250").expect("event");
+    assert_eq!(rec.finish(Duration::from_secs(10)).expect("finish").events, 2);
+    let contents = read_rrd(&path).expect("decode");
+    assert_eq!(
+        contents.events,
+        [(0, "reference step:0.2 from cycle 0".to_owned()), (250, "reference sine:0.15,0.1,0.5 from cycle 250".to_owned())]
+    );
+    assert_eq!(contents.views.get("TextLog").cloned().unwrap_or_default(), ["Events"]);
+    assert_eq!(contents.rows_without_timelines, 0);
+}
