@@ -132,26 +132,38 @@ pub fn record_sim(args: &SimArgs, recorder: &mut Recorder) -> Result<u64, Viewer
     Ok(run.records.len() as u64)
 }
 
-/// Prints what [`crate::rrd::read_rrd`] finds in `file`.
+/// Prints what [`crate::rrd::read_rrd`] finds in `file`. A closed stdout (`| head`) ends the
+/// listing quietly.
 pub fn inspect(file: &std::path::Path, dump: Option<&str>) -> Result<(), ViewerError> {
     let contents = crate::rrd::read_rrd(file)?;
-    println!("recordings: {:?}, applications: {:?}", contents.recording_ids, contents.application_ids);
-    println!("blueprint stores: {}, activations (active, default): {:?}", contents.blueprint_stores.len(), contents.blueprint_activations);
-    for (class, views) in &contents.views {
-        println!("{class} views: {}", views.join(" | "));
+    match write_inspection(&mut std::io::stdout().lock(), &contents, dump) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(ViewerError::Io { path: PathBuf::from("<stdout>"), source: e }),
+        _ => Ok(()),
     }
-    println!("containers: {}", contents.containers.join(" | "));
-    println!("{:<22} {:>8} {:>10} {:>10} {:>12} {:>12}  name", "series", "samples", "first seq", "last seq", "min", "max");
+}
+
+fn write_inspection(out: &mut impl std::io::Write, contents: &crate::rrd::RrdContents, dump: Option<&str>) -> std::io::Result<()> {
+    writeln!(out, "recordings: {:?}, applications: {:?}", contents.recording_ids, contents.application_ids)?;
+    writeln!(out, "blueprint stores: {}, activations (active, default): {:?}", contents.blueprint_stores.len(), contents.blueprint_activations)?;
+    for (class, views) in &contents.views {
+        writeln!(out, "{class} views: {}", views.join(" | "))?;
+    }
+    writeln!(out, "containers: {}", contents.containers.join(" | "))?;
+    for (seq, text) in &contents.events {
+        writeln!(out, "event at seq {seq}: {text}")?;
+    }
+    writeln!(out, "{:<22} {:>8} {:>10} {:>10} {:>12} {:>12}  name", "series", "samples", "first seq", "last seq", "min", "max")?;
     for (path, data) in &contents.series {
         let min = data.values.iter().copied().fold(f64::INFINITY, f64::min);
         let max = data.values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        println!(
+        writeln!(
+            out,
             "{path:<22} {:>8} {:>10} {:>10} {min:>12.4} {max:>12.4}  {}",
             data.len(),
             data.seq.first().copied().unwrap_or(-1),
             data.seq.last().copied().unwrap_or(-1),
             contents.series_names.get(path).map(String::as_str).unwrap_or("-")
-        );
+        )?;
     }
     if let Some(spec) = dump {
         let mut parts = spec.split(':');
@@ -161,7 +173,7 @@ pub fn inspect(file: &std::path::Path, dump: Option<&str>) -> Result<(), ViewerE
         if let Some(data) = contents.series.get(path) {
             for ((seq, t), v) in data.seq.iter().zip(&data.t_ns).zip(&data.values) {
                 if (from..to).contains(seq) {
-                    println!("{path} seq {seq} t {:.6} s: {v}", *t as f64 * 1e-9);
+                    writeln!(out, "{path} seq {seq} t {:.6} s: {v}", *t as f64 * 1e-9)?;
                 }
             }
         }
