@@ -23,9 +23,7 @@ fn main() -> anyhow::Result<()> {
     opts.lockstep = mode == "lockstep";
     opts.log_dir = std::env::temp_dir().join("pneuservo-bench");
     opts.domain = format!("bench{}", std::process::id());
-    // Examples live in target/<profile>/examples, the services in target/<profile>.
-    let exe = std::env::current_exe()?;
-    opts.bin_dir = exe.parent().and_then(|p| p.parent()).map(std::path::Path::to_path_buf);
+    opts.bin_dir = Some(pneuservo_process_tests::profile_dir());
     let report = pneuservo_launcher::up(&opts)?;
     print!("{}", report.to_text());
     println!("{}", report.to_json());

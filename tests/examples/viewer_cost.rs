@@ -9,12 +9,12 @@
 //! (`pneuservo-viewer --viewer off live`), which separates IPC from Rerun. Default: off save=….
 //! Prints a line per run and the median per variant.
 
-use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use pneuservo_core::config::Config;
 use pneuservo_core::trajectory::Trajectory;
+use pneuservo_process_tests::profile_dir;
 
 const SPEC: &str = "sine:0.15,0.1,0.5";
 
@@ -27,12 +27,6 @@ struct Run {
     p99: f64,
     p999: f64,
     lost: u64,
-}
-
-fn bin_dir() -> anyhow::Result<PathBuf> {
-    // Examples live in target/<profile>/examples, the services in target/<profile>.
-    let exe = std::env::current_exe()?;
-    exe.parent().and_then(|p| p.parent()).map(std::path::Path::to_path_buf).ok_or_else(|| anyhow::anyhow!("no target dir"))
 }
 
 fn spawn_bridge_only(bins: &std::path::Path, config: &std::path::Path, domain: &str) -> anyhow::Result<Child> {
@@ -58,12 +52,12 @@ fn run_once(variant: &str, seconds: f64, round: usize) -> anyhow::Result<Run> {
     opts.duration_s = Some(seconds);
     opts.log_dir = std::env::temp_dir().join("pneuservo-viewer-cost");
     opts.domain = format!("vcost{}r{round}", std::process::id());
-    opts.bin_dir = Some(bin_dir()?);
+    opts.bin_dir = Some(profile_dir());
     let mut bridge = None;
     let config_file = std::env::temp_dir().join(format!("pneuservo-viewer-cost-{}.toml", std::process::id()));
     if variant == "bridge-only" {
         std::fs::write(&config_file, &toml)?;
-        bridge = Some(spawn_bridge_only(&bin_dir()?, &config_file, &opts.domain)?);
+        bridge = Some(spawn_bridge_only(&profile_dir(), &config_file, &opts.domain)?);
         // Its subscriptions exist before the loop starts, as with `up --viewer`.
         std::thread::sleep(Duration::from_millis(500));
     } else {
@@ -72,6 +66,7 @@ fn run_once(variant: &str, seconds: f64, round: usize) -> anyhow::Result<Run> {
     let report = pneuservo_launcher::up(&opts);
     if let Some(child) = bridge {
         stop(child);
+        let _ = std::fs::remove_file(&config_file);
     }
     let report = report?;
     let log = pneuservo_logger::Log::read(&report.log_path)?;

@@ -21,6 +21,13 @@ pub const BINARIES: [&str; 7] = [
     "pneuservo-viewer",
 ];
 
+/// The profile directory (`target/<profile>`) of the running test or example, which runs from
+/// `target/<profile>/deps` or `target/<profile>/examples`: where the service binaries are built.
+pub fn profile_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("current exe");
+    exe.parent().and_then(Path::parent).expect("profile dir").to_path_buf()
+}
+
 /// The directory holding the service binaries: `PNEUSERVO_BIN_DIR` (taken as is), else the
 /// profile directory of the target dir this test runs from, where the binaries are (re)built once
 /// per test process with `cargo build` (a no-op when fresh; cargo has released its lock by the
@@ -31,9 +38,7 @@ pub fn bin_dir() -> PathBuf {
         if let Some(d) = std::env::var_os("PNEUSERVO_BIN_DIR") {
             return PathBuf::from(d);
         }
-        let exe = std::env::current_exe().expect("current exe");
-        // <target>/<profile>/deps/<test>
-        let profile_dir = exe.parent().and_then(Path::parent).expect("profile dir").to_path_buf();
+        let profile_dir = profile_dir();
         build_binaries(&profile_dir);
         profile_dir
     })

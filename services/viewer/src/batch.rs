@@ -6,6 +6,8 @@
 
 use std::collections::VecDeque;
 
+use rerun::log::TimeColumn;
+
 use crate::series::SERIES_COUNT;
 
 #[derive(Debug)]
@@ -18,6 +20,9 @@ pub struct Batch {
     pub values: Vec<Vec<f64>>,
     /// Index of the next series to send.
     pub next_series: usize,
+    /// The `cycle_time` and `seq` columns of all cycles, built once for the series that have a
+    /// value in every cycle.
+    pub full_timelines: Option<(TimeColumn, TimeColumn)>,
 }
 
 impl Batch {
@@ -27,6 +32,7 @@ impl Batch {
             seqs: Vec::with_capacity(cycles),
             values: (0..SERIES_COUNT).map(|_| Vec::with_capacity(cycles)).collect(),
             next_series: 0,
+            full_timelines: None,
         }
     }
 
@@ -46,6 +52,7 @@ impl Batch {
             column.clear();
         }
         self.next_series = 0;
+        self.full_timelines = None;
     }
 
     /// Every series has been sent.

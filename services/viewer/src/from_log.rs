@@ -35,7 +35,7 @@ pub fn log_to_rrd(run: &Path, rrd: &Path, decimation: u32) -> Result<RecorderSta
     let mut recorder = Recorder::open(&ViewerMode::Save(rrd.to_path_buf()), &options)?;
     for t in references {
         let t_ns = t.start_seq.saturating_mul(params.period.ns);
-        recorder.event(t.start_seq, t_ns, &crate::live::reference_event(&t.spec, t.start_seq, t.generation))?;
+        recorder.event(t.start_seq, t_ns, &crate::recorder::reference_event(&t.spec, t.start_seq, t.generation))?;
     }
     for cycle in assembler.drain_all() {
         recorder.push(&cycle)?;

@@ -24,6 +24,7 @@ use pneuservo_runtime::cli::CommonArgs;
 use pneuservo_runtime::signals::shutdown_requested;
 
 use crate::assemble::CycleAssembler;
+use crate::recorder::reference_event;
 use crate::{Recorder, ViewerError};
 
 /// How often the bridge drains its subscribers.
@@ -82,11 +83,6 @@ pub fn lower_priority() {
             std::io::Error::last_os_error()
         );
     }
-}
-
-/// The text shown when a reference starts (live and from a log alike).
-pub fn reference_event(spec: &str, start_seq: u64, generation: u64) -> String {
-    format!("reference {spec} from cycle {start_seq} (generation {generation})")
 }
 
 /// Runs until SIGTERM/SIGINT, then hands out the cycles still open.

@@ -31,6 +31,11 @@ pub const TIMELINE_SEQ: &str = "seq";
 /// Entity of the run's text events ([`Recorder::event`]: a new reference, ...).
 pub const EVENTS_PATH: &str = "events";
 
+/// The event text of a reference that starts (live, from a log and offline alike).
+pub fn reference_event(spec: &str, start_seq: u64, generation: u64) -> String {
+    format!("reference {spec} from cycle {start_seq} (generation {generation})")
+}
+
 /// Install hint printed when no viewer is found.
 pub const INSTALL_HINT: &str = "install the viewer with `pip install rerun-sdk==0.36.3` (it provides the `rerun` binary)";
 
@@ -582,16 +587,20 @@ impl Drop for Recorder {
 }
 
 /// Sends column `index` of `batch` (its finite values) as `series`; returns the samples sent.
-fn send_column(stream: &RecordingStream, series: &Series, styled: &mut bool, batch: &Batch, index: usize) -> Result<u64, ViewerError> {
+fn send_column(stream: &RecordingStream, series: &Series, styled: &mut bool, batch: &mut Batch, index: usize) -> Result<u64, ViewerError> {
     let Some(column) = batch.values.get(index) else { return Ok(0) };
     let finite = column.iter().filter(|v| v.is_finite()).count();
     if finite == 0 {
         return Ok(0);
     }
     if finite == column.len() {
-        let time = TimeColumn::new_duration_nanos(TIMELINE_TIME, batch.times.iter().copied());
-        let seq = TimeColumn::new_sequence(TIMELINE_SEQ, batch.seqs.iter().copied());
-        send_series(stream, series, styled, time, seq, column.iter().copied())?;
+        let (time, seq) = batch.full_timelines.get_or_insert_with(|| {
+            (
+                TimeColumn::new_duration_nanos(TIMELINE_TIME, batch.times.iter().copied()),
+                TimeColumn::new_sequence(TIMELINE_SEQ, batch.seqs.iter().copied()),
+            )
+        });
+        send_series(stream, series, styled, time.clone(), seq.clone(), column.iter().copied())?;
     } else {
         let keep = |i: &usize| column.get(*i).is_some_and(|v| v.is_finite());
         let time = TimeColumn::new_duration_nanos(TIMELINE_TIME, batch.times.iter().enumerate().filter(|(i, _)| keep(i)).map(|(_, t)| *t));

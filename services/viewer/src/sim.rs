@@ -116,7 +116,7 @@ pub fn record_sim(args: &SimArgs, recorder: &mut Recorder) -> Result<u64, Viewer
     let trajectory = Trajectory::parse(&args.trajectory)?;
     let run = pneuservo_core::closed_loop::simulate(&params, &trajectory, args.duration)?;
     let period_ns = params.period.ns;
-    recorder.event(0, 0, &crate::live::reference_event(&trajectory.to_string(), 0, 1))?;
+    recorder.event(0, 0, &crate::recorder::reference_event(&trajectory.to_string(), 0, 1))?;
     let start = Instant::now();
     for record in &run.records {
         let cycle = ViewerCycle::from_record(record, period_ns);
