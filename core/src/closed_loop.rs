@@ -74,7 +74,9 @@ impl Compensator {
     pub fn new(params: &Params) -> Compensator {
         match params.controller.kind {
             ControllerKind::Mss => Compensator::None,
-            ControllerKind::Lugre => Compensator::Lugre(LugreObserver::new(params.friction, params.tau_z_per_s)),
+            ControllerKind::Lugre => Compensator::Lugre(
+                LugreObserver::new(params.friction, params.tau_z_per_s).with_bound(params.observer.friction_bound_n),
+            ),
         }
     }
 
@@ -91,7 +93,7 @@ impl Compensator {
 /// Builds the controller for a trajectory (gains depend on its derivative bounds).
 pub fn controller_for(params: &Params, trajectory: &Trajectory) -> MssController {
     let gains: MssGains = design(&params.controller, &params.rig, &params.friction, &trajectory.bounds());
-    MssController::new(gains, &params.rig, params.controller.u_limit_v)
+    MssController::new(gains, &params.rig, &params.friction, params.controller.u_limit_v, params.controller.options)
 }
 
 #[derive(Debug, Clone)]
@@ -132,7 +134,7 @@ impl ClosedLoop {
         let reading = self.plant.measure();
         let estimate = self.estimator.step(&reading, ts);
         let friction = self.compensator.step(&estimate, &reference, ts);
-        let control = self.controller.step(&reference, &estimate, friction.friction_hat_n);
+        let control = self.controller.step(&reference, &estimate, &friction);
         self.plant.advance(control.u1_v, control.u2_v, ts);
         let record = CycleRecord { seq: self.seq, t_s, reference, truth, reading, estimate, friction, control };
         self.seq += 1;

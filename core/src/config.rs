@@ -25,6 +25,9 @@ pub struct Config {
     pub controller: ControllerConfig,
     pub safety: SafetyConfig,
     pub logger: LoggerConfig,
+    /// The simulated plant's own `[rig]` and `[friction]` keys (absent: the model's).
+    #[serde(skip_serializing_if = "crate::truth::TruthConfig::is_empty")]
+    pub truth: crate::truth::TruthConfig,
 }
 
 impl Config {
@@ -258,7 +261,8 @@ impl Default for TimingConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EstimatorChoice {
-    /// `measured` where a velocity is measured, `differentiator` otherwise.
+    /// `measured` where a velocity is measured; otherwise `kalman` for the `auto` gain profile
+    /// (it measured best on the rig stand-in) and `differentiator` (the paper's) for the others.
     Auto,
     Measured,
     Differentiator,
@@ -287,16 +291,27 @@ impl Default for EstimatorConfig {
             cutoff_hz: 30.0,
             kalman_position_noise_m: None,
             kalman_accel_noise_m_s2: 1.0,
-            kalman_disturbance_rate_n_per_s: 3000.0,
+            kalman_disturbance_rate_n_per_s: 300.0,
         }
     }
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObserverConfig {
-    /// Observer gain τz, 1/s (Eq. 26). tuned: 50, paper: 5000.
+    /// Observer gain τz, 1/s (Eq. 26). auto: designed, tuned: 50, paper: 5000.
     pub tau_z_per_s: Option<f64>,
+    /// auto: κ in σ0 τz = κ (τ1/θ1)² τ2/θ2, the observer's integral action tied to the position loop.
+    pub auto_integral_ratio: f64,
+    /// Bound on |F̂|, N: F̂ is clamped and ŵ stops integrating beyond it (anti-windup).
+    /// auto: 2 (max F_st + max σ2 · controller.alpha1_m_s); tuned/paper: none.
+    pub friction_bound_n: Option<f64>,
+}
+
+impl Default for ObserverConfig {
+    fn default() -> Self {
+        ObserverConfig { tau_z_per_s: None, auto_integral_ratio: 0.05, friction_bound_n: None }
+    }
 }
 
 /// Plain MSS or MSS with the LuGre friction compensator.
@@ -307,14 +322,27 @@ pub enum ControllerKind {
     Lugre,
 }
 
-/// Gain profile: the paper's literal values or ours.
+/// Gain profile: designed for the loop's delays, the paper's literal values, or our first tuning.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum GainProfile {
+    /// Rates chosen from the loop's delays so that the linearised sampled loop is stable with
+    /// margin over the whole stroke (`crate::design`); B(x, p, sign u) instead of B̂.
+    Auto,
     /// τ3 from Eq. (36) as printed, τz = 5000.
     Paper,
     /// τ3/θ3 = 1000, τz = 50.
     Tuned,
+}
+
+/// What the MSS law divides by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InputGainChoice {
+    /// The constant B̂ = sqrt(B_min B_max) of the paper (Eq. 20).
+    Constant,
+    /// B(x, p1, p2, sign u) of Eq. (15) from the measured position and pressures.
+    State,
 }
 
 /// How τ1, τ2, τ3 and B̂ are obtained.
@@ -361,13 +389,23 @@ pub struct ControllerConfig {
     pub b_hat_n_per_s_v: Option<f64>,
     /// Saturation of u, V (u1 = 2.5 + u, u2 = 2.5 - u), in (0, 2.5].
     pub u_limit_v: f64,
+    /// Divide by the constant B̂ or by B(x, p, sign u). auto: "state", tuned/paper: "constant".
+    pub input_gain: Option<InputGainChoice>,
+    /// Feed the friction estimate's part of ẋ3d forward. auto: true, tuned/paper: false.
+    pub friction_feedforward: Option<bool>,
+    /// auto: (τ2/θ2) / (M τ1/θ1), the velocity loop's rate over the position loop's.
+    pub auto_velocity_ratio: f64,
+    /// auto: (τ3/θ3) / (τ1/θ1), the force loop's rate over the position loop's.
+    pub auto_force_ratio: f64,
+    /// auto: gain margin kept over the whole stroke (the loop stays stable with B × g and B / g), > 1.
+    pub auto_gain_margin: f64,
 }
 
 impl Default for ControllerConfig {
     fn default() -> Self {
         ControllerConfig {
             kind: ControllerKind::Lugre,
-            profile: GainProfile::Tuned,
+            profile: GainProfile::Auto,
             gain_design: GainDesign::Paper,
             theta1_m: 0.002,
             theta2_m_s: 0.1,
@@ -383,6 +421,11 @@ impl Default for ControllerConfig {
             tau3_n_per_s: None,
             b_hat_n_per_s_v: None,
             u_limit_v: 2.5,
+            input_gain: None,
+            friction_feedforward: None,
+            auto_velocity_ratio: 4.0,
+            auto_force_ratio: 7.0,
+            auto_gain_margin: 1.1,
         }
     }
 }

@@ -1,8 +1,10 @@
 //! The multiple-surface sliding law (Eqs. 22-24, 28, 37), with or without F̂.
 
 use crate::estimator::StateEstimate;
+use crate::friction::{FrictionEstimate, LugreModel};
 use crate::gains::MssGains;
 use crate::gas::VALVE_NEUTRAL_V;
+use crate::input_gain::InputGain;
 use crate::params::Rig;
 use crate::trajectory::ReferenceSample;
 
@@ -25,6 +27,8 @@ pub struct ControlOutput {
     pub x3d1_dot_n_per_s: f64,
     /// P(x, t), N/s.
     pub p_term_n_per_s: f64,
+    /// The input gain the command was divided by (B̂, or B(x, p, sign u) of Eq. 15), N/(s V).
+    pub input_gain_n_per_s_v: f64,
     /// u before saturation, V.
     pub u_unsat_v: f64,
     /// u after saturation, V.
@@ -55,10 +59,26 @@ pub struct MssController {
     dead_volume2_m3: f64,
     stroke_m: f64,
     u_limit_v: f64,
+    /// Some: divide by B(x, p1, p2, sign u) from the measured state instead of the constant B̂.
+    state_input_gain: Option<InputGain>,
+    /// Some: the friction estimate's known effect on ẋ3d is fed forward (see [`ControlOptions`]).
+    friction_feedforward: Option<LugreModel>,
+}
+
+/// Where the law departs from the paper's printed form (both off in the `paper` and `tuned`
+/// profiles, on in `auto`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ControlOptions {
+    /// Divide by B(x, p1, p2, sign u) of Eq. (15) rather than by the constant B̂.
+    pub state_input_gain: bool,
+    /// Add the friction estimate's part of ẋ3d, (M τ1/θ1 + τ2/θ2) F̂ / M + dF̂/dt, to the known
+    /// part ẋ3d1. The paper leaves it to the robust gain τ3 (it treats F as unknown in ẍ1); with the
+    /// low rates a delayed loop allows, the omitted term is a force error of several newtons.
+    pub friction_feedforward: bool,
 }
 
 impl MssController {
-    pub fn new(gains: MssGains, rig: &Rig, u_limit_v: f64) -> MssController {
+    pub fn new(gains: MssGains, rig: &Rig, friction: &LugreModel, u_limit_v: f64, options: ControlOptions) -> MssController {
         MssController {
             gains,
             mass_kg: rig.mass_kg,
@@ -69,6 +89,8 @@ impl MssController {
             dead_volume2_m3: rig.dead_volume2_m3,
             stroke_m: rig.stroke_m,
             u_limit_v,
+            state_input_gain: options.state_input_gain.then(|| InputGain::new(rig)),
+            friction_feedforward: options.friction_feedforward.then_some(*friction),
         }
     }
 
@@ -76,8 +98,10 @@ impl MssController {
         &self.gains
     }
 
-    /// One step on this cycle's reference, state estimate and friction estimate (0 for plain MSS).
-    pub fn step(&self, r: &ReferenceSample, x: &StateEstimate, friction_hat_n: f64) -> ControlOutput {
+    /// One step on this cycle's reference, state estimate and friction estimate (all zero for
+    /// plain MSS).
+    pub fn step(&self, r: &ReferenceSample, x: &StateEstimate, friction: &FrictionEstimate) -> ControlOutput {
+        let friction_hat_n = friction.friction_hat_n;
         let g = &self.gains;
         let m = self.mass_kg;
         let k = self.heat_ratio;
@@ -91,13 +115,24 @@ impl MssController {
         let x2d_dot = r.a_m_s2 - r1 * (x.x2_m_s - r.v_m_s);
         let x3d = m * x2d_dot + friction_hat_n - r2 * s2;
         let s3 = x.x3_n - x3d;
-        let x3d1_dot = m * r.j_m_s3 + m * r1 * r.a_m_s2 + r2 * x2d_dot - (m * r1 + r2) * x.x3_n / m;
+        let mut x3d1_dot = m * r.j_m_s3 + m * r1 * r.a_m_s2 + r2 * x2d_dot - (m * r1 + r2) * x.x3_n / m;
+        if let Some(model) = &self.friction_feedforward {
+            // ẍ1 = (x3 - F)/M, and dF̂/dt ≈ σ0 dŵ/dt + σ2 ẋ2d (σ1 d²ŵ/dt² left out: it is noise).
+            let friction_rate = model.sigma0_n_per_m * friction.bristle_rate_hat_m_s + model.set(x.x2_m_s).viscous_n_s_per_m * x2d_dot;
+            x3d1_dot += (m * r1 + r2) * friction_hat_n / m + friction_rate;
+        }
         let pos = x.x1_m.clamp(0.0, self.stroke_m);
         let v1 = self.dead_volume1_m3 + self.area1_m2 * pos;
         let v2 = self.dead_volume2_m3 + self.area2_m2 * (self.stroke_m - pos);
         let p_term = -k * self.area1_m2 * self.area1_m2 * x.p1_pa * x.x2_m_s / v1
             - k * self.area2_m2 * self.area2_m2 * x.p2_pa * x.x2_m_s / v2;
-        let u_unsat = (x3d1_dot - p_term - r3 * s3) / g.b_hat_n_per_s_v;
+        let numerator = x3d1_dot - p_term - r3 * s3;
+        // sign u = sign of the numerator, since B > 0: the direction is known before B is.
+        let input_gain = match &self.state_input_gain {
+            Some(b) => b.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, numerator > 0.0),
+            None => g.b_hat_n_per_s_v,
+        };
+        let u_unsat = numerator / input_gain;
 
         let non_finite = !u_unsat.is_finite();
         let u = if non_finite { 0.0 } else { u_unsat.clamp(-self.u_limit_v, self.u_limit_v) };
@@ -110,6 +145,7 @@ impl MssController {
             x3d_n: x3d,
             x3d1_dot_n_per_s: x3d1_dot,
             p_term_n_per_s: p_term,
+            input_gain_n_per_s_v: input_gain,
             u_unsat_v: u_unsat,
             u_v: u,
             u1_v: VALVE_NEUTRAL_V + u,
@@ -131,7 +167,7 @@ mod tests {
     fn controller() -> MssController {
         let p = Params::new(&Config::default()).expect("defaults");
         let t = Trajectory::parse("step:0.1").expect("ok");
-        MssController::new(design(&p.controller, &p.rig, &p.friction, &t.bounds()), &p.rig, 2.5)
+        MssController::new(design(&p.controller, &p.rig, &p.friction, &t.bounds()), &p.rig, &p.friction, 2.5, ControlOptions::default())
     }
 
     #[test]
@@ -139,10 +175,10 @@ mod tests {
         let c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
         let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5 };
-        let out = c.step(&r, &x, 0.0);
+        let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.u_v > 0.0 && out.u1_v > 2.5 && out.u2_v < 2.5);
         assert!((out.u1_v + out.u2_v - 5.0).abs() < 1e-12);
-        let ahead = c.step(&r, &StateEstimate { x1_m: 0.15, ..x }, 0.0);
+        let ahead = c.step(&r, &StateEstimate { x1_m: 0.15, ..x }, &FrictionEstimate::default());
         assert!(ahead.u_v < 0.0);
     }
 
@@ -151,7 +187,7 @@ mod tests {
         let c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
         let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5 };
-        let out = c.step(&r, &x, 0.0);
+        let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.non_finite);
         assert_eq!((out.u_v, out.u1_v, out.u2_v), (0.0, 2.5, 2.5));
     }
@@ -161,7 +197,7 @@ mod tests {
         let c = controller();
         let r = ReferenceSample { x_m: 0.3, ..Default::default() };
         let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5 };
-        let out = c.step(&r, &x, 0.0);
+        let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.saturated && out.u_unsat_v > 2.5 && out.u_v == 2.5);
     }
 }

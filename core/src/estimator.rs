@@ -46,6 +46,11 @@ impl Butterworth2 {
         }
     }
 
+    /// ([b0, b1, b2], [a1, a2]) of y_k = b0 x_k + b1 x_k-1 + b2 x_k-2 - a1 y_k-1 - a2 y_k-2.
+    pub fn coefficients(&self) -> ([f64; 3], [f64; 2]) {
+        ([self.b0, self.b1, self.b2], [self.a1, self.a2])
+    }
+
     pub fn filter(&mut self, x: f64) -> f64 {
         let y = self.b0 * x + self.b1 * self.x_prev[0] + self.b2 * self.x_prev[1]
             - self.a1 * self.y_prev[0]

@@ -87,11 +87,21 @@ pub struct LugreObserver {
     model: LugreModel,
     tau_z_per_s: f64,
     bristle_hat_m: f64,
+    /// |F̂| never exceeds this, N (infinite: unbounded, as the paper's observer).
+    friction_bound_n: f64,
 }
 
 impl LugreObserver {
     pub fn new(model: LugreModel, tau_z_per_s: f64) -> LugreObserver {
-        LugreObserver { model, tau_z_per_s, bristle_hat_m: 0.0 }
+        LugreObserver { model, tau_z_per_s, bristle_hat_m: 0.0, friction_bound_n: f64::INFINITY }
+    }
+
+    /// Anti-windup: F̂ is clamped to ±`friction_bound_n` and ŵ to ±`friction_bound_n`/σ0, so
+    /// the τz s1 term cannot wind ŵ up while the loop cannot follow (saturated valves, a stuck
+    /// piston). A bound below the physical friction would be a model error; it is a config key.
+    pub fn with_bound(mut self, friction_bound_n: f64) -> LugreObserver {
+        self.friction_bound_n = friction_bound_n;
+        self
     }
 
     pub fn bristle_hat_m(&self) -> f64 {
@@ -108,8 +118,9 @@ impl LugreObserver {
         let decay_per_s = m.sigma0_n_per_m * x2_m_s.abs() / q;
         let drive_m_s = x2_m_s - self.tau_z_per_s * s1_m;
         let rate = drive_m_s - decay_per_s * w;
+        let bound = self.friction_bound_n;
         let estimate = FrictionEstimate {
-            friction_hat_n: m.force_n(x2_m_s, w, rate),
+            friction_hat_n: m.force_n(x2_m_s, w, rate).clamp(-bound, bound),
             bristle_hat_m: w,
             bristle_rate_hat_m_s: rate,
             stribeck_n: q,
@@ -118,7 +129,8 @@ impl LugreObserver {
         // which tends to Ts (plain Euler, exact for a = 0) as a → 0 without dividing by a.
         let a_ts = decay_per_s * ts_s;
         let phi = if a_ts > 1e-12 { -(-a_ts).exp_m1() / decay_per_s } else { ts_s };
-        let next = w + phi * rate;
+        let w_bound = bound / m.sigma0_n_per_m;
+        let next = (w + phi * rate).clamp(-w_bound, w_bound);
         // A non-finite input must not poison every later cycle.
         self.bristle_hat_m = if next.is_finite() { next } else { 0.0 };
         estimate
@@ -228,6 +240,28 @@ mod tests {
         let w_ss = m.stribeck_n(x2) / m.sigma0_n_per_m;
         assert!((obs.bristle_hat_m() - w_ss).abs() < 1e-9, "{} vs {w_ss}", obs.bristle_hat_m());
         assert!(euler.abs() > 1e3 * w_ss || !euler.is_finite(), "Euler should diverge here: {euler}");
+    }
+
+    #[test]
+    fn a_bounded_observer_never_winds_up() {
+        let m = model();
+        let bound = 110.0;
+        let mut bounded = LugreObserver::new(m, 5000.0).with_bound(bound);
+        let mut free = LugreObserver::new(m, 5000.0);
+        let (mut max_bounded, mut max_free) = (0.0f64, 0.0f64);
+        // A piston stuck 5 mm short of its reference: τz s1 integrates without end.
+        for _ in 0..5000 {
+            max_bounded = max_bounded.max(bounded.step(0.0, -5e-3, 1.16e-3).friction_hat_n.abs());
+            max_free = max_free.max(free.step(0.0, -5e-3, 1.16e-3).friction_hat_n.abs());
+        }
+        assert!(max_free > 10.0 * bound, "the unbounded one winds up: {max_free}");
+        assert!(max_bounded <= bound, "{max_bounded}");
+        assert!(bounded.bristle_hat_m() * m.sigma0_n_per_m <= bound * (1.0 + 1e-12));
+        // And it unwinds at once when the error reverses: no stored excess.
+        let back = bounded.step(0.0, 5e-3, 1.16e-3);
+        assert!(back.bristle_rate_hat_m_s < 0.0);
+        let after = bounded.step(0.0, 5e-3, 1.16e-3).friction_hat_n;
+        assert!(after < bound, "{after}");
     }
 
     #[test]

@@ -60,8 +60,16 @@ pub fn design(setup: &ControllerSetup, rig: &Rig, friction: &LugreModel, bounds:
     let tau3_paper = ((1.0 + lambda) * alpha3 + (1.0 + lambda) * x3d1_dot_max + setup.gamma3_n_per_s) / lambda;
     let tau3_profile = match setup.profile {
         GainProfile::Paper => tau3_paper,
-        GainProfile::Tuned => 1000.0 * setup.theta3_n,
+        GainProfile::Tuned | GainProfile::Auto => 1000.0 * setup.theta3_n,
     };
+    // auto: the rates of the delay-aware design (crate::design), the paper's θ kept.
+    let auto = match (setup.profile, &setup.auto) {
+        (GainProfile::Auto, Some(a)) => Some(a.rates),
+        _ => None,
+    };
+    let tau1 = auto.map_or(tau1, |r| r.r1_per_s * setup.theta1_m);
+    let tau2 = auto.map_or(tau2, |r| r.r2_n_s_per_m * setup.theta2_m_s);
+    let tau3_profile = auto.map_or(tau3_profile, |r| r.r3_per_s * setup.theta3_n);
     let designed = setup.gain_design == GainDesign::Paper;
     let pick = |explicit: Option<f64>, rule: f64| explicit.unwrap_or(if designed { rule } else { f64::NAN });
     MssGains {
@@ -103,7 +111,9 @@ mod tests {
         // τ3/θ3 · Ts ≈ 1500 at 1.16 ms: the command is a sampled relay.
         let ratio = g.tau3_n_per_s / g.theta3_n * 1.16e-3;
         assert!((1300.0..1700.0).contains(&ratio), "{ratio}");
-        let tuned = design(&Params::new(&Config::default()).expect("ok").controller, &p.rig, &p.friction, &t.bounds());
+        let mut tuned_config = Config::default();
+        tuned_config.controller.profile = GainProfile::Tuned;
+        let tuned = design(&Params::new(&tuned_config).expect("ok").controller, &p.rig, &p.friction, &t.bounds());
         assert_eq!(tuned.tau3_n_per_s, 500.0);
     }
 }

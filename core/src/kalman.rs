@@ -68,6 +68,11 @@ impl KalmanVelocity {
         KalmanVelocity { a, b, gain, state: Vector3::zeros(), last_force_n: None }
     }
 
+    /// The model x⁺ = A x + b F (for the linearised loop of `crate::design`).
+    pub fn model(&self) -> (Matrix3<f64>, Vector3<f64>) {
+        (self.a, self.b)
+    }
+
     /// The steady-state gain [x, v, d] per metre of innovation.
     pub fn gain(&self) -> Vector3<f64> {
         self.gain

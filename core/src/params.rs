@@ -2,11 +2,12 @@
 //! downstream works on values that are finite and within range and can never fail.
 
 use crate::config::{
-    Config, ControllerConfig, ControllerKind, EstimatorChoice, GainDesign, GainProfile, LugreSetConfig,
-    SafeState, SensorProfile,
+    Config, ControllerConfig, ControllerKind, EstimatorChoice, FrictionConfig, GainDesign, GainProfile,
+    LugreSetConfig, RigConfig, SafeState, SensorProfile,
 };
 use crate::friction::{LugreModel, LugreSet};
 use crate::gas::Gas;
+use crate::truth::PlantModel;
 use thiserror::Error;
 
 /// Default RK4 substeps per control period: the largest step whose steady-state metrics stay
@@ -182,6 +183,35 @@ pub struct ControllerSetup {
     pub tau3_n_per_s: Option<f64>,
     pub b_hat_n_per_s_v: Option<f64>,
     pub u_limit_v: f64,
+    /// Departures of the law from the printed form, resolved from the profile.
+    pub options: crate::control::ControlOptions,
+    /// Shape of the auto design (ratios of the rates, gain margin).
+    pub auto_shape: crate::design::AutoShape,
+    /// The auto design's result (profile `auto` only), filled in by [`crate::design::resolve_auto`].
+    pub auto: Option<crate::design::AutoDesign>,
+}
+
+/// The friction observer's settings besides τz.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObserverSetup {
+    /// |F̂| is clamped here and ŵ stops integrating outward beyond it, N (infinite: no bound).
+    pub friction_bound_n: f64,
+    /// κ of the auto design, σ0 τz = κ r1² r2.
+    pub auto_integral_ratio: f64,
+}
+
+fn observer(config: &Config) -> Result<ObserverSetup, ParamError> {
+    let o = &config.observer;
+    let f = &config.friction;
+    let physical = f.extend.static_force_n.max(f.retract.static_force_n)
+        + f.extend.viscous_n_s_per_m.max(f.retract.viscous_n_s_per_m) * config.controller.alpha1_m_s;
+    let friction_bound_n = match o.friction_bound_n {
+        Some(v) => positive("observer.friction_bound_n", v)?,
+        // The paper's and our first profile keep the unbounded observer, to show what it does.
+        None if config.controller.profile == GainProfile::Auto => 2.0 * physical,
+        None => f64::INFINITY,
+    };
+    Ok(ObserverSetup { friction_bound_n, auto_integral_ratio: non_negative("observer.auto_integral_ratio", o.auto_integral_ratio)? })
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -193,14 +223,19 @@ pub struct SafetySetup {
 /// Everything validated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
+    /// The model's rig: what the estimator, observer, controller and gain design assume.
     pub rig: Rig,
+    /// The model's friction.
     pub friction: LugreModel,
+    /// The simulated plant's rig and friction: the model with `[truth]` on top.
+    pub truth: PlantModel,
     pub sensors: SensorModel,
     pub plant: PlantSetup,
     pub period: Period,
     pub estimator: EstimatorSetup,
     /// Observer gain τz, 1/s.
     pub tau_z_per_s: f64,
+    pub observer: ObserverSetup,
     pub controller: ControllerSetup,
     pub safety: SafetySetup,
     pub flush_interval_ms: u32,
@@ -208,57 +243,63 @@ pub struct Params {
 
 impl Params {
     pub fn new(config: &Config) -> Result<Params, ParamError> {
-        let rig = rig(config)?;
-        let friction = LugreModel::new(
-            positive("friction.sigma0_n_per_m", config.friction.sigma0_n_per_m)?,
-            non_negative("friction.sigma1_n_s_per_m", config.friction.sigma1_n_s_per_m)?,
-            lugre_set("friction.extend", &config.friction.extend)?,
-            lugre_set("friction.retract", &config.friction.retract)?,
-        );
+        let rig = validate_rig("rig", &config.rig)?;
+        let friction = validate_friction("friction", &config.friction)?;
+        let truth = PlantModel {
+            rig: validate_rig("truth.rig", &config.truth.rig(&config.rig))?,
+            friction: validate_friction("truth.friction", &config.truth.friction(&config.friction))?,
+        };
         let period = Period::from_us(within_u32("timing.period_us", config.timing.period_us, 100, 100_000)?);
         let sensors = sensors(config, period)?;
-        let plant = plant(config, &rig)?;
+        // The initial state is the plant's: within its stroke, at its atmosphere.
+        let plant = plant(config, &truth.rig)?;
         let estimator = estimator(config, &sensors, period)?;
         let controller = controller(&config.controller, &rig)?;
         let tau_z_per_s = match config.observer.tau_z_per_s {
             Some(v) => non_negative("observer.tau_z_per_s", v)?,
             None => match controller.profile {
-                GainProfile::Tuned => 50.0,
+                // auto: replaced by the designed value below.
+                GainProfile::Tuned | GainProfile::Auto => 50.0,
                 GainProfile::Paper => 5000.0,
             },
         };
+        let observer = observer(config)?;
         let safety = SafetySetup {
             max_missed_cycles: within_u32("safety.max_missed_cycles", config.safety.max_missed_cycles, 1, 10_000)?,
             safe_state: config.safety.safe_state,
         };
         let flush_interval_ms = within_u32("logger.flush_interval_ms", config.logger.flush_interval_ms, 1, 10_000)?;
-        Ok(Params { rig, friction, sensors, plant, period, estimator, tau_z_per_s, controller, safety, flush_interval_ms })
+        let mut params =
+            Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms };
+        crate::design::resolve_auto(&mut params, config.observer.tau_z_per_s);
+        Ok(params)
     }
 }
 
-fn rig(config: &Config) -> Result<Rig, ParamError> {
-    let r = &config.rig;
-    let atmosphere_pa = positive("rig.atmosphere_pa", r.atmosphere_pa)?;
-    let supply_pressure_pa = positive("rig.supply_pressure_pa", r.supply_pressure_pa)?;
+/// Validates a `[rig]` (the model's, or the plant's from `[truth]`); errors name `{section}.KEY`.
+fn validate_rig(section: &str, r: &RigConfig) -> Result<Rig, ParamError> {
+    let key = |k: &str| format!("{section}.{k}");
+    let atmosphere_pa = positive(&key("atmosphere_pa"), r.atmosphere_pa)?;
+    let supply_pressure_pa = positive(&key("supply_pressure_pa"), r.supply_pressure_pa)?;
     if supply_pressure_pa <= atmosphere_pa {
-        return Err(ParamError::new("rig.supply_pressure_pa", supply_pressure_pa, format!("must be > rig.atmosphere_pa ({atmosphere_pa})")));
+        return Err(ParamError::new(&key("supply_pressure_pa"), supply_pressure_pa, format!("must be > {section}.atmosphere_pa ({atmosphere_pa})")));
     }
-    let area1_m2 = positive("rig.area1_m2", r.area1_m2)?;
-    let area2_m2 = positive("rig.area2_m2", r.area2_m2)?;
+    let area1_m2 = positive(&key("area1_m2"), r.area1_m2)?;
+    let area2_m2 = positive(&key("area2_m2"), r.area2_m2)?;
     let gas = Gas::new(
-        within("rig.heat_ratio", r.heat_ratio, 1.0 + 1e-6, 2.0)?,
-        positive("rig.gas_constant_j_per_kg_k", r.gas_constant_j_per_kg_k)?,
-        positive("rig.temperature_k", r.temperature_k)?,
+        within(&key("heat_ratio"), r.heat_ratio, 1.0 + 1e-6, 2.0)?,
+        positive(&key("gas_constant_j_per_kg_k"), r.gas_constant_j_per_kg_k)?,
+        positive(&key("temperature_k"), r.temperature_k)?,
     );
     Ok(Rig {
-        mass_kg: positive("rig.mass_kg", r.mass_kg)?,
+        mass_kg: positive(&key("mass_kg"), r.mass_kg)?,
         area1_m2,
         area2_m2,
-        stroke_m: positive("rig.stroke_m", r.stroke_m)?,
-        dead_volume1_m3: positive("rig.dead_volume1_m3", r.dead_volume1_m3)?,
-        dead_volume2_m3: positive("rig.dead_volume2_m3", r.dead_volume2_m3)?,
-        valve_charge_gain_m2_per_v: positive("rig.valve_charge_gain_m2_per_v", r.valve_charge_gain_m2_per_v)?,
-        valve_vent_gain_m2_per_v: positive("rig.valve_vent_gain_m2_per_v", r.valve_vent_gain_m2_per_v)?,
+        stroke_m: positive(&key("stroke_m"), r.stroke_m)?,
+        dead_volume1_m3: positive(&key("dead_volume1_m3"), r.dead_volume1_m3)?,
+        dead_volume2_m3: positive(&key("dead_volume2_m3"), r.dead_volume2_m3)?,
+        valve_charge_gain_m2_per_v: positive(&key("valve_charge_gain_m2_per_v"), r.valve_charge_gain_m2_per_v)?,
+        valve_vent_gain_m2_per_v: positive(&key("valve_vent_gain_m2_per_v"), r.valve_vent_gain_m2_per_v)?,
         supply_pressure_pa,
         atmosphere_pa,
         rod_atmosphere_force_n: if r.rod_atmosphere_force { -atmosphere_pa * (area1_m2 - area2_m2) } else { 0.0 },
@@ -266,6 +307,17 @@ fn rig(config: &Config) -> Result<Rig, ParamError> {
     })
 }
 
+/// Validates a `[friction]` (the model's, or the plant's from `[truth]`); errors name `{section}.KEY`.
+fn validate_friction(section: &str, f: &FrictionConfig) -> Result<LugreModel, ParamError> {
+    Ok(LugreModel::new(
+        positive(&format!("{section}.sigma0_n_per_m"), f.sigma0_n_per_m)?,
+        non_negative(&format!("{section}.sigma1_n_s_per_m"), f.sigma1_n_s_per_m)?,
+        lugre_set(&format!("{section}.extend"), &f.extend)?,
+        lugre_set(&format!("{section}.retract"), &f.retract)?,
+    ))
+}
+
+/// Validates one direction of a `[friction]`; errors name `{section}.KEY`.
 fn lugre_set(section: &str, s: &LugreSetConfig) -> Result<LugreSet, ParamError> {
     let key = |k: &str| format!("{section}.{k}");
     let coulomb = positive(&key("coulomb_force_n"), s.coulomb_force_n)?;
@@ -335,6 +387,7 @@ fn estimator(config: &Config, sensors: &SensorModel, period: Period) -> Result<E
     }
     let kind = match e.kind {
         EstimatorChoice::Auto if sensors.velocity_measured => EstimatorKind::Measured,
+        EstimatorChoice::Auto if config.controller.profile == GainProfile::Auto => EstimatorKind::Kalman,
         EstimatorChoice::Auto | EstimatorChoice::Differentiator => EstimatorKind::Differentiator,
         EstimatorChoice::Measured if sensors.velocity_measured => EstimatorKind::Measured,
         EstimatorChoice::Kalman => EstimatorKind::Kalman,
@@ -366,6 +419,10 @@ fn controller(c: &ControllerConfig, rig: &Rig) -> Result<ControllerSetup, ParamE
         return Err(ParamError::new("controller.mass_max_kg", mass_max_kg, format!("must be >= controller.mass_min_kg ({mass_min_kg})")));
     }
     let opt = |key: &str, v: Option<f64>| v.map(|v| positive(key, v)).transpose();
+    let state_input_gain = match c.input_gain {
+        Some(choice) => choice == crate::config::InputGainChoice::State,
+        None => c.profile == GainProfile::Auto,
+    };
     let setup = ControllerSetup {
         kind: c.kind,
         profile: c.profile,
@@ -390,6 +447,17 @@ fn controller(c: &ControllerConfig, rig: &Rig) -> Result<ControllerSetup, ParamE
                 Err(ParamError::new("controller.u_limit_v", v, "must be > 0 and <= 2.5 (valve commands stay within 0-5 V)"))
             }
         })?,
+        options: crate::control::ControlOptions {
+            state_input_gain,
+            friction_feedforward: c.friction_feedforward.unwrap_or(c.profile == GainProfile::Auto),
+        },
+        auto_shape: crate::design::AutoShape {
+            velocity_ratio: positive("controller.auto_velocity_ratio", c.auto_velocity_ratio)?,
+            force_ratio: positive("controller.auto_force_ratio", c.auto_force_ratio)?,
+            integral_ratio: 0.0,
+            gain_margin: within("controller.auto_gain_margin", c.auto_gain_margin, 1.0, 100.0)?,
+        },
+        auto: None,
     };
     if setup.gain_design == GainDesign::Explicit {
         for (key, v) in [
@@ -420,8 +488,21 @@ mod tests {
     fn defaults_are_valid() {
         let p = Params::new(&Config::default()).expect("defaults valid");
         assert_eq!(p.estimator.kind, EstimatorKind::Measured);
-        assert_eq!(p.tau_z_per_s, 50.0);
+        // The auto profile designs τz with the position loop: σ0 τz = κ r1² r2.
+        let auto = p.controller.auto.expect("auto design");
+        let r = auto.rates;
+        let expected = p.observer.auto_integral_ratio * r.r1_per_s * r.r1_per_s * r.r2_n_s_per_m / p.friction.sigma0_n_per_m;
+        assert!((p.tau_z_per_s - expected).abs() <= 1e-12 * expected, "{} vs {expected}", p.tau_z_per_s);
+        assert!(auto.stable);
+        assert!(p.controller.options.state_input_gain && p.controller.options.friction_feedforward);
+        assert!(p.observer.friction_bound_n.is_finite());
         assert_eq!(p.period.ns, 1_160_000);
+        let mut c = Config::default();
+        c.controller.profile = GainProfile::Tuned;
+        let tuned = Params::new(&c).expect("tuned valid");
+        assert_eq!(tuned.tau_z_per_s, 50.0);
+        assert!(tuned.controller.auto.is_none() && !tuned.controller.options.state_input_gain);
+        assert_eq!(tuned.observer.friction_bound_n, f64::INFINITY);
     }
 
     #[test]
@@ -465,6 +546,10 @@ mod tests {
         assert!(!p.sensors.velocity_measured);
         assert_eq!(p.sensors.adc_bits, 12);
         assert_eq!(p.sensors.valve_dead_time_cycles, 1);
-        assert_eq!(p.estimator.kind, EstimatorKind::Differentiator);
+        // Without a velocity sensor: the Kalman filter for the auto profile, the paper's
+        // differentiator for the others.
+        assert_eq!(p.estimator.kind, EstimatorKind::Kalman);
+        c.controller.profile = GainProfile::Tuned;
+        assert_eq!(Params::new(&c).expect("valid").estimator.kind, EstimatorKind::Differentiator);
     }
 }

@@ -147,8 +147,9 @@ impl Plant {
     pub fn new(params: &Params) -> Plant {
         let delay = params.sensors.valve_dead_time_cycles as usize;
         Plant {
-            model: CylinderModel::new(params.rig.clone(), params.friction),
-            sensors: Sensors::new(params.sensors.clone(), params.rig.atmosphere_pa),
+            // The plant is the truth ([rig] and [friction] with [truth] on top), not the model.
+            model: CylinderModel::new(params.truth.rig.clone(), params.truth.friction),
+            sensors: Sensors::new(params.sensors.clone(), params.truth.rig.atmosphere_pa),
             substeps: params.plant.substeps,
             state: params.plant.initial,
             valve_time_constant_s: params.sensors.valve_time_constant_s,

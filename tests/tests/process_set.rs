@@ -25,7 +25,9 @@ fn config_toml(kind: ControllerKind) -> String {
 
 fn lockstep_matches_offline(kind: ControllerKind, spec: &'static str, duration_s: f64, test: &'static str) {
     with_watchdog(WATCHDOG, move || {
-        let toml = config_toml(kind);
+        // The rig stand-in: noise, quantisation, valve lag and dead time, the Kalman estimator and
+        // the auto design all take part, and must still give the same bits in both.
+        let toml = format!("{}[sensors]\nprofile = \"rig\"\n", config_toml(kind));
         let config = Config::from_toml_str(&toml).expect("config");
         let params = Params::new(&config).expect("params");
         let trajectory = Trajectory::parse(spec).expect("trajectory");

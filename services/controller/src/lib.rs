@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 use pneuservo_core::closed_loop::controller_for;
 use pneuservo_core::config::ControllerKind;
 use pneuservo_core::control::MssController;
+use pneuservo_core::friction::FrictionEstimate;
 use pneuservo_core::params::Params;
 use pneuservo_runtime::convert::{ControllerTraceExt, EstimatorStateExt, ValveCommandExt};
 use pneuservo_interfaces::ports::{self, Ports};
@@ -104,23 +105,32 @@ pub fn run(params: &Params, opts: &ControllerOptions, domain: &str, iceoryx2_con
         }
         let Some((_, law)) = controller.as_ref() else { continue };
 
-        let (friction_hat_n, mode) = if lugre {
+        let (friction, mode) = if lugre {
             match friction_of(seq, opts, &frictions, &wake_friction, &friction_service, &mut pending_friction)? {
-                Some(f) => (f.friction_hat_n, command_mode::LUGRE),
+                Some(f) => (
+                    FrictionEstimate {
+                        friction_hat_n: f.friction_hat_n,
+                        bristle_hat_m: f.bristle_hat_m,
+                        bristle_rate_hat_m_s: f.bristle_rate_hat_m_s,
+                        stribeck_n: f.stribeck_n,
+                    },
+                    command_mode::LUGRE,
+                ),
                 None => {
                     stats.fallback_cycles += 1;
                     if stats.fallback_cycles == 1 || stats.fallback_cycles % 1000 == 0 {
                         tracing::warn!(seq, fallback_cycles = stats.fallback_cycles, "no friction estimate for this cycle: plain MSS");
                     }
-                    (0.0, command_mode::LUGRE_FALLBACK_MSS)
+                    (FrictionEstimate::default(), command_mode::LUGRE_FALLBACK_MSS)
                 }
             }
         } else {
-            (0.0, command_mode::MSS)
+            (FrictionEstimate::default(), command_mode::MSS)
         };
+        let friction_hat_n = friction.friction_hat_n;
 
         let estimate = state.estimate();
-        let control = law.step(&reference, &estimate, friction_hat_n);
+        let control = law.step(&reference, &estimate, &friction);
         let mut command = ValveCommand::from_control(state.header, &control, mode);
         if !command.is_finite() {
             // Cannot happen with core's law (it neutralises a non-finite u), checked anyway.

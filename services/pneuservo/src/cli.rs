@@ -20,6 +20,9 @@ pub enum Command {
     Up(UpArgs),
     /// Change the reference of a running set (`pneuservo up` in the same domain).
     Trajectory(TrajectoryArgs),
+    /// Print the designed gains, the worst per-sample loop gain and the stability of the
+    /// linearised sampled loop over the stroke: whether a design will limit-cycle, before a run.
+    Design(DesignArgs),
     /// Run every scenario of the paper for both controllers and write DIR/report.md with PNG figures.
     Reproduce(ReproduceArgs),
     /// Logged runs.
@@ -38,6 +41,9 @@ pub enum ConfigCommand {
     Check {
         /// The TOML file to check.
         file: PathBuf,
+        /// Set any config key on top of the file, KEY=VALUE (repeatable), checked like the file.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
 }
 
@@ -114,6 +120,9 @@ pub struct TrajectoryArgs {
     /// Control period of the running set, µs [config: timing.period_us].
     #[arg(long)]
     pub period_us: Option<u32>,
+    /// Set any config key of the running set, KEY=VALUE (repeatable); applied last.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// Start this long after the cycle the set last reported, ms.
     #[arg(long, default_value = "50")]
     pub lead_ms: u64,
@@ -130,6 +139,8 @@ pub enum ControllerArg {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ProfileArg {
+    /// Rates from the loop's delays, stable with margin over the stroke (the default).
+    Auto,
     Tuned,
     Paper,
 }
@@ -148,7 +159,8 @@ pub enum EstimatorArg {
     Kalman,
 }
 
-/// The model flags shared by `sim` and `up`; each overrides the config file.
+/// The model flags shared by `sim` and `up`; each overrides the config file, and `--set`
+/// overrides both.
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
     /// Controller: plain MSS or MSS with the LuGre friction compensator [config: controller.kind, default lugre].
@@ -157,13 +169,13 @@ pub struct ModelArgs {
     /// Reference: step:X[,RAMP_S[,FROM]] | steps:X1,X2,...[@DWELL_S] | sine:X0,A,F (metres, seconds, hertz).
     #[arg(long, default_value = "step:0.25")]
     pub trajectory: String,
-    /// Gain profile [config: controller.profile, default tuned].
+    /// Gain profile [config: controller.profile, default auto].
     #[arg(long, value_enum)]
     pub profile: Option<ProfileArg>,
     /// Sensor realism [config: sensors.profile, default paper].
     #[arg(long, value_enum)]
     pub sensors: Option<SensorsArg>,
-    /// State estimator [default: measured where a velocity is measured, else differentiator].
+    /// State estimator [default: measured where a velocity is measured, else kalman (auto profile) or differentiator].
     #[arg(long, value_enum)]
     pub estimator: Option<EstimatorArg>,
     /// Run length, s [default: steps 3 s, sines three periods and at least 6 s].
@@ -175,6 +187,11 @@ pub struct ModelArgs {
     /// Configuration file (TOML); see `pneuservo config default`.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Set any config key, KEY=VALUE, e.g. truth.rig.mass_kg=1.0 or sensors.valve_time_constant_s=0.005
+    /// (repeatable, later wins; a bare word is a string). Applied after the config file and the
+    /// flags above, so it is the most specific; checked like the file.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 #[derive(Debug, Args)]
@@ -190,8 +207,25 @@ pub struct SimArgs {
 }
 
 #[derive(Debug, Args)]
+pub struct DesignArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Print one JSON object (gains, max_loop_gain, max_pole_radius, stable, ...).
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
 pub struct ReproduceArgs {
     /// Output directory for report.md and the figures.
     #[arg(long, default_value = "out/reproduce")]
     pub out: PathBuf,
+    /// Base configuration of every scenario (TOML); each scenario sets its own controller kind,
+    /// gain profile, sensor profile and estimator on top.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Set any config key of the base configuration, KEY=VALUE (repeatable), e.g.
+    /// truth.rig.mass_kg=1.0; applied after --config, under each scenario's own settings.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }

@@ -1,11 +1,13 @@
 //! `pneuservo`: the user's front door. The binary's `main.rs` only parses and dispatches here.
 
 pub mod cli;
+pub mod design;
 pub mod figures;
 pub mod model;
 pub mod plot;
 pub mod report;
 pub mod reproduce;
+pub mod robustness;
 pub mod sim;
 pub mod up;
 
@@ -23,9 +25,16 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             let model = model::resolve(&args.model)?;
             sim::run(&model, args.csv.as_deref(), args.json, out)
         }
+        Command::Design(args) => {
+            let model = model::resolve(&args.model)?;
+            design::run(&model, args.json, out)
+        }
         Command::Up(args) => up::run(&args, out),
         Command::Trajectory(args) => up::set_trajectory(&args, out),
-        Command::Reproduce(args) => reproduce::run(&args.out),
+        Command::Reproduce(args) => {
+            let base = model::load_with_overrides(args.config.as_deref(), &args.set)?;
+            reproduce::run(&args.out, &base)
+        }
         Command::Log(LogCommand::Export { run, csv }) => {
             let report = pneuservo_launcher::log_export(&run, &csv)?;
             writeln!(out, "{}: {report}; wrote {}", run.display(), csv.display())?;
@@ -39,8 +48,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Config(ConfigCommand::Default) => {
             out.write_all(DEFAULT_CONFIG_TOML.as_bytes()).context("cannot write to stdout")
         }
-        Command::Config(ConfigCommand::Check { file }) => {
-            let config = model::load_config(&file)?;
+        Command::Config(ConfigCommand::Check { file, set }) => {
+            let config = model::load_with_overrides(Some(&file), &set)?;
             Params::new(&config).with_context(|| format!("invalid config file {}", file.display()))?;
             writeln!(out, "{}: valid\n\n{}", file.display(), config.to_toml_string())?;
             Ok(())

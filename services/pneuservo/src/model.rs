@@ -24,7 +24,21 @@ pub fn load_config(path: &Path) -> Result<Config> {
     Config::from_toml_str(&text).with_context(|| format!("invalid config file {}", path.display()))
 }
 
-/// Applies the flags on top of the config file (or the defaults).
+/// The config file (or the defaults) with `--set KEY=VALUE` overrides on top, not yet validated.
+pub fn load_with_overrides(path: Option<&Path>, set: &[String]) -> Result<Config> {
+    let config = match path {
+        Some(path) => load_config(path)?,
+        None => Config::default(),
+    };
+    apply_overrides(&config, set)
+}
+
+/// `--set KEY=VALUE` on top of a config; errors name the argument and what is allowed.
+pub fn apply_overrides(config: &Config, set: &[String]) -> Result<Config> {
+    Ok(config.with_overrides(set)?)
+}
+
+/// Applies the flags on top of the config file (or the defaults), then `--set` on top of both.
 pub fn resolve(args: &ModelArgs) -> Result<Model> {
     let mut config = match &args.config {
         Some(path) => load_config(path)?,
@@ -38,6 +52,7 @@ pub fn resolve(args: &ModelArgs) -> Result<Model> {
     }
     if let Some(p) = args.profile {
         config.controller.profile = match p {
+            ProfileArg::Auto => GainProfile::Auto,
             ProfileArg::Tuned => GainProfile::Tuned,
             ProfileArg::Paper => GainProfile::Paper,
         };
@@ -58,6 +73,8 @@ pub fn resolve(args: &ModelArgs) -> Result<Model> {
     if let Some(us) = args.period_us {
         config.timing.period_us = us;
     }
+    // `--set` is the most specific: after the file and the dedicated flags.
+    let config = apply_overrides(&config, &args.set)?;
     let params = Params::new(&config)?;
     let trajectory = Trajectory::parse(&args.trajectory)?;
     trajectory.check_stroke(params.rig.stroke_m)?;

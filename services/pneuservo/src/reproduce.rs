@@ -46,12 +46,17 @@ impl Variant {
     /// The paper's literal gains, ideal sensors.
     pub const LITERAL: Variant = Variant { profile: GainProfile::Paper, sensors: SensorProfile::Paper, estimator: EstimatorChoice::Auto };
     /// Tuned gains on the rig stand-in with the paper's differentiator.
-    pub const RIG: Variant = Variant { profile: GainProfile::Tuned, sensors: SensorProfile::Rig, estimator: EstimatorChoice::Auto };
+    pub const RIG: Variant = Variant { profile: GainProfile::Tuned, sensors: SensorProfile::Rig, estimator: EstimatorChoice::Differentiator };
     /// The paper's literal gains on the rig stand-in.
-    pub const RIG_LITERAL: Variant = Variant { profile: GainProfile::Paper, sensors: SensorProfile::Rig, estimator: EstimatorChoice::Auto };
+    pub const RIG_LITERAL: Variant = Variant { profile: GainProfile::Paper, sensors: SensorProfile::Rig, estimator: EstimatorChoice::Differentiator };
+    /// The delay-aware auto design, ideal sensors (the default profile).
+    pub const AUTO: Variant = Variant { profile: GainProfile::Auto, sensors: SensorProfile::Paper, estimator: EstimatorChoice::Auto };
+    /// The auto design on the rig stand-in, with its default estimator (Kalman).
+    pub const RIG_AUTO: Variant = Variant { profile: GainProfile::Auto, sensors: SensorProfile::Rig, estimator: EstimatorChoice::Auto };
     /// Tuned gains on the rig stand-in with our Kalman velocity estimator.
     pub const RIG_KALMAN: Variant = Variant { profile: GainProfile::Tuned, sensors: SensorProfile::Rig, estimator: EstimatorChoice::Kalman };
-    pub const ALL: [Variant; 5] = [Variant::IDEAL, Variant::LITERAL, Variant::RIG, Variant::RIG_LITERAL, Variant::RIG_KALMAN];
+    pub const ALL: [Variant; 7] =
+        [Variant::IDEAL, Variant::LITERAL, Variant::RIG, Variant::RIG_LITERAL, Variant::RIG_KALMAN, Variant::AUTO, Variant::RIG_AUTO];
 }
 
 /// Amplitudes of the amplitude sweep (Fig. 13), m.
@@ -109,8 +114,9 @@ fn keeps_trace(case: &Case, variant: &Variant) -> bool {
     figure_case && (variant.sensors == SensorProfile::Paper || case.scenario == Scenario::Sine)
 }
 
-fn run_one(cases: &[Case], case: usize, variant: Variant, controller: ControllerKind, keep_trace: bool) -> Result<Outcome> {
-    let mut config = Config::default();
+fn run_one(base: &Config, cases: &[Case], case: usize, variant: Variant, controller: ControllerKind, keep_trace: bool) -> Result<Outcome> {
+    // The user's base (`--config`, `--set`), with the scenario's own settings on top.
+    let mut config = base.clone();
     config.controller.kind = controller;
     config.controller.profile = variant.profile;
     config.sensors.profile = variant.sensors;
@@ -160,7 +166,14 @@ impl Reproduction {
     }
 }
 
+/// All runs from the default configuration.
 pub fn run_all() -> Result<Reproduction> {
+    run_all_from(&Config::default())
+}
+
+/// All runs, each scenario's config being `base` with the scenario's controller kind, gain
+/// profile, sensor profile and estimator on top.
+pub fn run_all_from(base: &Config) -> Result<Reproduction> {
     let started = Instant::now();
     let cases = cases();
     // The first case with each trajectory stands for all cases with it.
@@ -170,7 +183,7 @@ pub fn run_all() -> Result<Reproduction> {
         .flat_map(|c| Variant::ALL.into_iter().flat_map(move |v| [ControllerKind::Mss, ControllerKind::Lugre].map(|k| (c, v, k))))
         .collect();
     let keep = |c: usize, v: &Variant| (0..cases.len()).any(|d| first_with[d] == c && keeps_trace(&cases[d], v));
-    let simulated = jobs.par_iter().map(|&(c, v, k)| run_one(&cases, c, v, k, keep(c, &v))).collect::<Result<Vec<_>>>()?;
+    let simulated = jobs.par_iter().map(|&(c, v, k)| run_one(base, &cases, c, v, k, keep(c, &v))).collect::<Result<Vec<_>>>()?;
     let cycles = simulated.iter().map(|o| o.metrics.cycles as u64).sum();
     let mut outcomes = Vec::with_capacity(cases.len() * jobs.len() / simulated.len().max(1));
     for (case, &first) in first_with.iter().enumerate() {
@@ -185,16 +198,17 @@ pub fn run_all() -> Result<Reproduction> {
         simulated_runs: simulated.len(),
         wall_s: started.elapsed().as_secs_f64(),
         cycles,
-        period_us: Config::default().timing.period_us,
+        period_us: base.timing.period_us,
     })
 }
 
-/// Runs everything and writes `out/report.md` and the figures.
-pub fn run(out: &Path) -> Result<()> {
+/// Runs everything from `base` (see [`run_all_from`]) and writes `out/report.md` and the figures.
+pub fn run(out: &Path, base: &Config) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let repro = run_all()?;
+    let repro = run_all_from(base)?;
     let figures = crate::figures::draw_all(&repro, out)?;
-    let report = crate::report::markdown(&repro, &figures);
+    let robust = crate::robustness::run(base)?;
+    let report = crate::report::markdown(&repro, &figures, &robust);
     let path = out.join("report.md");
     std::fs::write(&path, report).with_context(|| format!("cannot write {}", path.display()))?;
     println!(

@@ -25,7 +25,9 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, out: &mut dyn Write) -
     }
     let m = &run.metrics;
     if json {
-        writeln!(out, "{}", serde_json::to_string(&m.summary(m.cycles as u64, wall_s))?)?;
+        let mut object = serde_json::to_value(m.summary(m.cycles as u64, wall_s))?;
+        object["gains"] = serde_json::to_value(crate::design::GainsJson::new(&model.params, &run.gains))?;
+        writeln!(out, "{object}")?;
         return Ok(());
     }
     let p = &model.params;

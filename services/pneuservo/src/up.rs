@@ -45,6 +45,7 @@ pub fn set_trajectory(args: &TrajectoryArgs, out: &mut dyn Write) -> Result<()> 
     if let Some(us) = args.period_us {
         config.timing.period_us = us;
     }
+    let config = model::apply_overrides(&config, &args.set)?;
     let params = Params::new(&config)?;
     let trajectory = Trajectory::parse(&args.spec)?;
     trajectory.check_stroke(params.rig.stroke_m)?;

@@ -74,10 +74,35 @@ fn sim_csv_has_one_row_per_cycle_and_the_documented_columns() {
 }
 
 #[test]
-fn rig_sensors_default_to_the_differentiator() {
+fn rig_sensors_default_to_kalman_with_auto_and_to_the_differentiator_with_tuned() {
     let o = pneuservo(&["sim", "--sensors", "rig", "--trajectory", "step:0.1", "--duration", "0.2"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("kalman estimator"));
+    let o = pneuservo(&["sim", "--sensors", "rig", "--profile", "tuned", "--trajectory", "step:0.1", "--duration", "0.2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("differentiator estimator"));
+}
+
+#[test]
+fn design_says_yes_to_the_default_and_no_to_tuned_on_the_rig() {
+    let json = |args: &[&str]| -> serde_json::Value {
+        let o = pneuservo(args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice(&o.stdout).expect("one JSON object")
+    };
+    let auto = json(&["design", "--sensors", "rig", "--json"]);
+    assert_eq!(auto["stable"], true, "{auto}");
+    assert!(auto["max_pole_radius"].as_f64().expect("number") < 1.0);
+    for key in ["tau1_m_s", "tau2_n", "tau3_n_per_s", "tau_z_per_s"] {
+        assert!(auto["gains"][key].as_f64().expect("number") > 0.0, "{key}: {auto}");
+    }
+    assert_eq!(auto["positions"].as_array().expect("list").len(), 10);
+    let tuned = json(&["design", "--sensors", "rig", "--profile", "tuned", "--json"]);
+    assert_eq!(tuned["stable"], false, "{tuned}");
+    assert!(tuned["max_pole_radius"].as_f64().expect("number") > 1.0);
+    assert!(tuned["max_loop_gain"].as_f64().expect("number") > 2.0);
+    let sim = json(&["sim", "--sensors", "rig", "--trajectory", "step:0.1", "--duration", "0.2", "--json"]);
+    assert_eq!(sim["gains"]["tau1_m_s"], auto["gains"]["tau1_m_s"], "sim --json shows the designed gains");
 }
 
 #[test]
@@ -126,5 +151,103 @@ fn reproduce_writes_the_report_and_figures() {
         let bytes = std::fs::read(dir.join(fig)).unwrap_or_else(|e| panic!("{fig}: {e}"));
         assert!(bytes.starts_with(b"\x89PNG"), "{fig} is a PNG");
         assert!(report.contains(fig), "report links {fig}");
+    }
+}
+
+/// The metrics of `sim --json` without the wall time, for comparing runs.
+fn sim_metrics(args: &[&str]) -> serde_json::Value {
+    let o = pneuservo(&[&["sim", "--json"], args].concat());
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    let mut v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    v.as_object_mut().expect("an object").remove("wall_s");
+    v
+}
+
+#[test]
+fn set_and_truth_reach_the_plant_and_not_the_controller() {
+    let run = ["--trajectory", "step:0.1", "--duration", "1"];
+    let model = sim_metrics(&run);
+    let heavy = sim_metrics(&[&run[..], &["--set", "truth.rig.mass_kg=1.0"]].concat());
+    assert_ne!(heavy, model, "a plant twice as heavy gives other metrics");
+    // The same plant from a [truth] section in the file.
+    let file = write_config("truth", "[truth.rig]\nmass_kg = 1.0\n");
+    let from_file = sim_metrics(&[&run[..], &["--config", file.to_str().expect("utf-8")]].concat());
+    assert_eq!(from_file, heavy, "--set truth.rig.mass_kg and [truth.rig] mass_kg are the same plant");
+    // The controller keeps the model: the trace's true position differs, the first cycles'
+    // commands (from the same measured initial state and the model's gains) do not.
+    let dir = temp_dir("truth-csv");
+    let (a, b) = (dir.join("model.csv"), dir.join("heavy.csv"));
+    for (csv, extra) in [(&a, &[][..]), (&b, &["--set", "truth.rig.mass_kg=1.0"][..])] {
+        let o = pneuservo(&[&["sim"], &run[..], &["--csv", csv.to_str().expect("utf-8")], extra].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let column = |path: &PathBuf, name: &str| -> Vec<f64> {
+        let text = std::fs::read_to_string(path).expect("csv written");
+        let mut lines = text.lines();
+        let i = lines.next().expect("header").split(',').position(|c| c == name).expect("column");
+        lines.map(|l| l.split(',').nth(i).expect("field").parse().expect("float")).collect()
+    };
+    let (xa, xb) = (column(&a, "x_true_m"), column(&b, "x_true_m"));
+    let max_diff = xa.iter().zip(&xb).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+    assert!(max_diff > 1e-4, "the heavier plant moves differently: {max_diff}");
+    assert_eq!(column(&a, "u_v")[0], column(&b, "u_v")[0], "same controller, same first command");
+}
+
+#[test]
+fn set_is_applied_after_the_file_and_the_flags() {
+    let run = ["--trajectory", "step:0.1", "--duration", "0.5"];
+    let lugre = sim_metrics(&[&run[..], &["--controller", "lugre"]].concat());
+    let mss = sim_metrics(&[&run[..], &["--controller", "mss"]].concat());
+    assert_ne!(lugre, mss);
+    assert_eq!(sim_metrics(&[&run[..], &["--controller", "mss", "--set", "controller.kind=lugre"]].concat()), lugre, "--set beats the flag");
+    let file = write_config("kind", "[controller]\nkind = \"mss\"\n");
+    let file = file.to_str().expect("utf-8");
+    assert_eq!(sim_metrics(&[&run[..], &["--config", file]].concat()), mss);
+    assert_eq!(sim_metrics(&[&run[..], &["--config", file, "--set", "controller.kind=\"lugre\""]].concat()), lugre, "--set beats the file");
+    // Repeatable, the last one wins; an unset Option key can be set.
+    assert_eq!(sim_metrics(&[&run[..], &["--set", "controller.kind=mss", "--set", "controller.kind=lugre"]].concat()), lugre);
+    let lagged = sim_metrics(&[&run[..], &["--set", "sensors.valve_time_constant_s=0.005", "--set", "observer.tau_z_per_s=20"]].concat());
+    assert_ne!(lagged, lugre);
+}
+
+#[test]
+fn config_check_shows_the_overrides() {
+    let file = write_config("check-set", "[rig]\nmass_kg = 0.6\n");
+    let o = pneuservo(&["config", "check", file.to_str().expect("utf-8"), "--set", "truth.rig.mass_kg=1.0", "--set", "sensors.profile=rig"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).expect("utf-8");
+    let resolved = text.split_once("\n\n").map(|(_, t)| t).expect("the resolved config after a blank line");
+    let c = pneuservo_core::config::Config::from_toml_str(resolved).expect("the resolved config parses");
+    assert_eq!((c.rig.mass_kg, c.truth.rig.mass_kg), (0.6, Some(1.0)));
+    assert_eq!(c.sensors.profile, pneuservo_core::config::SensorProfile::Rig);
+}
+
+#[test]
+fn bad_set_arguments_fail_and_name_the_key() {
+    let file = write_config("check-bad-set", "");
+    let file = file.to_str().expect("utf-8");
+    let out = temp_dir("reproduce-bad-set");
+    let out = out.to_str().expect("utf-8");
+    let cases: Vec<(Vec<&str>, &[&str])> = vec![
+        (vec!["sim", "--set", "rig.mass_kgg=1"], &["invalid --set rig.mass_kgg=1", "unknown key `mass_kgg`", "`mass_kg`"]),
+        (vec!["sim", "--set", "rig.mass_kg=abc"], &["invalid --set rig.mass_kg=abc", "expected a number"]),
+        (vec!["sim", "--set", "foo"], &["invalid --set foo: expected KEY=VALUE"]),
+        (vec!["sim", "--set", "controller.kind=pid"], &["controller.kind=pid", "`mss`"]),
+        (vec!["sim", "--set", "rig.mass_kg=-1"], &["invalid config: rig.mass_kg = -1: must be > 0"]),
+        (vec!["sim", "--set", "truth.rig.mass_kg=-1"], &["invalid config: truth.rig.mass_kg = -1: must be > 0"]),
+        (vec!["sim", "--set", "truth.friction.extend.static_force_n=1"], &["truth.friction.extend.static_force_n"]),
+        (vec!["up", "--set", "rig.mass_kgg=1"], &["rig.mass_kgg"]),
+        (vec!["reproduce", "--out", out, "--set", "rig.mass_kgg=1"], &["rig.mass_kgg"]),
+        (vec!["reproduce", "--out", out, "--set", "truth.rig.mass_kg=0"], &["truth.rig.mass_kg = 0"]),
+        (vec!["config", "check", file, "--set", "truth.rig.stroke_m=-0.3"], &["truth.rig.stroke_m"]),
+        (vec!["trajectory", "step:0.1", "--set", "timing.period_us=0"], &["timing.period_us"]),
+    ];
+    for (args, needles) in cases {
+        let o = pneuservo(&args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        for needle in needles {
+            assert!(stderr(&o).contains(needle), "{args:?}: stderr does not say `{needle}`: {}", stderr(&o));
+        }
+        assert!(o.stdout.is_empty(), "{args:?}: nothing on stdout on error");
     }
 }

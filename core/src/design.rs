@@ -1,0 +1,202 @@
+//! Delay-aware gain design (`controller.profile = "auto"`) and the stability check behind
+//! `pneuservo design`.
+//!
+//! The three rates of the MSS law keep fixed ratios, r1 = ω, r2/M = ρ2 ω, r3 = ρ3 ω, and the
+//! observer's integral action is tied to the position loop, σ0 τz = κ r1² r2. The design takes the
+//! largest ω for which the linearised sampled loop ([`crate::sampled_loop`]) stays stable at every
+//! operating point of the stroke with the plant's B multiplied by the gain margin g (and divided
+//! by it): the nominal loop then has that margin. The loop's delays (period, valve lag, dead time,
+//! the estimator's own dynamics) are all in the matrix, so nothing is assumed about them.
+
+use crate::params::Params;
+use crate::sampled_loop::{LoopRates, LoopSpec, OperatingPoint};
+
+/// Shape of the auto design, with its defaults.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutoShape {
+    /// r2 / (M r1), dimensionless.
+    pub velocity_ratio: f64,
+    /// r3 / r1, dimensionless.
+    pub force_ratio: f64,
+    /// κ in σ0 τz = κ r1² r2, dimensionless (0: no integral action).
+    pub integral_ratio: f64,
+    /// Gain margin g the design keeps (B × g and B / g still stable), > 1.
+    pub gain_margin: f64,
+}
+
+/// Number of positions over the stroke at which the loop is checked.
+pub const POSITIONS: usize = 10;
+
+/// The operating points of the check: `POSITIONS` positions over [0, L], three pressure levels
+/// holding the piston (p1 A1 = p2 A2), both valve directions, presliding and sliding.
+pub fn operating_points(params: &Params) -> Vec<OperatingPoint> {
+    let rig = &params.rig;
+    let (ps, patm) = (rig.supply_pressure_pa, rig.atmosphere_pa);
+    let f = &params.friction;
+    // Sliding at a tenth of the velocity bound: the bristle decay a = σ0 |v| / q(v).
+    // Presliding at 1 mm/s (a small decay: exact presliding, a = 0, has a neutral mode in the
+    // bristle that only the break-away ends) and sliding at a tenth of the velocity bound.
+    let decay = |v: f64| f.sigma0_n_per_m * v / f.stribeck_n(v);
+    let (decay_stick, decay_slide) = (decay(1e-3), decay(0.1 * params.controller.alpha1_m_s));
+    let mut points = Vec::new();
+    for i in 0..POSITIONS {
+        let x_m = rig.stroke_m * i as f64 / (POSITIONS - 1) as f64;
+        for level in [0.15, 0.5, 0.85] {
+            let p2_pa = patm + level * (ps - patm);
+            let p1_pa = (p2_pa * rig.area2_m2 / rig.area1_m2).clamp(patm, ps);
+            for extending in [true, false] {
+                for bristle_decay_per_s in [decay_stick, decay_slide] {
+                    points.push(OperatingPoint { x_m, p1_pa, p2_pa, extending, bristle_decay_per_s });
+                }
+            }
+        }
+    }
+    points
+}
+
+/// The stability check of one design.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopCheck {
+    /// Largest per-sample force-loop gain over the points.
+    pub max_loop_gain: f64,
+    /// Largest |z| over the points, nominal plant.
+    pub max_pole_radius: f64,
+    /// Largest |z| over the points with B × g and B / g.
+    pub max_pole_radius_at_margin: f64,
+    /// Largest |z| at each position (nominal), for the table.
+    pub radius_by_position: Vec<(f64, f64)>,
+    /// Every point's poles inside the unit circle with the margin asked for.
+    pub stable: bool,
+}
+
+/// Checks `rates` for the loop `spec` at `points` with gain margin `gain_margin`.
+pub fn check(spec: &LoopSpec, rates: &LoopRates, points: &[OperatingPoint], gain_margin: f64) -> LoopCheck {
+    let mut max_loop_gain = 0.0f64;
+    let mut max_pole_radius = 0.0f64;
+    let mut at_margin = 0.0f64;
+    let mut by_position: Vec<(f64, f64)> = Vec::new();
+    for p in points {
+        max_loop_gain = max_loop_gain.max(spec.loop_gain(rates, p));
+        let r = spec.pole_radius(rates, p, 1.0);
+        max_pole_radius = max_pole_radius.max(r);
+        match by_position.iter_mut().find(|(x, _)| *x == p.x_m) {
+            Some(entry) => entry.1 = entry.1.max(r),
+            None => by_position.push((p.x_m, r)),
+        }
+        for scale in [gain_margin, 1.0 / gain_margin] {
+            at_margin = at_margin.max(spec.pole_radius(rates, p, scale));
+        }
+    }
+    let stable = max_pole_radius < 1.0 && at_margin < 1.0;
+    LoopCheck { max_loop_gain, max_pole_radius, max_pole_radius_at_margin: at_margin, radius_by_position: by_position, stable }
+}
+
+/// The rates for a scale ω.
+pub fn rates_for(omega_per_s: f64, shape: &AutoShape, mass_kg: f64, sigma0_n_per_m: f64, lugre: bool) -> LoopRates {
+    let r1 = omega_per_s;
+    let r2 = shape.velocity_ratio * mass_kg * omega_per_s;
+    LoopRates {
+        r1_per_s: r1,
+        r2_n_s_per_m: r2,
+        r3_per_s: shape.force_ratio * omega_per_s,
+        tau_z_per_s: if lugre { shape.integral_ratio * r1 * r1 * r2 / sigma0_n_per_m } else { 0.0 },
+    }
+}
+
+/// The auto design: the largest ω whose loop is stable with the margin at every point.
+/// Returns the rates and ω; if not even ω = `OMEGA_MIN` is stable, that (with `stable` false
+/// in the check) is what the caller gets.
+pub fn auto_rates(params: &Params, shape: &AutoShape) -> (LoopRates, f64) {
+    auto_rates_with(params, shape, None)
+}
+
+fn auto_rates_with(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>) -> (LoopRates, f64) {
+    let spec = loop_spec(params);
+    let rates_for = |omega: f64, shape: &AutoShape, mass: f64, sigma0: f64, lugre: bool| {
+        let mut r = rates_for(omega, shape, mass, sigma0, lugre);
+        if let (Some(tz), true) = (fixed_tau_z_per_s, lugre) {
+            r.tau_z_per_s = tz;
+        }
+        r
+    };
+    // The sampled stability check at the margin only needs the worst points; all are cheap.
+    let points = operating_points(params);
+    let mass = params.rig.mass_kg;
+    let sigma0 = params.friction.sigma0_n_per_m;
+    let lugre = spec.lugre;
+    let stable_at = |omega: f64| {
+        let rates = rates_for(omega, shape, mass, sigma0, lugre);
+        points.iter().all(|p| [1.0, shape.gain_margin, 1.0 / shape.gain_margin].iter().all(|&g| spec.pole_radius(&rates, p, g) < 1.0))
+    };
+    // The stable set need not start at 0 (too little feedback leaves the pneumatic spring and the
+    // observer's slow modes undamped), so scan a geometric grid for the largest stable ω, then
+    // refine between it and the next grid point.
+    let grid: Vec<f64> = (0..=GRID).map(|i| OMEGA_MIN * (OMEGA_MAX / OMEGA_MIN).powf(i as f64 / GRID as f64)).collect();
+    let Some(best) = grid.iter().rposition(|&w| stable_at(w)) else {
+        return (rates_for(OMEGA_MIN, shape, mass, sigma0, lugre), OMEGA_MIN);
+    };
+    let mut lo = grid[best];
+    let Some(&next) = grid.get(best + 1) else {
+        return (rates_for(lo, shape, mass, sigma0, lugre), lo);
+    };
+    let mut hi = next;
+    while hi / lo > 1.005 {
+        let mid = (lo * hi).sqrt();
+        if stable_at(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (rates_for(lo, shape, mass, sigma0, lugre), lo)
+}
+
+/// Grid intervals of the scan over ω.
+const GRID: usize = 40;
+
+/// Bounds of the scale searched, 1/s.
+pub const OMEGA_MIN: f64 = 1.0;
+pub const OMEGA_MAX: f64 = 1000.0;
+
+/// What the auto design chose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutoDesign {
+    pub rates: LoopRates,
+    /// The scale ω = τ1/θ1, 1/s.
+    pub omega_per_s: f64,
+    /// Whether even the result is stable with the margin (false: no ω in the searched range is).
+    pub stable: bool,
+}
+
+/// B̂ = sqrt(B_min B_max) (Eq. 20), or the configured one.
+pub fn b_hat_n_per_s_v(params: &Params) -> f64 {
+    params.controller.b_hat_n_per_s_v.unwrap_or_else(|| {
+        let g = crate::input_gain::InputGain::new(&params.rig);
+        (g.min_n_per_s_v * g.max_n_per_s_v).sqrt()
+    })
+}
+
+/// The loop as `params` run it, for checks.
+pub fn loop_spec(params: &Params) -> LoopSpec {
+    LoopSpec::new(params, b_hat_n_per_s_v(params))
+}
+
+/// Fills in the auto design (profile `auto`): the rates, and τz unless it was set explicitly.
+pub fn resolve_auto(params: &mut Params, explicit_tau_z_per_s: Option<f64>) {
+    if params.controller.profile != crate::config::GainProfile::Auto {
+        return;
+    }
+    let mut shape = params.controller.auto_shape;
+    shape.integral_ratio = params.observer.auto_integral_ratio;
+    let (mut rates, omega) = auto_rates_with(params, &shape, explicit_tau_z_per_s);
+    if let Some(tz) = explicit_tau_z_per_s {
+        rates.tau_z_per_s = tz;
+    }
+    let spec = loop_spec(params);
+    let stable = check(&spec, &rates, &operating_points(params), shape.gain_margin).stable;
+    params.controller.auto_shape = shape;
+    params.controller.auto = Some(AutoDesign { rates, omega_per_s: omega, stable });
+    if explicit_tau_z_per_s.is_none() && spec.lugre {
+        params.tau_z_per_s = rates.tau_z_per_s;
+    }
+}

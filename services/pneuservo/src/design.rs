@@ -1,0 +1,162 @@
+//! `pneuservo design`: the designed gains and the stability of the linearised sampled loop over
+//! the stroke, so an engineer sees before a run whether a design will limit-cycle.
+
+use std::io::Write;
+
+use anyhow::Result;
+use pneuservo_core::closed_loop::controller_for;
+use pneuservo_core::design::{check, loop_spec, operating_points, LoopCheck};
+use pneuservo_core::gains::MssGains;
+use pneuservo_core::params::Params;
+use pneuservo_core::sampled_loop::LoopRates;
+use serde::Serialize;
+
+use crate::model::Model;
+
+/// The gains as `design --json` and `sim --json` print them.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct GainsJson {
+    pub tau1_m_s: f64,
+    pub tau2_n: f64,
+    pub tau3_n_per_s: f64,
+    pub tau_z_per_s: f64,
+    pub b_hat_n_per_s_v: f64,
+    pub theta1_m: f64,
+    pub theta2_m_s: f64,
+    pub theta3_n: f64,
+    /// τ1/θ1, 1/s.
+    pub rate1_per_s: f64,
+    /// τ2/(θ2 M), 1/s.
+    pub rate2_per_s: f64,
+    /// τ3/θ3, 1/s.
+    pub rate3_per_s: f64,
+    /// "state" (B(x, p, sign u)) or "constant" (B̂).
+    pub input_gain: &'static str,
+    pub friction_feedforward: bool,
+}
+
+impl GainsJson {
+    pub fn new(params: &Params, g: &MssGains) -> GainsJson {
+        let options = params.controller.options;
+        GainsJson {
+            tau1_m_s: g.tau1_m_s,
+            tau2_n: g.tau2_n,
+            tau3_n_per_s: g.tau3_n_per_s,
+            tau_z_per_s: if params.controller.kind == pneuservo_core::config::ControllerKind::Lugre { params.tau_z_per_s } else { 0.0 },
+            b_hat_n_per_s_v: g.b_hat_n_per_s_v,
+            theta1_m: g.theta1_m,
+            theta2_m_s: g.theta2_m_s,
+            theta3_n: g.theta3_n,
+            rate1_per_s: g.tau1_m_s / g.theta1_m,
+            rate2_per_s: g.tau2_n / g.theta2_m_s / params.rig.mass_kg,
+            rate3_per_s: g.tau3_n_per_s / g.theta3_n,
+            input_gain: if options.state_input_gain { "state" } else { "constant" },
+            friction_feedforward: options.friction_feedforward,
+        }
+    }
+
+    fn rates(&self, mass_kg: f64) -> LoopRates {
+        LoopRates {
+            r1_per_s: self.rate1_per_s,
+            r2_n_s_per_m: self.rate2_per_s * mass_kg,
+            r3_per_s: self.rate3_per_s,
+            tau_z_per_s: self.tau_z_per_s,
+        }
+    }
+}
+
+#[derive(Debug, Serialize)]
+struct PositionJson {
+    x_m: f64,
+    max_pole_radius: f64,
+}
+
+#[derive(Debug, Serialize)]
+struct DesignJson {
+    profile: String,
+    controller: String,
+    estimator: String,
+    period_us: u64,
+    valve_time_constant_s: f64,
+    dead_time_cycles: u32,
+    gains: GainsJson,
+    max_loop_gain: f64,
+    max_pole_radius: f64,
+    max_pole_radius_at_margin: f64,
+    gain_margin: f64,
+    stable: bool,
+    positions: Vec<PositionJson>,
+}
+
+/// The designed gains and their check, for a model.
+pub fn evaluate(model: &Model) -> (GainsJson, LoopCheck, f64) {
+    let p = &model.params;
+    let controller = controller_for(p, &model.trajectory);
+    let gains = GainsJson::new(p, controller.gains());
+    let margin = p.controller.auto_shape.gain_margin;
+    let checked = check(&loop_spec(p), &gains.rates(p.rig.mass_kg), &operating_points(p), margin);
+    (gains, checked, margin)
+}
+
+pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
+    let p = &model.params;
+    let (gains, c, margin) = evaluate(model);
+    if json {
+        let j = DesignJson {
+            profile: format!("{:?}", p.controller.profile).to_lowercase(),
+            controller: format!("{:?}", p.controller.kind).to_lowercase(),
+            estimator: p.estimator.kind.to_string(),
+            period_us: p.period.ns / 1000,
+            valve_time_constant_s: p.sensors.valve_time_constant_s,
+            dead_time_cycles: p.sensors.valve_dead_time_cycles,
+            gains,
+            max_loop_gain: c.max_loop_gain,
+            max_pole_radius: c.max_pole_radius,
+            max_pole_radius_at_margin: c.max_pole_radius_at_margin,
+            gain_margin: margin,
+            stable: c.stable,
+            positions: c.radius_by_position.iter().map(|&(x_m, r)| PositionJson { x_m, max_pole_radius: r }).collect(),
+        };
+        writeln!(out, "{}", serde_json::to_string(&j)?)?;
+        return Ok(());
+    }
+    writeln!(
+        out,
+        "pneuservo design: {:?} controller, {:?} gains, {} estimator, Ts {} µs, valve lag {} ms, dead time {} cycle(s)",
+        p.controller.kind,
+        p.controller.profile,
+        p.estimator.kind,
+        p.period.ns / 1000,
+        p.sensors.valve_time_constant_s * 1e3,
+        p.sensors.valve_dead_time_cycles
+    )?;
+    writeln!(
+        out,
+        "  gains        tau1 {:.4} m/s, tau2 {:.3} N, tau3 {:.2} N/s, tau_z {:.4} /s, input gain {}{}",
+        gains.tau1_m_s,
+        gains.tau2_n,
+        gains.tau3_n_per_s,
+        gains.tau_z_per_s,
+        gains.input_gain,
+        if gains.input_gain == "constant" { format!(" (B_hat {:.1} N/(s V))", gains.b_hat_n_per_s_v) } else { String::new() }
+    )?;
+    writeln!(
+        out,
+        "  rates        tau1/theta1 {:.1} /s, tau2/(theta2 M) {:.1} /s, tau3/theta3 {:.1} /s",
+        gains.rate1_per_s, gains.rate2_per_s, gains.rate3_per_s
+    )?;
+    writeln!(out, "  per-sample force-loop gain, worst over the stroke: {:.3}", c.max_loop_gain)?;
+    writeln!(out, "  largest |z| of the linearised sampled loop's poles (nominal, every pressure level, both directions, stick and slide):")?;
+    for (x, r) in &c.radius_by_position {
+        writeln!(out, "    x = {:.3} m   |z| = {:.5}{}", x, r, if *r >= 1.0 { "   UNSTABLE" } else { "" })?;
+    }
+    writeln!(out, "  max |z| nominal {:.5}, with B x/÷ {margin}: {:.5}", c.max_pole_radius, c.max_pole_radius_at_margin)?;
+    if c.stable {
+        writeln!(out, "  verdict      stable with gain margin {margin} at every operating point")?;
+    } else if c.max_pole_radius < 1.0 {
+        writeln!(out, "  verdict      NOT STABLE WITH MARGIN: stable nominally, but B x/÷ {margin} puts poles outside the unit circle")?;
+    } else {
+        writeln!(out, "  verdict      UNSTABLE: this design will limit-cycle (a pole outside the unit circle)")?;
+    }
+    Ok(())
+}

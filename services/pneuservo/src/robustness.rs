@@ -1,0 +1,62 @@
+//! The robustness family of the reproduction: the default design (planned for the model) run on
+//! plants that differ from it, as every real rig does.
+
+use anyhow::Result;
+use pneuservo_core::closed_loop::simulate;
+use pneuservo_core::config::{Config, ControllerKind, SensorProfile};
+use pneuservo_core::metrics::Metrics;
+use pneuservo_core::params::Params;
+use pneuservo_core::trajectory::Trajectory;
+use rayon::prelude::*;
+
+/// The reference of the family: the paper's 0.1 Hz sine.
+pub const REFERENCE: &str = "sine:0.15,0.1,0.1";
+
+/// One plant of the family: a name and the `--set` overrides that make it.
+pub const FAMILY: [(&str, &[&str]); 6] = [
+    ("as designed", &[]),
+    ("mass 1.0 kg", &["truth.rig.mass_kg=1.0"]),
+    ("valve time constant 5 ms", &["sensors.valve_time_constant_s=0.005"]),
+    ("dead time 2 periods", &["sensors.valve_dead_time_s=0.00232"]),
+    (
+        "static friction +30 %",
+        &["truth.friction.extend.static_force_n=39.0", "truth.friction.retract.static_force_n=32.5"],
+    ),
+    ("supply 4 bar", &["truth.rig.supply_pressure_pa=400000.0"]),
+];
+
+#[derive(Debug, Clone)]
+pub struct RobustRow {
+    pub plant: &'static str,
+    pub overrides: String,
+    pub lugre: Metrics,
+    pub mss: Metrics,
+}
+
+/// Runs the family on the rig stand-in with `base` (the default config unless the user gave one).
+pub fn run(base: &Config) -> Result<Vec<RobustRow>> {
+    let trajectory = Trajectory::parse(REFERENCE)?;
+    FAMILY
+        .par_iter()
+        .map(|(plant, sets)| {
+            let overrides: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            let metrics = |kind: ControllerKind| -> Result<Metrics> {
+                let mut config = base.clone();
+                config.sensors.profile = SensorProfile::Rig;
+                config.controller.kind = kind;
+                // Each controller keeps the design made for the model: its rates are pinned, so a
+                // changed sensor key (valve lag, dead time) changes the plant, not the controller.
+                let designed = Params::new(&config)?;
+                let law = pneuservo_core::closed_loop::controller_for(&designed, &trajectory);
+                let g = law.gains();
+                config.controller.tau1_m_s = Some(g.tau1_m_s);
+                config.controller.tau2_n = Some(g.tau2_n);
+                config.controller.tau3_n_per_s = Some(g.tau3_n_per_s);
+                config.observer.tau_z_per_s = Some(designed.tau_z_per_s);
+                let config = config.with_overrides(&overrides)?;
+                Ok(simulate(&Params::new(&config)?, &trajectory, None)?.metrics)
+            };
+            Ok(RobustRow { plant, overrides: overrides.join(" "), lugre: metrics(ControllerKind::Lugre)?, mss: metrics(ControllerKind::Mss)? })
+        })
+        .collect()
+}
