@@ -52,15 +52,11 @@ pub fn position_surface_m(x1_m: f64, reference: &ReferenceSample) -> f64 {
 pub struct MssController {
     gains: MssGains,
     mass_kg: f64,
-    heat_ratio: f64,
-    area1_m2: f64,
-    area2_m2: f64,
-    dead_volume1_m3: f64,
-    dead_volume2_m3: f64,
-    stroke_m: f64,
     u_limit_v: f64,
-    /// Some: divide by B(x, p1, p2, sign u) from the measured state instead of the constant B̂.
-    state_input_gain: Option<InputGain>,
+    /// The chambers' geometry: P(x, t), and B(x, p, sign u) when `state_input_gain`.
+    input_gain: InputGain,
+    /// Divide by B(x, p1, p2, sign u) from the measured state instead of the constant B̂.
+    state_input_gain: bool,
     /// Some: the friction estimate's known effect on ẋ3d is fed forward (see [`ControlOptions`]).
     friction_feedforward: Option<LugreModel>,
 }
@@ -82,14 +78,9 @@ impl MssController {
         MssController {
             gains,
             mass_kg: rig.mass_kg,
-            heat_ratio: rig.gas.heat_ratio,
-            area1_m2: rig.area1_m2,
-            area2_m2: rig.area2_m2,
-            dead_volume1_m3: rig.dead_volume1_m3,
-            dead_volume2_m3: rig.dead_volume2_m3,
-            stroke_m: rig.stroke_m,
             u_limit_v,
-            state_input_gain: options.state_input_gain.then(|| InputGain::new(rig)),
+            input_gain: InputGain::new(rig),
+            state_input_gain: options.state_input_gain,
             friction_feedforward: options.friction_feedforward.then_some(*friction),
         }
     }
@@ -104,7 +95,6 @@ impl MssController {
         let friction_hat_n = friction.friction_hat_n;
         let g = &self.gains;
         let m = self.mass_kg;
-        let k = self.heat_ratio;
         let r1 = g.tau1_m_s / g.theta1_m;
         let r2 = g.tau2_n / g.theta2_m_s;
         let r3 = g.tau3_n_per_s / g.theta3_n;
@@ -121,16 +111,13 @@ impl MssController {
             let friction_rate = model.sigma0_n_per_m * friction.bristle_rate_hat_m_s + model.set(x.x2_m_s).viscous_n_s_per_m * x2d_dot;
             x3d1_dot += (m * r1 + r2) * friction_hat_n / m + friction_rate;
         }
-        let pos = x.x1_m.clamp(0.0, self.stroke_m);
-        let v1 = self.dead_volume1_m3 + self.area1_m2 * pos;
-        let v2 = self.dead_volume2_m3 + self.area2_m2 * (self.stroke_m - pos);
-        let p_term = -k * self.area1_m2 * self.area1_m2 * x.p1_pa * x.x2_m_s / v1
-            - k * self.area2_m2 * self.area2_m2 * x.p2_pa * x.x2_m_s / v2;
+        let p_term = self.input_gain.pneumatic_term_n_per_s(x.x1_m, x.p1_pa, x.p2_pa, x.x2_m_s);
         let numerator = x3d1_dot - p_term - r3 * s3;
         // sign u = sign of the numerator, since B > 0: the direction is known before B is.
-        let input_gain = match &self.state_input_gain {
-            Some(b) => b.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, numerator > 0.0),
-            None => g.b_hat_n_per_s_v,
+        let input_gain = if self.state_input_gain {
+            self.input_gain.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, numerator > 0.0)
+        } else {
+            g.b_hat_n_per_s_v
         };
         let u_unsat = numerator / input_gain;
 

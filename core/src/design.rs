@@ -33,8 +33,7 @@ pub fn operating_points(params: &Params) -> Vec<OperatingPoint> {
     let rig = &params.rig;
     let (ps, patm) = (rig.supply_pressure_pa, rig.atmosphere_pa);
     let f = &params.friction;
-    // Sliding at a tenth of the velocity bound: the bristle decay a = σ0 |v| / q(v).
-    // Presliding at 1 mm/s (a small decay: exact presliding, a = 0, has a neutral mode in the
+    // The bristle decay a = σ0 |v| / q(v), presliding at 1 mm/s (a small decay: exact presliding, a = 0, has a neutral mode in the
     // bristle that only the break-away ends) and sliding at a tenth of the velocity bound.
     let decay = |v: f64| f.sigma0_n_per_m * v / f.stribeck_n(v);
     let (decay_stick, decay_slide) = (decay(1e-3), decay(0.1 * params.controller.alpha1_m_s));
@@ -103,41 +102,38 @@ pub fn rates_for(omega_per_s: f64, shape: &AutoShape, mass_kg: f64, sigma0_n_per
     }
 }
 
-/// The auto design: the largest ω whose loop is stable with the margin at every point.
-/// Returns the rates and ω; if not even ω = `OMEGA_MIN` is stable, that (with `stable` false
-/// in the check) is what the caller gets.
-pub fn auto_rates(params: &Params, shape: &AutoShape) -> (LoopRates, f64) {
-    auto_rates_with(params, shape, None)
-}
-
-fn auto_rates_with(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>) -> (LoopRates, f64) {
+/// The auto design: the largest ω whose loop is stable with the margin at every point, with τz
+/// pinned to `fixed_tau_z_per_s` when the user set it. If not even ω = `OMEGA_MIN` is stable,
+/// that is what the caller gets, with `stable` false.
+pub fn auto_design(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>) -> AutoDesign {
     let spec = loop_spec(params);
-    let rates_for = |omega: f64, shape: &AutoShape, mass: f64, sigma0: f64, lugre: bool| {
+    let points = operating_points(params);
+    let mass = params.rig.mass_kg;
+    let sigma0 = params.friction.sigma0_n_per_m;
+    let lugre = spec.lugre;
+    let rates_at = |omega: f64| {
         let mut r = rates_for(omega, shape, mass, sigma0, lugre);
         if let (Some(tz), true) = (fixed_tau_z_per_s, lugre) {
             r.tau_z_per_s = tz;
         }
         r
     };
-    // The sampled stability check at the margin only needs the worst points; all are cheap.
-    let points = operating_points(params);
-    let mass = params.rig.mass_kg;
-    let sigma0 = params.friction.sigma0_n_per_m;
-    let lugre = spec.lugre;
+    // The same criterion as `check(...).stable`, stopping at the first pole outside.
     let stable_at = |omega: f64| {
-        let rates = rates_for(omega, shape, mass, sigma0, lugre);
+        let rates = rates_at(omega);
         points.iter().all(|p| [1.0, shape.gain_margin, 1.0 / shape.gain_margin].iter().all(|&g| spec.pole_radius(&rates, p, g) < 1.0))
     };
+    let design = |omega: f64, stable: bool| AutoDesign { rates: rates_at(omega), omega_per_s: omega, stable };
     // The stable set need not start at 0 (too little feedback leaves the pneumatic spring and the
     // observer's slow modes undamped), so scan a geometric grid for the largest stable ω, then
     // refine between it and the next grid point.
     let grid: Vec<f64> = (0..=GRID).map(|i| OMEGA_MIN * (OMEGA_MAX / OMEGA_MIN).powf(i as f64 / GRID as f64)).collect();
     let Some(best) = grid.iter().rposition(|&w| stable_at(w)) else {
-        return (rates_for(OMEGA_MIN, shape, mass, sigma0, lugre), OMEGA_MIN);
+        return design(OMEGA_MIN, false);
     };
     let mut lo = grid[best];
     let Some(&next) = grid.get(best + 1) else {
-        return (rates_for(lo, shape, mass, sigma0, lugre), lo);
+        return design(lo, true);
     };
     let mut hi = next;
     while hi / lo > 1.005 {
@@ -148,7 +144,7 @@ fn auto_rates_with(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option
             hi = mid;
         }
     }
-    (rates_for(lo, shape, mass, sigma0, lugre), lo)
+    design(lo, true)
 }
 
 /// Grid intervals of the scan over ω.
@@ -170,10 +166,7 @@ pub struct AutoDesign {
 
 /// B̂ = sqrt(B_min B_max) (Eq. 20), or the configured one.
 pub fn b_hat_n_per_s_v(params: &Params) -> f64 {
-    params.controller.b_hat_n_per_s_v.unwrap_or_else(|| {
-        let g = crate::input_gain::InputGain::new(&params.rig);
-        (g.min_n_per_s_v * g.max_n_per_s_v).sqrt()
-    })
+    params.controller.b_hat_n_per_s_v.unwrap_or_else(|| crate::input_gain::InputGain::new(&params.rig).geometric_mean_n_per_s_v())
 }
 
 /// The loop as `params` run it, for checks.
@@ -186,17 +179,9 @@ pub fn resolve_auto(params: &mut Params, explicit_tau_z_per_s: Option<f64>) {
     if params.controller.profile != crate::config::GainProfile::Auto {
         return;
     }
-    let mut shape = params.controller.auto_shape;
-    shape.integral_ratio = params.observer.auto_integral_ratio;
-    let (mut rates, omega) = auto_rates_with(params, &shape, explicit_tau_z_per_s);
-    if let Some(tz) = explicit_tau_z_per_s {
-        rates.tau_z_per_s = tz;
-    }
-    let spec = loop_spec(params);
-    let stable = check(&spec, &rates, &operating_points(params), shape.gain_margin).stable;
-    params.controller.auto_shape = shape;
-    params.controller.auto = Some(AutoDesign { rates, omega_per_s: omega, stable });
-    if explicit_tau_z_per_s.is_none() && spec.lugre {
-        params.tau_z_per_s = rates.tau_z_per_s;
+    let auto = auto_design(params, &params.controller.auto_shape, explicit_tau_z_per_s);
+    params.controller.auto = Some(auto);
+    if explicit_tau_z_per_s.is_none() && params.controller.kind == crate::config::ControllerKind::Lugre {
+        params.tau_z_per_s = auto.rates.tau_z_per_s;
     }
 }

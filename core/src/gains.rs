@@ -3,6 +3,7 @@
 
 use crate::config::{GainDesign, GainProfile};
 use crate::friction::LugreModel;
+use crate::input_gain::InputGain;
 use crate::params::{ControllerSetup, Rig};
 use crate::trajectory::TrajectoryBounds;
 
@@ -40,9 +41,7 @@ pub fn design(setup: &ControllerSetup, rig: &Rig, friction: &LugreModel, bounds:
     let k = gas.heat_ratio;
     let (ps, patm) = (rig.supply_pressure_pa, rig.atmosphere_pa);
     let (a1, a2) = (rig.area1_m2, rig.area2_m2);
-    let (v10, v20, l) = (rig.dead_volume1_m3, rig.dead_volume2_m3, rig.stroke_m);
-    let (h1, h2) = (rig.valve_charge_gain_m2_per_v, rig.valve_vent_gain_m2_per_v);
-    let choked = gas.choked_beta;
+    let (v10, v20) = (rig.dead_volume1_m3, rig.dead_volume2_m3);
 
     let tau1 = setup.theta2_m_s + setup.gamma1_m_s;
     let f_st = friction.max_static_force_n();
@@ -54,8 +53,8 @@ pub fn design(setup: &ControllerSetup, rig: &Rig, friction: &LugreModel, bounds:
         + m_max * r1 * bounds.max_a_m_s2
         + r2 * x2d_dot_max
         + (m_max * r1 + r2) * (ps * a1 - patm * a2) / m_min;
-    let b_max = choked * k * gas.sqrt_krt * ps * (h1 * a1 / v10 + h2 * a2 / v20);
-    let b_min = choked * k * gas.sqrt_krt * patm * gas.critical_ratio * (h1 * a1 / (v10 + a1 * l) + h2 * a2 / (v20 + a2 * l));
+    let input_gain = InputGain::new(rig);
+    let (b_min, b_max) = (input_gain.min_n_per_s_v, input_gain.max_n_per_s_v);
     let lambda = (b_max / b_min).sqrt();
     let tau3_paper = ((1.0 + lambda) * alpha3 + (1.0 + lambda) * x3d1_dot_max + setup.gamma3_n_per_s) / lambda;
     let tau3_profile = match setup.profile {
@@ -76,7 +75,7 @@ pub fn design(setup: &ControllerSetup, rig: &Rig, friction: &LugreModel, bounds:
         tau1_m_s: pick(setup.tau1_m_s, tau1),
         tau2_n: pick(setup.tau2_n, tau2),
         tau3_n_per_s: pick(setup.tau3_n_per_s, tau3_profile),
-        b_hat_n_per_s_v: pick(setup.b_hat_n_per_s_v, (b_min * b_max).sqrt()),
+        b_hat_n_per_s_v: pick(setup.b_hat_n_per_s_v, input_gain.geometric_mean_n_per_s_v()),
         theta1_m: setup.theta1_m,
         theta2_m_s: setup.theta2_m_s,
         theta3_n: setup.theta3_n,

@@ -39,6 +39,9 @@ impl InputGain {
         let (ps, patm) = (rig.supply_pressure_pa, rig.atmosphere_pa);
         let scale = k * gas.sqrt_krt;
         let choked = gas.choked_beta;
+        // Written as DESIGN §4 orders the factors, so the bounds are the same bits as before.
+        let max_n_per_s_v = choked * k * gas.sqrt_krt * ps * (h1 * a1 / v10 + h2 * a2 / v20);
+        let min_n_per_s_v = choked * k * gas.sqrt_krt * patm * gas.critical_ratio * (h1 * a1 / (v10 + a1 * l) + h2 * a2 / (v20 + a2 * l));
         InputGain {
             heat_ratio: k,
             scale,
@@ -52,9 +55,14 @@ impl InputGain {
             supply_pa: ps,
             atmosphere_pa: patm,
             gas,
-            max_n_per_s_v: choked * scale * ps * (h1 * a1 / v10 + h2 * a2 / v20),
-            min_n_per_s_v: choked * scale * patm * gas.critical_ratio * (h1 * a1 / (v10 + a1 * l) + h2 * a2 / (v20 + a2 * l)),
+            max_n_per_s_v,
+            min_n_per_s_v,
         }
+    }
+
+    /// B̂ = sqrt(B_min B_max) of Eq. (20), N/(s V).
+    pub fn geometric_mean_n_per_s_v(&self) -> f64 {
+        (self.min_n_per_s_v * self.max_n_per_s_v).sqrt()
     }
 
     /// Chamber volumes at a position clamped to the stroke, m³.
@@ -63,10 +71,17 @@ impl InputGain {
         (self.dead_volume1_m3 + self.area1_m2 * x, self.dead_volume2_m3 + self.area2_m2 * (self.stroke_m - x))
     }
 
+    /// P(x, t) = -k A1² p1 x2 / V1 - k A2² p2 x2 / V2, N/s: the force rate of the chambers'
+    /// compression at velocity x2 with the valves closed.
+    pub fn pneumatic_term_n_per_s(&self, x_m: f64, p1_pa: f64, p2_pa: f64, x2_m_s: f64) -> f64 {
+        let k = self.heat_ratio;
+        let (v1, v2) = self.volumes_m3(x_m);
+        -k * self.area1_m2 * self.area1_m2 * p1_pa * x2_m_s / v1 - k * self.area2_m2 * self.area2_m2 * p2_pa * x2_m_s / v2
+    }
+
     /// Pneumatic stiffness K_p = k (A1² p1 / V1 + A2² p2 / V2), N/m: P = -K_p x2.
     pub fn pneumatic_stiffness_n_per_m(&self, x_m: f64, p1_pa: f64, p2_pa: f64) -> f64 {
-        let (v1, v2) = self.volumes_m3(x_m);
-        self.heat_ratio * (self.area1_m2 * self.area1_m2 * p1_pa / v1 + self.area2_m2 * self.area2_m2 * p2_pa / v2)
+        -self.pneumatic_term_n_per_s(x_m, p1_pa, p2_pa, 1.0)
     }
 
     /// B(x, p1, p2, sign u) of Eq. (15), N/(s V), for `extending` = (u > 0).

@@ -3,7 +3,7 @@
 
 use crate::config::{
     Config, ControllerConfig, ControllerKind, EstimatorChoice, FrictionConfig, GainDesign, GainProfile,
-    LugreSetConfig, RigConfig, SafeState, SensorProfile,
+    LugreSetConfig, ObserverConfig, RigConfig, SafeState, SensorProfile,
 };
 use crate::friction::{LugreModel, LugreSet};
 use crate::gas::Gas;
@@ -196,8 +196,6 @@ pub struct ControllerSetup {
 pub struct ObserverSetup {
     /// |F̂| is clamped here and ŵ stops integrating outward beyond it, N (infinite: no bound).
     pub friction_bound_n: f64,
-    /// κ of the auto design, σ0 τz = κ r1² r2.
-    pub auto_integral_ratio: f64,
 }
 
 fn observer(config: &Config) -> Result<ObserverSetup, ParamError> {
@@ -211,7 +209,7 @@ fn observer(config: &Config) -> Result<ObserverSetup, ParamError> {
         None if config.controller.profile == GainProfile::Auto => 2.0 * physical,
         None => f64::INFINITY,
     };
-    Ok(ObserverSetup { friction_bound_n, auto_integral_ratio: non_negative("observer.auto_integral_ratio", o.auto_integral_ratio)? })
+    Ok(ObserverSetup { friction_bound_n })
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -254,7 +252,7 @@ impl Params {
         // The initial state is the plant's: within its stroke, at its atmosphere.
         let plant = plant(config, &truth.rig)?;
         let estimator = estimator(config, &sensors, period)?;
-        let controller = controller(&config.controller, &rig)?;
+        let controller = controller(&config.controller, &config.observer, &rig)?;
         let tau_z_per_s = match config.observer.tau_z_per_s {
             Some(v) => non_negative("observer.tau_z_per_s", v)?,
             None => match controller.profile {
@@ -412,7 +410,7 @@ fn estimator(config: &Config, sensors: &SensorModel, period: Period) -> Result<E
     Ok(EstimatorSetup { kind, cutoff_hz, kalman })
 }
 
-fn controller(c: &ControllerConfig, rig: &Rig) -> Result<ControllerSetup, ParamError> {
+fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &Rig) -> Result<ControllerSetup, ParamError> {
     let mass_min_kg = positive("controller.mass_min_kg", c.mass_min_kg.unwrap_or(rig.mass_kg))?;
     let mass_max_kg = positive("controller.mass_max_kg", c.mass_max_kg.unwrap_or(rig.mass_kg))?;
     if mass_max_kg < mass_min_kg {
@@ -454,7 +452,7 @@ fn controller(c: &ControllerConfig, rig: &Rig) -> Result<ControllerSetup, ParamE
         auto_shape: crate::design::AutoShape {
             velocity_ratio: positive("controller.auto_velocity_ratio", c.auto_velocity_ratio)?,
             force_ratio: positive("controller.auto_force_ratio", c.auto_force_ratio)?,
-            integral_ratio: 0.0,
+            integral_ratio: non_negative("observer.auto_integral_ratio", observer.auto_integral_ratio)?,
             gain_margin: within("controller.auto_gain_margin", c.auto_gain_margin, 1.0, 100.0)?,
         },
         auto: None,
@@ -491,7 +489,7 @@ mod tests {
         // The auto profile designs τz with the position loop: σ0 τz = κ r1² r2.
         let auto = p.controller.auto.expect("auto design");
         let r = auto.rates;
-        let expected = p.observer.auto_integral_ratio * r.r1_per_s * r.r1_per_s * r.r2_n_s_per_m / p.friction.sigma0_n_per_m;
+        let expected = p.controller.auto_shape.integral_ratio * r.r1_per_s * r.r1_per_s * r.r2_n_s_per_m / p.friction.sigma0_n_per_m;
         assert!((p.tau_z_per_s - expected).abs() <= 1e-12 * expected, "{} vs {expected}", p.tau_z_per_s);
         assert!(auto.stable);
         assert!(p.controller.options.state_input_gain && p.controller.options.friction_feedforward);

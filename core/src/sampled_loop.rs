@@ -29,6 +29,18 @@ pub struct LoopRates {
     pub tau_z_per_s: f64,
 }
 
+impl LoopRates {
+    /// The rates of designed gains, with the observer gain `tau_z_per_s` (0 for plain MSS).
+    pub fn from_gains(g: &crate::gains::MssGains, tau_z_per_s: f64) -> LoopRates {
+        LoopRates {
+            r1_per_s: g.tau1_m_s / g.theta1_m,
+            r2_n_s_per_m: g.tau2_n / g.theta2_m_s,
+            r3_per_s: g.tau3_n_per_s / g.theta3_n,
+            tau_z_per_s,
+        }
+    }
+}
+
 /// Where the loop is linearised.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OperatingPoint {

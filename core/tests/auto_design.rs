@@ -68,13 +68,7 @@ fn the_design_check_says_yes_to_the_auto_design_and_no_to_tuned_on_the_rig() {
     c.controller.profile = GainProfile::Tuned;
     let tuned = Params::new(&c).expect("valid");
     let g = pneuservo_core::closed_loop::controller_for(&tuned, &pneuservo_core::trajectory::Trajectory::parse("step:0.25").expect("ok"));
-    let g = g.gains();
-    let rates = LoopRates {
-        r1_per_s: g.tau1_m_s / g.theta1_m,
-        r2_n_s_per_m: g.tau2_n / g.theta2_m_s,
-        r3_per_s: g.tau3_n_per_s / g.theta3_n,
-        tau_z_per_s: tuned.tau_z_per_s,
-    };
+    let rates = LoopRates::from_gains(g.gains(), tuned.tau_z_per_s);
     let checked = check(&loop_spec(&tuned), &rates, &operating_points(&tuned), 1.1);
     assert!(!checked.stable && checked.max_pole_radius > 1.0, "{checked:?}");
     assert!(checked.max_loop_gain > 2.0, "tuned's per-sample gain {}", checked.max_loop_gain);

@@ -14,7 +14,7 @@ use pneuservo_core::config::ControllerKind;
 use pneuservo_core::control::MssController;
 use pneuservo_core::friction::FrictionEstimate;
 use pneuservo_core::params::Params;
-use pneuservo_runtime::convert::{ControllerTraceExt, EstimatorStateExt, ValveCommandExt};
+use pneuservo_runtime::convert::{ControllerTraceExt, EstimatorStateExt, ObserverFrictionExt, ValveCommandExt};
 use pneuservo_interfaces::ports::{self, Ports};
 use pneuservo_runtime::signals::{shutdown_requested, POLL_SHUTDOWN};
 use pneuservo_interfaces::samples::{command_flags, command_mode};
@@ -107,15 +107,7 @@ pub fn run(params: &Params, opts: &ControllerOptions, domain: &str, iceoryx2_con
 
         let (friction, mode) = if lugre {
             match friction_of(seq, opts, &frictions, &wake_friction, &friction_service, &mut pending_friction)? {
-                Some(f) => (
-                    FrictionEstimate {
-                        friction_hat_n: f.friction_hat_n,
-                        bristle_hat_m: f.bristle_hat_m,
-                        bristle_rate_hat_m_s: f.bristle_rate_hat_m_s,
-                        stribeck_n: f.stribeck_n,
-                    },
-                    command_mode::LUGRE,
-                ),
+                Some(f) => (f.estimate(), command_mode::LUGRE),
                 None => {
                     stats.fallback_cycles += 1;
                     if stats.fallback_cycles == 1 || stats.fallback_cycles % 1000 == 0 {

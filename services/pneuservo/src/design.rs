@@ -54,15 +54,6 @@ impl GainsJson {
             friction_feedforward: options.friction_feedforward,
         }
     }
-
-    fn rates(&self, mass_kg: f64) -> LoopRates {
-        LoopRates {
-            r1_per_s: self.rate1_per_s,
-            r2_n_s_per_m: self.rate2_per_s * mass_kg,
-            r3_per_s: self.rate3_per_s,
-            tau_z_per_s: self.tau_z_per_s,
-        }
-    }
 }
 
 #[derive(Debug, Serialize)]
@@ -94,7 +85,8 @@ pub fn evaluate(model: &Model) -> (GainsJson, LoopCheck, f64) {
     let controller = controller_for(p, &model.trajectory);
     let gains = GainsJson::new(p, controller.gains());
     let margin = p.controller.auto_shape.gain_margin;
-    let checked = check(&loop_spec(p), &gains.rates(p.rig.mass_kg), &operating_points(p), margin);
+    let rates = LoopRates::from_gains(controller.gains(), gains.tau_z_per_s);
+    let checked = check(&loop_spec(p), &rates, &operating_points(p), margin);
     (gains, checked, margin)
 }
 

@@ -24,13 +24,17 @@ pub fn load_config(path: &Path) -> Result<Config> {
     Config::from_toml_str(&text).with_context(|| format!("invalid config file {}", path.display()))
 }
 
+/// The config file, or the defaults without one.
+pub fn load_or_default(path: Option<&Path>) -> Result<Config> {
+    match path {
+        Some(path) => load_config(path),
+        None => Ok(Config::default()),
+    }
+}
+
 /// The config file (or the defaults) with `--set KEY=VALUE` overrides on top, not yet validated.
 pub fn load_with_overrides(path: Option<&Path>, set: &[String]) -> Result<Config> {
-    let config = match path {
-        Some(path) => load_config(path)?,
-        None => Config::default(),
-    };
-    apply_overrides(&config, set)
+    apply_overrides(&load_or_default(path)?, set)
 }
 
 /// `--set KEY=VALUE` on top of a config; errors name the argument and what is allowed.
@@ -40,10 +44,7 @@ pub fn apply_overrides(config: &Config, set: &[String]) -> Result<Config> {
 
 /// Applies the flags on top of the config file (or the defaults), then `--set` on top of both.
 pub fn resolve(args: &ModelArgs) -> Result<Model> {
-    let mut config = match &args.config {
-        Some(path) => load_config(path)?,
-        None => Config::default(),
-    };
+    let mut config = load_or_default(args.config.as_deref())?;
     if let Some(c) = args.controller {
         config.controller.kind = match c {
             ControllerArg::Mss => ControllerKind::Mss,

@@ -38,10 +38,7 @@ pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
 }
 
 pub fn set_trajectory(args: &TrajectoryArgs, out: &mut dyn Write) -> Result<()> {
-    let mut config = match &args.config {
-        Some(path) => model::load_config(path)?,
-        None => pneuservo_core::config::Config::default(),
-    };
+    let mut config = model::load_or_default(args.config.as_deref())?;
     if let Some(us) = args.period_us {
         config.timing.period_us = us;
     }

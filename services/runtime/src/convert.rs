@@ -86,6 +86,22 @@ impl FromCore<FrictionEstimate> for ObserverFriction {
     }
 }
 
+/// `ObserverFriction` -> the observer's estimate, as the controller's law takes it.
+pub trait ObserverFrictionExt {
+    fn estimate(&self) -> FrictionEstimate;
+}
+
+impl ObserverFrictionExt for ObserverFriction {
+    fn estimate(&self) -> FrictionEstimate {
+        FrictionEstimate {
+            friction_hat_n: self.friction_hat_n,
+            bristle_hat_m: self.bristle_hat_m,
+            bristle_rate_hat_m_s: self.bristle_rate_hat_m_s,
+            stribeck_n: self.stribeck_n,
+        }
+    }
+}
+
 /// `ControlOutput` -> `ValveCommand`.
 pub trait ValveCommandExt {
     fn from_control(header: CycleHeader, c: &ControlOutput, mode: u32) -> Self;
