@@ -11,7 +11,7 @@ BEGIN, END = "<!-- report:begin -->", "<!-- report:end -->"
 report_path = sys.argv[1] if len(sys.argv) > 1 else "out/reproduce/report.md"
 report = open(report_path, encoding="utf-8").read()
 # Everything from the first results section up to the figures, one heading level down.
-body = report[report.index("## Tuned gains"):report.index("## Figures")]
+body = report[report.index("## Auto design"):report.index("## Figures")]
 body = re.sub(r"^## ", "### ", body, flags=re.M).strip()
 readme = open("README.md", encoding="utf-8").read()
 head, rest = readme.split(BEGIN, 1)

@@ -278,10 +278,15 @@ pub struct EstimatorConfig {
     pub cutoff_hz: f64,
     /// Kalman: position measurement noise (1σ), m (default: the sensor noise and ADC step combined, at least 1 µm).
     pub kalman_position_noise_m: Option<f64>,
-    /// Kalman: unmodelled acceleration, m/s² per sqrt(Hz).
-    pub kalman_accel_noise_m_s2: f64,
-    /// Kalman: rate of change of the disturbance force, N/s per sqrt(Hz).
-    pub kalman_disturbance_rate_n_per_s: f64,
+    /// Kalman: unmodelled acceleration, m/s² per sqrt(Hz) (default 0.03 with the friction
+    /// model, about twice what the rig stand-in's pressure noise puts on M v̇; 1.0 without).
+    pub kalman_accel_noise_m_s2: Option<f64>,
+    /// Kalman: rate of change of the disturbance force, N/s per sqrt(Hz) (default 3 with the
+    /// friction model, where d is only the model error; 300 without, where d is all the friction).
+    pub kalman_disturbance_rate_n_per_s: Option<f64>,
+    /// Kalman: take the LuGre model's friction, on the filter's own velocity, as a known force,
+    /// so d carries only the model error (default: true for controller.profile "auto").
+    pub kalman_friction_model: Option<bool>,
 }
 
 impl Default for EstimatorConfig {
@@ -290,8 +295,9 @@ impl Default for EstimatorConfig {
             kind: EstimatorChoice::Auto,
             cutoff_hz: 30.0,
             kalman_position_noise_m: None,
-            kalman_accel_noise_m_s2: 1.0,
-            kalman_disturbance_rate_n_per_s: 300.0,
+            kalman_accel_noise_m_s2: None,
+            kalman_disturbance_rate_n_per_s: None,
+            kalman_friction_model: None,
         }
     }
 }
@@ -393,12 +399,18 @@ pub struct ControllerConfig {
     pub input_gain: Option<InputGainChoice>,
     /// Feed the friction estimate's part of ẋ3d forward. auto: true, tuned/paper: false.
     pub friction_feedforward: Option<bool>,
+    /// Add the Kalman filter's d̂ (its friction model's error) to F̂. auto with the LuGre
+    /// compensator: true; otherwise false.
+    pub disturbance_compensation: Option<bool>,
     /// auto: (τ2/θ2) / (M τ1/θ1), the velocity loop's rate over the position loop's.
     pub auto_velocity_ratio: f64,
     /// auto: (τ3/θ3) / (τ1/θ1), the force loop's rate over the position loop's.
     pub auto_force_ratio: f64,
-    /// auto: gain margin kept over the whole stroke (the loop stays stable with B × g and B / g), > 1.
+    /// auto: gain margin kept over the whole stroke (the loop stays stable with B × g and B / g),
+    /// >= 1 (1: none; the default keeps a delay margin instead, see `auto_delay_margin_cycles`).
     pub auto_gain_margin: f64,
+    /// auto: the loop stays stable with this many more periods of dead time than the model's.
+    pub auto_delay_margin_cycles: u32,
 }
 
 impl Default for ControllerConfig {
@@ -423,9 +435,11 @@ impl Default for ControllerConfig {
             u_limit_v: 2.5,
             input_gain: None,
             friction_feedforward: None,
+            disturbance_compensation: None,
             auto_velocity_ratio: 4.0,
             auto_force_ratio: 7.0,
-            auto_gain_margin: 1.1,
+            auto_gain_margin: 1.0,
+            auto_delay_margin_cycles: 1,
         }
     }
 }

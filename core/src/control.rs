@@ -59,6 +59,8 @@ pub struct MssController {
     state_input_gain: bool,
     /// Some: the friction estimate's known effect on ẋ3d is fed forward (see [`ControlOptions`]).
     friction_feedforward: Option<LugreModel>,
+    /// Add the estimate's d̂ to F̂ (see [`ControlOptions`]).
+    disturbance_compensation: bool,
 }
 
 /// Where the law departs from the paper's printed form (both off in the `paper` and `tuned`
@@ -71,6 +73,10 @@ pub struct ControlOptions {
     /// part ẋ3d1. The paper leaves it to the robust gain τ3 (it treats F as unknown in ẍ1); with the
     /// low rates a delayed loop allows, the omitted term is a force error of several newtons.
     pub friction_feedforward: bool,
+    /// Add the Kalman filter's disturbance estimate d̂ to F̂: with the filter's own friction
+    /// model, d̂ is that model's error (a wrong F_st or σ2), which the observer's τz term alone
+    /// corrects only slowly.
+    pub disturbance_compensation: bool,
 }
 
 impl MssController {
@@ -82,6 +88,7 @@ impl MssController {
             input_gain: InputGain::new(rig),
             state_input_gain: options.state_input_gain,
             friction_feedforward: options.friction_feedforward.then_some(*friction),
+            disturbance_compensation: options.disturbance_compensation,
         }
     }
 
@@ -92,7 +99,9 @@ impl MssController {
     /// One step on this cycle's reference, state estimate and friction estimate (all zero for
     /// plain MSS).
     pub fn step(&self, r: &ReferenceSample, x: &StateEstimate, friction: &FrictionEstimate) -> ControlOutput {
-        let friction_hat_n = friction.friction_hat_n;
+        // The Kalman filter's d̂ is what its copy of the friction model misses: the model's error.
+        let disturbance_n = if self.disturbance_compensation { x.disturbance_hat_n } else { 0.0 };
+        let friction_hat_n = friction.friction_hat_n + disturbance_n;
         let g = &self.gains;
         let m = self.mass_kg;
         let r1 = g.tau1_m_s / g.theta1_m;
@@ -161,7 +170,7 @@ mod tests {
     fn behind_the_reference_it_charges_chamber_1() {
         let c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5 };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.u_v > 0.0 && out.u1_v > 2.5 && out.u2_v < 2.5);
         assert!((out.u1_v + out.u2_v - 5.0).abs() < 1e-12);
@@ -173,7 +182,7 @@ mod tests {
     fn non_finite_inputs_give_a_neutral_command() {
         let c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5 };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.non_finite);
         assert_eq!((out.u_v, out.u1_v, out.u2_v), (0.0, 2.5, 2.5));
@@ -183,7 +192,7 @@ mod tests {
     fn saturation_is_reported_with_the_unsaturated_value() {
         let c = controller();
         let r = ReferenceSample { x_m: 0.3, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5 };
+        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.saturated && out.u_unsat_v > 2.5 && out.u_v == 2.5);
     }

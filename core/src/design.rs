@@ -4,8 +4,13 @@
 //! The three rates of the MSS law keep fixed ratios, r1 = ω, r2/M = ρ2 ω, r3 = ρ3 ω, and the
 //! observer's integral action is tied to the position loop, σ0 τz = κ r1² r2. The design takes the
 //! largest ω for which the linearised sampled loop ([`crate::sampled_loop`]) stays stable at every
-//! operating point of the stroke with the plant's B multiplied by the gain margin g (and divided
-//! by it): the nominal loop then has that margin. The loop's delays (period, valve lag, dead time,
+//! operating point of the stroke, also with the plant's B multiplied by the gain margin g (and
+//! divided by it) and with the delay margin's extra periods of dead time. The default keeps one
+//! period of delay margin and no gain margin: a B error over-compensates the law's cancellation
+//! of the pneumatic spring (a negative spring that only a fast loop overcomes), so a gain margin
+//! pushes ω up where a delay margin pulls it down; the delay margin is what keeps a rig with more
+//! delay than its model out of a limit cycle, and the nonlinear runs show B errors (supply
+//! pressure, mass) tolerated without it. The loop's delays (period, valve lag, dead time,
 //! the estimator's own dynamics) are all in the matrix, so nothing is assumed about them.
 
 use crate::params::Params;
@@ -20,8 +25,11 @@ pub struct AutoShape {
     pub force_ratio: f64,
     /// κ in σ0 τz = κ r1² r2, dimensionless (0: no integral action).
     pub integral_ratio: f64,
-    /// Gain margin g the design keeps (B × g and B / g still stable), > 1.
+    /// Gain margin g the design keeps (B × g and B / g still stable), >= 1 (1: none).
     pub gain_margin: f64,
+    /// Delay margin: the loop stays stable with this many more periods of dead time than the
+    /// model has (a USB board, a busy PC or a slower valve than the data sheet all add delay).
+    pub delay_margin_cycles: usize,
 }
 
 /// Number of positions over the stroke at which the loop is checked.
@@ -62,17 +70,29 @@ pub struct LoopCheck {
     pub max_pole_radius: f64,
     /// Largest |z| over the points with B × g and B / g.
     pub max_pole_radius_at_margin: f64,
+    /// Largest |z| over the points with the delay margin's extra dead time (nominal B).
+    pub max_pole_radius_at_delay_margin: f64,
     /// Largest |z| at each position (nominal), for the table.
     pub radius_by_position: Vec<(f64, f64)>,
     /// Every point's poles inside the unit circle with the margin asked for.
     pub stable: bool,
 }
 
-/// Checks `rates` for the loop `spec` at `points` with gain margin `gain_margin`.
-pub fn check(spec: &LoopSpec, rates: &LoopRates, points: &[OperatingPoint], gain_margin: f64) -> LoopCheck {
+/// `spec` with `cycles` more periods of dead time.
+pub fn delayed(spec: &LoopSpec, cycles: usize) -> LoopSpec {
+    let mut d = spec.clone();
+    d.dead_time_cycles += cycles;
+    d
+}
+
+/// Checks `rates` for the loop `spec` at `points` with the margins of `shape`.
+pub fn check(spec: &LoopSpec, rates: &LoopRates, points: &[OperatingPoint], shape: &AutoShape) -> LoopCheck {
+    let gain_margin = shape.gain_margin;
+    let late = delayed(spec, shape.delay_margin_cycles);
     let mut max_loop_gain = 0.0f64;
     let mut max_pole_radius = 0.0f64;
     let mut at_margin = 0.0f64;
+    let mut at_delay = 0.0f64;
     let mut by_position: Vec<(f64, f64)> = Vec::new();
     for p in points {
         max_loop_gain = max_loop_gain.max(spec.loop_gain(rates, p));
@@ -85,9 +105,17 @@ pub fn check(spec: &LoopSpec, rates: &LoopRates, points: &[OperatingPoint], gain
         for scale in [gain_margin, 1.0 / gain_margin] {
             at_margin = at_margin.max(spec.pole_radius(rates, p, scale));
         }
+        at_delay = at_delay.max(late.pole_radius(rates, p, 1.0));
     }
-    let stable = max_pole_radius < 1.0 && at_margin < 1.0;
-    LoopCheck { max_loop_gain, max_pole_radius, max_pole_radius_at_margin: at_margin, radius_by_position: by_position, stable }
+    let stable = max_pole_radius < 1.0 && at_margin < 1.0 && at_delay < 1.0;
+    LoopCheck {
+        max_loop_gain,
+        max_pole_radius,
+        max_pole_radius_at_margin: at_margin,
+        max_pole_radius_at_delay_margin: at_delay,
+        radius_by_position: by_position,
+        stable,
+    }
 }
 
 /// The rates for a scale ω.
@@ -107,6 +135,7 @@ pub fn rates_for(omega_per_s: f64, shape: &AutoShape, mass_kg: f64, sigma0_n_per
 /// that is what the caller gets, with `stable` false.
 pub fn auto_design(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>) -> AutoDesign {
     let spec = loop_spec(params);
+    let late = delayed(&spec, shape.delay_margin_cycles);
     let points = operating_points(params);
     let mass = params.rig.mass_kg;
     let sigma0 = params.friction.sigma0_n_per_m;
@@ -121,7 +150,10 @@ pub fn auto_design(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option
     // The same criterion as `check(...).stable`, stopping at the first pole outside.
     let stable_at = |omega: f64| {
         let rates = rates_at(omega);
-        points.iter().all(|p| [1.0, shape.gain_margin, 1.0 / shape.gain_margin].iter().all(|&g| spec.pole_radius(&rates, p, g) < 1.0))
+        points.iter().all(|p| {
+            [1.0, shape.gain_margin, 1.0 / shape.gain_margin].iter().all(|&g| spec.pole_radius(&rates, p, g) < 1.0)
+                && late.pole_radius(&rates, p, 1.0) < 1.0
+        })
     };
     let design = |omega: f64, stable: bool| AutoDesign { rates: rates_at(omega), omega_per_s: omega, stable };
     // The stable set need not start at 0 (too little feedback leaves the pneumatic spring and the
@@ -177,6 +209,12 @@ pub fn loop_spec(params: &Params) -> LoopSpec {
 /// Fills in the auto design (profile `auto`): the rates, and τz unless it was set explicitly.
 pub fn resolve_auto(params: &mut Params, explicit_tau_z_per_s: Option<f64>) {
     if params.controller.profile != crate::config::GainProfile::Auto {
+        return;
+    }
+    // Every rate given explicitly (a pinned design): nothing is left to design.
+    let c = &params.controller;
+    let observer_pinned = explicit_tau_z_per_s.is_some() || c.kind == crate::config::ControllerKind::Mss;
+    if c.tau1_m_s.is_some() && c.tau2_n.is_some() && c.tau3_n_per_s.is_some() && observer_pinned {
         return;
     }
     let auto = auto_design(params, &params.controller.auto_shape, explicit_tau_z_per_s);

@@ -1,5 +1,6 @@
 //! State estimators: measured position and pressures → x1, x2, x3 = p1 A1 - p2 A2.
 
+use crate::friction::LugreObserver;
 use crate::kalman::KalmanVelocity;
 use crate::params::{EstimatorKind, EstimatorSetup, Rig};
 use crate::sensor::SensorReading;
@@ -15,6 +16,9 @@ pub struct StateEstimate {
     pub x3_n: f64,
     pub p1_pa: f64,
     pub p2_pa: f64,
+    /// The Kalman filter's disturbance d̂ (M v̇ = x3 - F_model - d: friction, or with the filter's
+    /// friction model only that model's error), N; 0 from the other estimators.
+    pub disturbance_hat_n: f64,
 }
 
 /// A causal 2nd-order Butterworth low-pass, bilinear transform with the cut-off prewarped.
@@ -68,7 +72,10 @@ pub struct Estimator {
     area2_m2: f64,
     low_pass: Butterworth2,
     kalman: KalmanVelocity,
+    /// The Kalman filter's friction model: a LuGre observer with τz = 0 on the filter's velocity.
+    kalman_friction: Option<LugreObserver>,
     last_position_m: Option<f64>,
+    last_velocity_m_s: f64,
 }
 
 impl Estimator {
@@ -79,7 +86,9 @@ impl Estimator {
             area2_m2: rig.area2_m2,
             low_pass: Butterworth2::new(setup.cutoff_hz, ts_s),
             kalman: KalmanVelocity::new(&setup.kalman, rig.mass_kg, ts_s),
+            kalman_friction: setup.kalman_friction.map(|f| LugreObserver::new(f.model, 0.0).with_bound(f.bound_n)),
             last_position_m: None,
+            last_velocity_m_s: 0.0,
         }
     }
 
@@ -90,6 +99,7 @@ impl Estimator {
     /// One cycle on that cycle's reading.
     pub fn step(&mut self, reading: &SensorReading, ts_s: f64) -> StateEstimate {
         let x3_n = reading.p1_pa * self.area1_m2 - reading.p2_pa * self.area2_m2;
+        let mut disturbance_hat_n = 0.0;
         let velocity = match self.kind {
             EstimatorKind::Measured => reading.velocity_m_s,
             EstimatorKind::Differentiator => {
@@ -97,8 +107,19 @@ impl Estimator {
                 let raw = self.last_position_m.map_or(0.0, |last| (reading.position_m - last) / ts_s);
                 self.low_pass.filter(raw)
             }
-            EstimatorKind::Kalman => self.kalman.step(reading.position_m, x3_n).1,
+            EstimatorKind::Kalman => {
+                // The friction of the last velocity estimate: the filter's prediction needs the
+                // force over the coming period before it has this cycle's velocity.
+                let friction_n = match self.kalman_friction.as_mut() {
+                    Some(model) => model.step(self.last_velocity_m_s, 0.0, ts_s).friction_hat_n,
+                    None => 0.0,
+                };
+                let (_, v, d) = self.kalman.step(reading.position_m, x3_n - friction_n);
+                disturbance_hat_n = d;
+                v
+            }
         };
+        self.last_velocity_m_s = if velocity.is_finite() { velocity } else { 0.0 };
         self.last_position_m = Some(reading.position_m);
         StateEstimate {
             x1_m: reading.position_m,
@@ -106,6 +127,7 @@ impl Estimator {
             x3_n,
             p1_pa: reading.p1_pa,
             p2_pa: reading.p2_pa,
+            disturbance_hat_n,
         }
     }
 }

@@ -161,6 +161,17 @@ pub struct EstimatorSetup {
     pub kind: EstimatorKind,
     pub cutoff_hz: f64,
     pub kalman: crate::kalman::KalmanTuning,
+    /// Some: the Kalman filter takes this LuGre model's friction (on its own velocity estimate,
+    /// bounded like the observer's F̂) as a known force, so its d only carries the model error.
+    pub kalman_friction: Option<KalmanFriction>,
+}
+
+/// The friction model inside the Kalman filter (`estimator.kalman_friction_model`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KalmanFriction {
+    pub model: LugreModel,
+    /// |F| bound, N: the observer's `friction_bound_n`.
+    pub bound_n: f64,
 }
 
 /// Controller settings; the gains are designed per trajectory by [`crate::gains::design`].
@@ -251,7 +262,8 @@ impl Params {
         let sensors = sensors(config, period)?;
         // The initial state is the plant's: within its stroke, at its atmosphere.
         let plant = plant(config, &truth.rig)?;
-        let estimator = estimator(config, &sensors, period)?;
+        let observer = observer(config)?;
+        let estimator = estimator(config, &sensors, period, &friction, &observer)?;
         let controller = controller(&config.controller, &config.observer, &rig)?;
         let tau_z_per_s = match config.observer.tau_z_per_s {
             Some(v) => non_negative("observer.tau_z_per_s", v)?,
@@ -261,7 +273,6 @@ impl Params {
                 GainProfile::Paper => 5000.0,
             },
         };
-        let observer = observer(config)?;
         let safety = SafetySetup {
             max_missed_cycles: within_u32("safety.max_missed_cycles", config.safety.max_missed_cycles, 1, 10_000)?,
             safe_state: config.safety.safe_state,
@@ -376,7 +387,13 @@ fn plant(config: &Config, rig: &Rig) -> Result<PlantSetup, ParamError> {
     })
 }
 
-fn estimator(config: &Config, sensors: &SensorModel, period: Period) -> Result<EstimatorSetup, ParamError> {
+fn estimator(
+    config: &Config,
+    sensors: &SensorModel,
+    period: Period,
+    friction: &LugreModel,
+    observer: &ObserverSetup,
+) -> Result<EstimatorSetup, ParamError> {
     let e = &config.estimator;
     let nyquist_margin = 0.45 / period.s;
     let cutoff_hz = positive("estimator.cutoff_hz", e.cutoff_hz)?;
@@ -399,15 +416,23 @@ fn estimator(config: &Config, sensors: &SensorModel, period: Period) -> Result<E
     };
     let adc_step_m = if sensors.adc_bits == 0 { 0.0 } else { sensors.position_range_m / ((1u64 << sensors.adc_bits) - 1) as f64 };
     let sensor_noise_m = (sensors.position_noise_m.powi(2) + adc_step_m.powi(2) / 12.0).sqrt().max(1e-6);
+    let with_friction = e.kalman_friction_model.unwrap_or(config.controller.profile == GainProfile::Auto);
+    let kalman_friction = with_friction.then_some(KalmanFriction { model: *friction, bound_n: observer.friction_bound_n });
+    // With the friction model d is only the model error and the force is known to the pressure
+    // noise; without, d is all the friction and must move as fast as it does at a reversal.
+    let (accel_default, disturbance_default) = if with_friction { (0.03, 3.0) } else { (1.0, 300.0) };
     let kalman = crate::kalman::KalmanTuning {
         position_noise_m: match e.kalman_position_noise_m {
             Some(v) => positive("estimator.kalman_position_noise_m", v)?,
             None => sensor_noise_m,
         },
-        accel_noise_m_s2: positive("estimator.kalman_accel_noise_m_s2", e.kalman_accel_noise_m_s2)?,
-        disturbance_rate_n_per_s: positive("estimator.kalman_disturbance_rate_n_per_s", e.kalman_disturbance_rate_n_per_s)?,
+        accel_noise_m_s2: positive("estimator.kalman_accel_noise_m_s2", e.kalman_accel_noise_m_s2.unwrap_or(accel_default))?,
+        disturbance_rate_n_per_s: positive(
+            "estimator.kalman_disturbance_rate_n_per_s",
+            e.kalman_disturbance_rate_n_per_s.unwrap_or(disturbance_default),
+        )?,
     };
-    Ok(EstimatorSetup { kind, cutoff_hz, kalman })
+    Ok(EstimatorSetup { kind, cutoff_hz, kalman, kalman_friction })
 }
 
 fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &Rig) -> Result<ControllerSetup, ParamError> {
@@ -448,12 +473,16 @@ fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &Rig) -> Res
         options: crate::control::ControlOptions {
             state_input_gain,
             friction_feedforward: c.friction_feedforward.unwrap_or(c.profile == GainProfile::Auto),
+            disturbance_compensation: c
+                .disturbance_compensation
+                .unwrap_or(c.profile == GainProfile::Auto && c.kind == crate::config::ControllerKind::Lugre),
         },
         auto_shape: crate::design::AutoShape {
             velocity_ratio: positive("controller.auto_velocity_ratio", c.auto_velocity_ratio)?,
             force_ratio: positive("controller.auto_force_ratio", c.auto_force_ratio)?,
             integral_ratio: non_negative("observer.auto_integral_ratio", observer.auto_integral_ratio)?,
             gain_margin: within("controller.auto_gain_margin", c.auto_gain_margin, 1.0, 100.0)?,
+            delay_margin_cycles: within_u32("controller.auto_delay_margin_cycles", c.auto_delay_margin_cycles, 0, 10)? as usize,
         },
         auto: None,
     };

@@ -63,11 +63,15 @@ pub struct LoopSpec {
     pub estimator: EstimatorKind,
     low_pass: Butterworth2,
     kalman: KalmanVelocity,
+    /// The Kalman filter subtracts its own LuGre friction (`estimator.kalman_friction_model`).
+    pub kalman_friction: bool,
     input_gain: InputGain,
     /// Some(B̂) when the law divides by the constant B̂.
     pub constant_b_hat: Option<f64>,
     pub lugre: bool,
     pub friction_feedforward: bool,
+    /// The law adds the Kalman filter's d̂ to F̂.
+    pub disturbance_compensation: bool,
     pub sigma0_n_per_m: f64,
     pub sigma1_n_s_per_m: f64,
     pub sigma2_n_s_per_m: f64,
@@ -86,10 +90,12 @@ impl LoopSpec {
             estimator: params.estimator.kind,
             low_pass: Butterworth2::new(params.estimator.cutoff_hz, ts),
             kalman: KalmanVelocity::new(&params.estimator.kalman, params.rig.mass_kg, ts),
+            kalman_friction: params.estimator.kalman_friction.is_some(),
             input_gain: InputGain::new(&params.rig),
             constant_b_hat: (!params.controller.options.state_input_gain).then_some(b_hat_n_per_s_v),
             lugre: params.controller.kind == crate::config::ControllerKind::Lugre,
             friction_feedforward: params.controller.options.friction_feedforward,
+            disturbance_compensation: params.controller.options.disturbance_compensation && params.estimator.kind == EstimatorKind::Kalman,
             sigma0_n_per_m: f.sigma0_n_per_m,
             sigma1_n_s_per_m: f.sigma1_n_s_per_m,
             sigma2_n_s_per_m: f.extend.viscous_n_s_per_m.min(f.retract.viscous_n_s_per_m),
@@ -167,7 +173,7 @@ impl Builder {
         let estimator = take(match spec.estimator {
             EstimatorKind::Measured => 0,
             EstimatorKind::Differentiator => 5,
-            EstimatorKind::Kalman => 4,
+            EstimatorKind::Kalman => 4 + usize::from(spec.kalman_friction),
         });
         let observer = spec.lugre.then(|| take(1));
         Builder { n, w, ua, plant_len, queue, estimator, observer }
@@ -225,8 +231,10 @@ impl Builder {
         let (x, f_meas) = (self.unit(X), self.unit(F));
         let mut next: Vec<(usize, DVector<f64>)> = Vec::new();
 
-        // Estimator: x̂2 as a combination of the state, and its own next state.
+        // Estimator: x̂2 (and the Kalman filter's d̂) as a combination of the state, and its own
+        // next state.
         let e = self.estimator;
+        let mut d_hat = DVector::zeros(self.n);
         let x2 = match spec.estimator {
             EstimatorKind::Measured => self.unit(V),
             EstimatorKind::Differentiator => {
@@ -243,7 +251,20 @@ impl Builder {
             EstimatorKind::Kalman => {
                 let (ak, bk) = spec.kalman.model();
                 let gain = spec.kalman.gain();
-                let mean_force = (self.unit(e + 3) + &f_meas) * 0.5;
+                // Its friction model: a bristle ŵe driven by the last velocity estimate, with the
+                // decay frozen at the operating point, like the observer's.
+                let force = if spec.kalman_friction {
+                    let a = point.bristle_decay_per_s;
+                    let (w_e, v_prev) = (self.unit(e + 4), self.unit(e + 1));
+                    let rate = &v_prev - &w_e * a;
+                    let phi = if a * ts > 1e-12 { -(-a * ts).exp_m1() / a } else { ts };
+                    next.push((e + 4, &w_e + &rate * phi));
+                    let friction = &w_e * spec.sigma0_n_per_m + &rate * spec.sigma1_n_s_per_m + &v_prev * spec.sigma2_n_s_per_m;
+                    &f_meas - friction
+                } else {
+                    f_meas.clone()
+                };
+                let mean_force = (self.unit(e + 3) + &force) * 0.5;
                 let predicted: Vec<DVector<f64>> = (0..3)
                     .map(|i| self.unit(e) * ak[(i, 0)] + self.unit(e + 1) * ak[(i, 1)] + self.unit(e + 2) * ak[(i, 2)] + &mean_force * bk[i])
                     .collect();
@@ -252,7 +273,8 @@ impl Builder {
                 for (i, row) in updated.iter().enumerate() {
                     next.push((e + i, row.clone()));
                 }
-                next.push((e + 3, f_meas.clone()));
+                next.push((e + 3, force));
+                d_hat = updated[2].clone();
                 updated[1].clone()
             }
         };
@@ -271,6 +293,7 @@ impl Builder {
             }
             None => (DVector::zeros(self.n), DVector::zeros(self.n)),
         };
+        let friction_hat = if spec.disturbance_compensation { friction_hat + d_hat } else { friction_hat };
 
         // The MSS law, regulating to x1d = 0 (reference derivatives zero).
         let (r1, r2, r3) = (rates.r1_per_s, rates.r2_n_s_per_m, rates.r3_per_s);

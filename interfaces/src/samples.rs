@@ -73,7 +73,7 @@ pub struct PlantTruth {
 /// `pneuservo/estimator/state`: x1, x2, x3 = p1 A1 - p2 A2 and the pressures used.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
 #[repr(C)]
-#[type_name("pneuservo.EstimatorState.v1")]
+#[type_name("pneuservo.EstimatorState.v2")]
 pub struct EstimatorState {
     pub header: CycleHeader,
     pub x1_m: f64,
@@ -81,6 +81,8 @@ pub struct EstimatorState {
     pub x3_n: f64,
     pub p1_pa: f64,
     pub p2_pa: f64,
+    /// The Kalman filter's disturbance estimate d̂, N (0 from the other estimators).
+    pub disturbance_hat_n: f64,
     /// Samples this estimator has published, this one included: the logger counts its losses on
     /// this, since a `seq` gap can also be a measurement the estimator itself never received.
     pub publish_count: u64,

@@ -22,7 +22,7 @@ use pneuservo_interfaces::{
 use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"PNEULOG\0";
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// Largest record accepted by the reader (a larger length field is corruption).
 pub const MAX_RECORD_LEN: usize = 1 << 20;
 

@@ -23,6 +23,10 @@ pub enum Command {
     /// Print the designed gains, the worst per-sample loop gain and the stability of the
     /// linearised sampled loop over the stroke: whether a design will limit-cycle, before a run.
     Design(DesignArgs),
+    /// Search the auto design's shape (rate ratios, observer integral ratio, gain margin) on the
+    /// simulator over a scenario set and a family of plants around the model; write the best as
+    /// a TOML fragment for `--config`.
+    Tune(TuneArgs),
     /// Run every scenario of the paper for both controllers and write DIR/report.md with PNG figures.
     Reproduce(ReproduceArgs),
     /// Logged runs.
@@ -211,6 +215,37 @@ pub struct DesignArgs {
     #[command(flatten)]
     pub model: ModelArgs,
     /// Print one JSON object (gains, max_loop_gain, max_pole_radius, stable, ...).
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct TuneArgs {
+    /// Controller to tune [config: controller.kind, default lugre].
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
+    /// Sensor realism of the simulated plant [default: rig, the stand-in for a real rig].
+    #[arg(long, value_enum, default_value = "rig")]
+    pub sensors: SensorsArg,
+    /// The model (TOML); the plants of the family are built around it.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Set any config key of the model, KEY=VALUE (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Scenarios, separated by `;`.
+    #[arg(long, default_value = crate::tune::DEFAULT_SCENARIOS)]
+    pub scenarios: String,
+    /// Candidate shapes evaluated at most (each runs every scenario on every plant).
+    #[arg(long, default_value_t = 80)]
+    pub evaluations: usize,
+    /// Tune on the model only, without the family of plants around it.
+    #[arg(long)]
+    pub model_only: bool,
+    /// Write the tuned shape as a TOML fragment that `--config` accepts.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print one JSON object (default_worst_mm, tuned_worst_mm, both shapes, every cell).
     #[arg(long)]
     pub json: bool,
 }

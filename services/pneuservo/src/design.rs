@@ -74,7 +74,9 @@ struct DesignJson {
     max_loop_gain: f64,
     max_pole_radius: f64,
     max_pole_radius_at_margin: f64,
+    max_pole_radius_at_delay_margin: f64,
     gain_margin: f64,
+    delay_margin_cycles: usize,
     stable: bool,
     positions: Vec<PositionJson>,
 }
@@ -84,15 +86,16 @@ pub fn evaluate(model: &Model) -> (GainsJson, LoopCheck, f64) {
     let p = &model.params;
     let controller = controller_for(p, &model.trajectory);
     let gains = GainsJson::new(p, controller.gains());
-    let margin = p.controller.auto_shape.gain_margin;
+    let shape = &p.controller.auto_shape;
     let rates = LoopRates::from_gains(controller.gains(), gains.tau_z_per_s);
-    let checked = check(&loop_spec(p), &rates, &operating_points(p), margin);
-    (gains, checked, margin)
+    let checked = check(&loop_spec(p), &rates, &operating_points(p), shape);
+    (gains, checked, shape.gain_margin)
 }
 
 pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
     let p = &model.params;
     let (gains, c, margin) = evaluate(model);
+    let delay_margin = p.controller.auto_shape.delay_margin_cycles;
     if json {
         let j = DesignJson {
             profile: format!("{:?}", p.controller.profile).to_lowercase(),
@@ -105,7 +108,9 @@ pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
             max_loop_gain: c.max_loop_gain,
             max_pole_radius: c.max_pole_radius,
             max_pole_radius_at_margin: c.max_pole_radius_at_margin,
+            max_pole_radius_at_delay_margin: c.max_pole_radius_at_delay_margin,
             gain_margin: margin,
+            delay_margin_cycles: delay_margin,
             stable: c.stable,
             positions: c.radius_by_position.iter().map(|&(x_m, r)| PositionJson { x_m, max_pole_radius: r }).collect(),
         };
@@ -142,11 +147,18 @@ pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
     for (x, r) in &c.radius_by_position {
         writeln!(out, "    x = {:.3} m   |z| = {:.5}{}", x, r, if *r >= 1.0 { "   UNSTABLE" } else { "" })?;
     }
-    writeln!(out, "  max |z| nominal {:.5}, with B x/÷ {margin}: {:.5}", c.max_pole_radius, c.max_pole_radius_at_margin)?;
+    writeln!(
+        out,
+        "  max |z| nominal {:.5}, with B x/÷ {margin}: {:.5}, with {delay_margin} more period(s) of dead time: {:.5}",
+        c.max_pole_radius, c.max_pole_radius_at_margin, c.max_pole_radius_at_delay_margin
+    )?;
     if c.stable {
-        writeln!(out, "  verdict      stable with gain margin {margin} at every operating point")?;
+        writeln!(out, "  verdict      stable with gain margin {margin} and delay margin {delay_margin} period(s) at every operating point")?;
     } else if c.max_pole_radius < 1.0 {
-        writeln!(out, "  verdict      NOT STABLE WITH MARGIN: stable nominally, but B x/÷ {margin} puts poles outside the unit circle")?;
+        writeln!(
+            out,
+            "  verdict      NOT STABLE WITH MARGIN: stable nominally, but B x/÷ {margin} or {delay_margin} more period(s) of dead time put poles outside the unit circle"
+        )?;
     } else {
         writeln!(out, "  verdict      UNSTABLE: this design will limit-cycle (a pole outside the unit circle)")?;
     }

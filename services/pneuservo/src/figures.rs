@@ -132,6 +132,37 @@ pub fn draw_all(r: &Reproduction, out: &Path) -> Result<Vec<Figure>> {
             ],
         )?;
     }
+    // The new figure of the delay-aware design: MSS + LuGre on the rig stand-in, the tuned
+    // profile (the last release's default) against the auto design, at each sine.
+    let rig_panels: Vec<Panel> = r
+        .cases_of(Scenario::Sine)
+        .filter_map(|(i, c)| {
+            let tuned = r.find(i, RIG, ControllerKind::Lugre)?;
+            let auto = r.find(i, Variant::RIG_AUTO, ControllerKind::Lugre)?;
+            let window_s = window_of(r, i);
+            let tail = |t: &[TracePoint]| -> Vec<TracePoint> {
+                let end = t.last().map_or(0.0, |p| p.t_s);
+                t.iter().filter(|p| p.t_s >= end - window_s).copied().collect()
+            };
+            Some(Panel {
+                title: format!("sine {} Hz, MSS + LuGre, rig stand-in, last {window_s} s", c.value),
+                x_label: "t [s]".into(),
+                y_label: "x - x_ref [mm]".into(),
+                series: vec![
+                    series("tuned profile (differentiator)", MSS_RIG, &tail(&tuned.trace), |p| (p.x_m - p.x_ref_m) * 1e3),
+                    series("auto design (Kalman, default)", LUGRE, &tail(&auto.trace), |p| (p.x_m - p.x_ref_m) * 1e3),
+                ],
+            })
+        })
+        .collect();
+    save(
+        "fig_rig_tuned_vs_auto.png",
+        "Rig stand-in, MSS + LuGre: tracking error of the tuned profile (a saturated limit cycle) and of the delay-aware auto design, the default.".into(),
+        1000,
+        1000,
+        1,
+        rig_panels,
+    )?;
     save(
         "fig13_amplitude.png",
         "Fig. 13: relative steady-state errors vs amplitude A of 0.15 + A sin(0.2π t), tuned gains.".into(),

@@ -7,8 +7,11 @@ pub mod model;
 pub mod plot;
 pub mod report;
 pub mod reproduce;
+pub mod rig_study;
 pub mod robustness;
 pub mod sim;
+pub mod tune;
+pub mod tune_cmd;
 pub mod up;
 
 use std::io::Write;
@@ -30,6 +33,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             design::run(&model, args.json, out)
         }
         Command::Up(args) => up::run(&args, out),
+        Command::Tune(args) => tune_cmd::run(&args, out),
         Command::Trajectory(args) => up::set_trajectory(&args, out),
         Command::Reproduce(args) => {
             let base = model::load_with_overrides(args.config.as_deref(), &args.set)?;

@@ -143,7 +143,7 @@ fn literal_gain_facts(r: &Reproduction) -> (f64, f64, f64) {
     (min_sat, min_fhat, ratio)
 }
 
-pub fn markdown(r: &Reproduction, figures: &[Figure], robust: &[crate::robustness::RobustRow]) -> String {
+pub fn markdown(r: &Reproduction, figures: &[Figure], robust: &[crate::robustness::RobustRow], rig_sections: &str) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "# pneuservo: reproduction of the paper's scenarios\n");
     let _ = writeln!(
@@ -270,6 +270,7 @@ pub fn markdown(r: &Reproduction, figures: &[Figure], robust: &[crate::robustnes
         out,
         "The stand-in is harsher than the paper's rig: its velocity comes from a causal filter (the paper filtered offline, acausally), whose ~7 ms group delay at 30 Hz, with the valve lag and dead time, leaves both controllers in a saturated limit cycle. Our Kalman estimator, which uses the measured pressures as the force input instead of differentiating the position, removes most of that delay and brings the stand-in to the paper's experimental figures; the remaining chatter comes from the valve lag and dead time against τ3/θ3 = 1000 /s.\n"
     );
+    out.push_str(rig_sections);
     let _ = writeln!(out, "## Amplitude sweep (Fig. 13): 0.15 + A sin(0.2π t), tuned gains\n");
     sweep_table(&mut out, r, Scenario::Amplitude, "A [m]");
     let _ = writeln!(out, "\n## Frequency sweep (Fig. 14): 0.15 + 0.1 sin(2π f t), tuned gains\n");

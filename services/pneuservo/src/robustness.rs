@@ -25,6 +25,20 @@ pub const FAMILY: [(&str, &[&str]); 6] = [
     ("supply 4 bar", &["truth.rig.supply_pressure_pa=400000.0"]),
 ];
 
+/// `config` with the gains designed for its model written in explicit: a changed sensor key
+/// (valve lag, dead time) then changes the plant, not the controller, as on a real rig.
+pub fn pinned(config: &Config, trajectory: &Trajectory) -> Result<Config> {
+    let designed = Params::new(config)?;
+    let law = pneuservo_core::closed_loop::controller_for(&designed, trajectory);
+    let g = law.gains();
+    let mut config = config.clone();
+    config.controller.tau1_m_s = Some(g.tau1_m_s);
+    config.controller.tau2_n = Some(g.tau2_n);
+    config.controller.tau3_n_per_s = Some(g.tau3_n_per_s);
+    config.observer.tau_z_per_s = Some(designed.tau_z_per_s);
+    Ok(config)
+}
+
 #[derive(Debug, Clone)]
 pub struct RobustRow {
     pub plant: &'static str,
@@ -44,16 +58,7 @@ pub fn run(base: &Config) -> Result<Vec<RobustRow>> {
                 let mut config = base.clone();
                 config.sensors.profile = SensorProfile::Rig;
                 config.controller.kind = kind;
-                // Each controller keeps the design made for the model: its rates are pinned, so a
-                // changed sensor key (valve lag, dead time) changes the plant, not the controller.
-                let designed = Params::new(&config)?;
-                let law = pneuservo_core::closed_loop::controller_for(&designed, &trajectory);
-                let g = law.gains();
-                config.controller.tau1_m_s = Some(g.tau1_m_s);
-                config.controller.tau2_n = Some(g.tau2_n);
-                config.controller.tau3_n_per_s = Some(g.tau3_n_per_s);
-                config.observer.tau_z_per_s = Some(designed.tau_z_per_s);
-                let config = config.with_overrides(&overrides)?;
+                let config = pinned(&config, &trajectory)?.with_overrides(&overrides)?;
                 Ok(simulate(&Params::new(&config)?, &trajectory, None)?.metrics)
             };
             Ok(RobustRow { plant, overrides: overrides.join(" "), lugre: metrics(ControllerKind::Lugre)?, mss: metrics(ControllerKind::Mss)? })
