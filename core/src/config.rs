@@ -402,6 +402,9 @@ pub struct ControllerConfig {
     /// Add the Kalman filter's d̂ (its friction model's error) to F̂. auto with the LuGre
     /// compensator: true; otherwise false.
     pub disturbance_compensation: Option<bool>,
+    /// s3 compares x3d with the force predicted over the valves' dead time from the commands
+    /// already sent (a Smith predictor) instead of the force measured now.
+    pub force_prediction: bool,
     /// auto: (τ2/θ2) / (M τ1/θ1), the velocity loop's rate over the position loop's.
     pub auto_velocity_ratio: f64,
     /// auto: (τ3/θ3) / (τ1/θ1), the force loop's rate over the position loop's.
@@ -436,6 +439,7 @@ impl Default for ControllerConfig {
             input_gain: None,
             friction_feedforward: None,
             disturbance_compensation: None,
+            force_prediction: false,
             auto_velocity_ratio: 4.0,
             auto_force_ratio: 7.0,
             auto_gain_margin: 1.0,

@@ -6,6 +6,7 @@ use crate::gains::MssGains;
 use crate::gas::VALVE_NEUTRAL_V;
 use crate::input_gain::InputGain;
 use crate::params::Rig;
+use crate::prediction::{ForcePredictor, PredictionSpec};
 use crate::trajectory::ReferenceSample;
 
 /// Every term of one control step, for the logger and the viewer.
@@ -61,11 +62,13 @@ pub struct MssController {
     friction_feedforward: Option<LugreModel>,
     /// Add the estimate's d̂ to F̂ (see [`ControlOptions`]).
     disturbance_compensation: bool,
+    /// Some: s3 compares x3d with the force predicted over the dead time.
+    predictor: Option<ForcePredictor>,
 }
 
 /// Where the law departs from the paper's printed form (both off in the `paper` and `tuned`
 /// profiles, on in `auto`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOptions {
     /// Divide by B(x, p1, p2, sign u) of Eq. (15) rather than by the constant B̂.
     pub state_input_gain: bool,
@@ -77,6 +80,9 @@ pub struct ControlOptions {
     /// model, d̂ is that model's error (a wrong F_st or σ2), which the observer's τz term alone
     /// corrects only slowly.
     pub disturbance_compensation: bool,
+    /// Some: s3 uses x3 predicted over the valves' dead time from the commands already sent
+    /// (a Smith predictor, [`crate::prediction`]) instead of the x3 measured now.
+    pub force_prediction: Option<PredictionSpec>,
 }
 
 impl MssController {
@@ -89,6 +95,7 @@ impl MssController {
             state_input_gain: options.state_input_gain,
             friction_feedforward: options.friction_feedforward.then_some(*friction),
             disturbance_compensation: options.disturbance_compensation,
+            predictor: options.force_prediction.map(ForcePredictor::new),
         }
     }
 
@@ -98,7 +105,7 @@ impl MssController {
 
     /// One step on this cycle's reference, state estimate and friction estimate (all zero for
     /// plain MSS).
-    pub fn step(&self, r: &ReferenceSample, x: &StateEstimate, friction: &FrictionEstimate) -> ControlOutput {
+    pub fn step(&mut self, r: &ReferenceSample, x: &StateEstimate, friction: &FrictionEstimate) -> ControlOutput {
         // The Kalman filter's d̂ is what its copy of the friction model misses: the model's error.
         let disturbance_n = if self.disturbance_compensation { x.disturbance_hat_n } else { 0.0 };
         let friction_hat_n = friction.friction_hat_n + disturbance_n;
@@ -113,14 +120,18 @@ impl MssController {
         let s2 = x.x2_m_s - x2d;
         let x2d_dot = r.a_m_s2 - r1 * (x.x2_m_s - r.v_m_s);
         let x3d = m * x2d_dot + friction_hat_n - r2 * s2;
-        let s3 = x.x3_n - x3d;
+        let p_term = self.input_gain.pneumatic_term_n_per_s(x.x1_m, x.p1_pa, x.p2_pa, x.x2_m_s);
+        let x3_n = match &self.predictor {
+            Some(p) => p.predict_n(x.x3_n, p_term, |up| self.input_gain.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, up)),
+            None => x.x3_n,
+        };
+        let s3 = x3_n - x3d;
         let mut x3d1_dot = m * r.j_m_s3 + m * r1 * r.a_m_s2 + r2 * x2d_dot - (m * r1 + r2) * x.x3_n / m;
         if let Some(model) = &self.friction_feedforward {
             // ẍ1 = (x3 - F)/M, and dF̂/dt ≈ σ0 dŵ/dt + σ2 ẋ2d (σ1 d²ŵ/dt² left out: it is noise).
             let friction_rate = model.sigma0_n_per_m * friction.bristle_rate_hat_m_s + model.set(x.x2_m_s).viscous_n_s_per_m * x2d_dot;
             x3d1_dot += (m * r1 + r2) * friction_hat_n / m + friction_rate;
         }
-        let p_term = self.input_gain.pneumatic_term_n_per_s(x.x1_m, x.p1_pa, x.p2_pa, x.x2_m_s);
         let numerator = x3d1_dot - p_term - r3 * s3;
         // sign u = sign of the numerator, since B > 0: the direction is known before B is.
         let input_gain = if self.state_input_gain {
@@ -132,6 +143,9 @@ impl MssController {
 
         let non_finite = !u_unsat.is_finite();
         let u = if non_finite { 0.0 } else { u_unsat.clamp(-self.u_limit_v, self.u_limit_v) };
+        if let Some(p) = self.predictor.as_mut() {
+            p.record(u);
+        }
         ControlOutput {
             s1_m: s1,
             s2_m_s: s2,
@@ -168,7 +182,7 @@ mod tests {
 
     #[test]
     fn behind_the_reference_it_charges_chamber_1() {
-        let c = controller();
+        let mut c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
         let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());
@@ -180,7 +194,7 @@ mod tests {
 
     #[test]
     fn non_finite_inputs_give_a_neutral_command() {
-        let c = controller();
+        let mut c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
         let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());
@@ -190,7 +204,7 @@ mod tests {
 
     #[test]
     fn saturation_is_reported_with_the_unsaturated_value() {
-        let c = controller();
+        let mut c = controller();
         let r = ReferenceSample { x_m: 0.3, ..Default::default() };
         let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());

@@ -18,6 +18,7 @@ pub mod noise;
 pub mod overrides;
 pub mod params;
 pub mod plant;
+pub mod prediction;
 pub mod sampled_loop;
 pub mod sensor;
 pub mod trace;

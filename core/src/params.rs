@@ -278,6 +278,14 @@ impl Params {
             safe_state: config.safety.safe_state,
         };
         let flush_interval_ms = within_u32("logger.flush_interval_ms", config.logger.flush_interval_ms, 1, 10_000)?;
+        let mut controller = controller;
+        if config.controller.force_prediction {
+            controller.options.force_prediction = Some(crate::prediction::PredictionSpec {
+                dead_time_cycles: sensors.valve_dead_time_cycles as usize,
+                valve_time_constant_s: sensors.valve_time_constant_s,
+                period_s: period.s,
+            });
+        }
         let mut params =
             Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms };
         crate::design::resolve_auto(&mut params, config.observer.tau_z_per_s);
@@ -476,6 +484,8 @@ fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &Rig) -> Res
             disturbance_compensation: c
                 .disturbance_compensation
                 .unwrap_or(c.profile == GainProfile::Auto && c.kind == crate::config::ControllerKind::Lugre),
+            // Filled in by Params::new, which knows the sensors' delays.
+            force_prediction: None,
         },
         auto_shape: crate::design::AutoShape {
             velocity_ratio: positive("controller.auto_velocity_ratio", c.auto_velocity_ratio)?,

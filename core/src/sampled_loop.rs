@@ -72,6 +72,8 @@ pub struct LoopSpec {
     pub friction_feedforward: bool,
     /// The law adds the Kalman filter's d̂ to F̂.
     pub disturbance_compensation: bool,
+    /// The law's force prediction over the dead time (`controller.force_prediction`).
+    pub force_prediction: Option<crate::prediction::PredictionSpec>,
     pub sigma0_n_per_m: f64,
     pub sigma1_n_s_per_m: f64,
     pub sigma2_n_s_per_m: f64,
@@ -96,6 +98,7 @@ impl LoopSpec {
             lugre: params.controller.kind == crate::config::ControllerKind::Lugre,
             friction_feedforward: params.controller.options.friction_feedforward,
             disturbance_compensation: params.controller.options.disturbance_compensation && params.estimator.kind == EstimatorKind::Kalman,
+            force_prediction: params.controller.options.force_prediction,
             sigma0_n_per_m: f.sigma0_n_per_m,
             sigma1_n_s_per_m: f.sigma1_n_s_per_m,
             sigma2_n_s_per_m: f.extend.viscous_n_s_per_m.min(f.retract.viscous_n_s_per_m),
@@ -151,6 +154,7 @@ struct Builder {
     queue: std::ops::Range<usize>,
     estimator: usize,
     observer: Option<usize>,
+    valve_model: Option<usize>,
 }
 
 const X: usize = 0;
@@ -176,7 +180,10 @@ impl Builder {
             EstimatorKind::Kalman => 4 + usize::from(spec.kalman_friction),
         });
         let observer = spec.lugre.then(|| take(1));
-        Builder { n, w, ua, plant_len, queue, estimator, observer }
+        // The predictor's model of the valve output (its copy of the commands in flight is the
+        // dead-time queue itself).
+        let valve_model = spec.force_prediction.filter(|p| p.valve_time_constant_s > 0.0).map(|_| take(1));
+        Builder { valve_model, n, w, ua, plant_len, queue, estimator, observer }
     }
 
     fn unit(&self, i: usize) -> DVector<f64> {
@@ -300,26 +307,51 @@ impl Builder {
         let s2 = &x2 + &x * r1;
         let x2d_dot = &x2 * (-r1);
         let x3d = &x2d_dot * m + &friction_hat - &s2 * r2;
-        let s3 = &f_meas - &x3d;
+        let kp = spec.input_gain.pneumatic_stiffness_n_per_m(point.x_m, point.p1_pa, point.p2_pa);
+        let p_term = &x2 * (-kp);
+        let b_model = spec.constant_b_hat.unwrap_or_else(|| spec.b_at(point));
+        let queue: Vec<usize> = self.queue.clone().collect();
+        let x3_for_s3 = match &spec.force_prediction {
+            Some(pred) => {
+                let (decay, carry) = (pred.lag_decay(), pred.lag_carry_s());
+                let mut x3 = f_meas.clone();
+                let mut valve = self.valve_model.map_or_else(|| DVector::zeros(self.n), |v| self.unit(v));
+                // The predictor knows the model's dead time; the loop's queue may be longer (the
+                // delay margin's check): its newest entries are the predictor's.
+                for &q in queue.iter().take(pred.dead_time_cycles).rev() {
+                    let u_in = self.unit(q);
+                    let integral = if self.valve_model.is_some() { &u_in * ts + (&valve - &u_in) * carry } else { &u_in * ts };
+                    x3 += &p_term * ts + integral * b_model;
+                    valve = if self.valve_model.is_some() { &u_in + (&valve - &u_in) * decay } else { u_in };
+                }
+                x3
+            }
+            None => f_meas.clone(),
+        };
+        let s3 = &x3_for_s3 - &x3d;
         let mut x3d1 = &x2d_dot * r2 - &f_meas * ((m * r1 + r2) / m);
         if spec.friction_feedforward && self.observer.is_some() {
             x3d1 += &friction_hat * ((m * r1 + r2) / m) + friction_rate + &x2d_dot * spec.sigma2_n_s_per_m;
         }
-        let kp = spec.input_gain.pneumatic_stiffness_n_per_m(point.x_m, point.p1_pa, point.p2_pa);
-        let p_term = &x2 * (-kp);
-        let b_model = spec.constant_b_hat.unwrap_or_else(|| spec.b_at(point));
-        let u = (x3d1 - p_term - s3 * r3) / b_model;
+        let u = (x3d1 - &p_term - s3 * r3) / b_model;
 
         // The command enters the dead-time queue; the oldest one drives the valve.
         let applied = match self.queue.clone().last() {
             Some(last) => self.unit(last),
             None => u.clone(),
         };
-        let queue: Vec<usize> = self.queue.clone().collect();
         for (i, &q) in queue.iter().enumerate() {
             next.push((q, if i == 0 { u.clone() } else { self.unit(queue[i - 1]) }));
         }
 
+        if let (Some(v), Some(pred)) = (self.valve_model, &spec.force_prediction) {
+            // It follows the command that leaves the predictor's queue this period.
+            let acting = match pred.dead_time_cycles.checked_sub(1).and_then(|i| queue.get(i)) {
+                Some(&q) => self.unit(q),
+                None => u.clone(),
+            };
+            next.push((v, &acting + (self.unit(v) - &acting) * pred.lag_decay()));
+        }
         let (phi, gamma) = self.plant(spec, point, gain_scale);
         let mut a = DMatrix::zeros(self.n, self.n);
         for i in 0..self.plant_len {

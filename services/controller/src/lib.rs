@@ -103,7 +103,7 @@ pub fn run(params: &Params, opts: &ControllerOptions, domain: &str, iceoryx2_con
         if controller.as_ref().is_none_or(|(g, _)| *g != generation) {
             controller = Some((generation, controller_for(params, &active.trajectory)));
         }
-        let Some((_, law)) = controller.as_ref() else { continue };
+        let Some((_, law)) = controller.as_mut() else { continue };
 
         let (friction, mode) = if lugre {
             match friction_of(seq, opts, &frictions, &wake_friction, &friction_service, &mut pending_friction)? {

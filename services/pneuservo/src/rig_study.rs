@@ -1,5 +1,5 @@
 //! Two studies of the report on the rig stand-in: what each part of the estimator buys (the
-//! Kalman filter's friction model, its d̂ in the law), and the two controllers each with the
+//! Kalman filter's friction model, its d̂ in the law, the force prediction), and the two controllers each with the
 //! shape `pneuservo tune` found best for it, so the comparison of the paper's claim is fair to
 //! plain MSS (the delay-aware rates cost it more: it has no friction feedforward).
 
@@ -16,13 +16,14 @@ pub const SCENARIOS: [&str; 4] = ["step:0.25", "sine:0.15,0.1,0.1", "sine:0.15,0
 
 /// The estimator steps, each on top of the previous one's absence: `--set` overrides of the
 /// default auto design on the rig stand-in (the design is redone for each: it models the estimator).
-pub const ESTIMATOR_STEPS: [(&str, &[&str]); 3] = [
+pub const ESTIMATOR_STEPS: [(&str, &[&str]); 4] = [
     (
         "Kalman without a friction model (d is all the friction; Q_d 300, a 1.0)",
         &["estimator.kalman_friction_model=false", "controller.disturbance_compensation=false"],
     ),
     ("Kalman with the LuGre model as a known force (Q_d 3, a 0.03)", &["controller.disturbance_compensation=false"]),
     ("... and its d̂ (the model's error) added to F̂: the default", &[]),
+    ("... and s3 on the force predicted over the dead time from the commands in flight", &["controller.force_prediction=true"]),
 ];
 
 /// The shapes `pneuservo tune` found for each controller on the rig stand-in (the files are
@@ -106,12 +107,10 @@ const PAPER_EXPERIMENT: [&str; 4] = ["0.5 / 1", "4.8 / 8.4", "-", "-"];
 pub fn markdown(steps: &[StudyRow], fair: &FairComparison) -> String {
     use std::fmt::Write;
     let mut out = String::new();
-    let _ = writeln!(out, "## Rig stand-in: what each part of the estimator buys
-");
+    let _ = writeln!(out, "## Rig stand-in: what each part of the estimator, and the prediction, buys\n");
     let _ = writeln!(
         out,
-        "MSS + LuGre, the auto design redone for each estimator (it models the estimator's dynamics), rig stand-in. Steady-state peak error [mm], saturated fraction and mean |Δu| of the 0.1 Hz sine.
-"
+        "MSS + LuGre, the auto design redone for each estimator (it models the estimator's dynamics), rig stand-in. Steady-state peak error [mm], saturated fraction and mean |Δu| of the 0.1 Hz sine.\n"
     );
     let _ = writeln!(out, "| estimator | --set | τ1/θ1 [1/s] | {} | saturated, 0.1 Hz | mean abs du, 0.1 Hz [V] |", SCENARIOS.join(" | "));
     let _ = writeln!(out, "|---|---|---|{}---|---|", "---|".repeat(SCENARIOS.len()));
@@ -129,16 +128,12 @@ pub fn markdown(steps: &[StudyRow], fair: &FairComparison) -> String {
             sine.mean_abs_du_v
         );
     }
-    let _ = writeln!(out, "
-## Rig stand-in: each controller with its own tuned shape
-");
+    let _ = writeln!(out, "\n## Rig stand-in: each controller with its own tuned shape\n");
     let _ = writeln!(
         out,
-        "The delay-aware rates are slow, and a slow loop costs plain MSS much more than MSS + LuGre (MSS has no friction feedforward). So each controller also runs with the shape `pneuservo tune --controller mss|lugre` found best for it on the rig stand-in and its family of plants (`deploy/tuned/rig-mss.toml`, `deploy/tuned/rig-lugre.toml`). Steady-state peak error [mm] (saturated fraction).
-"
+        "The delay-aware rates are slow, and a slow loop costs plain MSS much more than MSS + LuGre (MSS has no friction feedforward). So each controller also runs with the shape `pneuservo tune --controller mss|lugre` found best for it on the rig stand-in and its family of plants (`deploy/tuned/rig-mss.toml`, `deploy/tuned/rig-lugre.toml`). Steady-state peak error [mm] (saturated fraction).\n"
     );
-    let _ = writeln!(out, "| scenario | MSS, default | MSS, tuned for MSS | MSS + LuGre, default | MSS + LuGre, tuned for it | paper experiment new / MSS |
-|---|---|---|---|---|---|");
+    let _ = writeln!(out, "| scenario | MSS, default | MSS, tuned for MSS | MSS + LuGre, default | MSS + LuGre, tuned for it | paper experiment new / MSS |\n|---|---|---|---|---|---|");
     for (i, spec) in SCENARIOS.iter().enumerate() {
         let cell = |m: &[Metrics]| format!("{} ({:.1} %)", mm(&m[i]), m[i].saturated_fraction * 100.0);
         let _ = writeln!(
@@ -152,9 +147,7 @@ pub fn markdown(steps: &[StudyRow], fair: &FairComparison) -> String {
         );
     }
     let better = (0..SCENARIOS.len()).filter(|&i| fair.lugre_tuned[i].ss_peak_error_m < fair.mss_tuned[i].ss_peak_error_m).count();
-    let _ = writeln!(out, "
-Each tuned for itself, MSS + LuGre has the lower steady-state peak error in {better} of {} scenarios.
-", SCENARIOS.len());
+    let _ = writeln!(out, "\nEach tuned for itself, MSS + LuGre has the lower steady-state peak error in {better} of {} scenarios.\n", SCENARIOS.len());
     out
 }
 
