@@ -74,6 +74,8 @@ fn the_kalman_friction_model_and_its_disturbance_each_lower_the_slow_sine_error(
     let model = with(&["controller.disturbance_compensation=false"]);
     let default = with(&[]);
     assert!(model < plain && default < model, "no model {} mm, model {} mm, model + d̂ {} mm", mm(plain), mm(model), mm(default));
+    let predicted = with(&["controller.force_prediction=true"]);
+    assert!(predicted < default, "with the force prediction {} mm, without {} mm", mm(predicted), mm(default));
 }
 
 #[test]

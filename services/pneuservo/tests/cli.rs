@@ -251,3 +251,34 @@ fn bad_set_arguments_fail_and_name_the_key() {
         assert!(o.stdout.is_empty(), "{args:?}: nothing on stdout on error");
     }
 }
+
+#[test]
+fn tune_writes_a_fragment_that_config_accepts_and_prints_both_worst_errors() {
+    let dir = temp_dir("tune");
+    let out = dir.join("tuned.toml");
+    let o = pneuservo(&[
+        "tune",
+        "--model-only",
+        "--scenarios",
+        "step:0.1=0.5",
+        "--evaluations",
+        "3",
+        "--json",
+        "--out",
+        out.to_str().expect("utf-8 path"),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    for key in ["default_worst_mm", "tuned_worst_mm", "evaluations", "default", "tuned"] {
+        assert!(json.get(key).is_some(), "no `{key}` in {json}");
+    }
+    let default_mm = json["default_worst_mm"].as_f64().expect("a number");
+    let tuned_mm = json["tuned_worst_mm"].as_f64().expect("a number");
+    assert!(default_mm.is_finite() && tuned_mm.is_finite() && default_mm > 0.0, "{default_mm} {tuned_mm}");
+    let o = pneuservo(&["config", "check", out.to_str().expect("utf-8 path")]);
+    assert!(o.status.success(), "the fragment is not a valid config: {}", stderr(&o));
+    let never = dir.join("never.toml");
+    let o = pneuservo(&["tune", "--scenarios", "wave:1=2", "--out", never.to_str().expect("utf-8 path")]);
+    assert!(!o.status.success() && stderr(&o).contains("wave:1"), "{}", stderr(&o));
+    assert!(!never.exists(), "a refused tune wrote its fragment");
+}
