@@ -5,6 +5,11 @@ use std::fmt;
 
 use thiserror::Error;
 
+/// Shortest step ramp, s.
+pub const MIN_RAMP_S: f64 = 1e-3;
+/// Highest sine frequency, Hz (far above any period the loop runs at).
+pub const MAX_FREQUENCY_HZ: f64 = 1000.0;
+
 /// The reference and its derivatives at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ReferenceSample {
@@ -98,9 +103,12 @@ impl Trajectory {
             other => return Err(syntax(format!("unknown kind `{other}`"))),
         };
         match &t {
-            Trajectory::Step { ramp_s, .. } if *ramp_s < 0.0 => return Err(syntax(format!("ramp {ramp_s} s must be >= 0"))),
-            Trajectory::Sine { frequency_hz, .. } if *frequency_hz <= 0.0 => {
-                return Err(syntax(format!("frequency {frequency_hz} Hz must be > 0")))
+            // A ramp of a few femtoseconds overflows its derivatives (NaN at t = 0).
+            Trajectory::Step { ramp_s, .. } if *ramp_s < 0.0 || (*ramp_s > 0.0 && *ramp_s < MIN_RAMP_S) => {
+                return Err(syntax(format!("ramp {ramp_s} s must be 0 (an ideal step) or >= {MIN_RAMP_S} s")))
+            }
+            Trajectory::Sine { frequency_hz, .. } if *frequency_hz <= 0.0 || *frequency_hz > MAX_FREQUENCY_HZ => {
+                return Err(syntax(format!("frequency {frequency_hz} Hz must be > 0 and <= {MAX_FREQUENCY_HZ}")))
             }
             Trajectory::Sine { amplitude_m, .. } if *amplitude_m < 0.0 => return Err(syntax(format!("amplitude {amplitude_m} m must be >= 0"))),
             _ => {}
@@ -280,7 +288,7 @@ mod tests {
 
     #[test]
     fn bad_specs_say_what_is_wrong_and_canonical_specs_round_trip() {
-        for spec in ["ramp:0.1", "step:abc", "sine:0.1,0.1", "sine:0.15,0.1,0", "step", "step:nan"] {
+        for spec in ["ramp:0.1", "step:abc", "sine:0.1,0.1", "sine:0.15,0.1,0", "step", "step:nan", "step:0,1e-300", "sine:0.15,0.1,1e300"] {
             assert!(Trajectory::parse(spec).is_err(), "{spec}");
         }
         for spec in ["step:0.25", "step:0.25,0.2,0.05", "steps:0.01,0.05,0.1@3", "sine:0.15,0.1,0.5"] {
