@@ -25,6 +25,8 @@ pub struct Config {
     pub controller: ControllerConfig,
     pub safety: SafetyConfig,
     pub logger: LoggerConfig,
+    /// The DAQ bridge's board and channel map.
+    pub daq: crate::daq::DaqConfig,
     /// The simulated plant's own `[rig]` and `[friction]` keys (absent: the model's).
     #[serde(skip_serializing_if = "crate::truth::TruthConfig::is_empty")]
     pub truth: crate::truth::TruthConfig,

@@ -6,6 +6,7 @@
 pub mod closed_loop;
 pub mod config;
 pub mod control;
+pub mod daq;
 pub mod design;
 pub mod estimator;
 pub mod friction;

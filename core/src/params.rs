@@ -237,6 +237,8 @@ pub struct Params {
     pub controller: ControllerSetup,
     pub safety: SafetySetup,
     pub flush_interval_ms: u32,
+    /// The DAQ bridge's board and channel map.
+    pub daq: crate::daq::DaqSetup,
 }
 
 impl Params {
@@ -267,8 +269,9 @@ impl Params {
             safe_state: config.safety.safe_state,
         };
         let flush_interval_ms = within_u32("logger.flush_interval_ms", config.logger.flush_interval_ms, 1, 10_000)?;
+        let daq = crate::daq::DaqSetup::new(&config.daq)?;
         let mut params =
-            Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms };
+            Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms, daq };
         crate::design::resolve_auto(&mut params, config.observer.tau_z_per_s);
         Ok(params)
     }

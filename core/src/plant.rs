@@ -195,12 +195,41 @@ impl Plant {
             self.state = self.model.rk4_step(&self.state, self.valve_v, h);
         }
     }
+
+    /// Integrates over `dt_s` seconds with the valves driven toward `valve_v` (through their lag),
+    /// in equal RK4 steps of at most `max_step_s`. For a caller that keeps real time itself (a
+    /// simulated DAQ board integrating to the clock): no DAC quantization and no dead-time queue
+    /// here, the caller applies its own. Non-finite commands are neutral.
+    pub fn integrate(&mut self, valve_v: [f64; 2], dt_s: f64, max_step_s: f64) {
+        if !(dt_s > 0.0 && dt_s.is_finite() && max_step_s > 0.0) {
+            return;
+        }
+        let target = valve_v.map(|u| if u.is_finite() { u.clamp(0.0, 5.0) } else { VALVE_NEUTRAL_V });
+        let steps = (dt_s / max_step_s).ceil().max(1.0);
+        let h = dt_s / steps;
+        let lag = if self.valve_time_constant_s > 0.0 { -(-h / self.valve_time_constant_s).exp_m1() } else { 1.0 };
+        for _ in 0..steps as u64 {
+            for (v, t) in self.valve_v.iter_mut().zip(target) {
+                *v += lag * (t - *v);
+            }
+            self.state = self.model.rk4_step(&self.state, self.valve_v, h);
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::config::Config;
+
+    #[test]
+    fn integrate_matches_advance_without_dead_time_or_dac() {
+        let mut a = Plant::new(&params());
+        let mut b = a.clone();
+        a.advance(4.0, 1.0, 1.16e-3);
+        b.integrate([4.0, 1.0], 1.16e-3, 1.16e-3 / 3.9);
+        assert_eq!(a.state(), b.state());
+    }
 
     fn params() -> Params {
         Params::new(&Config::default()).expect("defaults")

@@ -7,9 +7,6 @@ use pneuservo_runtime::cli::{service_main, CommonArgs};
 struct Args {
     #[command(flatten)]
     common: CommonArgs,
-    /// The DAQ board backend to open.
-    #[arg(long, value_name = "NAME")]
-    board: Option<String>,
     /// Run this many cycles, then stop the loop and idle until SIGTERM (default: run forever).
     #[arg(long, value_name = "N")]
     cycles: Option<u64>,
@@ -19,7 +16,7 @@ fn main() -> std::process::ExitCode {
     let args = Args::parse();
     service_main("daq", || {
         let loaded = args.common.load()?;
-        let opts = pneuservo_plant::ClockOptions { lockstep: false, cycles: args.cycles };
-        pneuservo_daq::run(&loaded.params, args.board.as_deref(), &opts, &args.common.domain, args.common.iceoryx2_config.as_deref()).map(|_| ())
+        let opts = pneuservo_runtime::clock::ClockOptions { lockstep: false, cycles: args.cycles };
+        pneuservo_daq::run(&loaded.params, &opts, &args.common.domain, args.common.iceoryx2_config.as_deref()).map(|_| ())
     })
 }

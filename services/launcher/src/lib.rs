@@ -51,8 +51,6 @@ pub struct UpOptions {
     pub duration_s: Option<f64>,
     pub lockstep: bool,
     pub plant: PlantKind,
-    /// `--board` of the DAQ bridge.
-    pub daq_board: Option<String>,
     /// Where the run's log file goes (created if missing).
     pub log_dir: PathBuf,
     pub domain: String,
@@ -78,7 +76,6 @@ impl UpOptions {
             duration_s: None,
             lockstep: false,
             plant: PlantKind::Sim,
-            daq_board: None,
             log_dir: PathBuf::from("runs"),
             domain: pneuservo_interfaces::domain::DEFAULT_DOMAIN.to_string(),
             viewer: "off".to_string(),
@@ -327,6 +324,12 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
     if opts.lockstep && opts.plant == PlantKind::Daq {
         bail!("--lockstep needs --plant sim: a rig cannot wait for its controller");
     }
+    if opts.plant == PlantKind::Daq && params.daq.backend == pneuservo_core::daq::DaqBackend::None {
+        bail!(
+            "--plant daq needs a board: daq.backend is \"none\" (allowed: {}); e.g. --config deploy/examples/sim-comedi.toml",
+            pneuservo_core::daq::DaqBackend::ALLOWED
+        );
+    }
     runtime::install_signal_handlers().map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))?;
     let spec = opts.trajectory.to_string();
     let duration_s = opts.duration_s.unwrap_or_else(|| opts.trajectory.default_duration_s());
@@ -393,9 +396,6 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
             }
             Role::Daq => {
                 cmd.arg("--cycles").arg(cycles.to_string());
-                if let Some(b) = &opts.daq_board {
-                    cmd.arg("--board").arg(b);
-                }
             }
             Role::Controller if opts.lockstep => {
                 cmd.arg("--lockstep");

@@ -1,4 +1,5 @@
-//! The plant simulator process, and the clock-master loop it shares with the DAQ bridge.
+//! The plant simulator process: the simulated cylinder as a backend of the clock-master loop it
+//! shares with the DAQ bridge ([`pneuservo_runtime::clock`]).
 //!
 //! The clock master publishes one `Measurement` per period and applies that cycle's
 //! `ValveCommand` (DESIGN §6):
@@ -14,10 +15,7 @@
 //! The latency from publishing measurement k to the arrival of command k is measured every cycle
 //! and carried in `io/status` (per cycle, and running p50/p99/max).
 
-pub mod clock;
-pub mod latency;
-
-pub use clock::{run_clock_master, ClockBackend, ClockOptions, ClockReport};
+pub use pneuservo_runtime::clock::{run_clock_master, ClockBackend, ClockOptions, ClockReport};
 
 use pneuservo_core::params::Params;
 use pneuservo_core::plant::{Plant, PlantTruth};

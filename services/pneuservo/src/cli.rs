@@ -84,9 +84,6 @@ pub struct UpArgs {
     /// Clock master.
     #[arg(long, value_enum, default_value = "sim")]
     pub plant: PlantArg,
-    /// The DAQ board to open (with `--plant daq`).
-    #[arg(long)]
-    pub daq_board: Option<String>,
     /// Run as fast as the processes allow: the plant waits for each command (simulator only).
     #[arg(long)]
     pub lockstep: bool,

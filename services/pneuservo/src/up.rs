@@ -22,7 +22,6 @@ pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
         PlantArg::Sim => PlantKind::Sim,
         PlantArg::Daq => PlantKind::Daq,
     };
-    opts.daq_board = args.daq_board.clone();
     opts.log_dir = args.log.clone();
     opts.domain = args.domain.clone();
     opts.viewer = args.viewer.clone();

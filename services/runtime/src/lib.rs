@@ -2,12 +2,15 @@
 //!
 //! * [`convert`]: bit-exact conversions between `core` values and samples;
 //! * [`trajectory`]: following the operator/trajectory topic;
+//! * [`clock`]: the clock-master loop of the plant simulator and the DAQ bridge ([`latency`]: its statistics);
 //! * [`cli`]: the arguments every service takes (`--config`, `--domain`, ...);
 //! * [`signals`]: SIGTERM/SIGINT handling and the monotonic clock shared by the services;
 //! * [`wait`]: waiting for a stage's periodic input.
 
 pub mod cli;
+pub mod clock;
 pub mod convert;
+pub mod latency;
 pub mod signals;
 pub mod trajectory;
 pub mod wait;

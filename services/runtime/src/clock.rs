@@ -1,15 +1,23 @@
-//! The clock-master loop, shared by the plant simulator and the DAQ bridge.
+//! The clock-master loop, shared by the plant simulator and the DAQ bridge (DESIGN §6, §8a).
+//!
+//! * **lockstep** (simulator only): after measurement k it waits for the command of cycle k, then
+//!   integrates to k + 1; no wall-clock pacing, so the run is deterministic;
+//! * **real time**: cycle k starts at t0 + k Ts on CLOCK_MONOTONIC. A command that has not
+//!   arrived by the end of its cycle is counted as missed and the last one is held; after
+//!   `safety.max_missed_cycles` consecutive misses the valves go to `safety.safe_state`.
+//! * a backend that reports a [`BackendFault`] (a board error, a sensor out of its range) gets
+//!   the safe valves whatever the commands; a fatal fault ends the loop after that cycle.
 
 use pneuservo_core::config::SafeState;
 use pneuservo_core::params::Params;
 use pneuservo_core::plant::PlantTruth;
 use pneuservo_core::sensor::SensorReading;
-use pneuservo_runtime::convert::{FromCore, MeasurementExt};
+use crate::convert::{FromCore, MeasurementExt};
 use pneuservo_interfaces::ports::{self, Ports};
-use pneuservo_runtime::signals::{monotonic_ns, shutdown_requested, sleep_until_ns, POLL_SHUTDOWN};
+use crate::signals::{monotonic_ns, shutdown_requested, sleep_until_ns, POLL_SHUTDOWN};
 use pneuservo_interfaces::samples::{io_status_flags, status_bits, watchdog, NO_LATENCY};
 use pneuservo_interfaces::topics::{lifecycle, CONTROLLER_COMMAND, IO_STATUS, MEASUREMENT, OPERATOR_TRAJECTORY, PLANT_TRUTH, STAGE_BUFFER};
-use pneuservo_runtime::trajectory::TrajectoryFollower;
+use crate::trajectory::TrajectoryFollower;
 use pneuservo_interfaces::{CycleHeader, IoStatus, Measurement, PlantTruth as TruthSample, Role, ValveCommand};
 
 use crate::latency::LatencyStats;
@@ -22,6 +30,20 @@ pub trait ClockBackend {
     fn sample(&mut self) -> (SensorReading, Option<PlantTruth>);
     /// Applies valve voltages for the period `[t_k, t_k + ts_s)` (the simulator integrates it).
     fn apply(&mut self, u1_v: f64, u2_v: f64, ts_s: f64);
+    /// A fault that overrides the commands with the safe valves (None: healthy). Asked after
+    /// each `sample` and `apply`.
+    fn fault(&self) -> Option<BackendFault> {
+        None
+    }
+}
+
+/// What a faulty backend needs of the loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackendFault {
+    /// The valves stay safe, the loop goes on (a sensor out of its range: the set keeps logging).
+    HoldSafe,
+    /// The valves go safe (if the board still answers) and the loop ends after this cycle.
+    Fatal,
 }
 
 #[derive(Debug, Clone, Default)]
@@ -118,6 +140,12 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         }
         let header = CycleHeader::new(k, period_ns);
         let (reading, truth) = backend.sample();
+        let fault = backend.fault();
+        if fault.is_some() && !in_safe_state {
+            tracing::error!(seq = k, "board fault: valves to the safe state {:?}", params.safety.safe_state);
+            ports::notify(&lifecycle_out, lifecycle::SAFE_STATE);
+            in_safe_state = true;
+        }
         let mut bits = base_bits;
         if previous_missed {
             bits |= status_bits::COMMAND_MISSED;
@@ -147,7 +175,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
                     report.late_commands += 1;
                 }
             }
-            if command.is_some() {
+            if command.is_some() || fault == Some(BackendFault::Fatal) {
                 break;
             }
             if shutdown_requested() {
@@ -166,6 +194,15 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         }
 
         let watchdog_state = match command {
+            _ if fault.is_some() => {
+                if let Some(c) = command {
+                    latency.record(latency_ns);
+                    held = (c.u1_v, c.u2_v);
+                }
+                report.safe_state_cycles += 1;
+                backend.apply(safe.0, safe.1, ts);
+                watchdog::SAFE_STATE
+            }
             Some(c) => {
                 if in_safe_state {
                     tracing::warn!(seq = k, "fresh commands again: leaving the safe state");
@@ -221,13 +258,16 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         ports::wake(&cycle_over);
         k += 1;
         report.cycles = k;
+        if fault == Some(BackendFault::Fatal) || backend.fault() == Some(BackendFault::Fatal) {
+            break;
+        }
     }
 
     report.latency_p50_ns = latency.quantile_ns(0.5);
     report.latency_p99_ns = latency.quantile_ns(0.99);
     report.latency_max_ns = latency.max_ns();
     tracing::info!(?report, "{}: cycles done", role.name());
-    if opts.cycles.is_some_and(|n| report.cycles >= n) {
+    if opts.cycles.is_some_and(|n| report.cycles >= n) && backend.fault() != Some(BackendFault::Fatal) {
         // The valves stay where the safety config puts them, and the set is told we are done.
         backend.apply(safe.0, safe.1, ts);
         ports::notify(&lifecycle_out, lifecycle::CLOCK_FINISHED);

@@ -1,0 +1,111 @@
+//! A board as the DAQ bridge sees it: a backend reads and writes volts on the configured
+//! channels ([`AnalogIo`]); [`DaqBoard`] applies the `[daq]` calibration on top, so every backend
+//! reports in m and Pa and takes valve volts.
+
+use pneuservo_core::daq::{Channel, DaqSetup};
+use pneuservo_core::sensor::SensorReading;
+
+/// One analog input sample: volts, and the converter code it came from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RawSample {
+    pub volts: f64,
+    pub code: u32,
+    /// The converter's largest code (4095 for 12 bit).
+    pub maxdata: u32,
+}
+
+impl RawSample {
+    /// At the converter's lowest or highest code: the signal may be beyond the range.
+    pub fn at_rail(&self) -> bool {
+        self.code == 0 || self.code >= self.maxdata
+    }
+}
+
+/// What a backend failed at, with the board's own text.
+#[derive(Debug, thiserror::Error)]
+pub enum BoardError {
+    #[error("{backend} backend: cannot load the library {library} ({detail}); install {package}, or set daq.library to its path")]
+    LibraryMissing { backend: &'static str, library: String, package: &'static str, detail: String },
+    #[error("{backend} backend: the library {library} has no symbol {symbol} ({detail})")]
+    Symbol { backend: &'static str, library: String, symbol: &'static str, detail: String },
+    #[error("{backend} backend: cannot open the device {device} (daq.device): {text}")]
+    Device { backend: &'static str, device: String, text: String },
+    #[error("{key}: {text}")]
+    Channel { key: String, text: String },
+    #[error("{backend} board {device}: {op} failed: {text}")]
+    Io { backend: &'static str, device: String, op: String, text: String },
+}
+
+/// A backend: volts in and out on the channels of a [`DaqSetup`], by index (inputs: position,
+/// p1, p2; outputs: valve 1, valve 2).
+pub trait AnalogIo {
+    /// E.g. `comedi /dev/comedi0 via libcomedi.so.0`.
+    fn describe(&self) -> String;
+    fn read_input(&mut self, index: usize) -> Result<RawSample, BoardError>;
+    /// Writes `volts` (already within the channel's range) to output `index`.
+    fn write_output(&mut self, index: usize, volts: f64) -> Result<(), BoardError>;
+}
+
+/// A reading of the three inputs, calibrated, with the raw samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoardReading {
+    pub sensors: SensorReading,
+    pub raw: [RawSample; 3],
+    /// Per input: within its valid range and not at a rail.
+    pub in_range: [bool; 3],
+}
+
+/// A backend with the `[daq]` calibration.
+pub struct DaqBoard {
+    io: Box<dyn AnalogIo>,
+    inputs: [Channel; 3],
+    outputs: [Channel; 2],
+}
+
+impl std::fmt::Debug for DaqBoard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DaqBoard").field("io", &self.io.describe()).finish()
+    }
+}
+
+/// The valve command when none is usable, V: both ports closed.
+pub const NEUTRAL_VALVE_V: f64 = 2.5;
+
+impl DaqBoard {
+    pub fn new(io: Box<dyn AnalogIo>, setup: &DaqSetup) -> DaqBoard {
+        DaqBoard { io, inputs: setup.inputs, outputs: setup.outputs }
+    }
+
+    pub fn describe(&self) -> String {
+        self.io.describe()
+    }
+
+    pub fn inputs(&self) -> &[Channel; 3] {
+        &self.inputs
+    }
+
+    /// Reads position, p1, p2 now (velocity NaN: the rig has no velocity sensor).
+    pub fn read(&mut self) -> Result<BoardReading, BoardError> {
+        let mut raw = [RawSample { volts: 0.0, code: 0, maxdata: 0 }; 3];
+        let mut units = [0.0; 3];
+        let mut in_range = [false; 3];
+        for (i, c) in self.inputs.iter().enumerate() {
+            raw[i] = self.io.read_input(i)?;
+            units[i] = c.to_units(raw[i].volts);
+            in_range[i] = c.in_valid_range(units[i]) && !raw[i].at_rail();
+        }
+        let sensors = SensorReading { position_m: units[0], p1_pa: units[1], p2_pa: units[2], velocity_m_s: f64::NAN };
+        Ok(BoardReading { sensors, raw, in_range })
+    }
+
+    /// Sets the valve voltages, V (0-5; a non-finite one is neutral), held until the next write.
+    pub fn write(&mut self, u1_v: f64, u2_v: f64) -> Result<(), BoardError> {
+        for (i, u) in [u1_v, u2_v].into_iter().enumerate() {
+            let valve_v = if u.is_finite() { u.clamp(0.0, 5.0) } else { NEUTRAL_VALVE_V };
+            let c = &self.outputs[i];
+            let out_v = c.to_units(valve_v).clamp(c.range_min_v, c.range_max_v);
+            self.io.write_output(i, out_v)?;
+        }
+        Ok(())
+    }
+}

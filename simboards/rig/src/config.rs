@@ -1,0 +1,107 @@
+//! The simulated board's own config: which plant it simulates and which fault it injects.
+//!
+//! A simulated board is loaded into the DAQ bridge like the vendor library, so it cannot take
+//! arguments: it reads the TOML file named by the environment variable [`CONFIG_ENV`] when it is
+//! opened (no variable: the defaults below).
+//!
+//! ```toml
+//! config = "deploy/examples/sim-comedi.toml"  # the pneuservo config whose plant it simulates
+//!                                             # ([rig], [friction], [truth], [sensors], [plant], [timing]);
+//!                                             # default: the built-in defaults with sensors.profile = "rig"
+//! device = "/dev/comedi0"                     # the device it answers to (default per board)
+//! [fault]
+//! kind = "none"        # "none", "stuck" (an input reads a constant), "read_error" (reads fail,
+//!                      # writes work), "vanish" (the board is gone: every call fails)
+//! after_s = 1.0        # seconds after the board is opened
+//! channel = 0          # stuck: the analog input channel
+//! stuck_v = 10.0       # stuck: the voltage it reads
+//! ```
+
+use std::path::PathBuf;
+
+use pneuservo_core::config::{Config, SensorProfile};
+use pneuservo_core::params::Params;
+use serde::Deserialize;
+
+/// The environment variable naming the simulated board's config file.
+pub const CONFIG_ENV: &str = "PNEUSERVO_SIM_BOARD";
+
+/// The injected fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultKind {
+    #[default]
+    None,
+    /// An analog input reads `stuck_v` from `after_s` on (a stuck or disconnected sensor).
+    Stuck,
+    /// Reads fail from `after_s` on; the outputs still answer.
+    ReadError,
+    /// The board disappears at `after_s` (USB unplugged): every call fails.
+    Vanish,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FaultConfig {
+    pub kind: FaultKind,
+    pub after_s: f64,
+    pub channel: u32,
+    pub stuck_v: f64,
+}
+
+impl Default for FaultConfig {
+    fn default() -> Self {
+        FaultConfig { kind: FaultKind::None, after_s: 1.0, channel: 0, stuck_v: 10.0 }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimBoardConfig {
+    pub config: Option<PathBuf>,
+    pub device: Option<String>,
+    pub fault: FaultConfig,
+}
+
+/// What the simulated board needs, loaded and validated.
+#[derive(Debug, Clone)]
+pub struct SimBoardSetup {
+    pub params: Params,
+    pub device: Option<String>,
+    pub fault: FaultConfig,
+}
+
+/// A config that cannot be read: the text says which file and why.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("simulated board ({CONFIG_ENV}): {0}")]
+pub struct SimConfigError(pub String);
+
+fn plant_params(path: Option<&PathBuf>) -> Result<Params, SimConfigError> {
+    let config = match path {
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| SimConfigError(format!("cannot read {}: {e}", p.display())))?;
+            Config::from_toml_str(&text).map_err(|e| SimConfigError(format!("{}: {e}", p.display())))?
+        }
+        None => {
+            let mut c = Config::default();
+            c.sensors.profile = SensorProfile::Rig;
+            c
+        }
+    };
+    Params::new(&config).map_err(|e| SimConfigError(e.to_string()))
+}
+
+impl SimBoardSetup {
+    /// Reads the config named by [`CONFIG_ENV`] (none: the defaults).
+    pub fn from_env() -> Result<SimBoardSetup, SimConfigError> {
+        let board = match std::env::var_os(CONFIG_ENV) {
+            Some(path) if !path.is_empty() => {
+                let path = PathBuf::from(path);
+                let text = std::fs::read_to_string(&path).map_err(|e| SimConfigError(format!("cannot read {}: {e}", path.display())))?;
+                toml::from_str::<SimBoardConfig>(&text).map_err(|e| SimConfigError(format!("{}: {e}", path.display())))?
+            }
+            _ => SimBoardConfig::default(),
+        };
+        Ok(SimBoardSetup { params: plant_params(board.config.as_ref())?, device: board.device, fault: board.fault })
+    }
+}
