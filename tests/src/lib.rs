@@ -21,6 +21,9 @@ pub const BINARIES: [&str; 7] = [
     "pneuservo-viewer",
 ];
 
+/// The simulated DAQ boards (cdylibs in the profile directory).
+pub const SIM_BOARD_PACKAGES: [&str; 2] = ["pneuservo-sim-comedi", "pneuservo-sim-daqnavi"];
+
 /// The profile directory (`target/<profile>`) of the running test or example, which runs from
 /// `target/<profile>/deps` or `target/<profile>/examples`: where the service binaries are built.
 pub fn profile_dir() -> PathBuf {
@@ -46,19 +49,30 @@ pub fn bin_dir() -> PathBuf {
 }
 
 fn build_binaries(profile_dir: &Path) {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let target_dir = profile_dir.parent().expect("target dir");
-    let mut cmd = Command::new(cargo);
-    cmd.arg("build").arg("--manifest-path").arg(concat!(env!("CARGO_MANIFEST_DIR"), "/../Cargo.toml"));
-    for b in BINARIES {
-        cmd.arg("--bin").arg(b);
+    let bins: Vec<String> = BINARIES.iter().flat_map(|b| ["--bin".to_string(), b.to_string()]).collect();
+    let libs: Vec<String> = SIM_BOARD_PACKAGES.iter().flat_map(|p| ["-p".to_string(), p.to_string()]).chain(["--lib".to_string()]).collect();
+    for targets in [bins, libs] {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let target_dir = profile_dir.parent().expect("target dir");
+        let mut cmd = Command::new(cargo);
+        cmd.arg("build").arg("--manifest-path").arg(concat!(env!("CARGO_MANIFEST_DIR"), "/../Cargo.toml")).args(&targets);
+        if profile_dir.file_name().is_some_and(|n| n == "release") {
+            cmd.arg("--release");
+        }
+        cmd.env("CARGO_TARGET_DIR", target_dir);
+        let status = cmd.status().expect("run cargo build");
+        assert!(status.success(), "building the service binaries failed; build them first: cargo build --workspace");
     }
-    if profile_dir.file_name().is_some_and(|n| n == "release") {
-        cmd.arg("--release");
-    }
-    cmd.env("CARGO_TARGET_DIR", target_dir);
-    let status = cmd.status().expect("run cargo build");
-    assert!(status.success(), "building the service binaries failed; build them first: cargo build --workspace --bins");
+}
+
+/// The repository root (where `deploy/examples` is).
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("repo root").to_path_buf()
+}
+
+/// The built simulated board library `libpneuservo_sim_NAME.so` (NAME `comedi` or `daqnavi`).
+pub fn sim_board_library(name: &str) -> PathBuf {
+    bin_dir().join(format!("libpneuservo_sim_{name}.so"))
 }
 
 /// A domain of its own for each test (and each run of it).
@@ -132,6 +146,36 @@ impl Harness {
         let pid = child.id();
         self.children.push((role, child));
         pid
+    }
+
+    /// Starts a service binary like [`Harness::spawn`], with `env` added to its environment and
+    /// its stderr captured (read it with [`Harness::finish`]).
+    pub fn spawn_captured(&mut self, role: Role, args: &[&str], env: &[(&str, &Path)]) -> u32 {
+        let mut cmd = Command::new(bin_dir().join(role.binary()));
+        cmd.arg("--config").arg(&self.config_path).arg("--domain").arg(&self.domain).args(args);
+        for (k, v) in env {
+            cmd.env(k, v);
+        }
+        let child = cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().expect("spawn service");
+        let pid = child.id();
+        self.children.push((role, child));
+        pid
+    }
+
+    /// Waits until `role` exits by itself (or `limit` passes, then SIGTERMs it) and returns its
+    /// output; the child is no longer part of the harness.
+    pub fn finish(&mut self, role: Role, limit: Duration) -> std::process::Output {
+        let i = self.children.iter().position(|(r, _)| *r == role).expect("role started");
+        let (_, mut child) = self.children.remove(i);
+        let start = Instant::now();
+        while child.try_wait().ok().flatten().is_none() && start.elapsed() < limit {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        // SAFETY: kill(2) on a child of this test (a no-op if it has exited).
+        unsafe {
+            libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
+        }
+        child.wait_with_output().expect("wait child")
     }
 
     /// Waits until each of `roles` has announced itself (or panics naming the missing ones).

@@ -1,0 +1,142 @@
+//! The DAQ bridge against the simulated boards, loaded through the same libloading path as the
+//! hardware's libraries, in real time: the whole set with `--plant daq`, each fault, and each
+//! start-up refusal.
+
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use pneuservo_core::config::Config;
+use pneuservo_core::trajectory::Trajectory;
+use pneuservo_interfaces::samples::watchdog;
+use pneuservo_interfaces::topics::lifecycle;
+use pneuservo_interfaces::Role;
+use pneuservo_launcher::{PlantKind, UpOptions};
+use pneuservo_logger::{Log, LogEnd};
+use pneuservo_process_tests::{bin_dir, domain, repo_root, sim_board_library, temp_dir, with_watchdog, Harness};
+
+const WATCHDOG: Duration = Duration::from_secs(240);
+
+/// The example config of `board` (`deploy/examples/sim-BOARD.toml`) with the board library of
+/// this build and `overrides` (`--set` syntax).
+fn example_config(board: &str, overrides: &[&str]) -> Config {
+    let path = repo_root().join(format!("deploy/examples/sim-{board}.toml"));
+    let (config, _) = pneuservo_launcher::load_config_file(&path).expect("the example config loads");
+    let mut sets = vec![format!("daq.library=\"{}\"", sim_board_library(board).display())];
+    sets.extend(overrides.iter().map(|s| s.to_string()));
+    config.with_overrides(&sets).expect("overrides")
+}
+
+fn tracks(board: &'static str, name: &'static str) {
+    with_watchdog(WATCHDOG, move || {
+        let dir = temp_dir(name);
+        let config = example_config(board, &[]);
+        let toml = config.to_toml_string();
+        let mut opts = UpOptions::new(config, toml, Trajectory::parse("sine:0.15,0.1,0.5").expect("trajectory"));
+        opts.plant = PlantKind::Daq;
+        opts.duration_s = Some(6.0);
+        opts.log_dir = dir.clone();
+        opts.domain = domain(name);
+        opts.bin_dir = Some(bin_dir());
+        let report = pneuservo_launcher::up(&opts).expect("up --plant daq");
+        eprintln!("{name}: {}", report.to_json());
+        assert_eq!(report.log.lost, 0, "lost log samples");
+        assert!(report.log.clean);
+        // It follows the 200 mm swing (the offline rig stand-in: a few mm).
+        let peak_mm = report.metrics.ss_peak_error_m * 1e3;
+        assert!(peak_mm < 20.0, "steady-state peak error {peak_mm} mm: it does not track");
+        let _ = std::fs::remove_dir_all(&dir);
+    });
+}
+
+#[test]
+fn up_plant_daq_tracks_against_the_simulated_comedi_board() {
+    tracks("comedi", "daq-comedi");
+}
+
+/// Runs the set piece by piece with a fault injected by the simulated board's config and checks:
+/// the DAQ bridge exits non-zero with `expect` in its stderr, the log is clean and its last
+/// cycle has the valves in the safe state.
+fn fault(board: &'static str, name: &'static str, sim_board: &'static str, expect: &'static [&'static str]) {
+    with_watchdog(WATCHDOG, move || {
+        let dir = temp_dir(name);
+        let config = example_config(board, &["safety.max_missed_cycles=20"]);
+        let sim_board_path = dir.join("sim-board.toml");
+        std::fs::write(&sim_board_path, sim_board).expect("write the simulated board's config");
+        let log_path = dir.join("run.pnlog");
+        let mut h = Harness::new(&domain(name), &dir, &config.to_toml_string());
+        h.spawn(Role::Logger, &["--out", log_path.to_str().expect("utf8")]);
+        h.spawn(Role::Estimator, &[]);
+        h.spawn(Role::Observer, &[]);
+        h.spawn(Role::Controller, &[]);
+        // 3 s of cycles; the faults start after 1 s.
+        h.spawn_captured(Role::Daq, &["--cycles", "2586"], &[("PNEUSERVO_SIM_BOARD", &sim_board_path)]);
+        h.wait_ready(&[Role::Logger, Role::Estimator, Role::Observer, Role::Controller, Role::Daq], Duration::from_secs(60));
+        h.start("step:0.1", 1_160_000);
+        h.wait_event(lifecycle::SAFE_STATE, Duration::from_secs(60));
+        // A fatal fault ends the DAQ bridge by itself; a held one at the end of its cycles.
+        let out = h.finish(Role::Daq, Duration::from_secs(10));
+        let statuses = h.stop(&[Role::Controller, Role::Observer, Role::Estimator, Role::Logger]);
+        assert!(statuses.iter().all(|(_, s)| s.success()), "{statuses:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "the DAQ bridge should fail: {stderr}");
+        for e in expect {
+            assert!(stderr.contains(e), "stderr should contain `{e}`: {stderr}");
+        }
+        let log = Log::read(&log_path).expect("a readable log");
+        assert_eq!(log.end, LogEnd::Clean, "the log ends cleanly");
+        let rows = pneuservo_launcher::run_rows(&log).expect("rows");
+        let last = rows.statuses.last().expect("statuses");
+        assert_eq!(last.watchdog, watchdog::SAFE_STATE, "the last cycle has the valves safe: {last:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    });
+}
+
+#[test]
+fn a_read_error_mid_run_ends_it_with_safe_valves_and_the_boards_text() {
+    fault("comedi", "daq-read-error", "[fault]\nkind = \"read_error\"\nafter_s = 1.0\n", &["comedi_data_read", "Input/output error", "valves are in the safe state"]);
+}
+
+#[test]
+fn a_board_vanishing_mid_run_ends_it_with_the_boards_text() {
+    fault("comedi", "daq-vanish", "[fault]\nkind = \"vanish\"\nafter_s = 1.0\n", &["No such device", "could not be set safe"]);
+}
+
+#[test]
+fn a_stuck_sensor_holds_the_valves_safe() {
+    fault("comedi", "daq-stuck", "[fault]\nkind = \"stuck\"\nafter_s = 1.0\nchannel = 1\nstuck_v = 10.0\n", &["daq.p1", "stuck or disconnected"]);
+}
+
+/// Starts the DAQ bridge with the example config and `overrides`, expecting it to refuse at once
+/// with all of `expect` in its stderr.
+fn refused(name: &'static str, overrides: &'static [&'static str], expect: &'static [&'static str]) {
+    with_watchdog(WATCHDOG, move || {
+        let dir = temp_dir(name);
+        let config_path = dir.join("config.toml");
+        std::fs::write(&config_path, example_config("comedi", overrides).to_toml_string()).expect("config");
+        let started = Instant::now();
+        let out = Command::new(bin_dir().join(Role::Daq.binary())).arg("--config").arg(&config_path).arg("--domain").arg(domain(name)).output().expect("run daq");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        eprintln!("{name}: refused after {:.3} s: {stderr}", started.elapsed().as_secs_f64());
+        assert!(!out.status.success(), "it must refuse");
+        for e in expect {
+            assert!(stderr.contains(e), "stderr should contain `{e}`: {stderr}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    });
+}
+
+#[test]
+fn without_libcomedi_up_plant_daq_names_the_library_and_its_package() {
+    refused("daq-nolib", &["daq.library=\"libcomedi.so.0\""], &["libcomedi.so.0", "libcomedi0", "comedi backend"]);
+}
+
+#[test]
+fn a_missing_device_is_named() {
+    refused("daq-nodev", &["daq.device=\"/dev/comedi7\""], &["/dev/comedi7", "No such file or directory"]);
+}
+
+#[test]
+fn a_channel_or_range_the_board_lacks_names_the_key() {
+    refused("daq-badch", &["daq.p2.channel=16"], &["daq.p2.channel", "channels 0 to 15"]);
+    refused("daq-badrange", &["daq.valve1.range_v=[0.0, 2.0]"], &["daq.valve1.range_v", "[0, 5], [0, 10]"]);
+}
