@@ -21,7 +21,8 @@ const WATCHDOG: Duration = Duration::from_secs(240);
 fn example_config(board: &str, overrides: &[&str]) -> Config {
     let path = repo_root().join(format!("deploy/examples/sim-{board}.toml"));
     let (config, _) = pneuservo_launcher::load_config_file(&path).expect("the example config loads");
-    let mut sets = vec![format!("daq.library=\"{}\"", sim_board_library(board).display())];
+    let library = sim_board_library(if board == "comedi" { "comedi" } else { "daqnavi" });
+    let mut sets = vec![format!("daq.library=\"{}\"", library.display())];
     sets.extend(overrides.iter().map(|s| s.to_string()));
     config.with_overrides(&sets).expect("overrides")
 }
@@ -51,6 +52,21 @@ fn tracks(board: &'static str, name: &'static str) {
 #[test]
 fn up_plant_daq_tracks_against_the_simulated_comedi_board() {
     tracks("comedi", "daq-comedi");
+}
+
+#[test]
+fn up_plant_daq_tracks_against_the_simulated_usb4711a() {
+    tracks("usb4711a", "daq-usb4711a");
+}
+
+#[test]
+fn daqnavi_a_read_error_mid_run_ends_it_with_safe_valves_and_the_boards_text() {
+    fault("usb4711a", "dn-read-error", "[fault]\nkind = \"read_error\"\nafter_s = 1.0\n", &["InstantAiCtrl_ReadAny", "ErrorDeviceIoTimeOut", "valves are in the safe state"]);
+}
+
+#[test]
+fn daqnavi_a_missing_device_is_named() {
+    refused_on("usb4711a", "dn-nodev", &["daq.device=\"USB-4704,BID#0\""], &["USB-4704,BID#0", "ErrorDeviceNotExist"]);
 }
 
 /// Runs the set piece by piece with a fault injected by the simulated board's config and checks:
@@ -109,10 +125,14 @@ fn a_stuck_sensor_holds_the_valves_safe() {
 /// Starts the DAQ bridge with the example config and `overrides`, expecting it to refuse at once
 /// with all of `expect` in its stderr.
 fn refused(name: &'static str, overrides: &'static [&'static str], expect: &'static [&'static str]) {
+    refused_on("comedi", name, overrides, expect);
+}
+
+fn refused_on(board: &'static str, name: &'static str, overrides: &'static [&'static str], expect: &'static [&'static str]) {
     with_watchdog(WATCHDOG, move || {
         let dir = temp_dir(name);
         let config_path = dir.join("config.toml");
-        std::fs::write(&config_path, example_config("comedi", overrides).to_toml_string()).expect("config");
+        std::fs::write(&config_path, example_config(board, overrides).to_toml_string()).expect("config");
         let started = Instant::now();
         let out = Command::new(bin_dir().join(Role::Daq.binary())).arg("--config").arg(&config_path).arg("--domain").arg(domain(name)).output().expect("run daq");
         let stderr = String::from_utf8_lossy(&out.stderr);
