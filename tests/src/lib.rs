@@ -11,7 +11,7 @@ use pneuservo_interfaces::ports::{self, Listener, Ports};
 use pneuservo_interfaces::Role;
 
 /// The service binaries a test needs.
-pub const BINARIES: [&str; 7] = [
+pub const BINARIES: [&str; 8] = [
     "pneuservo-plant",
     "pneuservo-estimator",
     "pneuservo-observer",
@@ -19,6 +19,7 @@ pub const BINARIES: [&str; 7] = [
     "pneuservo-logger",
     "pneuservo-daq",
     "pneuservo-viewer",
+    "pneuservo",
 ];
 
 /// The simulated DAQ boards (cdylibs in the profile directory).

@@ -12,6 +12,7 @@ pub mod board;
 pub mod comedi;
 pub mod daqnavi;
 pub mod open;
+pub mod rig_check;
 
 pub use backend::{BoardBackend, Failure};
 pub use board::{AnalogIo, BoardError, BoardReading, DaqBoard, RawSample};

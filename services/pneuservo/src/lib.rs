@@ -7,6 +7,7 @@ pub mod model;
 pub mod plot;
 pub mod report;
 pub mod reproduce;
+pub mod rig;
 pub mod robustness;
 pub mod sim;
 pub mod up;
@@ -14,7 +15,7 @@ pub mod up;
 use std::io::Write;
 
 use anyhow::{Context, Result};
-use cli::{Cli, Command, ConfigCommand, LogCommand};
+use cli::{Cli, Command, ConfigCommand, LogCommand, RigCommand};
 use pneuservo_core::config::DEFAULT_CONFIG_TOML;
 use pneuservo_core::params::Params;
 
@@ -35,6 +36,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             let base = model::load_with_overrides(args.config.as_deref(), &args.set)?;
             reproduce::run(&args.out, &base)
         }
+        Command::Rig(RigCommand::Check(args)) => rig::check(&args, out),
         Command::Log(LogCommand::Export { run, csv }) => {
             let report = pneuservo_launcher::log_export(&run, &csv)?;
             writeln!(out, "{}: {report}; wrote {}", run.display(), csv.display())?;

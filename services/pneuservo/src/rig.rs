@@ -1,0 +1,28 @@
+//! `pneuservo rig check`: the DAQ bridge's board, opened from `[daq]`, checked with the valves safe.
+
+use std::io::Write;
+
+use anyhow::{bail, Context, Result};
+use pneuservo_core::params::Params;
+
+use crate::cli::RigCheckArgs;
+use crate::model;
+
+pub fn check(args: &RigCheckArgs, out: &mut dyn Write) -> Result<()> {
+    let config = model::load_with_overrides(args.config.as_deref(), &args.set)?;
+    let params = Params::new(&config)?;
+    if !(args.seconds.is_finite() && args.seconds > 0.0) {
+        bail!("invalid --seconds {}: must be > 0", args.seconds);
+    }
+    let mut board = pneuservo_daq::open_board(&params.daq)?;
+    let report = pneuservo_daq::rig_check::rig_check(&mut board, &params, args.seconds, args.move_valves).context("rig check")?;
+    if args.json {
+        writeln!(out, "{}", serde_json::to_string(&report)?)?;
+    } else {
+        write!(out, "{}", report.to_text())?;
+    }
+    if !report.ok {
+        bail!("rig check: something is flagged (see above)");
+    }
+    Ok(())
+}
