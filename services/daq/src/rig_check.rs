@@ -12,9 +12,9 @@ use serde::Serialize;
 use crate::board::{BoardError, DaqBoard};
 
 /// Valve command of the polarity pulse, V around 2.5 (u1 = 2.5 + u, u2 = 2.5 - u).
-pub const PULSE_U_V: f64 = 0.5;
+pub const PULSE_U_V: f64 = 0.3;
 /// Length of each pulse, s.
-pub const PULSE_S: f64 = 0.15;
+pub const PULSE_S: f64 = 0.05;
 /// The motion a pulse must cause to count, m.
 pub const PULSE_MIN_MOTION_M: f64 = 0.0005;
 
