@@ -27,6 +27,8 @@ pub struct Config {
     pub logger: LoggerConfig,
     /// The DAQ bridge's board and channel map.
     pub daq: crate::daq::DaqConfig,
+    /// Real-time treatment of the clock master.
+    pub realtime: crate::realtime::RealtimeConfig,
     /// The simulated plant's own `[rig]` and `[friction]` keys (absent: the model's).
     #[serde(skip_serializing_if = "crate::truth::TruthConfig::is_empty")]
     pub truth: crate::truth::TruthConfig,

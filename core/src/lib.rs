@@ -19,6 +19,7 @@ pub mod noise;
 pub mod overrides;
 pub mod params;
 pub mod plant;
+pub mod realtime;
 pub mod sampled_loop;
 pub mod sensor;
 pub mod trace;

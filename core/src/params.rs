@@ -239,6 +239,8 @@ pub struct Params {
     pub flush_interval_ms: u32,
     /// The DAQ bridge's board and channel map.
     pub daq: crate::daq::DaqSetup,
+    /// Real-time treatment of the clock master.
+    pub realtime: crate::realtime::RealtimeSetup,
 }
 
 impl Params {
@@ -270,8 +272,9 @@ impl Params {
         };
         let flush_interval_ms = within_u32("logger.flush_interval_ms", config.logger.flush_interval_ms, 1, 10_000)?;
         let daq = crate::daq::DaqSetup::new(&config.daq)?;
+        let realtime = crate::realtime::RealtimeSetup::new(&config.realtime)?;
         let mut params =
-            Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms, daq };
+            Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms, daq, realtime };
         crate::design::resolve_auto(&mut params, config.observer.tau_z_per_s);
         Ok(params)
     }

@@ -47,3 +47,32 @@ fn the_viewer_unit_starts_the_live_bridge_with_flags_it_accepts() {
     <pneuservo_viewer::Cli as clap::Parser>::try_parse_from(&args).expect("the unit's flags parse");
     assert!(args.contains(&"live") && args.contains(&"/etc/pneuservo/pneuservo.toml"));
 }
+
+#[test]
+fn install_sh_is_idempotent_and_its_dry_run_changes_nothing() {
+    let bins = pneuservo_process_tests::bin_dir();
+    if bins != pneuservo_process_tests::repo_root().join("target/release") {
+        eprintln!("install.sh installs target/release; this build is {}: skipped", bins.display());
+        return;
+    }
+    let root = pneuservo_process_tests::temp_dir("install-sh");
+    let install = |extra: &[&str]| {
+        let out = std::process::Command::new("sh")
+            .arg("deploy/install.sh")
+            .arg("--root")
+            .arg(&root)
+            .args(extra)
+            .current_dir(pneuservo_process_tests::repo_root())
+            .output()
+            .expect("run install.sh");
+        assert!(out.status.success(), "install.sh failed: {}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let dry = install(&["--dry-run"]);
+    assert!(dry.contains("would run: install") && !root.join("etc").exists(), "a dry run installs nothing: {dry}");
+    install(&[]);
+    assert!(root.join("etc/pneuservo/pneuservo.toml").is_file() && root.join("etc/systemd/system/pneuservo-daq.service").is_file());
+    let again = install(&[]);
+    assert!(again.lines().all(|l| l.starts_with("up to date:") || l.starts_with("kept the rig's config")), "a second run changes nothing: {again}");
+    let _ = std::fs::remove_dir_all(&root);
+}

@@ -28,6 +28,7 @@ pub fn run(params: &Params, opts: &ClockOptions, domain: &str, iceoryx2_config: 
     // The board first: a missing library or device fails at once, before any IPC.
     let board = open_board(&params.daq)?;
     tracing::info!(board = board.describe(), "DAQ board open");
+    pneuservo_runtime::realtime::apply(&params.realtime)?;
     let ports = Ports::new(domain, Role::Daq.name(), iceoryx2_config)?;
     let mut backend = BoardBackend::new(board, params.safety.max_missed_cycles);
     let result = run_clock_master(&mut backend, params, opts, &ports, Role::Daq);

@@ -53,6 +53,7 @@ impl ClockBackend for SimBackend {
 
 /// Runs the plant simulator until SIGTERM/SIGINT.
 pub fn run(params: &Params, opts: &ClockOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>) -> anyhow::Result<ClockReport> {
+    pneuservo_runtime::realtime::apply(&params.realtime)?;
     let ports = Ports::new(domain, Role::Plant.name(), iceoryx2_config)?;
     let mut backend = SimBackend::new(params);
     run_clock_master(&mut backend, params, opts, &ports, Role::Plant)

@@ -11,6 +11,7 @@ pub mod cli;
 pub mod clock;
 pub mod convert;
 pub mod latency;
+pub mod realtime;
 pub mod signals;
 pub mod trajectory;
 pub mod wait;
