@@ -95,6 +95,34 @@ pub struct LatencyUs {
     pub max: f64,
 }
 
+/// Missed cycles by cause.
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct MissedFrom {
+    /// The clock master woke more than half a period late: the machine's timer.
+    pub late_wakeup: u64,
+    /// The clock master woke on time and the command still came late: a stage.
+    pub late_stage: u64,
+}
+
+impl MissedFrom {
+    /// Attributes each missed cycle of `statuses` (cumulative `missed_cycles`) by its wake-up.
+    pub fn of(statuses: &[pneuservo_interfaces::IoStatus], period_ns: u64) -> MissedFrom {
+        let mut m = MissedFrom::default();
+        let mut before = 0;
+        for s in statuses {
+            if s.missed_cycles > before {
+                if s.wake_late_ns > period_ns / 2 {
+                    m.late_wakeup += s.missed_cycles - before;
+                } else {
+                    m.late_stage += s.missed_cycles - before;
+                }
+            }
+            before = s.missed_cycles;
+        }
+        m
+    }
+}
+
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct LogCounts {
     pub records: u64,
@@ -111,6 +139,9 @@ pub struct UpReport {
     pub cycles: u64,
     pub wall_s: f64,
     pub missed_cycles: u64,
+    /// Where the missed cycles came from: after a late wake-up of the clock master (the OS
+    /// timer: more than half a period late) or with the clock on time (a late stage).
+    pub missed_from: MissedFrom,
     pub latency_us: LatencyUs,
     pub log: LogCounts,
     pub log_path: PathBuf,
@@ -125,6 +156,7 @@ impl UpReport {
         let mut object = serde_json::to_value(self.metrics.summary(self.cycles, self.wall_s)).unwrap_or_default();
         if let Some(map) = object.as_object_mut() {
             map.insert("missed_cycles".into(), self.missed_cycles.into());
+            map.insert("missed_cycles_from".into(), serde_json::to_value(self.missed_from).unwrap_or_default());
             map.insert("latency_us".into(), serde_json::to_value(self.latency_us).unwrap_or_default());
             map.insert("log".into(), serde_json::to_value(&self.log).unwrap_or_default());
         }
@@ -139,7 +171,7 @@ impl UpReport {
         format!(
             "run: {} cycles in {:.3} s ({:.0} cycles/s){}{}\n\
              rise time {rise}, steady-state peak error {:.3} mm, RMS {:.3} mm, mean |du| {:.4} V, saturated {:.1} %\n\
-             missed cycles {}, latency measurement -> command: p50 {:.1} us, p99 {:.1} us, p99.9 {:.1} us, max {:.1} us\n\
+             missed cycles {} ({} after a late wake-up of the clock master: the machine's timer; {} with the clock on time: a late stage), latency measurement -> command: p50 {:.1} us, p99 {:.1} us, p99.9 {:.1} us, max {:.1} us\n\
              log {}: {} records, {} lost{}\n",
             self.cycles,
             self.wall_s,
@@ -151,6 +183,8 @@ impl UpReport {
             m.mean_abs_du_v,
             m.saturated_fraction * 100.0,
             self.missed_cycles,
+            self.missed_from.late_wakeup,
+            self.missed_from.late_stage,
             l.p50,
             l.p99,
             l.p999,
@@ -539,10 +573,24 @@ pub fn report(log_path: &Path, trajectory: &Trajectory, wall_s: f64, interrupted
         cycles: if rr.statuses.is_empty() { rr.rows.len() as u64 } else { rr.statuses.len() as u64 },
         wall_s,
         missed_cycles,
+        missed_from: MissedFrom::of(&rr.statuses, rr.params.period.ns),
         latency_us,
         log: LogCounts { records: log.records.len() as u64, lost, path: log_path.display().to_string(), clean: log.end == LogEnd::Clean },
         log_path: log_path.to_path_buf(),
         interrupted,
         lockstep,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::MissedFrom;
+    use pneuservo_interfaces::IoStatus;
+
+    #[test]
+    fn missed_cycles_are_put_down_to_the_timer_or_a_stage() {
+        let status = |missed_cycles, wake_late_ns| IoStatus { missed_cycles, wake_late_ns, ..IoStatus::default() };
+        let statuses = [status(0, 5_000), status(1, 900_000), status(1, 3_000), status(3, 10_000), status(3, 0)];
+        assert_eq!(MissedFrom::of(&statuses, 1_000_000), MissedFrom { late_wakeup: 1, late_stage: 2 });
+    }
 }
