@@ -21,6 +21,18 @@ impl RawSample {
     }
 }
 
+/// Why a vendor library could not be loaded: the library itself, or one of its symbols.
+#[derive(Debug)]
+pub enum LoadError {
+    Library(String),
+    Symbol(&'static str, String),
+}
+
+/// The code of an ideal converter with codes 0..=maxdata over [min_v, max_v] for `volts`.
+pub fn code_of(volts: f64, min_v: f64, max_v: f64, maxdata: u32) -> u32 {
+    ((volts - min_v) / (max_v - min_v) * f64::from(maxdata)).round().clamp(0.0, f64::from(maxdata)) as u32
+}
+
 /// What a backend failed at, with the board's own text.
 #[derive(Debug, thiserror::Error)]
 pub enum BoardError {
@@ -34,6 +46,17 @@ pub enum BoardError {
     Channel { key: String, text: String },
     #[error("{backend} board {device}: {op} failed: {text}")]
     Io { backend: &'static str, device: String, op: String, text: String },
+}
+
+impl BoardError {
+    /// A library that did not load, named with its backend and the package that provides it.
+    pub fn from_load(backend: pneuservo_core::daq::DaqBackend, library: &str, e: LoadError) -> BoardError {
+        let (name, library) = (backend.name(), library.to_string());
+        match e {
+            LoadError::Library(detail) => BoardError::LibraryMissing { backend: name, library, package: backend.default_library().1, detail },
+            LoadError::Symbol(symbol, detail) => BoardError::Symbol { backend: name, library, symbol, detail },
+        }
+    }
 }
 
 /// A backend: volts in and out on the channels of a [`DaqSetup`], by index (inputs: position,

@@ -5,6 +5,8 @@ use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
 
 use libloading::Library;
 
+pub use crate::board::LoadError;
+
 /// `lsampl_t`.
 pub type LsamplT = c_uint;
 
@@ -34,12 +36,6 @@ type DataWriteFn = unsafe extern "C" fn(*mut c_void, c_uint, c_uint, c_uint, c_u
 type ErrnoFn = unsafe extern "C" fn() -> c_int;
 type StrerrorFn = unsafe extern "C" fn(c_int) -> *const c_char;
 
-/// Why loading failed: the library itself, or one of its symbols.
-#[derive(Debug)]
-pub enum LoadError {
-    Library(String),
-    Symbol(&'static str, String),
-}
 
 /// The loaded library. The function pointers stay valid while `_lib` is alive (it is dropped
 /// last, with the struct).

@@ -5,7 +5,7 @@ mod ffi;
 
 use pneuservo_core::daq::{Channel, DaqBackend, DaqSetup};
 
-use crate::board::{AnalogIo, BoardError, RawSample};
+use crate::board::{code_of, AnalogIo, BoardError, RawSample};
 
 const BACKEND: &str = "comedi";
 
@@ -70,11 +70,7 @@ fn resolve(dev: &ffi::Device, c: &Channel, kind: std::ffi::c_int) -> Result<Reso
 impl ComediIo {
     pub fn open(setup: &DaqSetup) -> Result<ComediIo, BoardError> {
         let library = setup.library.clone();
-        let (_, package) = DaqBackend::Comedi.default_library();
-        let lib = ffi::Comedi::load(&library).map_err(|e| match e {
-            ffi::LoadError::Library(detail) => BoardError::LibraryMissing { backend: BACKEND, library: library.clone(), package, detail },
-            ffi::LoadError::Symbol(symbol, detail) => BoardError::Symbol { backend: BACKEND, library: library.clone(), symbol, detail },
-        })?;
+        let lib = ffi::Comedi::load(&library).map_err(|e| BoardError::from_load(DaqBackend::Comedi, &library, e))?;
         let device = lib.open(&setup.device).map_err(|(_, text)| BoardError::Device { backend: BACKEND, device: setup.device.clone(), text })?;
         let [p, p1, p2] = &setup.inputs;
         let inputs = [resolve(&device, p, ffi::SUBD_AI)?, resolve(&device, p1, ffi::SUBD_AI)?, resolve(&device, p2, ffi::SUBD_AI)?];
@@ -102,7 +98,7 @@ impl AnalogIo for ComediIo {
 
     fn write_output(&mut self, index: usize, volts: f64) -> Result<(), BoardError> {
         let r = self.outputs[index.min(1)];
-        let code = ((volts - r.min_v) / (r.max_v - r.min_v) * f64::from(r.maxdata)).round().clamp(0.0, f64::from(r.maxdata)) as u32;
+        let code = code_of(volts, r.min_v, r.max_v, r.maxdata);
         self.device.data_write(r.subdevice, r.channel, r.range, code).map_err(|t| self.io_error(format!("comedi_data_write of {}", r.key), t))
     }
 }

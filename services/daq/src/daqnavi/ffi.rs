@@ -9,6 +9,8 @@ use std::rc::Rc;
 
 use libloading::Library;
 
+pub use crate::board::LoadError;
+
 /// `ErrorCode` (a C enum whose values go up to 0xE000FFFF).
 pub type ErrorCode = u32;
 pub const SUCCESS: ErrorCode = 0;
@@ -77,12 +79,6 @@ type GetItemFn = unsafe extern "C" fn(*mut c_void, i32) -> *mut c_void;
 type SetRangeFn = unsafe extern "C" fn(*mut c_void, i32) -> ErrorCode;
 type AnyFn = unsafe extern "C" fn(*mut c_void, i32, i32, *mut c_void, *mut f64) -> ErrorCode;
 
-/// Why loading failed: the library, its one symbol, or its tables.
-#[derive(Debug)]
-pub enum LoadError {
-    Library(String),
-    Symbol(&'static str, String),
-}
 
 /// The loaded library and its tables (valid while `_lib` lives, which is as long as this).
 pub struct DaqNavi {

@@ -8,7 +8,7 @@ use std::rc::Rc;
 
 use pneuservo_core::daq::{Channel, DaqBackend, DaqSetup};
 
-use crate::board::{AnalogIo, BoardError, RawSample};
+use crate::board::{code_of, AnalogIo, BoardError, RawSample};
 
 const BACKEND: &str = "daqnavi";
 
@@ -67,11 +67,7 @@ fn resolve(ctrl: &ffi::Ctrl, c: &Channel) -> Result<Resolved, BoardError> {
 impl DaqNaviIo {
     pub fn open(setup: &DaqSetup) -> Result<DaqNaviIo, BoardError> {
         let library = setup.library.clone();
-        let (_, package) = DaqBackend::Daqnavi.default_library();
-        let lib = Rc::new(ffi::DaqNavi::load(&library).map_err(|e| match e {
-            ffi::LoadError::Library(detail) => BoardError::LibraryMissing { backend: BACKEND, library: library.clone(), package, detail },
-            ffi::LoadError::Symbol(symbol, detail) => BoardError::Symbol { backend: BACKEND, library: library.clone(), symbol, detail },
-        })?);
+        let lib = Rc::new(ffi::DaqNavi::load(&library).map_err(|e| BoardError::from_load(DaqBackend::Daqnavi, &library, e))?);
         let device_error = |text: String| BoardError::Device { backend: BACKEND, device: setup.device.clone(), text };
         let ai = lib.create(true).ok_or_else(|| device_error("cannot create an instant AI control".into()))?;
         ai.select_device(&setup.device).map_err(device_error)?;
@@ -99,7 +95,7 @@ impl AnalogIo for DaqNaviIo {
         let r = self.inputs[index.min(2)];
         let volts = self.ai.read_scaled(r.channel).map_err(|t| self.io_error(format!("InstantAiCtrl_ReadAny of {}", r.key), t))?;
         // DAQNavi scales itself; the code is the one the converter had for this voltage.
-        let code = ((volts - r.min_v) / (r.max_v - r.min_v) * f64::from(self.ai_maxdata)).round().clamp(0.0, f64::from(self.ai_maxdata)) as u32;
+        let code = code_of(volts, r.min_v, r.max_v, self.ai_maxdata);
         Ok(RawSample { volts, code, maxdata: self.ai_maxdata })
     }
 
