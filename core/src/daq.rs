@@ -80,6 +80,9 @@ pub struct DaqConfig {
     /// comedi: the device file; daqnavi: the device description (default: per backend).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub device: Option<String>,
+    /// comedi: read the three inputs with one `comedi_do_insnlist` per cycle instead of three
+    /// `comedi_data_read` (one system call instead of three on a real board).
+    pub comedi_insnlist: bool,
     /// Position sensor input: volts to m.
     pub position: ChannelConfig,
     /// Chamber 1 pressure input: volts to Pa absolute.
@@ -111,6 +114,7 @@ impl Default for DaqConfig {
             backend: DaqBackend::None,
             library: None,
             device: None,
+            comedi_insnlist: false,
             position: input(0, 0.03, 0.0),
             p1: input(1, 1.0e5, 1.0e5),
             p2: input(2, 1.0e5, 1.0e5),
@@ -193,6 +197,7 @@ pub struct DaqSetup {
     pub backend: DaqBackend,
     pub library: String,
     pub device: String,
+    pub comedi_insnlist: bool,
     pub inputs: [Channel; 3],
     pub outputs: [Channel; 2],
 }
@@ -250,6 +255,7 @@ impl DaqSetup {
             backend: d.backend,
             library: pick(&d.library, library, "daq.library")?,
             device: pick(&d.device, d.backend.default_device(), "daq.device")?,
+            comedi_insnlist: d.comedi_insnlist,
             inputs,
             outputs,
         })

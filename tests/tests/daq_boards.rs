@@ -172,7 +172,9 @@ fn rig_check_flags_a_stuck_channel(board: &'static str, name: &'static str) {
     with_watchdog(WATCHDOG, move || {
         let dir = temp_dir(name);
         let config_path = dir.join("config.toml");
-        std::fs::write(&config_path, example_config(board, &[]).to_toml_string()).expect("config");
+        // comedi: through one comedi_do_insnlist per cycle (the tracking and fault tests use comedi_data_read).
+        let overrides: &[&str] = if board == "comedi" { &["daq.comedi_insnlist=true"] } else { &[] };
+        std::fs::write(&config_path, example_config(board, overrides).to_toml_string()).expect("config");
         let run = |sim_board: &str, json: bool| {
             let sim_board_path = dir.join("sim-board.toml");
             std::fs::write(&sim_board_path, sim_board).expect("sim board config");

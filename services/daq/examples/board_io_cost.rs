@@ -1,8 +1,11 @@
 //! Per-cycle cost of the DAQ bridge's board I/O (read position, p1, p2; write both valves):
 //! what the clock master spends on the board each cycle, here against a simulated board, paced
 //! at the loop period as in a run.
+//! For a comedi board it measures both ways of reading: three `comedi_data_read` and one
+//! `comedi_do_insnlist` (`daq.comedi_insnlist`).
 //! `cargo run --release -p pneuservo-daq --example board_io_cost -- [CONFIG] [SECONDS]`
 //! (from the repository root; default deploy/examples/sim-comedi.toml, 10 s).
+use pneuservo_core::daq::{DaqBackend, DaqSetup};
 use pneuservo_runtime::signals::{monotonic_ns, sleep_until_ns, tighten_timer_slack};
 
 fn main() -> anyhow::Result<()> {
@@ -11,9 +14,19 @@ fn main() -> anyhow::Result<()> {
     let seconds: f64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(10.0);
     let loaded = pneuservo_runtime::cli::load_config(Some(std::path::Path::new(&config)))?;
     let params = loaded.params;
-    let mut board = pneuservo_daq::open_board(&params.daq)?;
     tighten_timer_slack();
-    let period_ns = params.period.ns;
+    let mut setups = vec![params.daq.clone()];
+    if params.daq.backend == DaqBackend::Comedi {
+        setups.push(DaqSetup { comedi_insnlist: !params.daq.comedi_insnlist, ..params.daq.clone() });
+    }
+    for setup in &setups {
+        measure(setup, params.period.ns, seconds)?;
+    }
+    Ok(())
+}
+
+fn measure(setup: &DaqSetup, period_ns: u64, seconds: f64) -> anyhow::Result<()> {
+    let mut board = pneuservo_daq::open_board(setup)?;
     let cycles = (seconds * 1e9) as u64 / period_ns;
     let (mut read_ns, mut write_ns, mut total_ns) = (Vec::new(), Vec::new(), Vec::new());
     let t0 = monotonic_ns() + period_ns;
@@ -35,7 +48,8 @@ fn main() -> anyhow::Result<()> {
         v.sort_unstable();
         v[((v.len() - 1) as f64 * p) as usize] as f64 / 1e3
     };
-    println!("{}: {cycles} cycles at {} µs", board.describe(), period_ns / 1000);
+    let reads = if setup.backend == DaqBackend::Comedi && setup.comedi_insnlist { ", inputs by one comedi_do_insnlist" } else { "" };
+    println!("{}{reads}: {cycles} cycles at {} µs", board.describe(), period_ns / 1000);
     for (name, v) in [("read 3 inputs", &mut read_ns), ("write 2 outputs", &mut write_ns), ("per cycle", &mut total_ns)] {
         println!("  {name:<16} p50 {:>7.2} µs  p99 {:>7.2} µs  max {:>8.2} µs", q(v, 0.5), q(v, 0.99), q(v, 1.0));
     }

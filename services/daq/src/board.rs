@@ -65,6 +65,10 @@ pub trait AnalogIo {
     /// E.g. `comedi /dev/comedi0 via libcomedi.so.0`.
     fn describe(&self) -> String;
     fn read_input(&mut self, index: usize) -> Result<RawSample, BoardError>;
+    /// Reads the three inputs (a backend may do it in one call).
+    fn read_inputs(&mut self) -> Result<[RawSample; 3], BoardError> {
+        Ok([self.read_input(0)?, self.read_input(1)?, self.read_input(2)?])
+    }
     /// Writes `volts` (already within the channel's range) to output `index`.
     fn write_output(&mut self, index: usize, volts: f64) -> Result<(), BoardError>;
 }
@@ -109,11 +113,10 @@ impl DaqBoard {
 
     /// Reads position, p1, p2 now (velocity NaN: the rig has no velocity sensor).
     pub fn read(&mut self) -> Result<BoardReading, BoardError> {
-        let mut raw = [RawSample { volts: 0.0, code: 0, maxdata: 0 }; 3];
+        let raw = self.io.read_inputs()?;
         let mut units = [0.0; 3];
         let mut in_range = [false; 3];
         for (i, c) in self.inputs.iter().enumerate() {
-            raw[i] = self.io.read_input(i)?;
             units[i] = c.to_units(raw[i].volts);
             in_range[i] = c.in_valid_range(units[i]) && !raw[i].at_rail();
         }

@@ -25,6 +25,28 @@ pub struct ComediRange {
     pub unit: c_uint,
 }
 
+/// `comedi_insn`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct ComediInsn {
+    pub insn: c_uint,
+    pub n: c_uint,
+    pub data: *mut LsamplT,
+    pub subdev: c_uint,
+    pub chanspec: c_uint,
+    pub unused: [c_uint; 3],
+}
+
+/// `comedi_insnlist`.
+#[repr(C)]
+#[derive(Debug)]
+pub struct ComediInsnlist {
+    pub n_insns: c_uint,
+    pub insns: *mut ComediInsn,
+}
+
+const INSN_READ: c_uint = 0x0400_0000;
+const INSN_WRITE: c_uint = 1 | 0x0800_0000;
 const UNIT_VOLT: c_uint = 0;
 const SUBD_AI: c_int = 1;
 const SUBD_AO: c_int = 2;
@@ -238,4 +260,53 @@ pub extern "C" fn comedi_data_write(it: *mut c_void, subd: c_uint, chan: c_uint,
         Ok(()) => 1,
         Err(e) => fail(e),
     }
+}
+
+/// One INSN_READ or INSN_WRITE of a list, on the locked rig.
+fn do_insn(rig: &mut SimRig, insn: &ComediInsn) -> Result<(), c_int> {
+    let (chan, range) = (insn.chanspec & 0xffff, (insn.chanspec >> 16) & 0xff);
+    let kind = match insn.insn {
+        INSN_READ => SUBD_AI,
+        INSN_WRITE => SUBD_AO,
+        _ => return Err(libc::EINVAL),
+    };
+    let r = match (SUBDEVICES.get(insn.subdev as usize), ranges(insn.subdev).and_then(|r| r.get(range as usize))) {
+        (Some((t, n)), Some(r)) if *t == kind && chan < *n => r,
+        _ => return Err(libc::EINVAL),
+    };
+    if insn.data.is_null() && insn.n > 0 {
+        return Err(libc::EFAULT);
+    }
+    for i in 0..insn.n as usize {
+        // SAFETY: `data` holds `n` lsampl_t (the caller's contract, as comedilib's).
+        let slot = unsafe { &mut *insn.data.add(i) };
+        if kind == SUBD_AI {
+            *slot = to_code(rig.read_input_v(chan).map_err(|e| e.errno())?, r.min, r.max, MAXDATA);
+        } else {
+            rig.write_output_v(chan, from_code(*slot, r.min, r.max, MAXDATA)).map_err(|e| e.errno())?;
+        }
+    }
+    Ok(())
+}
+
+/// `int comedi_do_insnlist(comedi_t *it, comedi_insnlist *il);` (INSN_READ and INSN_WRITE):
+/// the number of instructions done.
+///
+/// # Safety
+/// `il` must point to a valid list whose instructions point at their `n` samples.
+#[no_mangle]
+pub unsafe extern "C" fn comedi_do_insnlist(it: *mut c_void, il: *mut ComediInsnlist) -> c_int {
+    if il.is_null() {
+        return fail(libc::EFAULT);
+    }
+    // SAFETY: a valid list (the caller's contract).
+    let list = unsafe { &*il };
+    let done = with_rig(it, |rig| {
+        for i in 0..list.n_insns as usize {
+            // SAFETY: `insns` holds `n_insns` instructions.
+            do_insn(rig, unsafe { &*list.insns.add(i) })?;
+        }
+        Ok(list.n_insns as c_int)
+    });
+    done.unwrap_or_else(fail)
 }

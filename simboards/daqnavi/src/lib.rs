@@ -92,6 +92,8 @@ struct FeaturesObj {
 struct CtrlObj {
     ai: bool,
     selected: bool,
+    // Boxed: each channel's address is handed out and must never move.
+    #[allow(clippy::vec_box)]
     channels: Vec<Box<ChannelObj>>,
     array: Box<ArrayObj>,
     features: Box<FeaturesObj>,

@@ -19,6 +19,34 @@ pub struct ComediRange {
     pub unit: c_uint,
 }
 
+/// `comedi_insn`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct ComediInsn {
+    pub insn: c_uint,
+    pub n: c_uint,
+    pub data: *mut LsamplT,
+    pub subdev: c_uint,
+    pub chanspec: c_uint,
+    pub unused: [c_uint; 3],
+}
+
+/// `comedi_insnlist`.
+#[repr(C)]
+#[derive(Debug)]
+pub struct ComediInsnlist {
+    pub n_insns: c_uint,
+    pub insns: *mut ComediInsn,
+}
+
+/// `INSN_READ` = 0 | INSN_MASK_READ.
+pub const INSN_READ: c_uint = 0x0400_0000;
+
+/// `CR_PACK(chan, rng, aref)`.
+pub fn cr_pack(chan: u32, range: u32, aref: u32) -> c_uint {
+    ((aref & 0x3) << 24) | ((range & 0xff) << 16) | chan
+}
+
 pub const SUBD_AI: c_int = 1;
 pub const SUBD_AO: c_int = 2;
 pub const UNIT_VOLT: c_uint = 0;
@@ -33,6 +61,7 @@ type MaxdataFn = unsafe extern "C" fn(*mut c_void, c_uint, c_uint) -> LsamplT;
 type RangeFn = unsafe extern "C" fn(*mut c_void, c_uint, c_uint, c_uint) -> *mut ComediRange;
 type DataReadFn = unsafe extern "C" fn(*mut c_void, c_uint, c_uint, c_uint, c_uint, *mut LsamplT) -> c_int;
 type DataWriteFn = unsafe extern "C" fn(*mut c_void, c_uint, c_uint, c_uint, c_uint, LsamplT) -> c_int;
+type InsnlistFn = unsafe extern "C" fn(*mut c_void, *mut ComediInsnlist) -> c_int;
 type ErrnoFn = unsafe extern "C" fn() -> c_int;
 type StrerrorFn = unsafe extern "C" fn(c_int) -> *const c_char;
 
@@ -49,6 +78,7 @@ pub struct Comedi {
     get_range: RangeFn,
     data_read: DataReadFn,
     data_write: DataWriteFn,
+    do_insnlist: InsnlistFn,
     errno: ErrnoFn,
     strerror: StrerrorFn,
     _lib: Library,
@@ -90,6 +120,7 @@ impl Comedi {
             get_range: sym!("comedi_get_range", RangeFn),
             data_read: sym!("comedi_data_read", DataReadFn),
             data_write: sym!("comedi_data_write", DataWriteFn),
+            do_insnlist: sym!("comedi_do_insnlist", InsnlistFn),
             errno: sym!("comedi_errno", ErrnoFn),
             strerror: sym!("comedi_strerror", StrerrorFn),
             _lib: lib,
@@ -183,6 +214,28 @@ impl Device {
     pub fn data_write(&self, subdevice: u32, channel: u32, range: u32, code: u32) -> Result<(), String> {
         // SAFETY: `it` is an open device; plain integer arguments.
         self.check(unsafe { (self.lib.data_write)(self.it, subdevice, channel, range, AREF_GROUND, code) }).map(|_| ())
+    }
+}
+
+impl Device {
+    /// One `comedi_do_insnlist` of one INSN_READ (one sample, AREF_GROUND) per `(subdevice,
+    /// channel, range)`: the codes.
+    pub fn read_list<const N: usize>(&self, channels: [(u32, u32, u32); N]) -> Result<[u32; N], String> {
+        let mut data = [0 as LsamplT; N];
+        let mut insns = [ComediInsn { insn: INSN_READ, n: 1, data: std::ptr::null_mut(), subdev: 0, chanspec: 0, unused: [0; 3] }; N];
+        for (i, (insn, (subdev, chan, range))) in insns.iter_mut().zip(channels).enumerate() {
+            insn.subdev = subdev;
+            insn.chanspec = cr_pack(chan, range, AREF_GROUND);
+            insn.data = &mut data[i];
+        }
+        let mut list = ComediInsnlist { n_insns: N as c_uint, insns: insns.as_mut_ptr() };
+        // SAFETY: `list` points at N instructions, each at one writable lsampl_t of `data`; all
+        // outlive the call.
+        let done = self.check(unsafe { (self.lib.do_insnlist)(self.it, &mut list) })?;
+        if done as usize != N {
+            return Err(format!("comedi_do_insnlist did {done} of {N} instructions"));
+        }
+        Ok(data)
     }
 }
 

@@ -21,6 +21,13 @@ struct Resolved {
     maxdata: u32,
 }
 
+impl Resolved {
+    /// The volts of a code (comedi_to_phys for a linear range).
+    fn volts(&self, code: u32) -> f64 {
+        self.min_v + f64::from(code.min(self.maxdata)) / f64::from(self.maxdata) * (self.max_v - self.min_v)
+    }
+}
+
 #[derive(Debug)]
 pub struct ComediIo {
     device: ffi::Device,
@@ -28,6 +35,7 @@ pub struct ComediIo {
     library: String,
     inputs: [Resolved; 3],
     outputs: [Resolved; 2],
+    insnlist: bool,
 }
 
 fn channel_error(key: String, text: impl Into<String>) -> BoardError {
@@ -76,7 +84,7 @@ impl ComediIo {
         let inputs = [resolve(&device, p, ffi::SUBD_AI)?, resolve(&device, p1, ffi::SUBD_AI)?, resolve(&device, p2, ffi::SUBD_AI)?];
         let [v1, v2] = &setup.outputs;
         let outputs = [resolve(&device, v1, ffi::SUBD_AO)?, resolve(&device, v2, ffi::SUBD_AO)?];
-        Ok(ComediIo { device, name: setup.device.clone(), library, inputs, outputs })
+        Ok(ComediIo { device, name: setup.device.clone(), library, inputs, outputs, insnlist: setup.comedi_insnlist })
     }
 
     fn io_error(&self, op: String, text: String) -> BoardError {
@@ -92,8 +100,18 @@ impl AnalogIo for ComediIo {
     fn read_input(&mut self, index: usize) -> Result<RawSample, BoardError> {
         let r = self.inputs[index.min(2)];
         let code = self.device.data_read(r.subdevice, r.channel, r.range).map_err(|t| self.io_error(format!("comedi_data_read of {}", r.key), t))?;
-        let volts = r.min_v + f64::from(code.min(r.maxdata)) / f64::from(r.maxdata) * (r.max_v - r.min_v);
-        Ok(RawSample { volts, code, maxdata: r.maxdata })
+        Ok(RawSample { volts: r.volts(code), code, maxdata: r.maxdata })
+    }
+
+    fn read_inputs(&mut self) -> Result<[RawSample; 3], BoardError> {
+        if !self.insnlist {
+            return Ok([self.read_input(0)?, self.read_input(1)?, self.read_input(2)?]);
+        }
+        let codes = self.device.read_list(self.inputs.map(|r| (r.subdevice, r.channel, r.range))).map_err(|t| self.io_error("comedi_do_insnlist of the inputs".into(), t))?;
+        Ok(std::array::from_fn(|i| {
+            let r = self.inputs[i];
+            RawSample { volts: r.volts(codes[i]), code: codes[i], maxdata: r.maxdata }
+        }))
     }
 
     fn write_output(&mut self, index: usize, volts: f64) -> Result<(), BoardError> {
