@@ -6,6 +6,7 @@
 pub mod closed_loop;
 pub mod config;
 pub mod control;
+pub mod daq;
 pub mod design;
 pub mod estimator;
 pub mod friction;
@@ -19,6 +20,7 @@ pub mod overrides;
 pub mod params;
 pub mod plant;
 pub mod prediction;
+pub mod realtime;
 pub mod sampled_loop;
 pub mod sensor;
 pub mod trace;

@@ -248,6 +248,10 @@ pub struct Params {
     pub controller: ControllerSetup,
     pub safety: SafetySetup,
     pub flush_interval_ms: u32,
+    /// The DAQ bridge's board and channel map.
+    pub daq: crate::daq::DaqSetup,
+    /// Real-time treatment of the clock master.
+    pub realtime: crate::realtime::RealtimeSetup,
 }
 
 impl Params {
@@ -286,8 +290,10 @@ impl Params {
                 period_s: period.s,
             });
         }
+        let daq = crate::daq::DaqSetup::new(&config.daq)?;
+        let realtime = crate::realtime::RealtimeSetup::new(&config.realtime)?;
         let mut params =
-            Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms };
+            Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms, daq, realtime };
         crate::design::resolve_auto(&mut params, config.observer.tau_z_per_s);
         Ok(params)
     }
