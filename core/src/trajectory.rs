@@ -5,6 +5,9 @@ use std::fmt;
 
 use thiserror::Error;
 
+use crate::friction_experiment::FrictionExperiment;
+use crate::trapezoid::{Trapezoid, DEFAULT_TRAPEZOID_DWELL_S};
+
 /// The reference and its derivatives at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ReferenceSample {
@@ -38,11 +41,15 @@ pub enum Trajectory {
     Steps { targets_m: Vec<f64>, dwell_s: f64 },
     /// x0 + A sin(2π f t).
     Sine { offset_m: f64, amplitude_m: f64, frequency_hz: f64 },
+    /// Constant-velocity travel X0 ↔ X1, smooth corners, dwells at the ends.
+    Trapezoid(Trapezoid),
+    /// The friction identification experiment.
+    Friction(FrictionExperiment),
 }
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TrajectoryError {
-    #[error("invalid trajectory `{spec}`: {why}; expected step:X[,RAMP_S[,FROM]], steps:X1,X2,...[@DWELL_S] or sine:X0,A,F")]
+    #[error("invalid trajectory `{spec}`: {why}; expected step:X[,RAMP_S[,FROM]], steps:X1,X2,...[@DWELL_S], sine:X0,A,F, trapezoid:X0,X1,V[,DWELL_S] or friction:X0,X1,PASSES@V1,V2,...")]
     Syntax { spec: String, why: String },
     #[error("trajectory `{spec}` leaves the stroke: {what} = {value} m is outside [0, {stroke_m}] m")]
     OutsideStroke { spec: String, what: &'static str, value: f64, stroke_m: f64 },
@@ -95,6 +102,23 @@ impl Trajectory {
                 [x0, a, f] => Trajectory::Sine { offset_m: *x0, amplitude_m: *a, frequency_hz: *f },
                 _ => return Err(syntax("sine takes X0,A,F".into())),
             },
+            "trapezoid" => {
+                let (x0, x1, v, dwell) = match numbers(args)?.as_slice() {
+                    [x0, x1, v] => (*x0, *x1, *v, DEFAULT_TRAPEZOID_DWELL_S),
+                    [x0, x1, v, d] => (*x0, *x1, *v, *d),
+                    _ => return Err(syntax("trapezoid takes X0,X1,V[,DWELL_S]".into())),
+                };
+                Trajectory::Trapezoid(Trapezoid::new(x0, x1, v, dwell).map_err(syntax)?)
+            }
+            "friction" => {
+                let (head, speeds) = args.split_once('@').ok_or_else(|| syntax("missing `@V1,V2,...`".into()))?;
+                let (x0, x1, passes) = match numbers(head)?.as_slice() {
+                    [x0, x1, p] if p.fract() == 0.0 && *p >= 0.0 && *p <= 1000.0 => (*x0, *x1, *p as u32),
+                    [_, _, p] => return Err(syntax(format!("PASSES = {p} must be a whole number up to 1000"))),
+                    _ => return Err(syntax("friction takes X0,X1,PASSES@V1,V2,...".into())),
+                };
+                Trajectory::Friction(FrictionExperiment::new(x0, x1, passes, numbers(speeds)?).map_err(syntax)?)
+            }
             other => return Err(syntax(format!("unknown kind `{other}`"))),
         };
         match &t {
@@ -127,6 +151,8 @@ impl Trajectory {
                 check("lowest point", offset_m - amplitude_m)?;
                 check("highest point", offset_m + amplitude_m)
             }
+            Trajectory::Trapezoid(t) => check("X0", t.from_m).and_then(|()| check("X1", t.to_m)),
+            Trajectory::Friction(e) => check("X0", e.from_m).and_then(|()| check("X1", e.to_m)),
         }
     }
 
@@ -164,6 +190,8 @@ impl Trajectory {
                     j_m_s3: -amplitude_m * w * w * w * cos,
                 }
             }
+            Trajectory::Trapezoid(t) => t.sample(t_s),
+            Trajectory::Friction(e) => e.sample(t_s),
         }
     }
 
@@ -182,15 +210,20 @@ impl Trajectory {
                 let w = TAU * frequency_hz;
                 TrajectoryBounds { max_v_m_s: amplitude_m * w, max_a_m_s2: amplitude_m * w * w, max_j_m_s3: amplitude_m * w * w * w }
             }
+            Trajectory::Trapezoid(t) => t.bounds(),
+            Trajectory::Friction(e) => e.bounds(),
         }
     }
 
-    /// Steps: 3 s (a sequence: its dwell per target); sines: three periods, at least 6 s.
+    /// Steps: 3 s (a sequence: its dwell per target); sines: three periods, at least 6 s;
+    /// trapezoids: two back-and-forth cycles; the friction experiment: all of it.
     pub fn default_duration_s(&self) -> f64 {
         match self {
             Trajectory::Step { ramp_s, .. } => 3.0 + ramp_s,
             Trajectory::Steps { targets_m, dwell_s } => dwell_s * targets_m.len() as f64,
             Trajectory::Sine { frequency_hz, .. } => (3.0 / frequency_hz).max(6.0),
+            Trajectory::Trapezoid(t) => 2.0 * t.period_s(),
+            Trajectory::Friction(e) => e.duration_s(),
         }
     }
 
@@ -206,6 +239,9 @@ impl Trajectory {
                 MetricShape::Step { from_m: from, to_m: targets_m.last().copied().unwrap_or(0.0), at_s: dwell_s * (n.max(1) - 1) as f64 }
             }
             Trajectory::Sine { frequency_hz, .. } => MetricShape::Sine { period_s: 1.0 / frequency_hz },
+            // Tracking error over the last cycle(s), as for a sine.
+            Trajectory::Trapezoid(t) => MetricShape::Sine { period_s: t.period_s() / 2.0 },
+            Trajectory::Friction(e) => MetricShape::Sine { period_s: e.duration_s() / 2.0 },
         }
     }
 }
@@ -223,6 +259,11 @@ impl fmt::Display for Trajectory {
                 write!(f, "steps:{}@{dwell_s}", list.join(","))
             }
             Trajectory::Sine { offset_m, amplitude_m, frequency_hz } => write!(f, "sine:{offset_m},{amplitude_m},{frequency_hz}"),
+            Trajectory::Trapezoid(t) => write!(f, "trapezoid:{},{},{},{}", t.from_m, t.to_m, t.speed_m_s, t.dwell_s),
+            Trajectory::Friction(e) => {
+                let list: Vec<String> = e.speeds_m_s.iter().map(|v| v.to_string()).collect();
+                write!(f, "friction:{},{},{}@{}", e.from_m, e.to_m, e.passes, list.join(","))
+            }
         }
     }
 }
@@ -283,7 +324,21 @@ mod tests {
         for spec in ["ramp:0.1", "step:abc", "sine:0.1,0.1", "sine:0.15,0.1,0", "step", "step:nan"] {
             assert!(Trajectory::parse(spec).is_err(), "{spec}");
         }
-        for spec in ["step:0.25", "step:0.25,0.2,0.05", "steps:0.01,0.05,0.1@3", "sine:0.15,0.1,0.5"] {
+        for (spec, says) in [
+            ("trapezoid:0.05,0.25", "X0,X1,V[,DWELL_S]"),
+            ("trapezoid:0.05,0.25,-0.1", "V = -0.1 m/s"),
+            ("trapezoid:0.05,0.25,0.1,-2", "dwell -2 s"),
+            ("trapezoid:0.05,0.06,0.4", "too fast"),
+            ("friction:0.05,0.25,1.5@0.1", "PASSES = 1.5"),
+            ("friction:0.05,0.25,2", "missing `@"),
+        ] {
+            let err = Trajectory::parse(spec).expect_err(spec).to_string();
+            assert!(err.contains(says) && err.contains(spec), "{spec}: {err}");
+        }
+        assert_eq!(Trajectory::parse("trapezoid:0.05,0.25,0.1").expect("ok"), Trajectory::Trapezoid(Trapezoid::new(0.05, 0.25, 0.1, 0.5).expect("ok")));
+        let e = Trajectory::parse("trapezoid:0.05,0.35,0.1").expect("parses").check_stroke(0.3).expect_err("outside").to_string();
+        assert!(e.contains("X1 = 0.35 m"), "{e}");
+        for spec in ["step:0.25", "step:0.25,0.2,0.05", "steps:0.01,0.05,0.1@3", "sine:0.15,0.1,0.5", "trapezoid:0.05,0.25,0.1,0.3", "friction:0.05,0.25,2@0.002,0.4"] {
             let t = Trajectory::parse(spec).expect("ok");
             assert_eq!(Trajectory::parse(&t.to_string()).expect("ok"), t);
         }
