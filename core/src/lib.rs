@@ -12,6 +12,7 @@ pub mod friction;
 pub mod friction_experiment;
 pub mod gains;
 pub mod gas;
+pub mod identify;
 pub mod input_gain;
 pub mod kalman;
 pub mod metrics;
