@@ -19,10 +19,10 @@ pub const PASS_DWELL_S: f64 = 0.3;
 /// Hold before the presliding sine, s.
 pub const PRESLIDING_HOLD_S: f64 = 1.0;
 /// Presliding sine: amplitude, m; frequency, Hz; duration, s. The amplitude is the
-/// reference's: plain MSS on the rig stand-in is a spring of ≈ 1.5 N/mm, so ±3 mm of reference
-/// swings the force by ≈ ±4.5 N and the piston by ≈ ±0.4 mm, well below break-away (a ±0.2 mm
+/// reference's: plain MSS on the rig stand-in is a spring of ≈ 1.5 N/mm, so ±2 mm of reference
+/// swings the force by ≈ ±3 N and the piston by ≈ ±0.25 mm, well below break-away (a ±0.2 mm
 /// reference would move it by 25 µm, a third of the position ADC's step).
-pub const PRESLIDING_AMPLITUDE_M: f64 = 3e-3;
+pub const PRESLIDING_AMPLITUDE_M: f64 = 2e-3;
 pub const PRESLIDING_FREQUENCY_HZ: f64 = 1.0;
 pub const PRESLIDING_S: f64 = 6.0;
 

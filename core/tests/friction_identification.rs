@@ -1,0 +1,74 @@
+//! Issue 11: the friction experiment on the rig stand-in (plain MSS, rig sensors) with a plant
+//! whose friction differs from the model, then the identification, offline.
+
+use pneuservo_core::closed_loop::simulate;
+use pneuservo_core::config::{Config, ControllerKind, SensorProfile};
+use pneuservo_core::friction_experiment::default_speeds_m_s;
+use pneuservo_core::identify::{identify_friction, Estimate, FrictionIdentification, IdentSample, IdentifyError, PistonForce};
+use pneuservo_core::params::Params;
+use pneuservo_core::trajectory::Trajectory;
+
+const TRUTH: &str = include_str!("../../deploy/friction-truth.toml");
+
+fn experiment(spec: &str) -> (Params, Vec<IdentSample>) {
+    let mut config = Config::from_toml_str(TRUTH).expect("truth config");
+    config.sensors.profile = SensorProfile::Rig;
+    config.controller.kind = ControllerKind::Mss;
+    let params = Params::new(&config).expect("valid");
+    let run = simulate(&params, &Trajectory::parse(spec).expect("spec"), None).expect("within the stroke");
+    (params, run.records.iter().map(IdentSample::from_record).collect())
+}
+
+fn default_spec() -> String {
+    let speeds: Vec<String> = default_speeds_m_s().iter().map(|v| v.to_string()).collect();
+    format!("friction:0.05,0.25,2@{}", speeds.join(","))
+}
+
+fn within(name: &str, e: &Estimate, truth: f64, tolerance: f64, failures: &mut Vec<String>) {
+    let error = e.value / truth - 1.0;
+    println!("{name:<28} {:>10.4} ± {:<8.4} truth {truth:>10.4}  error {:+.1} %", e.value, e.std_error, error * 100.0);
+    if !e.determined || error.abs() > tolerance {
+        failures.push(format!("{name}: {e:?} vs truth {truth} (tolerance {} %)", tolerance * 100.0));
+    }
+}
+
+#[test]
+fn the_experiment_recovers_coulomb_viscous_and_stiffness_and_flags_what_it_cannot() {
+    let (params, samples) = experiment(&default_spec());
+    let id: FrictionIdentification = identify_friction(&samples, &PistonForce::new(&params.rig), &params.friction).expect("identified");
+    let t = &params.truth.friction;
+    let mut failures = Vec::new();
+    for (dir, fit, truth) in [("extend", &id.extend, &t.extend), ("retract", &id.retract, &t.retract)] {
+        within(&format!("{dir} F_cl N"), &fit.coulomb_force_n, truth.coulomb_force_n, 0.10, &mut failures);
+        within(&format!("{dir} sigma2 N s/m"), &fit.viscous_n_s_per_m, truth.viscous_n_s_per_m, 0.10, &mut failures);
+        // Under plain MSS the stand-in sticks and slips below ≈ 0.1 m/s: no steady point in the
+        // Stribeck region, so F_st, v_s and n must come back flagged, with the model's values,
+        // not invented.
+        let model = params.friction.set(if dir == "extend" { 1.0 } else { -1.0 });
+        for (name, e, kept) in [
+            ("F_st", fit.static_force_n, model.static_force_n),
+            ("v_s", fit.stribeck_velocity_m_s, model.stribeck_velocity_m_s),
+            ("n", fit.stribeck_exponent, model.stribeck_exponent),
+        ] {
+            println!("{dir} {name:<22} not determined: kept {}", e.value);
+            if e.determined || e.value != kept {
+                failures.push(format!("{dir} {name}: {e:?} claims to be determined from stick-slip data"));
+            }
+        }
+    }
+    within("sigma0 N/m", &id.sigma0_n_per_m, t.sigma0_n_per_m, 0.25, &mut failures);
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+#[test]
+fn a_run_of_another_experiment_is_refused_with_what_is_missing() {
+    let (params, samples) = experiment("sine:0.15,0.1,0.5");
+    let err = identify_friction(&samples, &PistonForce::new(&params.rig), &params.friction).expect_err("no segments");
+    assert!(matches!(err, IdentifyError::Direction { direction: "extend", .. }), "{err}");
+    assert!(err.to_string().contains("0 steady constant-velocity segments, at least 8 needed"), "{err}");
+    // The passes alone, without the presliding phase: σ0 is what is missing.
+    let (params, samples) = experiment(&default_spec());
+    let cut = samples.len() - 8000;
+    let err = identify_friction(&samples[..cut], &PistonForce::new(&params.rig), &params.friction).expect_err("no presliding");
+    assert_eq!(err, IdentifyError::NoPresliding);
+}
