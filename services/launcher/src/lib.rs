@@ -8,6 +8,7 @@
 //! dies it names it and how, stops the rest and returns an error.
 
 pub mod export;
+pub mod ident_log;
 pub mod operator;
 
 use std::path::{Path, PathBuf};
@@ -23,11 +24,12 @@ use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::ports::{self, Ports};
 use pneuservo_runtime::signals as runtime;
 use pneuservo_interfaces::samples::NO_LATENCY;
-use pneuservo_interfaces::topics::{lifecycle, OPERATOR_TRAJECTORY};
+use pneuservo_interfaces::topics::{lifecycle, IO_STATUS, OPERATOR_TRAJECTORY};
 use pneuservo_interfaces::{OperatorTrajectory, Role};
 use pneuservo_logger::{Log, LogEnd};
 use serde::Serialize;
 
+pub use ident_log::{ident_run, IdentRun};
 pub use export::{log_export, run_rows, trace_csv, ExportReport, RunRows};
 pub use operator::{set_trajectory, Retarget};
 
@@ -66,6 +68,18 @@ pub struct UpOptions {
     pub iceoryx2_config: Option<PathBuf>,
     /// How long the services get to come up.
     pub startup_timeout: Duration,
+    /// Called every few milliseconds while the set runs with the last cycle the clock master reported.
+    pub progress: Option<Progress>,
+}
+
+/// A progress callback (the cycle the clock master last reported).
+#[derive(Clone)]
+pub struct Progress(pub std::sync::Arc<dyn Fn(u64) + Send + Sync>);
+
+impl std::fmt::Debug for Progress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Progress(..)")
+    }
 }
 
 impl UpOptions {
@@ -86,6 +100,7 @@ impl UpOptions {
             bin_dir: None,
             iceoryx2_config: None,
             startup_timeout: Duration::from_secs(20),
+            progress: None,
         }
     }
 }
@@ -451,7 +466,20 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
 
     let mut interrupted = false;
     let mut finished = false;
+    let status_in = match &opts.progress {
+        Some(_) => Some(ports.subscriber(&IO_STATUS, 64)?),
+        None => None,
+    };
     while !finished {
+        if let (Some(progress), Some(status_in)) = (&opts.progress, &status_in) {
+            let mut last = None;
+            while let Ok(Some(sample)) = status_in.receive() {
+                last = Some(sample.payload().header.seq);
+            }
+            if let Some(seq) = last {
+                (progress.0)(seq);
+            }
+        }
         if let Some((role, pid, how)) = set.dead() {
             let problems = set.stop(&STOP_ORDER, Duration::from_secs(5));
             bail!("{} (pid {pid}) {how}; the set was stopped{}; log: {}", role.name(), extra(&problems), log_path.display());

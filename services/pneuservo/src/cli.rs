@@ -25,6 +25,12 @@ pub enum Command {
     Design(DesignArgs),
     /// Run every scenario of the paper for both controllers and write DIR/report.md with PNG figures.
     Reproduce(ReproduceArgs),
+    /// Identification experiments through the process set.
+    #[command(subcommand)]
+    Experiment(ExperimentCommand),
+    /// Fit model parameters to logged experiment runs.
+    #[command(subcommand)]
+    Identify(IdentifyCommand),
     /// Logged runs.
     #[command(subcommand)]
     Log(LogCommand),
@@ -45,6 +51,90 @@ pub enum ConfigCommand {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+}
+
+#[derive(Debug, Subcommand)]
+pub enum ExperimentCommand {
+    /// The friction identification experiment under plain MSS: back-and-forth constant-velocity
+    /// passes at each speed, then a presliding phase, logged to one run log (then run
+    /// `pneuservo identify friction LOG`).
+    Friction(ExperimentFrictionArgs),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum IdentifyCommand {
+    /// Fit the LuGre friction to experiment runs and write a `[friction]` section `--config` accepts.
+    Friction(IdentifyFrictionArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct IdentifyFrictionArgs {
+    /// Run logs of `pneuservo experiment friction` (`runs/*.pnlog`).
+    #[arg(required = true)]
+    pub runs: Vec<PathBuf>,
+    /// Write the `[friction]` section (TOML) here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Draw the static map with error bars and the fitted curves (PNG).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ExperimentFrictionArgs {
+    /// Speeds of the passes, m/s, comma-separated [default: 20 log-spaced from 0.002 to 0.4].
+    #[arg(long, value_delimiter = ',')]
+    pub velocities: Option<Vec<f64>>,
+    /// Back-and-forth cycles per speed (each one pass per direction).
+    #[arg(long, default_value_t = 2)]
+    pub passes: u32,
+    /// Start and far end of the passes, m.
+    #[arg(long, default_value_t = 0.05)]
+    pub from: f64,
+    #[arg(long, default_value_t = 0.25)]
+    pub to: f64,
+    /// Gain profile [config: controller.profile, default auto]. The controller is plain MSS.
+    #[arg(long, value_enum)]
+    pub profile: Option<ProfileArg>,
+    /// Sensor realism of the simulator [config: sensors.profile, default paper].
+    #[arg(long, value_enum)]
+    pub sensors: Option<SensorsArg>,
+    /// State estimator [default as for `up`].
+    #[arg(long, value_enum)]
+    pub estimator: Option<EstimatorArg>,
+    /// Control period, µs [config: timing.period_us, default 1160].
+    #[arg(long)]
+    pub period_us: Option<u32>,
+    /// Configuration file (TOML).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Set any config key, KEY=VALUE (repeatable), e.g. truth.friction.extend.static_force_n=40.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Clock master.
+    #[arg(long, value_enum, default_value = "sim")]
+    pub plant: PlantArg,
+    /// The DAQ board to open (with `--plant daq`).
+    #[arg(long)]
+    pub daq_board: Option<String>,
+    /// As fast as the processes allow (simulator only).
+    #[arg(long)]
+    pub lockstep: bool,
+    /// Directory of the run's log file.
+    #[arg(long, default_value = "runs")]
+    pub log: PathBuf,
+    /// iceoryx2 domain (prefix) of the set.
+    #[arg(long, default_value = "pneuservo")]
+    pub domain: String,
+    /// iceoryx2 config file passed to every service.
+    #[arg(long)]
+    pub iceoryx2_config: Option<PathBuf>,
+    /// No progress bar (e.g. in scripts and tests).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Subcommand)]
@@ -109,7 +199,7 @@ pub struct UpArgs {
 
 #[derive(Debug, Args)]
 pub struct TrajectoryArgs {
-    /// The new reference: step:X[,RAMP_S[,FROM]] | steps:X1,X2,...[@DWELL_S] | sine:X0,A,F.
+    /// The new reference: step:X[,RAMP_S[,FROM]] | steps:X1,X2,...[@DWELL_S] | sine:X0,A,F | trapezoid:X0,X1,V[,DWELL_S].
     pub spec: String,
     /// iceoryx2 domain of the running set.
     #[arg(long, default_value = "pneuservo")]
@@ -166,7 +256,7 @@ pub struct ModelArgs {
     /// Controller: plain MSS or MSS with the LuGre friction compensator [config: controller.kind, default lugre].
     #[arg(long, value_enum)]
     pub controller: Option<ControllerArg>,
-    /// Reference: step:X[,RAMP_S[,FROM]] | steps:X1,X2,...[@DWELL_S] | sine:X0,A,F (metres, seconds, hertz).
+    /// Reference: step:X[,RAMP_S[,FROM]] | steps:X1,X2,...[@DWELL_S] | sine:X0,A,F | trapezoid:X0,X1,V[,DWELL_S] | friction:X0,X1,PASSES@V1,V2,... (metres, seconds, hertz, m/s).
     #[arg(long, default_value = "step:0.25")]
     pub trajectory: String,
     /// Gain profile [config: controller.profile, default auto].

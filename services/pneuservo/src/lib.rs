@@ -2,7 +2,10 @@
 
 pub mod cli;
 pub mod design;
+pub mod experiment;
 pub mod figures;
+pub mod identify;
+pub mod identify_plot;
 pub mod model;
 pub mod plot;
 pub mod report;
@@ -14,7 +17,7 @@ pub mod up;
 use std::io::Write;
 
 use anyhow::{Context, Result};
-use cli::{Cli, Command, ConfigCommand, LogCommand};
+use cli::{Cli, Command, ConfigCommand, ExperimentCommand, IdentifyCommand, LogCommand};
 use pneuservo_core::config::DEFAULT_CONFIG_TOML;
 use pneuservo_core::params::Params;
 
@@ -35,6 +38,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             let base = model::load_with_overrides(args.config.as_deref(), &args.set)?;
             reproduce::run(&args.out, &base)
         }
+        Command::Experiment(ExperimentCommand::Friction(args)) => experiment::run(&args, out),
+        Command::Identify(IdentifyCommand::Friction(args)) => identify::run(&args, out),
         Command::Log(LogCommand::Export { run, csv }) => {
             let report = pneuservo_launcher::log_export(&run, &csv)?;
             writeln!(out, "{}: {report}; wrote {}", run.display(), csv.display())?;

@@ -30,7 +30,7 @@ pub const LUGRE: RGBColor = RGBColor(31, 119, 180);
 pub const MSS_RIG: RGBColor = RGBColor(255, 152, 150);
 pub const LUGRE_RIG: RGBColor = RGBColor(140, 190, 230);
 
-fn fonts() {
+pub fn fonts() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The font is compiled in; registering a valid TTF cannot fail, and if it somehow did,

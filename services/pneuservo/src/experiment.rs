@@ -1,0 +1,88 @@
+//! `pneuservo experiment friction`: the identification experiment through the process set,
+//! under plain MSS (the friction is measured, not compensated), one run log, a progress bar.
+//! Ctrl-C stops the set safely (the launcher's stop order, valves to their safe state) and
+//! keeps what was logged.
+
+use std::io::Write;
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{bail, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use pneuservo_core::config::ControllerKind;
+use pneuservo_core::friction_experiment::default_speeds_m_s;
+use pneuservo_core::trajectory::Trajectory;
+use pneuservo_launcher::{PlantKind, Progress, UpOptions};
+
+use crate::cli::{ExperimentFrictionArgs, ModelArgs, PlantArg};
+use crate::model;
+
+/// The experiment's trajectory spec.
+pub fn spec(args: &ExperimentFrictionArgs) -> Result<String> {
+    let speeds = args.velocities.clone().unwrap_or_else(default_speeds_m_s);
+    if let Some(v) = speeds.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+        bail!("invalid --velocities: {v} m/s; every speed must be > 0 (each is run in both directions)");
+    }
+    let list: Vec<String> = speeds.iter().map(|v| v.to_string()).collect();
+    Ok(format!("friction:{},{},{}@{}", args.from, args.to, args.passes, list.join(",")))
+}
+
+pub fn run(args: &ExperimentFrictionArgs, out: &mut dyn Write) -> Result<()> {
+    let model_args = ModelArgs {
+        controller: None,
+        trajectory: spec(args)?,
+        profile: args.profile,
+        sensors: args.sensors,
+        estimator: args.estimator,
+        duration: None,
+        period_us: args.period_us,
+        config: args.config.clone(),
+        set: args.set.clone(),
+    };
+    let mut model = model::resolve(&model_args)?;
+    if model.config.controller.kind != ControllerKind::Mss {
+        model.config.controller.kind = ControllerKind::Mss;
+        model = model::Model { params: pneuservo_core::params::Params::new(&model.config)?, ..model };
+    }
+    let trajectory: Trajectory = model.trajectory.clone();
+    let cycles = pneuservo_core::closed_loop::cycles_in(model.duration_s, model.params.period.s);
+    let mut opts = UpOptions::new(model.config.clone(), model.config.to_toml_string(), trajectory.clone());
+    opts.duration_s = Some(model.duration_s);
+    opts.lockstep = args.lockstep;
+    opts.plant = match args.plant {
+        PlantArg::Sim => PlantKind::Sim,
+        PlantArg::Daq => PlantKind::Daq,
+    };
+    opts.daq_board = args.daq_board.clone();
+    opts.log_dir = args.log.clone();
+    opts.domain = args.domain.clone();
+    opts.iceoryx2_config = args.iceoryx2_config.clone();
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(cycles) };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} friction experiment [{bar:40}] {percent:>3}% {msg} (elapsed {elapsed}, eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let period_s = model.params.period.s;
+    let for_bar = bar.clone();
+    opts.progress = Some(Progress(Arc::new(move |seq| {
+        for_bar.set_position(seq);
+        for_bar.set_message(format!("t = {:.0} s", seq as f64 * period_s));
+    })));
+    let started = Instant::now();
+    let report = pneuservo_launcher::up(&opts);
+    bar.finish_and_clear();
+    let report = report?;
+    let wall_s = started.elapsed().as_secs_f64();
+    writeln!(
+        out,
+        "friction experiment {}: {} cycles ({:.0} s of experiment) in {wall_s:.1} s wall time{}{}",
+        if args.lockstep { "in lockstep" } else { "in real time" },
+        report.cycles,
+        model.duration_s,
+        if report.interrupted { ", interrupted (Ctrl-C): the log holds what ran" } else { "" },
+        if report.missed_cycles > 0 { format!(", {} missed cycles", report.missed_cycles) } else { String::new() },
+    )?;
+    writeln!(out, "log: {}", report.log_path.display())?;
+    writeln!(out, "next: pneuservo identify friction {} --out friction.toml --plot friction.png", report.log_path.display())?;
+    Ok(())
+}
