@@ -17,7 +17,8 @@ pub fn draw(id: &Identified, path: &Path) -> Result<()> {
     let pts = &id.identification.points;
     let v_min = pts.iter().map(|p| p.velocity_m_s.abs()).filter(|v| *v > 0.0).fold(f64::MAX, f64::min).clamp(1e-4, 1e-2);
     let v_max = pts.iter().map(|p| p.velocity_m_s.abs()).fold(0.0, f64::max).max(v_min * 10.0);
-    let f_max = pts.iter().map(|p| p.friction_n.abs() + 2.0 * p.friction_std_error_n).fold(0.0, f64::max).max(1.0) * 1.1;
+    let curve_max = [&id.identification.extend, &id.identification.retract].iter().map(|f| f.static_force_n.value.max(fitted_force_n(f, v_max))).fold(0.0, f64::max);
+    let f_max = pts.iter().map(|p| p.friction_n.abs() + 2.0 * p.friction_std_error_n).fold(curve_max, f64::max).max(1.0) * 1.1;
     let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let mut chart = ChartBuilder::on(&root)
@@ -47,10 +48,13 @@ pub fn draw(id: &Identified, path: &Path) -> Result<()> {
         chart
             .draw_series(LineSeries::new(curve, color.stroke_width(2)))
             .map_err(|e| err(&e))?
-            .label(format!("{name}: fit{kept}; filled = steady slide, hollow = stick-slip (not used)"))
+            .label(format!("{name}: fit{kept}"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
     }
-    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).draw().map_err(|e| err(&e))?;
+    chart
+        .draw_series(std::iter::once(Text::new("filled: steady slide (fitted); hollow: stick-slip or stuck (not used); bars ±2σ", (v_min, f_max * 0.97), ("sans-serif", 14))))
+        .map_err(|e| err(&e))?;
+    chart.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).draw().map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
     Ok(())
 }
