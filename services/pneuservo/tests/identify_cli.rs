@@ -1,0 +1,101 @@
+//! `pneuservo experiment friction` and `pneuservo identify friction` as a user runs them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn pneuservo(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_pneuservo")).args(args).output().expect("pneuservo runs")
+}
+
+fn text(o: &Output) -> (String, String) {
+    (String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pneuservo-identify-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+fn only_log(dir: &Path) -> PathBuf {
+    let logs: Vec<PathBuf> = std::fs::read_dir(dir).expect("log dir").map(|e| e.expect("entry").path()).filter(|p| p.extension().is_some_and(|e| e == "pnlog")).collect();
+    assert_eq!(logs.len(), 1, "{logs:?}");
+    logs[0].clone()
+}
+
+const TRUTH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../deploy/friction-truth.toml");
+
+#[test]
+fn experiment_then_identify_writes_a_section_the_config_accepts() {
+    let dir = temp_dir("ok");
+    let logs = dir.join("runs");
+    let domain = format!("idcli{}", std::process::id());
+    // Fast passes only (quick): enough for F_cl and σ2; the presliding phase gives σ0.
+    let o = pneuservo(&[
+        "experiment", "friction", "--lockstep", "--quiet", "--sensors", "rig", "--config", TRUTH, "--velocities", "0.1,0.13,0.17,0.23,0.3,0.4",
+        "--log", s(&logs), "--domain", &domain,
+    ]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("wall time") && out.contains("in lockstep"), "{out}");
+    let log = only_log(&logs);
+    let (section, plot) = (dir.join("friction.toml"), dir.join("friction.png"));
+    let o = pneuservo(&["identify", "friction", s(&log), "--out", s(&section), "--plot", s(&plot)]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(out.contains("extend.coulomb_force_n") && out.contains("not determined by the runs: kept"), "{out}");
+    let written = std::fs::read_to_string(&section).expect("section written");
+    assert!(written.starts_with("# [friction] identified by `pneuservo identify friction` from"), "{written}");
+    let config = pneuservo_core::config::Config::from_toml_str(&written).expect("a config");
+    assert!((config.friction.extend.coulomb_force_n / 8.0 - 1.0).abs() < 0.1, "{:?}", config.friction);
+    assert!(std::fs::metadata(&plot).expect("plot written").len() > 10_000);
+    // `--config` takes it as it is.
+    let o = pneuservo(&["sim", "--config", s(&section), "--trajectory", "step:0.1", "--duration", "0.3", "--json"]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    // And JSON names every parameter with its error and the config's value.
+    let o = pneuservo(&["identify", "friction", s(&log), "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
+    assert_eq!(v["friction"]["retract.viscous_n_s_per_m"]["determined"], true);
+    assert_eq!(v["friction"]["extend.static_force_n"]["determined"], false);
+    assert_eq!(v["friction"]["sigma0_n_per_m"]["config"], 8000.0);
+}
+
+#[test]
+fn bad_logs_say_what_is_missing_and_write_nothing() {
+    let dir = temp_dir("bad");
+    let section = dir.join("friction.toml");
+    let refused = |args: &[&str], says: &str| {
+        let o = pneuservo(&[&["identify", "friction"], args, &["--out", s(&section)]].concat());
+        let (_, err) = text(&o);
+        assert!(!o.status.success() && err.contains(says), "{args:?}: {err}");
+        assert!(!section.exists(), "{args:?}: wrote a section");
+    };
+    let not_a_log = dir.join("notes.pnlog");
+    std::fs::write(&not_a_log, "hello").expect("write");
+    refused(&[s(&not_a_log)], "notes.pnlog");
+    refused(&[s(&dir.join("missing.pnlog"))], "missing.pnlog");
+    // A run of another experiment: a step has no constant-velocity segment.
+    let logs = dir.join("runs");
+    let domain = format!("idbad{}", std::process::id());
+    let o = pneuservo(&["up", "--lockstep", "--trajectory", "step:0.1", "--duration", "0.5", "--log", s(&logs), "--domain", &domain]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let step_log = only_log(&logs);
+    refused(&[s(&step_log)], "0 steady constant-velocity segments, at least 8 needed");
+    // A truncated experiment log: the passes are there, the presliding phase is not.
+    let logs = dir.join("runs2");
+    let o = pneuservo(&[
+        "experiment", "friction", "--lockstep", "--quiet", "--sensors", "rig", "--config", TRUTH, "--velocities", "0.1,0.13,0.17,0.23,0.3,0.4",
+        "--log", s(&logs), "--domain", &format!("{domain}b"),
+    ]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    let full = std::fs::read(only_log(&logs)).expect("log");
+    let cut = dir.join("cut.pnlog");
+    std::fs::write(&cut, &full[..full.len() * 3 / 4 + 7]).expect("write");
+    refused(&[s(&cut)], "no presliding phase");
+    refused(&[s(&cut)], "truncated record");
+}
