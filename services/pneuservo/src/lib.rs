@@ -4,6 +4,7 @@ pub mod cli;
 pub mod design;
 pub mod experiment;
 pub mod figures;
+pub mod friction_section;
 pub mod identify;
 pub mod identify_plot;
 pub mod model;

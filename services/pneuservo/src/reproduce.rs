@@ -208,7 +208,8 @@ pub fn run(out: &Path, base: &Config) -> Result<()> {
     let repro = run_all_from(base)?;
     let figures = crate::figures::draw_all(&repro, out)?;
     let robust = crate::robustness::run(base)?;
-    let report = crate::report::markdown(&repro, &figures, &robust);
+    let friction = crate::friction_section::run(base, out)?;
+    let report = crate::report::markdown(&repro, &figures, &robust) + &crate::friction_section::markdown(&friction);
     let path = out.join("report.md");
     std::fs::write(&path, report).with_context(|| format!("cannot write {}", path.display()))?;
     println!(
