@@ -152,7 +152,12 @@ impl Trajectory {
                 check("highest point", offset_m + amplitude_m)
             }
             Trajectory::Trapezoid(t) => check("X0", t.from_m).and_then(|()| check("X1", t.to_m)),
-            Trajectory::Friction(e) => check("X0", e.from_m).and_then(|()| check("X1", e.to_m)),
+            Trajectory::Friction(e) => {
+                let a = crate::friction_experiment::PRESLIDING_AMPLITUDE_M;
+                check("X1", e.to_m)?;
+                check("X0 - presliding amplitude", e.from_m - a)?;
+                check("X0 + presliding amplitude", e.from_m + a)
+            }
         }
     }
 

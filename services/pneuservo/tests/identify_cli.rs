@@ -75,6 +75,10 @@ fn bad_logs_say_what_is_missing_and_write_nothing() {
         assert!(!o.status.success() && err.contains(says), "{args:?}: {err}");
         assert!(!section.exists(), "{args:?}: wrote a section");
     };
+    let o = pneuservo(&["experiment", "friction", "--lockstep", "--quiet", "--velocities", "0.1,-0.2"]);
+    assert!(!o.status.success() && text(&o).1.contains("-0.2 m/s"), "{}", text(&o).1);
+    let o = pneuservo(&["experiment", "friction", "--lockstep", "--quiet", "--from", "0.001"]);
+    assert!(!o.status.success() && text(&o).1.contains("X0 - presliding amplitude"), "{}", text(&o).1);
     let not_a_log = dir.join("notes.pnlog");
     std::fs::write(&not_a_log, "hello").expect("write");
     refused(&[s(&not_a_log)], "notes.pnlog");
