@@ -98,7 +98,7 @@ impl FrictionExperiment {
             t -= d;
         }
         let t = t - PRESLIDING_HOLD_S;
-        if t < 0.0 || t > PRESLIDING_S {
+        if !(0.0..=PRESLIDING_S).contains(&t) {
             return hold;
         }
         let (a, w) = (PRESLIDING_AMPLITUDE_M, TAU * PRESLIDING_FREQUENCY_HZ);

@@ -131,7 +131,7 @@ fn fit_linear(points: &[FrictionPoint], current: &LugreSet) -> Result<StribeckFi
         sxy += w * x * y;
     }
     let det = sw * sxx - sx * sx;
-    if !(det > 0.0) {
+    if det.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         return Err("all steady segments have the same speed: F_cl and σ2 are not determined".into());
     }
     let slope = (sw * sxy - sx * sy) / det;

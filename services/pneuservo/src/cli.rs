@@ -96,42 +96,11 @@ pub struct ExperimentFrictionArgs {
     pub from: f64,
     #[arg(long, default_value_t = 0.25)]
     pub to: f64,
-    /// Gain profile [config: controller.profile, default auto]. The controller is plain MSS.
-    #[arg(long, value_enum)]
-    pub profile: Option<ProfileArg>,
-    /// Sensor realism of the simulator [config: sensors.profile, default paper].
-    #[arg(long, value_enum)]
-    pub sensors: Option<SensorsArg>,
-    /// State estimator [default as for `up`].
-    #[arg(long, value_enum)]
-    pub estimator: Option<EstimatorArg>,
-    /// Control period, µs [config: timing.period_us, default 1160].
-    #[arg(long)]
-    pub period_us: Option<u32>,
-    /// Configuration file (TOML).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Set any config key, KEY=VALUE (repeatable), e.g. truth.friction.extend.static_force_n=40.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// Clock master.
-    #[arg(long, value_enum, default_value = "sim")]
-    pub plant: PlantArg,
-    /// The DAQ board to open (with `--plant daq`).
-    #[arg(long)]
-    pub daq_board: Option<String>,
-    /// As fast as the processes allow (simulator only).
-    #[arg(long)]
-    pub lockstep: bool,
-    /// Directory of the run's log file.
-    #[arg(long, default_value = "runs")]
-    pub log: PathBuf,
-    /// iceoryx2 domain (prefix) of the set.
-    #[arg(long, default_value = "pneuservo")]
-    pub domain: String,
-    /// iceoryx2 config file passed to every service.
-    #[arg(long)]
-    pub iceoryx2_config: Option<PathBuf>,
+    /// The model flags of `up` (the controller is plain MSS).
+    #[command(flatten)]
+    pub setup: SetupArgs,
+    #[command(flatten)]
+    pub process: SetArgs,
     /// No progress bar (e.g. in scripts and tests).
     #[arg(long)]
     pub quiet: bool,
@@ -171,6 +140,19 @@ pub enum PlantArg {
 pub struct UpArgs {
     #[command(flatten)]
     pub model: ModelArgs,
+    #[command(flatten)]
+    pub process: SetArgs,
+    /// Print one JSON object when the run ends.
+    #[arg(long)]
+    pub json: bool,
+    /// Live viewer: spawn | connect[=URL] | save=FILE | off.
+    #[arg(long, default_value = "off")]
+    pub viewer: String,
+}
+
+/// How and where the process set runs (`up`, `experiment`).
+#[derive(Debug, Clone, Args)]
+pub struct SetArgs {
     /// Clock master.
     #[arg(long, value_enum, default_value = "sim")]
     pub plant: PlantArg,
@@ -183,12 +165,6 @@ pub struct UpArgs {
     /// Directory of the run's log file.
     #[arg(long, default_value = "runs")]
     pub log: PathBuf,
-    /// Print one JSON object when the run ends.
-    #[arg(long)]
-    pub json: bool,
-    /// Live viewer: spawn | connect[=URL] | save=FILE | off.
-    #[arg(long, default_value = "off")]
-    pub viewer: String,
     /// iceoryx2 domain (prefix) of the set: runs in different domains never see each other.
     #[arg(long, default_value = "pneuservo")]
     pub domain: String,
@@ -259,6 +235,16 @@ pub struct ModelArgs {
     /// Reference: step:X[,RAMP_S[,FROM]] | steps:X1,X2,...[@DWELL_S] | sine:X0,A,F | trapezoid:X0,X1,V[,DWELL_S] | friction:X0,X1,PASSES@V1,V2,... (metres, seconds, hertz, m/s).
     #[arg(long, default_value = "step:0.25")]
     pub trajectory: String,
+    /// Run length, s [default: steps 3 s, sines three periods and at least 6 s].
+    #[arg(long, allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+    #[command(flatten)]
+    pub setup: SetupArgs,
+}
+
+/// The model flags other than the controller and the reference.
+#[derive(Debug, Clone, Args)]
+pub struct SetupArgs {
     /// Gain profile [config: controller.profile, default auto].
     #[arg(long, value_enum)]
     pub profile: Option<ProfileArg>,
@@ -268,9 +254,6 @@ pub struct ModelArgs {
     /// State estimator [default: measured where a velocity is measured, else kalman (auto profile) or differentiator].
     #[arg(long, value_enum)]
     pub estimator: Option<EstimatorArg>,
-    /// Run length, s [default: steps 3 s, sines three periods and at least 6 s].
-    #[arg(long, allow_hyphen_values = true)]
-    pub duration: Option<f64>,
     /// Control period, µs [config: timing.period_us, default 1160].
     #[arg(long)]
     pub period_us: Option<u32>,

@@ -9,12 +9,12 @@ use std::time::Instant;
 
 use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use pneuservo_core::config::ControllerKind;
 use pneuservo_core::friction_experiment::default_speeds_m_s;
+use pneuservo_core::params::Params;
 use pneuservo_core::trajectory::Trajectory;
-use pneuservo_launcher::{PlantKind, Progress, UpOptions};
+use pneuservo_launcher::{Progress, UpOptions};
 
-use crate::cli::{ExperimentFrictionArgs, ModelArgs, PlantArg};
+use crate::cli::{ControllerArg, ExperimentFrictionArgs};
 use crate::model;
 
 /// The experiment's trajectory spec.
@@ -28,41 +28,21 @@ pub fn spec(args: &ExperimentFrictionArgs) -> Result<String> {
 }
 
 pub fn run(args: &ExperimentFrictionArgs, out: &mut dyn Write) -> Result<()> {
-    let model_args = ModelArgs {
-        controller: None,
-        trajectory: spec(args)?,
-        profile: args.profile,
-        sensors: args.sensors,
-        estimator: args.estimator,
-        duration: None,
-        period_us: args.period_us,
-        config: args.config.clone(),
-        set: args.set.clone(),
-    };
-    let mut model = model::resolve(&model_args)?;
-    if model.config.controller.kind != ControllerKind::Mss {
-        model.config.controller.kind = ControllerKind::Mss;
-        model = model::Model { params: pneuservo_core::params::Params::new(&model.config)?, ..model };
-    }
-    let trajectory: Trajectory = model.trajectory.clone();
-    let cycles = pneuservo_core::closed_loop::cycles_in(model.duration_s, model.params.period.s);
-    let mut opts = UpOptions::new(model.config.clone(), model.config.to_toml_string(), trajectory.clone());
-    opts.duration_s = Some(model.duration_s);
-    opts.lockstep = args.lockstep;
-    opts.plant = match args.plant {
-        PlantArg::Sim => PlantKind::Sim,
-        PlantArg::Daq => PlantKind::Daq,
-    };
-    opts.daq_board = args.daq_board.clone();
-    opts.log_dir = args.log.clone();
-    opts.domain = args.domain.clone();
-    opts.iceoryx2_config = args.iceoryx2_config.clone();
+    let config = model::resolve_config(&args.setup, Some(ControllerArg::Mss))?;
+    let params = Params::new(&config)?;
+    let trajectory = Trajectory::parse(&spec(args)?)?;
+    trajectory.check_stroke(params.rig.stroke_m)?;
+    let duration_s = trajectory.default_duration_s();
+    let cycles = pneuservo_core::closed_loop::cycles_in(duration_s, params.period.s);
+    let mut opts = UpOptions::new(config.clone(), config.to_toml_string(), trajectory);
+    opts.duration_s = Some(duration_s);
+    crate::up::set_options(&args.process, &mut opts);
     let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(cycles) };
     bar.set_style(
         ProgressStyle::with_template("{spinner} friction experiment [{bar:40}] {percent:>3}% {msg} (elapsed {elapsed}, eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let period_s = model.params.period.s;
+    let period_s = params.period.s;
     let for_bar = bar.clone();
     opts.progress = Some(Progress(Arc::new(move |seq| {
         for_bar.set_position(seq);
@@ -76,9 +56,9 @@ pub fn run(args: &ExperimentFrictionArgs, out: &mut dyn Write) -> Result<()> {
     writeln!(
         out,
         "friction experiment {}: {} cycles ({:.0} s of experiment) in {wall_s:.1} s wall time{}{}",
-        if args.lockstep { "in lockstep" } else { "in real time" },
+        if args.process.lockstep { "in lockstep" } else { "in real time" },
         report.cycles,
-        model.duration_s,
+        duration_s,
         if report.interrupted { ", interrupted (Ctrl-C): the log holds what ran" } else { "" },
         if report.missed_cycles > 0 { format!(", {} missed cycles", report.missed_cycles) } else { String::new() },
     )?;

@@ -7,7 +7,7 @@ use pneuservo_core::config::{Config, ControllerKind, EstimatorChoice, GainProfil
 use pneuservo_core::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 
-use crate::cli::{ControllerArg, EstimatorArg, ModelArgs, ProfileArg, SensorsArg};
+use crate::cli::{ControllerArg, EstimatorArg, ModelArgs, ProfileArg, SensorsArg, SetupArgs};
 
 /// Everything a run needs, resolved and checked.
 #[derive(Debug, Clone)]
@@ -44,8 +44,25 @@ pub fn apply_overrides(config: &Config, set: &[String]) -> Result<Config> {
 
 /// Applies the flags on top of the config file (or the defaults), then `--set` on top of both.
 pub fn resolve(args: &ModelArgs) -> Result<Model> {
+    let config = resolve_config(&args.setup, args.controller)?;
+    let params = Params::new(&config)?;
+    let trajectory = Trajectory::parse(&args.trajectory)?;
+    trajectory.check_stroke(params.rig.stroke_m)?;
+    let duration_s = match args.duration {
+        Some(d) if !(d.is_finite() && d > 0.0 && d <= 86_400.0) => {
+            bail!("invalid --duration {d}: must be > 0 and <= 86400 s")
+        }
+        Some(d) => d,
+        None => trajectory.default_duration_s(),
+    };
+    Ok(Model { config, params, trajectory, duration_s })
+}
+
+/// The config file (or the defaults), the dedicated flags and the controller on top, then
+/// `--set` on top of all, not yet validated.
+pub fn resolve_config(args: &SetupArgs, controller: Option<ControllerArg>) -> Result<Config> {
     let mut config = load_or_default(args.config.as_deref())?;
-    if let Some(c) = args.controller {
+    if let Some(c) = controller {
         config.controller.kind = match c {
             ControllerArg::Mss => ControllerKind::Mss,
             ControllerArg::Lugre => ControllerKind::Lugre,
@@ -75,16 +92,5 @@ pub fn resolve(args: &ModelArgs) -> Result<Model> {
         config.timing.period_us = us;
     }
     // `--set` is the most specific: after the file and the dedicated flags.
-    let config = apply_overrides(&config, &args.set)?;
-    let params = Params::new(&config)?;
-    let trajectory = Trajectory::parse(&args.trajectory)?;
-    trajectory.check_stroke(params.rig.stroke_m)?;
-    let duration_s = match args.duration {
-        Some(d) if !(d.is_finite() && d > 0.0 && d <= 86_400.0) => {
-            bail!("invalid --duration {d}: must be > 0 and <= 86400 s")
-        }
-        Some(d) => d,
-        None => trajectory.default_duration_s(),
-    };
-    Ok(Model { config, params, trajectory, duration_s })
+    apply_overrides(&config, &args.set)
 }

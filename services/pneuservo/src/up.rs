@@ -8,7 +8,7 @@ use pneuservo_core::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_launcher::{PlantKind, UpOptions};
 
-use crate::cli::{PlantArg, TrajectoryArgs, UpArgs};
+use crate::cli::{PlantArg, SetArgs, TrajectoryArgs, UpArgs};
 use crate::model;
 
 pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
@@ -17,17 +17,9 @@ pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
     let config_toml = model.config.to_toml_string();
     let mut opts = UpOptions::new(model.config.clone(), config_toml, model.trajectory.clone());
     opts.duration_s = Some(model.duration_s);
-    opts.lockstep = args.lockstep;
-    opts.plant = match args.plant {
-        PlantArg::Sim => PlantKind::Sim,
-        PlantArg::Daq => PlantKind::Daq,
-    };
-    opts.daq_board = args.daq_board.clone();
-    opts.log_dir = args.log.clone();
-    opts.domain = args.domain.clone();
+    set_options(&args.process, &mut opts);
     opts.viewer = args.viewer.clone();
     opts.json = args.json;
-    opts.iceoryx2_config = args.iceoryx2_config.clone();
     let report = pneuservo_launcher::up(&opts)?;
     if args.json {
         writeln!(out, "{}", report.to_json())?;
@@ -35,6 +27,19 @@ pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
         write!(out, "{}", report.to_text())?;
     }
     Ok(())
+}
+
+/// The process-set flags into the launcher's options.
+pub fn set_options(set: &SetArgs, opts: &mut UpOptions) {
+    opts.lockstep = set.lockstep;
+    opts.plant = match set.plant {
+        PlantArg::Sim => PlantKind::Sim,
+        PlantArg::Daq => PlantKind::Daq,
+    };
+    opts.daq_board = set.daq_board.clone();
+    opts.log_dir = set.log.clone();
+    opts.domain = set.domain.clone();
+    opts.iceoryx2_config = set.iceoryx2_config.clone();
 }
 
 pub fn set_trajectory(args: &TrajectoryArgs, out: &mut dyn Write) -> Result<()> {
