@@ -32,6 +32,12 @@ pub enum Command {
     /// Rig bring-up.
     #[command(subcommand)]
     Rig(RigCommand),
+    /// Identification experiments through the process set.
+    #[command(subcommand)]
+    Experiment(ExperimentCommand),
+    /// Fit model parameters to logged experiment runs.
+    #[command(subcommand)]
+    Identify(IdentifyCommand),
     /// Logged runs.
     #[command(subcommand)]
     Log(LogCommand),
@@ -82,6 +88,59 @@ pub enum ConfigCommand {
 }
 
 #[derive(Debug, Subcommand)]
+pub enum ExperimentCommand {
+    /// The friction identification experiment under plain MSS: back-and-forth constant-velocity
+    /// passes at each speed, then a presliding phase, logged to one run log (then run
+    /// `pneuservo identify friction LOG`).
+    Friction(ExperimentFrictionArgs),
+}
+
+#[derive(Debug, Subcommand)]
+pub enum IdentifyCommand {
+    /// Fit the LuGre friction to experiment runs and write a `[friction]` section `--config` accepts.
+    Friction(IdentifyFrictionArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct IdentifyFrictionArgs {
+    /// Run logs of `pneuservo experiment friction` (`runs/*.pnlog`).
+    #[arg(required = true)]
+    pub runs: Vec<PathBuf>,
+    /// Write the `[friction]` section (TOML) here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Draw the static map with error bars and the fitted curves (PNG).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ExperimentFrictionArgs {
+    /// Speeds of the passes, m/s, comma-separated [default: 20 log-spaced from 0.002 to 0.4].
+    #[arg(long, value_delimiter = ',')]
+    pub velocities: Option<Vec<f64>>,
+    /// Back-and-forth cycles per speed (each one pass per direction).
+    #[arg(long, default_value_t = 2)]
+    pub passes: u32,
+    /// Start and far end of the passes, m.
+    #[arg(long, default_value_t = 0.05)]
+    pub from: f64,
+    #[arg(long, default_value_t = 0.25)]
+    pub to: f64,
+    /// The model flags of `up` (the controller is plain MSS).
+    #[command(flatten)]
+    pub setup: SetupArgs,
+    #[command(flatten)]
+    pub process: SetArgs,
+    /// No progress bar (e.g. in scripts and tests).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Subcommand)]
 pub enum LogCommand {
     /// Write a logged run as the CSV of `pneuservo sim --csv`.
     Export {
@@ -115,6 +174,19 @@ pub enum PlantArg {
 pub struct UpArgs {
     #[command(flatten)]
     pub model: ModelArgs,
+    #[command(flatten)]
+    pub process: SetArgs,
+    /// Print one JSON object when the run ends.
+    #[arg(long)]
+    pub json: bool,
+    /// Live viewer: spawn | connect[=URL] | save=FILE | off.
+    #[arg(long, default_value = "off")]
+    pub viewer: String,
+}
+
+/// How and where the process set runs (`up`, `experiment`).
+#[derive(Debug, Clone, Args)]
+pub struct SetArgs {
     /// Clock master.
     #[arg(long, value_enum, default_value = "sim")]
     pub plant: PlantArg,
@@ -124,12 +196,6 @@ pub struct UpArgs {
     /// Directory of the run's log file.
     #[arg(long, default_value = "runs")]
     pub log: PathBuf,
-    /// Print one JSON object when the run ends.
-    #[arg(long)]
-    pub json: bool,
-    /// Live viewer: spawn | connect[=URL] | save=FILE | off.
-    #[arg(long, default_value = "off")]
-    pub viewer: String,
     /// iceoryx2 domain (prefix) of the set: runs in different domains never see each other.
     #[arg(long, default_value = "pneuservo")]
     pub domain: String,
@@ -140,7 +206,7 @@ pub struct UpArgs {
 
 #[derive(Debug, Args)]
 pub struct TrajectoryArgs {
-    /// The new reference: step:X[,RAMP_S[,FROM]] | steps:X1,X2,...[@DWELL_S] | sine:X0,A,F.
+    /// The new reference: step:X[,RAMP_S[,FROM]] | steps:X1,X2,...[@DWELL_S] | sine:X0,A,F | trapezoid:X0,X1,V[,DWELL_S].
     pub spec: String,
     /// iceoryx2 domain of the running set.
     #[arg(long, default_value = "pneuservo")]
@@ -197,9 +263,19 @@ pub struct ModelArgs {
     /// Controller: plain MSS or MSS with the LuGre friction compensator [config: controller.kind, default lugre].
     #[arg(long, value_enum)]
     pub controller: Option<ControllerArg>,
-    /// Reference: step:X[,RAMP_S[,FROM]] | steps:X1,X2,...[@DWELL_S] | sine:X0,A,F (metres, seconds, hertz).
+    /// Reference: step:X[,RAMP_S[,FROM]] | steps:X1,X2,...[@DWELL_S] | sine:X0,A,F | trapezoid:X0,X1,V[,DWELL_S] | friction:X0,X1,PASSES@V1,V2,... (metres, seconds, hertz, m/s).
     #[arg(long, default_value = "step:0.25")]
     pub trajectory: String,
+    /// Run length, s [default: steps 3 s, sines three periods and at least 6 s].
+    #[arg(long, allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+    #[command(flatten)]
+    pub setup: SetupArgs,
+}
+
+/// The model flags other than the controller and the reference.
+#[derive(Debug, Clone, Args)]
+pub struct SetupArgs {
     /// Gain profile [config: controller.profile, default auto].
     #[arg(long, value_enum)]
     pub profile: Option<ProfileArg>,
@@ -209,9 +285,6 @@ pub struct ModelArgs {
     /// State estimator [default: measured where a velocity is measured, else kalman (auto profile) or differentiator].
     #[arg(long, value_enum)]
     pub estimator: Option<EstimatorArg>,
-    /// Run length, s [default: steps 3 s, sines three periods and at least 6 s].
-    #[arg(long, allow_hyphen_values = true)]
-    pub duration: Option<f64>,
     /// Control period, µs [config: timing.period_us, default 1160].
     #[arg(long)]
     pub period_us: Option<u32>,

@@ -2,7 +2,11 @@
 
 pub mod cli;
 pub mod design;
+pub mod experiment;
 pub mod figures;
+pub mod friction_section;
+pub mod identify;
+pub mod identify_plot;
 pub mod model;
 pub mod plot;
 pub mod report;
@@ -18,7 +22,7 @@ pub mod up;
 use std::io::Write;
 
 use anyhow::{Context, Result};
-use cli::{Cli, Command, ConfigCommand, LogCommand, RigCommand};
+use cli::{Cli, Command, ConfigCommand, LogCommand, ExperimentCommand, IdentifyCommand, RigCommand};
 use pneuservo_core::config::DEFAULT_CONFIG_TOML;
 use pneuservo_core::params::Params;
 
@@ -41,6 +45,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             reproduce::run(&args.out, &base)
         }
         Command::Rig(RigCommand::Check(args)) => rig::check(&args, out),
+        Command::Experiment(ExperimentCommand::Friction(args)) => experiment::run(&args, out),
+        Command::Identify(IdentifyCommand::Friction(args)) => identify::run(&args, out),
         Command::Log(LogCommand::Export { run, csv }) => {
             let report = pneuservo_launcher::log_export(&run, &csv)?;
             writeln!(out, "{}: {report}; wrote {}", run.display(), csv.display())?;
