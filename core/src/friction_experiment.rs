@@ -26,6 +26,17 @@ pub const PRESLIDING_AMPLITUDE_M: f64 = 2e-3;
 pub const PRESLIDING_FREQUENCY_HZ: f64 = 1.0;
 pub const PRESLIDING_S: f64 = 6.0;
 
+/// The experiment's controller, set on `config`: plain MSS (no compensation, so the measured
+/// force is the friction's), and the auto design without its delay margin. With the margin the
+/// loop is too soft to slide steadily under plain MSS (no constant-velocity segment at all on the
+/// rig stand-in); without it, it is the delay-aware design of the gain margin alone, which the
+/// slow, bounded references of the experiment do not drive into a limit cycle.
+pub fn experiment_controller(config: &mut crate::config::Config) {
+    config.controller.kind = crate::config::ControllerKind::Mss;
+    config.controller.auto_delay_margin_cycles = 0;
+}
+
+
 /// Default speeds: 20 log-spaced from 2 mm/s to 0.4 m/s, rounded to 3 significant digits (so the
 /// spec stays short).
 pub fn default_speeds_m_s() -> Vec<f64> {

@@ -13,7 +13,7 @@ const TRUTH: &str = include_str!("../../deploy/friction-truth.toml");
 fn experiment(spec: &str) -> (Params, Vec<IdentSample>) {
     let mut config = Config::from_toml_str(TRUTH).expect("truth config");
     config.sensors.profile = SensorProfile::Rig;
-    config.controller.kind = ControllerKind::Mss;
+    pneuservo_core::friction_experiment::experiment_controller(&mut config);
     let params = Params::new(&config).expect("valid");
     let run = simulate(&params, &Trajectory::parse(spec).expect("spec"), None).expect("within the stroke");
     (params, run.records.iter().map(IdentSample::from_record).collect())

@@ -27,7 +27,7 @@ fn experiment_then_identify_recovers_the_plants_friction_in_lockstep() {
         let test = "friction_experiment";
         let mut config = Config::from_toml_str(TRUTH).expect("truth config");
         config.sensors.profile = SensorProfile::Rig;
-        config.controller.kind = ControllerKind::Mss;
+        pneuservo_core::friction_experiment::experiment_controller(&mut config);
         let toml = config.to_toml_string();
         let speeds: Vec<String> = default_speeds_m_s().iter().map(|v| v.to_string()).collect();
         let trajectory = Trajectory::parse(&format!("friction:0.05,0.25,2@{}", speeds.join(","))).expect("spec");

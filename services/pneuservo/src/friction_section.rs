@@ -55,7 +55,8 @@ fn plant_config(base: &Config, kind: ControllerKind) -> Result<Config> {
 /// tracks the sine with each parameter set; draws the identification figure into `out`.
 pub fn run(base: &Config, out: &Path) -> Result<FrictionSection> {
     let started = Instant::now();
-    let config = plant_config(base, ControllerKind::Mss)?;
+    let mut config = plant_config(base, ControllerKind::Mss)?;
+    pneuservo_core::friction_experiment::experiment_controller(&mut config);
     let params = Params::new(&config)?;
     let speeds: Vec<String> = default_speeds_m_s().iter().map(|v| v.to_string()).collect();
     let experiment = Trajectory::parse(&format!("friction:0.05,0.25,2@{}", speeds.join(",")))?;
