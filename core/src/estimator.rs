@@ -75,7 +75,6 @@ pub struct Estimator {
     /// The Kalman filter's friction model: a LuGre observer with τz = 0 on the filter's velocity.
     kalman_friction: Option<LugreObserver>,
     last_position_m: Option<f64>,
-    last_velocity_m_s: f64,
 }
 
 impl Estimator {
@@ -88,7 +87,6 @@ impl Estimator {
             kalman: KalmanVelocity::new(&setup.kalman, rig.mass_kg, ts_s),
             kalman_friction: setup.kalman_friction.map(|f| LugreObserver::new(f.model, 0.0).with_bound(f.bound_n)),
             last_position_m: None,
-            last_velocity_m_s: 0.0,
         }
     }
 
@@ -111,7 +109,7 @@ impl Estimator {
                 // The friction of the last velocity estimate: the filter's prediction needs the
                 // force over the coming period before it has this cycle's velocity.
                 let friction_n = match self.kalman_friction.as_mut() {
-                    Some(model) => model.step(self.last_velocity_m_s, 0.0, ts_s).friction_hat_n,
+                    Some(model) => model.step(self.kalman.velocity_m_s(), 0.0, ts_s).friction_hat_n,
                     None => 0.0,
                 };
                 let (_, v, d) = self.kalman.step(reading.position_m, x3_n - friction_n);
@@ -119,7 +117,6 @@ impl Estimator {
                 v
             }
         };
-        self.last_velocity_m_s = if velocity.is_finite() { velocity } else { 0.0 };
         self.last_position_m = Some(reading.position_m);
         StateEstimate {
             x1_m: reading.position_m,

@@ -81,6 +81,18 @@ pub struct FrictionEstimate {
     pub stribeck_n: f64,
 }
 
+/// φ in ŵ⁺ = ŵ + φ (drive - a ŵ), the exact step over `ts_s` with drive and decay `a` frozen:
+/// φ = (1 - e^(-a Ts))/a, which tends to Ts (plain Euler, exact for a = 0) as a → 0 without
+/// dividing by a. The observer and its linearisation ([`crate::sampled_loop`]) both use it.
+pub fn bristle_step_s(decay_per_s: f64, ts_s: f64) -> f64 {
+    let a_ts = decay_per_s * ts_s;
+    if a_ts > 1e-12 {
+        -(-a_ts).exp_m1() / decay_per_s
+    } else {
+        ts_s
+    }
+}
+
 /// The LuGre observer of Eq. (26): dŵ/dt = x2 - σ0 |x2| ŵ / q(x2) - τz s1.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LugreObserver {
@@ -125,10 +137,8 @@ impl LugreObserver {
             bristle_rate_hat_m_s: rate,
             stribeck_n: q,
         };
-        // ŵ⁺ = ŵ∞ + (ŵ - ŵ∞) e^(-a Ts) written as ŵ + φ (drive - a ŵ), φ = (1 - e^(-a Ts))/a,
-        // which tends to Ts (plain Euler, exact for a = 0) as a → 0 without dividing by a.
-        let a_ts = decay_per_s * ts_s;
-        let phi = if a_ts > 1e-12 { -(-a_ts).exp_m1() / decay_per_s } else { ts_s };
+        // ŵ⁺ = ŵ∞ + (ŵ - ŵ∞) e^(-a Ts), written as ŵ + φ (drive - a ŵ).
+        let phi = bristle_step_s(decay_per_s, ts_s);
         let w_bound = bound / m.sigma0_n_per_m;
         let next = (w + phi * rate).clamp(-w_bound, w_bound);
         // A non-finite input must not poison every later cycle.

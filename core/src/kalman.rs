@@ -78,6 +78,11 @@ impl KalmanVelocity {
         self.gain
     }
 
+    /// The velocity estimate of the last cycle, m/s (0 before the first; always finite).
+    pub fn velocity_m_s(&self) -> f64 {
+        self.state[1]
+    }
+
     /// One cycle on the measured position and force; returns (x̂, v̂, d̂).
     pub fn step(&mut self, position_m: f64, force_n: f64) -> (f64, f64, f64) {
         let Some(last) = self.last_force_n else {

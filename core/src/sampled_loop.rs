@@ -261,12 +261,7 @@ impl Builder {
                 // Its friction model: a bristle ŵe driven by the last velocity estimate, with the
                 // decay frozen at the operating point, like the observer's.
                 let force = if spec.kalman_friction {
-                    let a = point.bristle_decay_per_s;
-                    let (w_e, v_prev) = (self.unit(e + 4), self.unit(e + 1));
-                    let rate = &v_prev - &w_e * a;
-                    let phi = if a * ts > 1e-12 { -(-a * ts).exp_m1() / a } else { ts };
-                    next.push((e + 4, &w_e + &rate * phi));
-                    let friction = &w_e * spec.sigma0_n_per_m + &rate * spec.sigma1_n_s_per_m + &v_prev * spec.sigma2_n_s_per_m;
+                    let (friction, _) = lugre_observer(spec, point, e + 4, &self.unit(e + 1), &DVector::zeros(self.n), &mut next);
                     &f_meas - friction
                 } else {
                     f_meas.clone()
@@ -290,12 +285,7 @@ impl Builder {
         let s1 = x.clone();
         let (friction_hat, friction_rate) = match self.observer {
             Some(o) => {
-                let a = point.bristle_decay_per_s;
-                let w_hat = self.unit(o);
-                let rate = &x2 - &w_hat * a - &s1 * rates.tau_z_per_s;
-                let phi = if a * ts > 1e-12 { -(-a * ts).exp_m1() / a } else { ts };
-                next.push((o, &w_hat + &rate * phi));
-                let f_hat = &w_hat * spec.sigma0_n_per_m + &rate * spec.sigma1_n_s_per_m + &x2 * spec.sigma2_n_s_per_m;
+                let (f_hat, rate) = lugre_observer(spec, point, o, &x2, &(&s1 * rates.tau_z_per_s), &mut next);
                 (f_hat, rate * spec.sigma0_n_per_m)
             }
             None => (DVector::zeros(self.n), DVector::zeros(self.n)),
@@ -366,6 +356,27 @@ impl Builder {
         }
         a
     }
+}
+
+/// A LuGre observer ([`crate::friction::LugreObserver`]) linearised at `point`: its bristle ŵ
+/// (state `w`) driven by the velocity `x2` less `correction` (τz s1 for the friction observer,
+/// nothing for the Kalman filter's copy), the decay a = σ0|x2|/q frozen. Pushes ŵ's next row and
+/// returns (F̂, dŵ/dt) as combinations of the loop state.
+fn lugre_observer(
+    spec: &LoopSpec,
+    point: &OperatingPoint,
+    w: usize,
+    x2: &DVector<f64>,
+    correction: &DVector<f64>,
+    next: &mut Vec<(usize, DVector<f64>)>,
+) -> (DVector<f64>, DVector<f64>) {
+    let a = point.bristle_decay_per_s;
+    let mut w_hat = DVector::zeros(x2.len());
+    w_hat[w] = 1.0;
+    let rate = x2 - &w_hat * a - correction;
+    next.push((w, &w_hat + &rate * crate::friction::bristle_step_s(a, spec.period_s)));
+    let friction = &w_hat * spec.sigma0_n_per_m + &rate * spec.sigma1_n_s_per_m + x2 * spec.sigma2_n_s_per_m;
+    (friction, rate)
 }
 
 #[cfg(test)]

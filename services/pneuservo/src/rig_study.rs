@@ -41,7 +41,8 @@ pub struct StudyRow {
     pub metrics: Vec<Metrics>,
 }
 
-fn rig(base: &Config, kind: ControllerKind) -> Config {
+/// `base` on the rig stand-in with controller `kind`.
+pub fn rig(base: &Config, kind: ControllerKind) -> Config {
     let mut config = base.clone();
     config.sensors.profile = SensorProfile::Rig;
     config.controller.kind = kind;
@@ -72,7 +73,7 @@ pub fn estimator_steps(base: &Config) -> Result<Vec<StudyRow>> {
 /// The keys of a tuned fragment on top of `base` (every key it sets wins).
 pub fn with_fragment(base: &Config, fragment: &str) -> Result<Config> {
     let tuned = Config::from_toml_str(fragment).context("a tuned fragment does not parse")?;
-    Ok(crate::tune::with_candidate(base, &crate::tune::Candidate::of(&tuned)?))
+    Ok(crate::tune::with_candidate(base, &crate::tune::Candidate::of(&Params::new(&tuned)?)))
 }
 
 /// The fair comparison: each controller with the default shape and with its own tuned shape.

@@ -3,7 +3,7 @@
 
 use anyhow::Result;
 use pneuservo_core::closed_loop::simulate;
-use pneuservo_core::config::{Config, ControllerKind, SensorProfile};
+use pneuservo_core::config::{Config, ControllerKind};
 use pneuservo_core::metrics::Metrics;
 use pneuservo_core::params::Params;
 use pneuservo_core::trajectory::Trajectory;
@@ -55,10 +55,7 @@ pub fn run(base: &Config) -> Result<Vec<RobustRow>> {
         .map(|(plant, sets)| {
             let overrides: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
             let metrics = |kind: ControllerKind| -> Result<Metrics> {
-                let mut config = base.clone();
-                config.sensors.profile = SensorProfile::Rig;
-                config.controller.kind = kind;
-                let config = pinned(&config, &trajectory)?.with_overrides(&overrides)?;
+                let config = pinned(&crate::rig_study::rig(base, kind), &trajectory)?.with_overrides(&overrides)?;
                 Ok(simulate(&Params::new(&config)?, &trajectory, None)?.metrics)
             };
             Ok(RobustRow { plant, overrides: overrides.join(" "), lugre: metrics(ControllerKind::Lugre)?, mss: metrics(ControllerKind::Mss)? })

@@ -75,11 +75,11 @@ pub struct Plant {
     pub overrides: Vec<String>,
 }
 
-/// The family around the model of `config`: mass ±50 %, valve lag ×0.5 and ×2, friction ±30 %.
-pub fn family(config: &Config) -> Vec<Plant> {
-    let params = Params::new(config).ok();
+/// The family around the model of `config` (validated as `params`): mass ±50 %, valve lag ×0.5
+/// and ×2, friction ±30 %.
+pub fn family(config: &Config, params: &Params) -> Vec<Plant> {
     let mass_kg = config.rig.mass_kg;
-    let lag_s = params.as_ref().map_or(0.003, |p| p.sensors.valve_time_constant_s);
+    let lag_s = params.sensors.valve_time_constant_s;
     let plant = |name: &str, overrides: Vec<String>| Plant { name: name.to_string(), overrides };
     let friction = |scale: f64| -> Vec<String> {
         let mut o = Vec::new();
@@ -166,17 +166,16 @@ pub struct Task {
 }
 
 impl Candidate {
-    /// The candidate a config describes, its absent keys resolved as `Params::new` does.
-    pub fn of(config: &Config) -> Result<Candidate> {
-        let params = Params::new(config)?;
+    /// The candidate that validated parameters run with.
+    pub fn of(params: &Params) -> Candidate {
         let shape = params.controller.auto_shape;
-        Ok(Candidate {
+        Candidate {
             velocity_ratio: shape.velocity_ratio,
             force_ratio: shape.force_ratio,
             integral_ratio: shape.integral_ratio,
             gain_margin: shape.gain_margin,
             kalman_disturbance_rate_n_per_s: params.estimator.kalman.disturbance_rate_n_per_s,
-        })
+        }
     }
 }
 
@@ -299,7 +298,7 @@ pub struct Outcome {
 pub fn search(task: &Task, progress: &ProgressBar) -> Result<Outcome> {
     let started = Instant::now();
     let params = Params::new(&task.config)?;
-    let base = Candidate::of(&task.config)?;
+    let base = Candidate::of(&params);
     let lugre = params.controller.kind == ControllerKind::Lugre;
     let dims: Vec<usize> = (0..DIMS).filter(|&d| lugre || d != INTEGRAL).collect();
     let spread = (task.max_evaluations / 3).clamp(1, 32);

@@ -25,12 +25,12 @@ pub fn run(args: &TuneArgs, out: &mut dyn Write) -> Result<()> {
     if config.controller.profile != GainProfile::Auto {
         bail!("tune searches the shape of the auto design: controller.profile must be \"auto\", not {:?}", config.controller.profile);
     }
-    pneuservo_core::params::Params::new(&config)?;
+    let params = pneuservo_core::params::Params::new(&config)?;
     if args.evaluations < 2 {
         bail!("invalid --evaluations {}: at least 2 (the default shape and one candidate)", args.evaluations);
     }
     let scenarios = parse_scenarios(&args.scenarios).context("invalid --scenarios")?;
-    let plants = if args.model_only { vec![Plant { name: "model".into(), overrides: vec![] }] } else { family(&config) };
+    let plants = if args.model_only { vec![Plant { name: "model".into(), overrides: vec![] }] } else { family(&config, &params) };
     let task = Task { config, scenarios, plants, max_evaluations: args.evaluations };
     let outcome = search(&task, &progress_bar())?;
     let sensors = match args.sensors {
