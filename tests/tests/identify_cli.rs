@@ -2,9 +2,16 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::time::Duration;
 
+use pneuservo_process_tests::{bin_dir, with_watchdog};
+
+const WATCHDOG: Duration = Duration::from_secs(300);
+
+// `pneuservo` starts the other service binaries from its own directory, so it runs from the
+// directory where they are all built (not from the package's own CARGO_BIN_EXE).
 fn pneuservo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pneuservo")).args(args).output().expect("pneuservo runs")
+    Command::new(bin_dir().join("pneuservo")).args(args).output().expect("pneuservo runs")
 }
 
 fn text(o: &Output) -> (String, String) {
@@ -28,10 +35,14 @@ fn only_log(dir: &Path) -> PathBuf {
     logs[0].clone()
 }
 
-const TRUTH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../deploy/friction-truth.toml");
+const TRUTH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../deploy/friction-truth.toml");
 
 #[test]
 fn experiment_then_identify_writes_a_section_the_config_accepts() {
+    with_watchdog(WATCHDOG, experiment_then_identify);
+}
+
+fn experiment_then_identify() {
     let dir = temp_dir("ok");
     let logs = dir.join("runs");
     let domain = format!("idcli{}", std::process::id());
@@ -67,6 +78,10 @@ fn experiment_then_identify_writes_a_section_the_config_accepts() {
 
 #[test]
 fn bad_logs_say_what_is_missing_and_write_nothing() {
+    with_watchdog(WATCHDOG, bad_logs);
+}
+
+fn bad_logs() {
     let dir = temp_dir("bad");
     let section = dir.join("friction.toml");
     let refused = |args: &[&str], says: &str| {
