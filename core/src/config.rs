@@ -180,9 +180,11 @@ pub struct SensorConfig {
     pub adc_bits: Option<u32>,
     /// DAC resolution over 0-5 V, bits (0 = ideal). paper: 0, rig: 12.
     pub dac_bits: Option<u32>,
-    /// Full scale of the position ADC, m (range 0 to this).
+    /// Full scale of the simulated position ADC, m (range 0 to this). With a `[daq]` board
+    /// configured, the position channel's range through its calibration instead.
     pub position_range_m: f64,
-    /// Full scale of the pressure ADCs, Pa gauge (range 0 to this).
+    /// Full scale of the simulated pressure ADCs, Pa gauge (range 0 to this). With a `[daq]`
+    /// board configured, the pressure channel's range through its calibration instead.
     pub pressure_range_gauge_pa: f64,
     /// Standard deviation of the position noise, m. paper: 0, rig: 2e-5.
     pub position_noise_m: Option<f64>,

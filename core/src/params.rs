@@ -5,6 +5,7 @@ use crate::config::{
     Config, ControllerConfig, ControllerKind, EstimatorChoice, FrictionConfig, GainDesign, GainProfile,
     LugreSetConfig, ObserverConfig, RigConfig, SafeState, SensorProfile,
 };
+use crate::daq::{ChannelRole, DaqBackend};
 use crate::friction::{LugreModel, LugreSet};
 use crate::gas::Gas;
 use crate::truth::PlantModel;
@@ -100,8 +101,14 @@ pub struct SensorModel {
     pub valve_dead_time_cycles: u32,
     pub adc_bits: u32,
     pub dac_bits: u32,
-    pub position_range_m: f64,
-    pub pressure_range_gauge_pa: f64,
+    /// What the position ADC converts, m, [min, max]: with a `[daq]` board configured, the
+    /// position channel's input range through its calibration (a ±10 V input wired 0-10 V uses
+    /// half the codes, and a simulation of that config should too); else
+    /// [0, sensors.position_range_m].
+    pub position_adc_m: [f64; 2],
+    /// The same for both pressure ADCs, Pa gauge (the board's absolute range less the rig's
+    /// atmosphere); else [0, sensors.pressure_range_gauge_pa].
+    pub pressure_adc_gauge_pa: [f64; 2],
     pub position_noise_m: f64,
     pub pressure_noise_pa: f64,
     pub position_offset_m: f64,
@@ -263,7 +270,9 @@ impl Params {
             friction: validate_friction("truth.friction", &config.truth.friction(&config.friction))?,
         };
         let period = Period::from_us(within_u32("timing.period_us", config.timing.period_us, 100, 100_000)?);
-        let sensors = sensors(config, period)?;
+        let daq = crate::daq::DaqSetup::new(&config.daq)?;
+        // The simulated sensors add the plant's atmosphere back to their gauge readings.
+        let sensors = sensors(config, period, truth.rig.atmosphere_pa)?;
         // The initial state is the plant's: within its stroke, at its atmosphere.
         let plant = plant(config, &truth.rig)?;
         let observer = observer(config)?;
@@ -290,7 +299,6 @@ impl Params {
                 period_s: period.s,
             });
         }
-        let daq = crate::daq::DaqSetup::new(&config.daq)?;
         let realtime = crate::realtime::RealtimeSetup::new(&config.realtime)?;
         let mut params =
             Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms, daq, realtime };
@@ -357,7 +365,21 @@ fn lugre_set(section: &str, s: &LugreSetConfig) -> Result<LugreSet, ParamError> 
     })
 }
 
-fn sensors(config: &Config, period: Period) -> Result<SensorModel, ParamError> {
+/// The span an input converter covers, in the units the simulated sensor converts (see
+/// [`SensorModel::position_adc_m`]). `daq` has been validated.
+fn adc_span(config: &Config, role: ChannelRole, full_scale: f64, reference: f64) -> [f64; 2] {
+    if config.daq.backend == DaqBackend::None {
+        return [0.0, full_scale];
+    }
+    let c = match role {
+        ChannelRole::Position => &config.daq.position,
+        _ => &config.daq.p1,
+    };
+    let [a, b] = c.range_v.map(|v| c.offset + c.gain * v - reference);
+    [a.min(b), a.max(b)]
+}
+
+fn sensors(config: &Config, period: Period, atmosphere_pa: f64) -> Result<SensorModel, ParamError> {
     let s = &config.sensors;
     let rig = s.profile == SensorProfile::Rig;
     let pick = |v: Option<f64>, paper: f64, rig_v: f64| v.unwrap_or(if rig { rig_v } else { paper });
@@ -376,8 +398,8 @@ fn sensors(config: &Config, period: Period) -> Result<SensorModel, ParamError> {
         valve_dead_time_cycles: (dead_time_s / period.s).round() as u32,
         adc_bits: bits("sensors.adc_bits", s.adc_bits)?,
         dac_bits: bits("sensors.dac_bits", s.dac_bits)?,
-        position_range_m: positive("sensors.position_range_m", s.position_range_m)?,
-        pressure_range_gauge_pa: positive("sensors.pressure_range_gauge_pa", s.pressure_range_gauge_pa)?,
+        position_adc_m: adc_span(config, ChannelRole::Position, positive("sensors.position_range_m", s.position_range_m)?, 0.0),
+        pressure_adc_gauge_pa: adc_span(config, ChannelRole::P1, positive("sensors.pressure_range_gauge_pa", s.pressure_range_gauge_pa)?, atmosphere_pa),
         position_noise_m: non_negative("sensors.position_noise_m", pick(s.position_noise_m, 0.0, 2e-5))?,
         pressure_noise_pa: non_negative("sensors.pressure_noise_pa", pick(s.pressure_noise_pa, 0.0, 300.0))?,
         position_offset_m: finite("sensors.position_offset_m", pick(s.position_offset_m, 0.0, 0.0))?,
@@ -428,7 +450,8 @@ fn estimator(
             ))
         }
     };
-    let adc_step_m = if sensors.adc_bits == 0 { 0.0 } else { sensors.position_range_m / ((1u64 << sensors.adc_bits) - 1) as f64 };
+    let [adc_min_m, adc_max_m] = sensors.position_adc_m;
+    let adc_step_m = if sensors.adc_bits == 0 { 0.0 } else { (adc_max_m - adc_min_m) / ((1u64 << sensors.adc_bits) - 1) as f64 };
     let sensor_noise_m = (sensors.position_noise_m.powi(2) + adc_step_m.powi(2) / 12.0).sqrt().max(1e-6);
     let with_friction = e.kalman_friction_model.unwrap_or(config.controller.profile == GainProfile::Auto);
     let kalman_friction = with_friction.then_some(KalmanFriction { model: *friction, bound_n: observer.friction_bound_n });
@@ -594,5 +617,21 @@ mod tests {
         assert_eq!(p.estimator.kind, EstimatorKind::Kalman);
         c.controller.profile = GainProfile::Tuned;
         assert_eq!(Params::new(&c).expect("valid").estimator.kind, EstimatorKind::Differentiator);
+    }
+
+    #[test]
+    fn a_configured_board_sets_the_simulated_converters_span() {
+        let mut c = Config::default();
+        c.sensors.profile = SensorProfile::Rig;
+        assert_eq!(Params::new(&c).expect("valid").sensors.position_adc_m, [0.0, 0.3]);
+        // The default channel map: ±10 V inputs, position 0.03 m/V, pressure 1 bar/V + 1 bar.
+        c.daq.backend = crate::daq::DaqBackend::Comedi;
+        let p = Params::new(&c).expect("valid");
+        assert_eq!(p.sensors.position_adc_m, [-0.3, 0.3]);
+        let atm = p.truth.rig.atmosphere_pa;
+        assert_eq!(p.sensors.pressure_adc_gauge_pa, [-9.0e5 - atm, 11.0e5 - atm]);
+        // A negative calibration gain still gives [min, max].
+        c.daq.position.gain = -0.03;
+        assert_eq!(Params::new(&c).expect("valid").sensors.position_adc_m, [-0.3, 0.3]);
     }
 }

@@ -18,12 +18,18 @@ pub struct SensorReading {
 /// Rounds `value` to the nearest of `2^bits` levels over [0, full_scale], clamped to the range.
 /// `bits == 0` is an ideal converter.
 pub fn quantize(value: f64, full_scale: f64, bits: u32) -> f64 {
+    quantize_span(value, [0.0, full_scale], bits)
+}
+
+/// Rounds `value` to the nearest of `2^bits` levels over [min, max], clamped to the span.
+pub fn quantize_span(value: f64, [min, max]: [f64; 2], bits: u32) -> f64 {
     if bits == 0 {
         return value;
     }
     let levels = ((1u64 << bits) - 1) as f64;
-    let code = (value / full_scale * levels).round().clamp(0.0, levels);
-    code / levels * full_scale
+    let span = max - min;
+    let code = ((value - min) / span * levels).round().clamp(0.0, levels);
+    code / levels * span + min
 }
 
 /// Full scale of the valve DAC, V.
@@ -61,9 +67,9 @@ impl Sensors {
         let gauge1 = s.p1_pa - self.atmosphere_pa + m.pressure_offset_pa + self.noisy(m.pressure_noise_pa);
         let gauge2 = s.p2_pa - self.atmosphere_pa + m.pressure_offset_pa + self.noisy(m.pressure_noise_pa);
         SensorReading {
-            position_m: quantize(position, m.position_range_m, m.adc_bits),
-            p1_pa: quantize(gauge1, m.pressure_range_gauge_pa, m.adc_bits) + self.atmosphere_pa,
-            p2_pa: quantize(gauge2, m.pressure_range_gauge_pa, m.adc_bits) + self.atmosphere_pa,
+            position_m: quantize_span(position, m.position_adc_m, m.adc_bits),
+            p1_pa: quantize_span(gauge1, m.pressure_adc_gauge_pa, m.adc_bits) + self.atmosphere_pa,
+            p2_pa: quantize_span(gauge2, m.pressure_adc_gauge_pa, m.adc_bits) + self.atmosphere_pa,
             velocity_m_s: if m.velocity_measured { s.v_m_s } else { f64::NAN },
         }
     }
@@ -88,5 +94,18 @@ mod tests {
         assert_eq!(quantize(0.31, 0.3, 12), 0.3);
         // 2.5 V is code 2047.5: it rounds up, as a real 12-bit DAC is off mid-scale.
         assert_eq!(quantize(2.5, 5.0, 12), 2048.0 / 4095.0 * 5.0);
+    }
+
+    #[test]
+    fn a_bipolar_board_input_wired_unipolar_has_twice_the_step() {
+        // ±10 V at 0.03 m/V: codes every 0.6 m / 4095, half of them below 0 m.
+        let span = [-0.3, 0.3];
+        let step = 0.6 / 4095.0;
+        let q = quantize_span(0.1234, span, 12);
+        assert!((q - 0.1234).abs() <= step / 2.0 + 1e-15, "{q}");
+        let code = (q + 0.3) / step;
+        assert!((code - code.round()).abs() < 1e-9, "{code}");
+        assert_eq!(quantize_span(-1.0, span, 12), -0.3);
+        assert_eq!(quantize_span(0.1, span, 0), 0.1);
     }
 }

@@ -195,6 +195,12 @@ pub fn drain_events(listener: &Listener) {
     let _ = listener.try_wait(|_| {});
 }
 
+/// Subscribers currently connected to a topic's service.
+pub fn subscriber_count<T: Debug + ZeroCopySend + 'static>(service: &PubSub<T>) -> usize {
+    use iceoryx2::prelude::PortFactory;
+    service.dynamic_config().number_of_subscribers()
+}
+
 /// Publishers currently connected to a topic's service.
 pub fn publisher_count<T: Debug + ZeroCopySend + 'static>(service: &PubSub<T>) -> usize {
     use iceoryx2::prelude::PortFactory;

@@ -33,7 +33,8 @@ pub fn set_trajectory(
     timeout: Duration,
 ) -> anyhow::Result<Retarget> {
     let ports = Ports::new(domain, "operator", iceoryx2_config).with_context(|| format!("cannot join domain `{domain}`"))?;
-    let current = ports.subscriber(&OPERATOR_TRAJECTORY, 4)?;
+    let trajectory_service = ports.service(&OPERATOR_TRAJECTORY)?;
+    let current = trajectory_service.subscriber_builder().buffer_size(4).create().map_err(|e| anyhow::anyhow!("operator/trajectory subscriber: {e:?}"))?;
     let status = ports.subscriber(&IO_STATUS, 64)?;
     // The controller reports the generation it runs in every trace; the history of the
     // trajectory topic may be gone with the process that published it.
@@ -64,8 +65,20 @@ pub fn set_trajectory(
         std::thread::sleep(Duration::from_millis(5));
     }
     let retarget = match (last_generation, current_seq) {
-        // An idle set waits for its first trajectory: it starts at cycle 0.
-        (None, None) => Retarget { generation: 1, start_seq: 0, current_seq: 0 },
+        (None, None) => {
+            // Idle only if the set's services are there (they subscribe to the trajectory) and no
+            // launcher is about to send them one (`up` holds its publisher from before it starts
+            // them): else a set still starting would take this as its first trajectory.
+            let (subscribers, publishers) = (ports::subscriber_count(&trajectory_service).saturating_sub(1), ports::publisher_count(&trajectory_service).saturating_sub(1));
+            if subscribers == 0 {
+                bail!("no process set in domain `{domain}`: nothing subscribes to {}", OPERATOR_TRAJECTORY.name);
+            }
+            if publishers > 0 {
+                bail!("the set in domain `{domain}` is still starting (its launcher has not sent its trajectory yet): try again");
+            }
+            // An idle set waits for its first trajectory: it starts at cycle 0.
+            Retarget { generation: 1, start_seq: 0, current_seq: 0 }
+        }
         (None, Some(_)) => bail!("the set in domain `{domain}` is cycling but reported no trajectory generation within {timeout:?}"),
         (Some(g), Some(k)) => {
             let lead_cycles = lead.as_nanos().div_ceil(u128::from(period.ns)) as u64;
