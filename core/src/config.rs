@@ -25,6 +25,8 @@ pub struct Config {
     pub controller: ControllerConfig,
     pub safety: SafetyConfig,
     pub logger: LoggerConfig,
+    /// The Rerun viewer bridge.
+    pub viewer: ViewerConfig,
     /// The DAQ bridge's board and channel map.
     pub daq: crate::daq::DaqConfig,
     /// Real-time treatment of the clock master.
@@ -490,6 +492,21 @@ pub struct LoggerConfig {
 impl Default for LoggerConfig {
     fn default() -> Self {
         LoggerConfig { flush_interval_ms: 200 }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ViewerConfig {
+    /// Live views show the last this many seconds of cycle time in every time-series view,
+    /// scrolling like a scope, so the axes fit the recent signal rather than the start
+    /// transient; s, 0 (the whole run) to 3600. Default 5.
+    pub window_s: f64,
+}
+
+impl Default for ViewerConfig {
+    fn default() -> Self {
+        ViewerConfig { window_s: 5.0 }
     }
 }
 

@@ -255,6 +255,8 @@ pub struct Params {
     pub controller: ControllerSetup,
     pub safety: SafetySetup,
     pub flush_interval_ms: u32,
+    /// `viewer.window_s`: the live views' scrolling window, s (0: the whole run).
+    pub viewer_window_s: f64,
     /// The DAQ bridge's board and channel map.
     pub daq: crate::daq::DaqSetup,
     /// Real-time treatment of the clock master.
@@ -291,6 +293,7 @@ impl Params {
             safe_state: config.safety.safe_state,
         };
         let flush_interval_ms = within_u32("logger.flush_interval_ms", config.logger.flush_interval_ms, 1, 10_000)?;
+        let viewer_window_s = within("viewer.window_s", config.viewer.window_s, 0.0, 3600.0)?;
         let mut controller = controller;
         if config.controller.force_prediction {
             controller.options.force_prediction = Some(crate::prediction::PredictionSpec {
@@ -301,7 +304,7 @@ impl Params {
         }
         let realtime = crate::realtime::RealtimeSetup::new(&config.realtime)?;
         let mut params =
-            Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms, daq, realtime };
+            Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms, viewer_window_s, daq, realtime };
         crate::design::resolve_auto(&mut params, config.observer.tau_z_per_s);
         Ok(params)
     }
@@ -587,6 +590,8 @@ mod tests {
             (Box::new(|c| c.plant.initial_position_m = 0.5), "plant.initial_position_m"),
             (Box::new(|c| c.plant.substeps = 0), "plant.substeps"),
             (Box::new(|c| c.sensors.adc_bits = Some(40)), "sensors.adc_bits"),
+            (Box::new(|c| c.viewer.window_s = -1.0), "viewer.window_s"),
+            (Box::new(|c| c.viewer.window_s = f64::NAN), "viewer.window_s"),
             (Box::new(|c| c.estimator.cutoff_hz = 1000.0), "estimator.cutoff_hz"),
             (Box::new(|c| c.controller.gain_design = GainDesign::Explicit), "controller.tau1_m_s"),
             (

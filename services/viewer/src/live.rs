@@ -20,7 +20,7 @@ use pneuservo_interfaces::topics::{
 };
 use pneuservo_interfaces::samples::io_status_flags;
 use pneuservo_interfaces::{ports, Role, ZeroCopySend};
-use pneuservo_runtime::cli::CommonArgs;
+use pneuservo_runtime::cli::{CommonArgs, LoadedConfig};
 use pneuservo_runtime::signals::shutdown_requested;
 
 use crate::assemble::CycleAssembler;
@@ -86,8 +86,7 @@ pub fn lower_priority() {
 }
 
 /// Runs until SIGTERM/SIGINT, then hands out the cycles still open.
-pub fn run_live(args: &CommonArgs, recorder: &mut Recorder) -> Result<LiveStats, ViewerError> {
-    let loaded = pneuservo_runtime::cli::load_config(args.config.as_deref()).map_err(|e| ViewerError::Ipc(format!("{e:#}")))?;
+pub fn run_live(args: &CommonArgs, loaded: &LoadedConfig, recorder: &mut Recorder) -> Result<LiveStats, ViewerError> {
     let ports = Ports::new(&args.domain, Role::Viewer.name(), args.iceoryx2_config.as_deref()).map_err(ipc)?;
     let measurement = ports.subscriber(&MEASUREMENT, LOGGER_BUFFER).map_err(ipc)?;
     let truth = ports.subscriber(&PLANT_TRUTH, LOGGER_BUFFER).map_err(ipc)?;

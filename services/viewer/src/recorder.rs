@@ -96,7 +96,7 @@ pub struct RecorderOptions {
 
 impl RecorderOptions {
     /// Defaults: every cycle, a batch every 1000 kept cycles or 100 ms, activate the blueprint,
-    /// a 10 s window in live views, fall back to `pneuservo-<recording_id>.rrd`, never overwrite.
+    /// a 5 s window in live views (`viewer.window_s`), fall back to `pneuservo-<recording_id>.rrd`, never overwrite.
     pub fn new(recording_id: impl Into<String>) -> RecorderOptions {
         let recording_id = recording_id.into();
         RecorderOptions {
@@ -111,7 +111,7 @@ impl RecorderOptions {
             paced: false,
             max_sealed_batches: 20,
             blueprint: BlueprintPolicy::Activate,
-            live_window: Some(Duration::from_secs(10)),
+            live_window: Some(Duration::from_secs(5)),
             file_window: None,
             overwrite: false,
         }

@@ -36,7 +36,8 @@ pub struct Cli {
     #[arg(long, default_value_t = 100, global = true)]
     pub max_delay_ms: u64,
     /// Show only the last SECONDS of cycle time in every view (live: scrolling with the newest
-    /// data; a file: its end). Default: 10 s live, the whole run in a file; 0: the whole run.
+    /// data; a file: its end). Default: the config's `viewer.window_s` (5 s) live, the whole run
+    /// in a file; 0: the whole run.
     #[arg(long, global = true)]
     pub window: Option<f64>,
     /// `spawn` without a `rerun` binary saves here (default: pneuservo-<recording id>.rrd).
@@ -192,10 +193,22 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
     options.decimation = cli.decimate;
     options.batch_cycles = cli.batch;
     options.max_delay = Duration::from_millis(cli.max_delay_ms);
+    // The config is loaded once, before the recorder opens: its blueprint carries the window.
+    let live_config = match &cli.command {
+        Command::Live(args) => Some(pneuservo_runtime::cli::load_config(args.config.as_deref()).map_err(|e| ViewerError::Ipc(format!("{e:#}")))?),
+        _ => None,
+    };
+    let config_window_s = match (&cli.command, &live_config) {
+        (_, Some(loaded)) => Some(loaded.params.viewer_window_s),
+        (Command::Sim(args), None) => Some(sim_params(args)?.viewer_window_s),
+        _ => None,
+    };
+    let seconds = |w: f64| (w > 0.0).then(|| Duration::from_secs_f64(w));
     if let Some(window) = cli.window {
-        let window = (window > 0.0).then(|| Duration::from_secs_f64(window));
-        options.live_window = window;
-        options.file_window = window;
+        options.live_window = seconds(window);
+        options.file_window = seconds(window);
+    } else if let Some(window) = config_window_s {
+        options.live_window = seconds(window);
     }
     if let Some(path) = &cli.fallback {
         options.spawn_fallback = path.clone();
@@ -212,14 +225,14 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
     }
     let mut recorder = Recorder::open(&cli.viewer, &options)?;
     eprintln!("pneuservo-viewer: {} (recording id {})", recorder.destination(), options.recording_id);
-    match &cli.command {
-        Command::Sim(args) => {
+    match (&cli.command, &live_config) {
+        (Command::Sim(args), _) => {
             let cycles = record_sim(args, &mut recorder)?;
             eprintln!("pneuservo-viewer: {cycles} cycles");
         }
-        Command::Live(args) => {
+        (Command::Live(args), Some(loaded)) => {
             let started = Instant::now();
-            let live = crate::live::run_live(args, &mut recorder)?;
+            let live = crate::live::run_live(args, loaded, &mut recorder)?;
             let cpu = crate::cpu::process_cpu_time().as_secs_f64();
             eprintln!(
                 "pneuservo-viewer: {} cycles shown, {} measurements dropped while behind, {} samples too late, at most {} cycles behind the loop; CPU {cpu:.2} s in {:.1} s ({:.1} % of a core)",
@@ -240,7 +253,7 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
                 u.involuntary_switches
             );
         }
-        Command::Inspect { .. } => {}
+        (Command::Live(_), None) | (Command::Inspect { .. }, _) => {}
     }
     recorder.finish(Duration::from_secs(10)).map(Some)
 }
