@@ -42,6 +42,12 @@ impl<T> Topic<T> {
     const fn new(name: &'static str, wake: Option<&'static str>, max_publishers: usize, history: usize) -> Topic<T> {
         Topic { name, wake, max_publishers, history, _payload: PhantomData }
     }
+
+    /// The name without the `pneuservo/` prefix (`io/measurement`): how logs, reports and the
+    /// viewer name a topic.
+    pub fn short_name(&self) -> &'static str {
+        self.name.strip_prefix("pneuservo/").unwrap_or(self.name)
+    }
 }
 
 impl<T> Clone for Topic<T> {
@@ -130,4 +136,15 @@ pub mod lifecycle {
     pub const SAFE_STATE: usize = 33;
     /// Largest id used.
     pub const MAX_ID: usize = 63;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn short_names_drop_the_prefix() {
+        assert_eq!(MEASUREMENT.short_name(), "io/measurement");
+        assert_eq!(CONTROLLER_TRACE.short_name(), "controller/trace");
+    }
 }

@@ -6,6 +6,7 @@
 //! `cargo run --release -p pneuservo-daq --example board_io_cost -- [CONFIG] [SECONDS]`
 //! (from the repository root; default deploy/examples/sim-comedi.toml, 10 s).
 use pneuservo_core::daq::{DaqBackend, DaqSetup};
+use pneuservo_core::gas::VALVE_NEUTRAL_V;
 use pneuservo_runtime::signals::{monotonic_ns, sleep_until_ns, tighten_timer_slack};
 
 fn main() -> anyhow::Result<()> {
@@ -37,7 +38,7 @@ fn measure(setup: &DaqSetup, period_ns: u64, seconds: f64) -> anyhow::Result<()>
         let b = monotonic_ns();
         // A gentle command around neutral, as a settled loop sends.
         let u = 0.2 * (k as f64 * 0.01).sin() + if r.sensors.position_m < 0.15 { 0.05 } else { -0.05 };
-        board.write(2.5 + u, 2.5 - u)?;
+        board.write(VALVE_NEUTRAL_V + u, VALVE_NEUTRAL_V - u)?;
         let c = monotonic_ns();
         read_ns.push(b - a);
         write_ns.push(c - b);

@@ -96,7 +96,7 @@ impl std::fmt::Debug for DaqBoard {
 }
 
 /// The valve command when none is usable, V: both ports closed.
-pub const NEUTRAL_VALVE_V: f64 = 2.5;
+pub use pneuservo_core::gas::VALVE_NEUTRAL_V;
 
 impl DaqBoard {
     pub fn new(io: Box<dyn AnalogIo>, setup: &DaqSetup) -> DaqBoard {
@@ -127,7 +127,7 @@ impl DaqBoard {
     /// Sets the valve voltages, V (0-5; a non-finite one is neutral), held until the next write.
     pub fn write(&mut self, u1_v: f64, u2_v: f64) -> Result<(), BoardError> {
         for (i, u) in [u1_v, u2_v].into_iter().enumerate() {
-            let valve_v = if u.is_finite() { u.clamp(0.0, 5.0) } else { NEUTRAL_VALVE_V };
+            let valve_v = if u.is_finite() { u.clamp(0.0, 5.0) } else { VALVE_NEUTRAL_V };
             let c = &self.outputs[i];
             let out_v = c.to_units(valve_v).clamp(c.range_min_v, c.range_max_v);
             self.io.write_output(i, out_v)?;

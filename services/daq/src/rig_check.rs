@@ -4,6 +4,7 @@
 //! the timer wakes at that period (the `clock_probe` measurement), and with `move` gives a small,
 //! bounded valve pulse each way to check the valve polarity.
 
+use pneuservo_core::gas::VALVE_NEUTRAL_V;
 use pneuservo_core::params::Params;
 use pneuservo_runtime::clock::safe_voltages;
 use pneuservo_runtime::signals::{monotonic_ns, sleep_until_ns, tighten_timer_slack};
@@ -88,7 +89,7 @@ fn quantile_us(sorted_ns: &[u64], q: f64) -> f64 {
 /// Reads the position for `seconds` with the valves at `u`, returning its last mean minus its first.
 fn pulse(board: &mut DaqBoard, u_v: f64, seconds: f64) -> Result<f64, BoardError> {
     let x0 = board.read()?.sensors.position_m;
-    board.write(2.5 + u_v, 2.5 - u_v)?;
+    board.write(VALVE_NEUTRAL_V + u_v, VALVE_NEUTRAL_V - u_v)?;
     std::thread::sleep(std::time::Duration::from_secs_f64(seconds));
     let x1 = board.read()?.sensors.position_m;
     Ok(x1 - x0)

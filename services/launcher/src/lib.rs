@@ -24,7 +24,7 @@ use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::ports::{self, Ports};
 use pneuservo_runtime::signals as runtime;
 use pneuservo_interfaces::samples::NO_LATENCY;
-use pneuservo_interfaces::topics::{lifecycle, IO_STATUS, OPERATOR_TRAJECTORY};
+use pneuservo_interfaces::topics::{lifecycle, IO_STATUS, MEASUREMENT, OPERATOR_TRAJECTORY};
 use pneuservo_interfaces::{OperatorTrajectory, Role};
 use pneuservo_logger::{Log, LogEnd};
 use serde::Serialize;
@@ -588,7 +588,7 @@ pub fn report(log_path: &Path, trajectory: &Trajectory, wall_s: f64, interrupted
     let counts = log.topic_counts();
     let cycles = rr.statuses.len().max(rr.rows.len()) as u64;
     let mut lost = log.lost();
-    for c in counts.iter().filter(|c| c.topic == "io/measurement" || c.topic == "io/status") {
+    for c in counts.iter().filter(|c| c.topic == MEASUREMENT.short_name() || c.topic == IO_STATUS.short_name()) {
         lost += c.first_seq + cycles.saturating_sub(c.last_seq + 1).min(cycles);
     }
     if let Some(stats) = log.logger_stats() {

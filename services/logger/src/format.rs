@@ -16,6 +16,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 
+use pneuservo_interfaces::topics::{CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, MEASUREMENT, OBSERVER_FRICTION, PLANT_TRUTH};
 use pneuservo_interfaces::{
     ControllerTrace, EstimatorState, IoStatus, Measurement, ObserverFriction, OperatorTrajectory, PlantTruth, ValveCommand,
 };
@@ -94,13 +95,13 @@ impl Record {
     /// it never received, which is no loss of the log).
     pub fn topic_seq(&self) -> Option<(&'static str, u64)> {
         Some(match self {
-            Record::Measurement(s) => ("io/measurement", s.header.seq),
-            Record::Truth(s) => ("plant/truth", s.header.seq),
-            Record::State(s) => ("estimator/state", s.publish_count),
-            Record::Friction(s) => ("observer/friction", s.publish_count),
-            Record::Command(s) => ("controller/command", s.publish_count),
-            Record::Trace(s) => ("controller/trace", s.publish_count),
-            Record::Status(s) => ("io/status", s.header.seq),
+            Record::Measurement(s) => (MEASUREMENT.short_name(), s.header.seq),
+            Record::Truth(s) => (PLANT_TRUTH.short_name(), s.header.seq),
+            Record::State(s) => (ESTIMATOR_STATE.short_name(), s.publish_count),
+            Record::Friction(s) => (OBSERVER_FRICTION.short_name(), s.publish_count),
+            Record::Command(s) => (CONTROLLER_COMMAND.short_name(), s.publish_count),
+            Record::Trace(s) => (CONTROLLER_TRACE.short_name(), s.publish_count),
+            Record::Status(s) => (IO_STATUS.short_name(), s.header.seq),
             Record::Trajectory(_) | Record::Stats(_) => return None,
         })
     }

@@ -9,6 +9,7 @@
 //!   the safe valves whatever the commands; a fatal fault ends the loop after that cycle.
 
 use pneuservo_core::config::SafeState;
+use pneuservo_core::gas::VALVE_NEUTRAL_V;
 use pneuservo_core::params::Params;
 use pneuservo_core::plant::PlantTruth;
 use pneuservo_core::sensor::SensorReading;
@@ -69,7 +70,7 @@ pub struct ClockReport {
 /// The valve voltages of the safe state.
 pub fn safe_voltages(state: SafeState) -> (f64, f64) {
     match state {
-        SafeState::Closed => (2.5, 2.5),
+        SafeState::Closed => (VALVE_NEUTRAL_V, VALVE_NEUTRAL_V),
         SafeState::Venting => (0.0, 0.0),
     }
 }
@@ -116,7 +117,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
 
     let mut latency = LatencyStats::default();
     let mut report = ClockReport::default();
-    let mut held = (2.5, 2.5);
+    let mut held = (VALVE_NEUTRAL_V, VALVE_NEUTRAL_V);
     let mut consecutive: u32 = 0;
     let mut in_safe_state = false;
     let mut previous_missed = false;

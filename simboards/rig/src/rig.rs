@@ -8,6 +8,7 @@
 
 use std::collections::VecDeque;
 
+use pneuservo_core::gas::VALVE_NEUTRAL_V;
 use pneuservo_core::params::Params;
 use pneuservo_core::plant::Plant;
 
@@ -80,8 +81,8 @@ impl SimRig {
             dead_time_ns,
             opened_ns: now,
             last_ns: now,
-            outputs_v: [2.5; 2],
-            valves_v: [2.5; 2],
+            outputs_v: [VALVE_NEUTRAL_V; 2],
+            valves_v: [VALVE_NEUTRAL_V; 2],
             pending: VecDeque::new(),
             fault: setup.fault.clone(),
         }
