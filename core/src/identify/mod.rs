@@ -4,9 +4,15 @@
 //! services' business.
 //!
 //! Only steady slides count for the static map: on the rig stand-in under plain MSS the piston
-//! sticks and slips below ≈ 0.1 m/s (the Stribeck curve falls faster than the loop can damp,
-//! and the loop's stiffness, ≈ 1.5 N/mm, needs a 25 mm lag to reach break-away), so F_st, v_s
-//! and n are then not determined and keep their configured values, flagged as such.
+//! sticks and slips below ≈ 0.1 m/s, so F_st, v_s and n are then not determined and keep their
+//! configured values, flagged as such. Its loop is a spring of K_eff = r1 r2 r3 / (r3 + r1 +
+//! r2/M) ≈ 0.9 kN/m in a creep (the law takes the friction-balancing force for acceleration),
+//! while sliding steadily against the falling Stribeck curve needs K > (|F'(v)| - D) σ0 v / F(v),
+//! 4-12 kN/m between 10 and 30 mm/s; below 5 mm/s the sensors' noise and steps keep the piston
+//! dithering faster than it creeps, which relaxes the bristles (a 3 mm/s creep's mean friction
+//! is less than half the static curve's) by a motion below the position ADC's step, so even a
+//! slow segment that looks steady is not a point of the curve (README, "Identifying your
+//! cylinder's friction"; `core/tests/friction_identification.rs`).
 //!
 //! σ1 (the bristle damping) is not identified: on the rig stand-in its force in presliding is
 //! σ1 ẇ ≈ 0.3 N s/m · 1 mm/s ≈ 0.4 mN, far below the pressure sensors' resolution (≈ 0.1 N), so
