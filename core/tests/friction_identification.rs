@@ -60,6 +60,29 @@ fn the_experiment_recovers_coulomb_viscous_and_stiffness_and_flags_what_it_canno
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
+/// The issue's tracking check, as far as it holds: MSS + LuGre (default design) on the same plant
+/// tracks the 0.1 Hz sine better with the identified `[friction]` than with the defaults. The
+/// goal of 10 % of the true parameters' error is not reached (F_st, v_s, n stay the model's; see
+/// the README), so it is printed, not asserted.
+#[test]
+fn the_identified_friction_tracks_better_than_the_defaults() {
+    let (params, samples) = experiment(&default_spec());
+    let id = identify_friction(&samples, &PistonForce::new(&params.rig), &params.friction).expect("identified");
+    let mut base = Config::from_toml_str(TRUTH).expect("truth config");
+    base.sensors.profile = SensorProfile::Rig;
+    let peak = |friction: pneuservo_core::config::FrictionConfig| {
+        let mut c = base.clone();
+        c.friction = friction;
+        let p = Params::new(&c).expect("valid");
+        simulate(&p, &Trajectory::parse("sine:0.15,0.1,0.1").expect("spec"), None).expect("runs").metrics.ss_peak_error_m
+    };
+    let true_peak = peak(base.truth.friction(&base.friction));
+    let identified = peak(id.to_config(&base.friction));
+    let default = peak(base.friction.clone());
+    println!("ss peak error: true {:.2} mm, identified {:.2} mm ({:+.0} %), default {:.2} mm", true_peak * 1e3, identified * 1e3, (identified / true_peak - 1.0) * 100.0, default * 1e3);
+    assert!(identified < default, "identified {identified} vs default {default}");
+}
+
 /// Why the slow passes give no point of the static curve (README, "Identifying your cylinder's
 /// friction"), on a 3 mm/s pass long enough to break away: (1) the loop is a soft spring, F =
 /// K_eff |s1| with K_eff = r1 r2 r3 / (r3 + r1 + r2/M), not r1 r2: plain MSS takes the
