@@ -3,7 +3,7 @@
 
 use std::time::{Duration, Instant};
 
-use pneuservo_core::config::{Config, ControllerKind, SensorProfile};
+use pneuservo_core::config::{Config, SensorProfile};
 use pneuservo_core::friction_experiment::default_speeds_m_s;
 use pneuservo_core::identify::{identify_friction, Estimate, PistonForce};
 use pneuservo_core::trajectory::Trajectory;
