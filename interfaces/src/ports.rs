@@ -195,6 +195,13 @@ pub fn drain_events(listener: &Listener) {
     let _ = listener.try_wait(|_| {});
 }
 
+/// Connects `publisher` to subscribers that came since and hands them its history.
+pub fn update_connections<T: Debug + ZeroCopySend + 'static>(publisher: &Publisher<T>) {
+    use iceoryx2::port::update_connections::UpdateConnections;
+    // A failure here only delays a late subscriber's history to the next call.
+    let _ = publisher.update_connections();
+}
+
 /// Subscribers currently connected to a topic's service.
 pub fn subscriber_count<T: Debug + ZeroCopySend + 'static>(service: &PubSub<T>) -> usize {
     use iceoryx2::prelude::PortFactory;

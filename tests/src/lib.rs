@@ -284,3 +284,19 @@ pub fn leftovers(domain: &str) -> Vec<PathBuf> {
     walk(Path::new("/tmp/iceoryx2"), &prefix, &mut out);
     out
 }
+
+/// The pid of the running `binary` started with `--domain domain` (a service of a set that
+/// `pneuservo up` started), from /proc.
+pub fn pid_of(binary: &str, domain: &str) -> Option<u32> {
+    for entry in std::fs::read_dir("/proc").ok()?.flatten() {
+        let Some(pid) = entry.file_name().to_str().and_then(|s| s.parse::<u32>().ok()) else { continue };
+        let Ok(cmdline) = std::fs::read(entry.path().join("cmdline")) else { continue };
+        let args: Vec<&[u8]> = cmdline.split(|b| *b == 0).collect();
+        let is_binary = args.first().is_some_and(|a| Path::new(std::str::from_utf8(a).unwrap_or("")).file_name().is_some_and(|n| n == binary));
+        let in_domain = args.windows(2).any(|w| w[0] == b"--domain" && w[1] == domain.as_bytes());
+        if is_binary && in_domain {
+            return Some(pid);
+        }
+    }
+    None
+}

@@ -202,6 +202,10 @@ pub struct SetArgs {
     /// iceoryx2 config file passed to every service (e.g. deploy/iceoryx2.toml).
     #[arg(long)]
     pub iceoryx2_config: Option<PathBuf>,
+    /// never | on-failure: start a stage (estimator, observer, controller, viewer bridge) that
+    /// dies again, up to 3 times; the watchdog holds the valves safe meanwhile.
+    #[arg(long, default_value = "never", value_parser = |s: &str| s.parse::<pneuservo_launcher::RestartPolicy>())]
+    pub restart: pneuservo_launcher::RestartPolicy,
 }
 
 #[derive(Debug, Args)]

@@ -39,6 +39,7 @@ pub fn set_options(set: &SetArgs, opts: &mut UpOptions) {
     opts.log_dir = set.log.clone();
     opts.domain = set.domain.clone();
     opts.iceoryx2_config = set.iceoryx2_config.clone();
+    opts.restart = set.restart;
 }
 
 pub fn set_trajectory(args: &TrajectoryArgs, out: &mut dyn Write) -> Result<()> {

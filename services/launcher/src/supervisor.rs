@@ -1,0 +1,268 @@
+//! The process set of a run: each service started with its arguments, a service that died
+//! noticed, a stage that died started again (`--restart on-failure`), and the set stopped in
+//! order.
+
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::str::FromStr;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use pneuservo_interfaces::Role;
+use serde::Serialize;
+
+/// What `up` does when a service dies mid-run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RestartPolicy {
+    /// Stop the set and fail (the default: a run with a restart in it is not the run asked for).
+    #[default]
+    Never,
+    /// Start a stage that died (non-zero exit or a signal) again, up to [`MAX_RESTARTS`] times.
+    /// The clock master's watchdog holds the valves safe meanwhile; the new process reopens its
+    /// iceoryx2 services once iceoryx2 has cleaned up the dead node (it does so when a node is
+    /// created), takes the trajectory from the topic's history and picks up at the next cycle.
+    OnFailure,
+}
+
+impl FromStr for RestartPolicy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "never" => Ok(RestartPolicy::Never),
+            "on-failure" => Ok(RestartPolicy::OnFailure),
+            other => Err(format!("unknown restart policy {other:?}: expected never or on-failure")),
+        }
+    }
+}
+
+/// Restarts of one service in one run before its death ends the run (a crash loop is a bug).
+pub const MAX_RESTARTS: u32 = 3;
+
+/// The roles that may be restarted: the stages and the viewer bridge. The clock master owns the
+/// watchdog and the cycle count, the logger the run's one log file: their death ends the run.
+pub fn restartable(role: Role) -> bool {
+    matches!(role, Role::Estimator | Role::Observer | Role::Controller | Role::Viewer)
+}
+
+/// A restart during a run.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Restart {
+    pub service: String,
+    /// Wall time since the trajectory started, s.
+    pub at_s: f64,
+    /// How the old process died.
+    pub how: String,
+}
+
+/// How each service of a run is started.
+#[derive(Debug, Clone)]
+pub(crate) struct Launch {
+    pub bin_dir: PathBuf,
+    pub config_path: PathBuf,
+    pub domain: String,
+    pub iceoryx2_config: Option<PathBuf>,
+    pub log_path: PathBuf,
+    pub viewer: String,
+    pub cycles: u64,
+    pub lockstep: bool,
+}
+
+impl Launch {
+    pub(crate) fn command(&self, role: Role) -> Command {
+        let mut cmd = Command::new(self.bin_dir.join(role.binary()));
+        if role == Role::Viewer {
+            // One recording per run, named after its log: a restarted bridge continues it.
+            let run_id = self.log_path.file_stem().map_or_else(|| self.domain.clone(), |s| s.to_string_lossy().into_owned());
+            cmd.arg("--viewer").arg(&self.viewer).arg("--recording-id").arg(&run_id);
+            cmd.arg("--fallback").arg(self.log_path.with_extension("rrd")).arg("live");
+        }
+        cmd.arg("--config").arg(&self.config_path).arg("--domain").arg(&self.domain);
+        if let Some(c) = &self.iceoryx2_config {
+            cmd.arg("--iceoryx2-config").arg(c);
+        }
+        match role {
+            Role::Logger => {
+                cmd.arg("--out").arg(&self.log_path);
+            }
+            Role::Plant => {
+                cmd.arg("--cycles").arg(self.cycles.to_string());
+                if self.lockstep {
+                    cmd.arg("--lockstep");
+                }
+            }
+            Role::Daq => {
+                cmd.arg("--cycles").arg(self.cycles.to_string());
+            }
+            Role::Controller if self.lockstep => {
+                cmd.arg("--lockstep");
+            }
+            _ => {}
+        }
+        // Own process group: a Ctrl-C in the terminal reaches the launcher only, which then
+        // stops the set in order.
+        std::os::unix::process::CommandExt::process_group(&mut cmd, 0);
+        // The services' start-up chatter is for `RUST_LOG=info`; by default only warnings show.
+        if std::env::var_os("RUST_LOG").is_none() {
+            cmd.env("RUST_LOG", "warn");
+        }
+        cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::inherit());
+        cmd
+    }
+}
+
+/// A started service.
+#[derive(Debug)]
+struct Service {
+    role: Role,
+    child: Child,
+    exited: Option<ExitStatus>,
+    restarts: u32,
+}
+
+fn describe(status: ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    if let Some(sig) = status.signal() {
+        let name = match sig {
+            libc::SIGKILL => " (SIGKILL)",
+            libc::SIGTERM => " (SIGTERM)",
+            libc::SIGINT => " (SIGINT)",
+            libc::SIGSEGV => " (SIGSEGV)",
+            libc::SIGABRT => " (SIGABRT)",
+            _ => "",
+        };
+        format!("was killed by signal {sig}{name}")
+    } else {
+        format!("exited with status {}", status.code().unwrap_or(-1))
+    }
+}
+
+/// The process set of a run, stopped (in order) when dropped.
+#[derive(Debug)]
+pub(crate) struct ProcessSet {
+    launch: Launch,
+    services: Vec<Service>,
+}
+
+impl ProcessSet {
+    pub(crate) fn new(launch: Launch) -> ProcessSet {
+        ProcessSet { launch, services: Vec::new() }
+    }
+
+    /// Starts `role`.
+    pub(crate) fn spawn(&mut self, role: Role) -> anyhow::Result<()> {
+        let child = self.launch.command(role).spawn().with_context(|| format!("cannot start {}", role.binary()))?;
+        self.services.push(Service { role, child, exited: None, restarts: 0 });
+        Ok(())
+    }
+
+    /// Starts `role` again after it died, with the same arguments, if the policy allows it and
+    /// it has not died too often. Returns whether it did.
+    pub(crate) fn restart(&mut self, role: Role, policy: RestartPolicy) -> anyhow::Result<bool> {
+        if policy != RestartPolicy::OnFailure || !restartable(role) {
+            return Ok(false);
+        }
+        let Some(s) = self.services.iter_mut().find(|s| s.role == role && s.exited.is_some()) else { return Ok(false) };
+        if s.exited.is_some_and(|st| st.success()) || s.restarts >= MAX_RESTARTS {
+            return Ok(false);
+        }
+        s.child = self.launch.command(role).spawn().with_context(|| format!("cannot restart {}", role.binary()))?;
+        s.exited = None;
+        s.restarts += 1;
+        Ok(true)
+    }
+    /// The first service found dead, with how it died.
+    pub(crate) fn dead(&mut self) -> Option<(Role, u32, String)> {
+        for s in &mut self.services {
+            if s.exited.is_none() {
+                if let Ok(Some(status)) = s.child.try_wait() {
+                    s.exited = Some(status);
+                    return Some((s.role, s.child.id(), describe(status)));
+                }
+            }
+        }
+        None
+    }
+
+    /// SIGTERM each child in the given order, wait (then SIGKILL after `grace`), reap. Returns
+    /// the children that did not exit cleanly.
+    pub(crate) fn stop(&mut self, order: &[Role], grace: Duration) -> Vec<String> {
+        let mut problems = Vec::new();
+        for role in order {
+            for s in self.services.iter_mut().filter(|s| s.role == *role) {
+                if s.exited.is_some() {
+                    continue;
+                }
+                let sigterm = |pid: u32| {
+                    // SAFETY: plain kill(2) on our own child's pid.
+                    unsafe {
+                        libc::kill(pid as libc::pid_t, libc::SIGTERM);
+                    }
+                };
+                sigterm(s.child.id());
+                let started = Instant::now();
+                let mut resent = started;
+                let status = loop {
+                    match s.child.try_wait() {
+                        Ok(Some(st)) => break Some(st),
+                        Ok(None) if started.elapsed() < grace => {
+                            // A signal that lands just before a service enters its blocking wait
+                            // would be missed; a second one is not.
+                            if resent.elapsed() >= Duration::from_millis(100) {
+                                sigterm(s.child.id());
+                                resent = Instant::now();
+                            }
+                            std::thread::sleep(Duration::from_millis(5));
+                        }
+                        _ => break None,
+                    }
+                };
+                let status = match status {
+                    Some(st) => st,
+                    None => {
+                        problems.push(format!("{} did not stop within {grace:?} of SIGTERM and was killed", role.name()));
+                        let _ = s.child.kill();
+                        match s.child.wait() {
+                            Ok(st) => st,
+                            Err(_) => continue,
+                        }
+                    }
+                };
+                s.exited = Some(status);
+                if !status.success() {
+                    problems.push(format!("{} {}", role.name(), describe(status)));
+                }
+            }
+        }
+        problems
+    }
+}
+
+impl Drop for ProcessSet {
+    fn drop(&mut self) {
+        let order: Vec<Role> = self.services.iter().map(|s| s.role).collect();
+        let _ = self.stop(&order, Duration::from_secs(2));
+    }
+}
+
+/// The order in which the set is stopped: the clock first (no new cycles), the logger last (it
+/// drains every sample already sent).
+pub(crate) const STOP_ORDER: [Role; 7] = [Role::Plant, Role::Daq, Role::Controller, Role::Observer, Role::Estimator, Role::Viewer, Role::Logger];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_policy_parses_and_names_what_is_allowed() {
+        assert_eq!("on-failure".parse::<RestartPolicy>(), Ok(RestartPolicy::OnFailure));
+        assert_eq!("never".parse::<RestartPolicy>(), Ok(RestartPolicy::Never));
+        let e = "always".parse::<RestartPolicy>().expect_err("refused");
+        assert!(e.contains("\"always\"") && e.contains("on-failure"), "{e}");
+    }
+
+    #[test]
+    fn only_stages_and_the_viewer_restart() {
+        assert!(restartable(Role::Controller) && restartable(Role::Estimator) && restartable(Role::Observer) && restartable(Role::Viewer));
+        assert!(!restartable(Role::Plant) && !restartable(Role::Daq) && !restartable(Role::Logger));
+    }
+}
