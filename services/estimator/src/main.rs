@@ -13,6 +13,6 @@ fn main() -> std::process::ExitCode {
     let args = Args::parse();
     service_main("estimator", || {
         let loaded = args.common.load()?;
-        pneuservo_estimator::run(&loaded.params, &args.common.domain, args.common.iceoryx2_config.as_deref())
+        pneuservo_estimator::run(&loaded.params, &args.common.domain, args.common.iceoryx2_config.as_deref()).map(|_| ())
     })
 }

@@ -5,7 +5,8 @@
 //! * [`clock`]: the clock-master loop of the plant simulator and the DAQ bridge ([`latency`]: its statistics);
 //! * [`cli`]: the arguments every service takes (`--config`, `--domain`, ...);
 //! * [`signals`]: SIGTERM/SIGINT handling and the monotonic clock shared by the services;
-//! * [`wait`]: waiting for a stage's periodic input.
+//! * [`wait`]: waiting for a stage's periodic input;
+//! * [`stage`]: the [`stage::Stage`] trait of the per-cycle stages and [`stage::run_stage`], their loop.
 
 pub mod cli;
 pub mod clock;
@@ -13,5 +14,6 @@ pub mod convert;
 pub mod latency;
 pub mod realtime;
 pub mod signals;
+pub mod stage;
 pub mod trajectory;
 pub mod wait;

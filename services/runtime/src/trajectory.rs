@@ -18,10 +18,10 @@ pub struct ActiveTrajectory {
     pub start_seq: u64,
 }
 
-/// Keeps the current trajectory and the ones scheduled to start later.
-#[derive(Debug)]
-pub struct TrajectoryFollower {
-    subscriber: Subscriber<OperatorTrajectory>,
+/// The accepted trajectories by start cycle, with no IPC: what a stage's pure `step` reads the
+/// reference from, and what a test builds by hand.
+#[derive(Debug, Clone)]
+pub struct TrajectorySchedule {
     stroke_m: f64,
     period: Period,
     /// Accepted trajectories, by start cycle (ascending).
@@ -29,35 +29,31 @@ pub struct TrajectoryFollower {
     rejected: u64,
 }
 
-impl TrajectoryFollower {
-    pub fn new(ports: &Ports, stroke_m: f64, period: Period) -> Result<TrajectoryFollower, PortError> {
-        let subscriber = ports.subscriber(&OPERATOR_TRAJECTORY, 4)?;
-        Ok(TrajectoryFollower { subscriber, stroke_m, period, schedule: Vec::new(), rejected: 0 })
+impl TrajectorySchedule {
+    pub fn new(stroke_m: f64, period: Period) -> TrajectorySchedule {
+        TrajectorySchedule { stroke_m, period, schedule: Vec::new(), rejected: 0 }
     }
 
-    /// Takes in newly published trajectories; returns true if any was accepted. A spec that does
-    /// not parse or leaves the stroke is rejected (and logged), never clamped.
-    pub fn poll(&mut self) -> bool {
-        let mut changed = false;
-        while let Ok(Some(sample)) = self.subscriber.receive() {
-            let msg = *sample.payload();
-            match Trajectory::parse(msg.spec_str()).and_then(|t| t.check_stroke(self.stroke_m).map(|()| t)) {
-                Ok(trajectory) => {
-                    if self.schedule.iter().any(|a| a.generation >= msg.generation) {
-                        continue;
-                    }
-                    tracing::info!(generation = msg.generation, start_seq = msg.header.seq, "trajectory {trajectory}");
-                    self.schedule.retain(|a| a.start_seq < msg.header.seq);
-                    self.schedule.push(ActiveTrajectory { trajectory, generation: msg.generation, start_seq: msg.header.seq });
-                    changed = true;
+    /// Takes in one published trajectory; returns true if it was accepted. A spec that does not
+    /// parse or leaves the stroke is rejected (and logged), never clamped; an old generation is
+    /// ignored.
+    pub fn accept(&mut self, msg: &OperatorTrajectory) -> bool {
+        match Trajectory::parse(msg.spec_str()).and_then(|t| t.check_stroke(self.stroke_m).map(|()| t)) {
+            Ok(trajectory) => {
+                if self.schedule.iter().any(|a| a.generation >= msg.generation) {
+                    return false;
                 }
-                Err(e) => {
-                    self.rejected += 1;
-                    tracing::error!(generation = msg.generation, "rejected trajectory: {e}");
-                }
+                tracing::info!(generation = msg.generation, start_seq = msg.header.seq, "trajectory {trajectory}");
+                self.schedule.retain(|a| a.start_seq < msg.header.seq);
+                self.schedule.push(ActiveTrajectory { trajectory, generation: msg.generation, start_seq: msg.header.seq });
+                true
+            }
+            Err(e) => {
+                self.rejected += 1;
+                tracing::error!(generation = msg.generation, "rejected trajectory: {e}");
+                false
             }
         }
-        changed
     }
 
     pub fn has_trajectory(&self) -> bool {
@@ -84,5 +80,53 @@ impl TrajectoryFollower {
 
     pub fn rejected(&self) -> u64 {
         self.rejected
+    }
+}
+
+/// A [`TrajectorySchedule`] fed from `operator/trajectory`.
+#[derive(Debug)]
+pub struct TrajectoryFollower {
+    subscriber: Subscriber<OperatorTrajectory>,
+    schedule: TrajectorySchedule,
+}
+
+impl TrajectoryFollower {
+    pub fn new(ports: &Ports, stroke_m: f64, period: Period) -> Result<TrajectoryFollower, PortError> {
+        let subscriber = ports.subscriber(&OPERATOR_TRAJECTORY, 4)?;
+        Ok(TrajectoryFollower { subscriber, schedule: TrajectorySchedule::new(stroke_m, period) })
+    }
+
+    /// Takes in newly published trajectories; returns true if any was accepted.
+    pub fn poll(&mut self) -> bool {
+        let mut changed = false;
+        while let Ok(Some(sample)) = self.subscriber.receive() {
+            let msg = *sample.payload();
+            changed |= self.schedule.accept(&msg);
+        }
+        changed
+    }
+
+    pub fn schedule(&self) -> &TrajectorySchedule {
+        &self.schedule
+    }
+
+    pub fn has_trajectory(&self) -> bool {
+        self.schedule.has_trajectory()
+    }
+
+    pub fn active_at(&self, k: u64) -> Option<&ActiveTrajectory> {
+        self.schedule.active_at(k)
+    }
+
+    pub fn reference_at(&self, k: u64) -> Option<(ReferenceSample, &ActiveTrajectory)> {
+        self.schedule.reference_at(k)
+    }
+
+    pub fn prune(&mut self, k: u64) {
+        self.schedule.prune(k)
+    }
+
+    pub fn rejected(&self) -> u64 {
+        self.schedule.rejected()
     }
 }

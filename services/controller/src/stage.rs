@@ -1,0 +1,154 @@
+//! The MSS controller as a [`Stage`]. Per cycle k: the newest state estimate (one older than the
+//! newest measurement is stale and never commanded from), the reference at t =
+//! `Period::cycle_time_s(k)`, for `lugre` the observer's friction estimate of the very same seq
+//! (the runtime's side input; missing or late: plain MSS for this cycle, and the mode says so),
+//! then `MssController::step`, rebuilt by `closed_loop::controller_for` whenever the trajectory's
+//! generation changes. A non-finite command is never published: it is replaced by neutral.
+
+use pneuservo_core::closed_loop::controller_for;
+use pneuservo_core::config::ControllerKind;
+use pneuservo_core::control::MssController;
+use pneuservo_core::friction::FrictionEstimate;
+use pneuservo_core::params::Params;
+use pneuservo_interfaces::samples::{command_flags, command_mode};
+use pneuservo_interfaces::topics::{CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, OBSERVER_FRICTION};
+use pneuservo_interfaces::{ControllerTrace, EstimatorState, ObserverFriction, Role, Topic, ValveCommand};
+use pneuservo_runtime::convert::{ControllerTraceExt, EstimatorStateExt, ObserverFrictionExt, ValveCommandExt};
+use pneuservo_runtime::stage::{Cycle, InputPolicy, SideWait, Skip, Stage, StepOutput};
+
+use crate::ControllerOptions;
+
+/// What only the controller counts; the runtime counts the rest.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct ControlCounters {
+    pub fallback_cycles: u64,
+    pub non_finite: u64,
+}
+
+#[derive(Debug)]
+pub struct ControllerStage {
+    params: Params,
+    opts: ControllerOptions,
+    lugre: bool,
+    /// The law of the trajectory generation it was designed for.
+    law: Option<(u64, MssController)>,
+    last_commanded: Option<u64>,
+    counters: ControlCounters,
+}
+
+impl ControllerStage {
+    pub fn new(params: &Params, opts: &ControllerOptions) -> ControllerStage {
+        ControllerStage {
+            params: params.clone(),
+            opts: opts.clone(),
+            lugre: params.controller.kind == ControllerKind::Lugre,
+            law: None,
+            last_commanded: None,
+            counters: ControlCounters::default(),
+        }
+    }
+
+    pub fn counters(&self) -> ControlCounters {
+        self.counters
+    }
+
+    /// A newer cycle has begun, or this one was commanded already.
+    fn is_stale(&self, cycle: &Cycle<'_>) -> bool {
+        let seq = cycle.header.seq;
+        cycle.newest_measurement.is_some_and(|n| n > seq) || self.last_commanded == Some(seq)
+    }
+
+    /// The friction estimate the law uses and the mode it runs in.
+    fn friction(&mut self, seq: u64, side: Option<&ObserverFriction>) -> (FrictionEstimate, u32) {
+        if !self.lugre {
+            return (FrictionEstimate::default(), command_mode::MSS);
+        }
+        match side {
+            Some(f) => (f.estimate(), command_mode::LUGRE),
+            None => {
+                self.counters.fallback_cycles += 1;
+                let fallback_cycles = self.counters.fallback_cycles;
+                if fallback_cycles == 1 || fallback_cycles % 1000 == 0 {
+                    tracing::warn!(seq, fallback_cycles, "no friction estimate for this cycle: plain MSS");
+                }
+                (FrictionEstimate::default(), command_mode::LUGRE_FALLBACK_MSS)
+            }
+        }
+    }
+}
+
+/// Neutral (u = 0, both valves at 2.5 V), flagged, if any voltage is not finite. Core's law
+/// already neutralises a non-finite u; this is the last guard before the valves.
+pub fn neutral_if_non_finite(mut command: ValveCommand) -> ValveCommand {
+    if !command.is_finite() {
+        command.u_v = 0.0;
+        command.u1_v = 2.5;
+        command.u2_v = 2.5;
+        command.flags |= command_flags::NON_FINITE;
+    }
+    command
+}
+
+impl Stage for ControllerStage {
+    type Input = EstimatorState;
+    type Output = ValveCommand;
+    type Trace = ControllerTrace;
+    type Side = ObserverFriction;
+    const ROLE: Role = Role::Controller;
+    const INPUT: Topic<EstimatorState> = ESTIMATOR_STATE;
+    const OUTPUT: Topic<ValveCommand> = CONTROLLER_COMMAND;
+    const TRACE: Option<Topic<ControllerTrace>> = Some(CONTROLLER_TRACE);
+    const SIDE: Option<Topic<ObserverFriction>> = Some(OBSERVER_FRICTION);
+    const INPUT_POLICY: InputPolicy = InputPolicy::Newest;
+    const FOLLOWS_TRAJECTORY: bool = true;
+    const WATCHES_MEASUREMENT: bool = true;
+
+    fn side_wait(&self, cycle: &Cycle<'_>, _: &EstimatorState) -> Option<SideWait> {
+        if !self.lugre || self.is_stale(cycle) || cycle.trajectory.active_at(cycle.header.seq).is_none() {
+            return None;
+        }
+        Some(if self.opts.lockstep { SideWait::WhilePublished } else { SideWait::For(self.opts.friction_wait) })
+    }
+
+    fn step(&mut self, cycle: &Cycle<'_>, state: &EstimatorState, side: Option<&ObserverFriction>) -> StepOutput<ValveCommand, ControllerTrace> {
+        let seq = cycle.header.seq;
+        if self.is_stale(cycle) {
+            return StepOutput::Skip(Skip::Stale);
+        }
+        let Some((reference, active)) = cycle.trajectory.reference_at(seq) else {
+            return StepOutput::Skip(Skip::NoReference);
+        };
+        let generation = active.generation;
+        let (friction, mode) = self.friction(seq, side);
+        let law = match self.law.take() {
+            Some((g, law)) if g == generation => law,
+            _ => controller_for(&self.params, &active.trajectory),
+        };
+        let (_, law) = self.law.insert((generation, law));
+        let control = law.step(&reference, &state.estimate(), &friction);
+        let command = neutral_if_non_finite(ValveCommand::from_control(cycle.header, &control, mode));
+        if command.flags & command_flags::NON_FINITE != 0 {
+            self.counters.non_finite += 1;
+            let non_finite = self.counters.non_finite;
+            if non_finite == 1 || non_finite % 1000 == 0 {
+                tracing::warn!(seq, non_finite, "non-finite control input: neutral command");
+            }
+        }
+        let trace = ControllerTrace::from_control(cycle.header, &reference, &control, friction.friction_hat_n, mode, generation as u32);
+        self.last_commanded = Some(seq);
+        StepOutput::Publish { output: command, trace: Some(trace) }
+    }
+
+    /// A new run: the law's memory (the dead-time predictor) belongs to the old one.
+    fn reset(&mut self) {
+        self.law = None;
+        self.last_commanded = None;
+    }
+
+    fn started(&self, domain: &str) {
+        tracing::info!(kind = ?self.params.controller.kind, lockstep = self.opts.lockstep, domain, "controller up");
+    }
+}
+
+#[cfg(test)]
+mod tests;

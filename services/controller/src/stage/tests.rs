@@ -1,0 +1,202 @@
+use std::time::Duration;
+
+use pneuservo_core::closed_loop::controller_for;
+use pneuservo_core::config::Config;
+use pneuservo_core::friction::FrictionEstimate;
+use pneuservo_core::params::Params;
+use pneuservo_core::trajectory::Trajectory;
+use pneuservo_interfaces::samples::{command_flags, command_mode, CycleHeader, OperatorTrajectory};
+use pneuservo_interfaces::{ControllerTrace, EstimatorState, ObserverFriction, ValveCommand};
+use pneuservo_runtime::convert::{EstimatorStateExt, ValveCommandExt};
+use pneuservo_runtime::stage::{Cycle, SideWait, Skip, Stage, StepOutput};
+use pneuservo_runtime::trajectory::TrajectorySchedule;
+
+use super::{neutral_if_non_finite, ControlCounters, ControllerStage};
+use crate::ControllerOptions;
+
+fn params(kind: &str) -> Params {
+    let config = Config::from_toml_str(&format!("[controller]\nkind = \"{kind}\"\n")).expect("config");
+    Params::new(&config).expect("params")
+}
+
+fn real_time(p: &Params) -> ControllerOptions {
+    ControllerOptions::new(p, false)
+}
+
+fn schedule(p: &Params, trajectories: &[(&str, u64, u64)]) -> TrajectorySchedule {
+    let mut s = TrajectorySchedule::new(p.rig.stroke_m, p.period);
+    for &(spec, generation, start_seq) in trajectories {
+        assert!(s.accept(&OperatorTrajectory::new(spec, generation, start_seq, p.period.ns).expect("spec fits")), "{spec}");
+    }
+    s
+}
+
+fn state(p: &Params, seq: u64, x1_m: f64, x2_m_s: f64) -> EstimatorState {
+    EstimatorState {
+        header: CycleHeader::new(seq, p.period.ns),
+        x1_m,
+        x2_m_s,
+        x3_n: 20.0,
+        p1_pa: 3.0e5,
+        p2_pa: 2.9e5,
+        disturbance_hat_n: 0.0,
+        publish_count: seq + 1,
+    }
+}
+
+fn friction(p: &Params, seq: u64, friction_hat_n: f64) -> ObserverFriction {
+    ObserverFriction { header: CycleHeader::new(seq, p.period.ns), friction_hat_n, bristle_hat_m: 0.0, bristle_rate_hat_m_s: 0.0, stribeck_n: 0.0, publish_count: seq + 1 }
+}
+
+fn cycle<'a>(s: &EstimatorState, schedule: &'a TrajectorySchedule, newest_measurement: Option<u64>) -> Cycle<'a> {
+    Cycle { header: s.header, trajectory: schedule, newest_measurement }
+}
+
+fn published(out: StepOutput<ValveCommand, ControllerTrace>) -> (ValveCommand, ControllerTrace) {
+    match out {
+        StepOutput::Publish { output, trace: Some(trace) } => (output, trace),
+        other => panic!("expected a command and its trace, got {other:?}"),
+    }
+}
+
+fn assert_within_limits(p: &Params, c: &ValveCommand) {
+    assert!(c.is_finite(), "{c:?}");
+    assert!(c.u_v.abs() <= p.controller.u_limit_v, "{c:?}");
+    assert_eq!((c.u1_v, c.u2_v), (2.5 + c.u_v, 2.5 - c.u_v), "{c:?}");
+}
+
+#[test]
+fn mss_commands_are_core_s_law_on_the_reference_of_the_same_cycle() {
+    let p = params("mss");
+    let s = schedule(&p, &[("step:0.1,0.2", 1, 0)]);
+    let trajectory = Trajectory::parse("step:0.1,0.2").expect("spec");
+    let mut law = controller_for(&p, &trajectory);
+    let mut stage = ControllerStage::new(&p, &real_time(&p));
+    for seq in 0..200 {
+        let x = state(&p, seq, 0.0005 * seq as f64, 0.05);
+        assert_eq!(stage.side_wait(&cycle(&x, &s, Some(seq)), &x), None, "mss never waits for the observer");
+        let (command, trace) = published(stage.step(&cycle(&x, &s, Some(seq)), &x, None));
+        let control = law.step(&trajectory.sample(p.period.cycle_time_s(seq)), &x.estimate(), &FrictionEstimate::default());
+        assert_eq!(command, ValveCommand::from_control(x.header, &control, command_mode::MSS), "seq {seq}");
+        assert_eq!((trace.header, trace.mode, trace.trajectory_generation), (x.header, command_mode::MSS, 1));
+    }
+}
+
+#[test]
+fn a_state_older_than_the_newest_measurement_is_stale() {
+    let p = params("lugre");
+    let s = schedule(&p, &[("step:0.1", 1, 0)]);
+    let mut stage = ControllerStage::new(&p, &real_time(&p));
+    let x = state(&p, 7, 0.0, 0.0);
+    let late = cycle(&x, &s, Some(8));
+    assert_eq!(stage.side_wait(&late, &x), None, "no wait for the friction of a stale cycle");
+    assert_eq!(stage.step(&late, &x, None), StepOutput::Skip(Skip::Stale));
+    assert_eq!(stage.counters(), ControlCounters::default(), "a stale cycle is no fallback");
+}
+
+#[test]
+fn a_cycle_is_commanded_once() {
+    let p = params("mss");
+    let s = schedule(&p, &[("step:0.1", 1, 0)]);
+    let mut stage = ControllerStage::new(&p, &real_time(&p));
+    let x = state(&p, 3, 0.0, 0.0);
+    published(stage.step(&cycle(&x, &s, Some(3)), &x, None));
+    assert_eq!(stage.step(&cycle(&x, &s, Some(3)), &x, None), StepOutput::Skip(Skip::Stale));
+    stage.reset();
+    published(stage.step(&cycle(&x, &s, Some(3)), &x, None));
+}
+
+#[test]
+fn without_a_trajectory_nothing_is_commanded() {
+    let p = params("lugre");
+    let s = schedule(&p, &[]);
+    let mut stage = ControllerStage::new(&p, &real_time(&p));
+    let x = state(&p, 0, 0.0, 0.0);
+    assert_eq!(stage.side_wait(&cycle(&x, &s, None), &x), None);
+    assert_eq!(stage.step(&cycle(&x, &s, None), &x, None), StepOutput::Skip(Skip::NoReference));
+}
+
+#[test]
+fn lugre_waits_for_the_friction_of_the_cycle_as_configured() {
+    let p = params("lugre");
+    let s = schedule(&p, &[("step:0.1", 1, 0)]);
+    let x = state(&p, 0, 0.0, 0.0);
+    let mut opts = real_time(&p);
+    opts.friction_wait = Duration::from_micros(300);
+    assert_eq!(ControllerStage::new(&p, &opts).side_wait(&cycle(&x, &s, None), &x), Some(SideWait::For(Duration::from_micros(300))));
+    let lockstep = ControllerOptions::new(&p, true);
+    assert_eq!(ControllerStage::new(&p, &lockstep).side_wait(&cycle(&x, &s, None), &x), Some(SideWait::WhilePublished));
+}
+
+#[test]
+fn a_missing_friction_estimate_falls_back_to_plain_mss_and_says_so() {
+    let p = params("lugre");
+    let s = schedule(&p, &[("step:0.1", 1, 0)]);
+    let mut stage = ControllerStage::new(&p, &real_time(&p));
+    let x0 = state(&p, 0, 0.0, 0.0);
+    let (command, trace) = published(stage.step(&cycle(&x0, &s, None), &x0, Some(&friction(&p, 0, 12.0))));
+    assert_eq!((command.mode, trace.mode, trace.friction_hat_n), (command_mode::LUGRE, command_mode::LUGRE, 12.0));
+
+    let x1 = state(&p, 1, 0.0, 0.0);
+    let (command, trace) = published(stage.step(&cycle(&x1, &s, None), &x1, None));
+    assert_eq!((command.mode, trace.mode), (command_mode::LUGRE_FALLBACK_MSS, command_mode::LUGRE_FALLBACK_MSS));
+    assert_eq!(trace.friction_hat_n, 0.0, "the fallback uses no friction estimate");
+    assert_within_limits(&p, &command);
+    assert_eq!(stage.counters().fallback_cycles, 1);
+}
+
+#[test]
+fn non_finite_inputs_never_give_a_non_finite_command() {
+    let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+    for kind in ["mss", "lugre"] {
+        let p = params(kind);
+        let s = schedule(&p, &[("sine:0.1,0.05,1", 1, 0)]);
+        let mut stage = ControllerStage::new(&p, &real_time(&p));
+        let mut seq = 0;
+        for &v in &bad {
+            for (x1, x2, f) in [(v, 0.0, 5.0), (0.1, v, 5.0), (0.1, 0.0, v), (v, v, v)] {
+                let x = state(&p, seq, x1, x2);
+                let (command, trace) = published(stage.step(&cycle(&x, &s, Some(seq)), &x, Some(&friction(&p, seq, f))));
+                assert_within_limits(&p, &command);
+                assert_eq!(command.header, trace.header);
+                seq += 1;
+            }
+        }
+        let x = state(&p, seq, f64::NAN, 0.0);
+        let (command, _) = published(stage.step(&cycle(&x, &s, Some(seq)), &x, None));
+        assert_eq!(command.flags & command_flags::NON_FINITE, command_flags::NON_FINITE, "{kind}: a NaN position is flagged");
+        assert_eq!(command.u_v, 0.0, "{kind}: and neutral");
+        assert!(stage.counters().non_finite >= 1);
+    }
+}
+
+#[test]
+fn a_non_finite_command_is_replaced_by_a_flagged_neutral_one() {
+    let mut c = ValveCommand { u_v: f64::NAN, u1_v: f64::INFINITY, u2_v: 1.0, ..ValveCommand::default() };
+    c = neutral_if_non_finite(c);
+    assert_eq!((c.u_v, c.u1_v, c.u2_v), (0.0, 2.5, 2.5));
+    assert_ne!(c.flags & command_flags::NON_FINITE, 0);
+    let fine = ValveCommand { u_v: 1.0, u1_v: 3.5, u2_v: 1.5, ..ValveCommand::default() };
+    assert_eq!(neutral_if_non_finite(fine), fine);
+}
+
+#[test]
+fn a_new_trajectory_rebuilds_the_law_from_its_start_cycle() {
+    let p = params("mss");
+    let s = schedule(&p, &[("step:0.1", 1, 0), ("sine:0.15,0.05,2", 2, 50)]);
+    let mut stage = ControllerStage::new(&p, &real_time(&p));
+    for seq in 0..50 {
+        let x = state(&p, seq, 0.1, 0.0);
+        assert_eq!(published(stage.step(&cycle(&x, &s, None), &x, None)).1.trajectory_generation, 1);
+    }
+    let second = Trajectory::parse("sine:0.15,0.05,2").expect("spec");
+    let mut fresh = controller_for(&p, &second);
+    for seq in 50..60 {
+        let x = state(&p, seq, 0.12, 0.01);
+        let (command, trace) = published(stage.step(&cycle(&x, &s, None), &x, None));
+        assert_eq!(trace.trajectory_generation, 2);
+        assert_eq!(trace.x1d_m, second.sample(p.period.cycle_time_s(seq - 50)).x_m, "t = 0 at its start cycle");
+        let control = fresh.step(&second.sample(p.period.cycle_time_s(seq - 50)), &x.estimate(), &FrictionEstimate::default());
+        assert_eq!(command, ValveCommand::from_control(x.header, &control, command_mode::MSS), "seq {seq}: a fresh law");
+    }
+}
