@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use pneuservo_interfaces::ports::{self, Listener, Ports};
 use pneuservo_interfaces::Role;
 
-/// The service binaries a test needs.
+/// The service binaries a test needs (each is its package's name).
 pub const BINARIES: [&str; 8] = [
     "pneuservo-plant",
     "pneuservo-estimator",
@@ -50,20 +50,20 @@ pub fn bin_dir() -> PathBuf {
 }
 
 fn build_binaries(profile_dir: &Path) {
-    let bins: Vec<String> = BINARIES.iter().flat_map(|b| ["--bin".to_string(), b.to_string()]).collect();
-    let libs: Vec<String> = SIM_BOARD_PACKAGES.iter().flat_map(|p| ["-p".to_string(), p.to_string()]).chain(["--lib".to_string()]).collect();
-    for targets in [bins, libs] {
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let target_dir = profile_dir.parent().expect("target dir");
-        let mut cmd = Command::new(cargo);
-        cmd.arg("build").arg("--manifest-path").arg(concat!(env!("CARGO_MANIFEST_DIR"), "/../Cargo.toml")).args(&targets);
-        if profile_dir.file_name().is_some_and(|n| n == "release") {
-            cmd.arg("--release");
-        }
-        cmd.env("CARGO_TARGET_DIR", target_dir);
-        let status = cmd.status().expect("run cargo build");
-        assert!(status.success(), "building the service binaries failed; build them first: cargo build --workspace");
+    // One build of the packages (each binary's package is named after it), so that cargo unifies
+    // their features as `cargo test --workspace` does (the pins in services/viewer/Cargo.toml make
+    // up for the dev-dependencies): the build is then a no-op after the tests' own.
+    let packages: Vec<String> = BINARIES.iter().chain(SIM_BOARD_PACKAGES.iter()).flat_map(|p| ["-p".to_string(), p.to_string()]).collect();
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let target_dir = profile_dir.parent().expect("target dir");
+    let mut cmd = Command::new(cargo);
+    cmd.arg("build").arg("--manifest-path").arg(concat!(env!("CARGO_MANIFEST_DIR"), "/../Cargo.toml")).args(&packages);
+    if profile_dir.file_name().is_some_and(|n| n == "release") {
+        cmd.arg("--release");
     }
+    cmd.env("CARGO_TARGET_DIR", target_dir);
+    let status = cmd.status().expect("run cargo build");
+    assert!(status.success(), "building the service binaries failed; build them first: cargo build --workspace");
 }
 
 /// The repository root (where `deploy/examples` is).

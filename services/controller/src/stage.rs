@@ -9,6 +9,7 @@ use pneuservo_core::closed_loop::controller_for;
 use pneuservo_core::config::ControllerKind;
 use pneuservo_core::control::MssController;
 use pneuservo_core::friction::FrictionEstimate;
+use pneuservo_core::gas::VALVE_NEUTRAL_V;
 use pneuservo_core::params::Params;
 use pneuservo_interfaces::samples::{command_flags, command_mode};
 use pneuservo_interfaces::topics::{CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, OBSERVER_FRICTION};
@@ -77,13 +78,13 @@ impl ControllerStage {
     }
 }
 
-/// Neutral (u = 0, both valves at 2.5 V), flagged, if any voltage is not finite. Core's law
+/// Neutral (u = 0, both valves at [`VALVE_NEUTRAL_V`]), flagged, if any voltage is not finite. Core's law
 /// already neutralises a non-finite u; this is the last guard before the valves.
 pub fn neutral_if_non_finite(mut command: ValveCommand) -> ValveCommand {
     if !command.is_finite() {
         command.u_v = 0.0;
-        command.u1_v = 2.5;
-        command.u2_v = 2.5;
+        command.u1_v = VALVE_NEUTRAL_V;
+        command.u2_v = VALVE_NEUTRAL_V;
         command.flags |= command_flags::NON_FINITE;
     }
     command
