@@ -106,8 +106,9 @@ fn killed_and_restarted(role: Role, kind: &'static str, test: &'static str) {
         let offline = pneuservo_core::closed_loop::simulate(&params, &trajectory, Some(8.0)).expect("offline");
         let undisturbed = offline.records.iter().filter(|r| r.seq >= back).map(|r| (r.truth.state.x_m - r.reference.x_m).abs() * 1e3).fold(0.0, f64::max);
         eprintln!("{test}: the run without the fault peaks at {undisturbed:.3} mm there");
-        // A loop starved by the machine (missed cycles) tracks worse with or without a restart.
-        let missed = report.missed_cycles as f64 / report.cycles.max(1) as f64;
+        // A loop starved by the machine (missed cycles besides the gap) tracks worse with or
+        // without a restart.
+        let missed = report.missed_cycles.saturating_sub(gap_to - gap_from) as f64 / report.cycles.max(1) as f64;
         if missed < 0.01 {
             assert!(worst < 1.0f64.max(1.2 * undisturbed), "tracking error {worst} mm 2 s after the restart (without the fault {undisturbed} mm)");
         } else {
