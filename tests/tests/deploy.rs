@@ -76,3 +76,12 @@ fn install_sh_is_idempotent_and_its_dry_run_changes_nothing() {
     assert!(again.lines().all(|l| l.starts_with("up to date:") || l.starts_with("kept the rig's config")), "a second run changes nothing: {again}");
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn every_stage_unit_restarts_on_failure_as_up_does() {
+    for s in ["estimator", "observer", "controller", "viewer"] {
+        let unit = std::fs::read_to_string(deploy(&format!("systemd/pneuservo-{s}.service"))).expect("unit");
+        assert!(unit.contains("Restart=on-failure"), "{s}: no Restart=on-failure");
+        assert!(unit.contains(&format!("StartLimitBurst={}", pneuservo_launcher::MAX_RESTARTS)), "{s}: not at most MAX_RESTARTS restarts");
+    }
+}
