@@ -29,6 +29,8 @@ pub enum PortError {
     Node { name: String, domain: String, why: String },
     #[error("service `{service}`: {why}")]
     Service { service: String, why: String },
+    #[error("waiting on an event listener: {0}")]
+    Wait(#[source] iceoryx2::port::listener::ListenerWaitError),
     #[error("a second publisher on `{service}` was refused: at most {max} may publish there ({why}); is another {what} already running in this domain?")]
     PublisherTaken { service: String, max: usize, what: String, why: String },
 }
@@ -161,32 +163,32 @@ pub fn wake(notifier: &Notifier) {
 /// Blocks on `listener` for at most `timeout`; returns the ids of the events that arrived
 /// (empty on timeout, and when a signal interrupted the wait: the caller then looks at the
 /// shutdown flag).
-pub fn wait_events(listener: &Listener, timeout: Duration, ids: &mut Vec<usize>) -> Result<(), String> {
+pub fn wait_events(listener: &Listener, timeout: Duration, ids: &mut Vec<usize>) -> Result<(), PortError> {
     ids.clear();
     match listener.timed_wait(|activation| ids.push(activation.id.as_value()), timeout) {
         Ok(_) | Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(()),
-        Err(e) => Err(format!("{e:?}")),
+        Err(e) => Err(PortError::Wait(e)),
     }
 }
 
 /// Blocks on `listener` until an event arrives or a signal interrupts the wait (a real
 /// `sem_wait`, no spinning); returns the ids of the events that arrived (empty when interrupted:
 /// the caller then looks at its shutdown flag).
-pub fn wait_events_blocking(listener: &Listener, ids: &mut Vec<usize>) -> Result<(), String> {
+pub fn wait_events_blocking(listener: &Listener, ids: &mut Vec<usize>) -> Result<(), PortError> {
     ids.clear();
     match listener.blocking_wait(|activation| ids.push(activation.id.as_value())) {
         Ok(_) | Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(()),
-        Err(e) => Err(format!("{e:?}")),
+        Err(e) => Err(PortError::Wait(e)),
     }
 }
 
 /// Takes the events that are pending, without waiting; for coarse waits (start-up, idle) a
 /// caller sleeps between polls, since [`wait_events`] spins through `sched_yield` first.
-pub fn poll_events(listener: &Listener, ids: &mut Vec<usize>) -> Result<(), String> {
+pub fn poll_events(listener: &Listener, ids: &mut Vec<usize>) -> Result<(), PortError> {
     ids.clear();
     match listener.try_wait(|activation| ids.push(activation.id.as_value())) {
         Ok(_) | Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => Ok(()),
-        Err(e) => Err(format!("{e:?}")),
+        Err(e) => Err(PortError::Wait(e)),
     }
 }
 

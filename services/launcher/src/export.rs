@@ -31,7 +31,7 @@ struct Cycle {
 
 /// The validated parameters stored in a log's header.
 pub fn params_of(log: &Log) -> anyhow::Result<Params> {
-    log.header.params().map_err(anyhow::Error::msg)
+    Ok(log.header.params()?)
 }
 
 /// Joins the samples of each cycle by seq.

@@ -41,10 +41,19 @@ pub struct LogHeader {
 
 impl LogHeader {
     /// The validated parameters of the config stored in the header: what the run ran with.
-    pub fn params(&self) -> Result<pneuservo_core::params::Params, String> {
-        let config = pneuservo_core::config::Config::from_toml_str(&self.config_toml).map_err(|e| format!("config stored in the log: {e}"))?;
-        pneuservo_core::params::Params::new(&config).map_err(|e| format!("config stored in the log: {e}"))
+    pub fn params(&self) -> Result<pneuservo_core::params::Params, StoredConfigError> {
+        let config = pneuservo_core::config::Config::from_toml_str(&self.config_toml)?;
+        Ok(pneuservo_core::params::Params::new(&config)?)
     }
+}
+
+/// The config stored in a log header does not parse or validate (a log of another version).
+#[derive(Debug, thiserror::Error)]
+pub enum StoredConfigError {
+    #[error("config stored in the log: {0}")]
+    Parse(#[from] toml::de::Error),
+    #[error("config stored in the log: {0}")]
+    Invalid(#[from] pneuservo_core::params::ParamError),
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

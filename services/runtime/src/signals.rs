@@ -11,7 +11,16 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
 
 static SHUTDOWN: AtomicBool = AtomicBool::new(false);
-static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
+static INSTALLED: OnceLock<Result<(), SignalError>> = OnceLock::new();
+
+/// A signal handler could not be installed.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("cannot install the handler of signal {signal}: {why}")]
+pub struct SignalError {
+    pub signal: i32,
+    /// The OS error's text (an `io::Error` is not `Clone`, and the result is kept for every caller).
+    pub why: String,
+}
 
 extern "C" fn on_signal(_: libc::c_int) {
     // Only an atomic store: async-signal-safe.
@@ -21,7 +30,7 @@ extern "C" fn on_signal(_: libc::c_int) {
 /// Installs the SIGTERM/SIGINT/SIGHUP handler that sets the shutdown flag (idempotent). It
 /// interrupts a blocking wait (no `SA_RESTART`), so a loop sees the flag at once and drops its
 /// ports: nothing is left behind in the domain.
-pub fn install_signal_handlers() -> Result<(), String> {
+pub fn install_signal_handlers() -> Result<(), SignalError> {
     INSTALLED
         .get_or_init(|| {
             for sig in [libc::SIGTERM, libc::SIGINT, libc::SIGHUP] {
@@ -35,7 +44,7 @@ pub fn install_signal_handlers() -> Result<(), String> {
                     libc::sigaction(sig, &action, std::ptr::null_mut())
                 };
                 if rc != 0 {
-                    return Err(format!("cannot install the handler of signal {sig}: {}", std::io::Error::last_os_error()));
+                    return Err(SignalError { signal: sig, why: std::io::Error::last_os_error().to_string() });
                 }
             }
             Ok(())

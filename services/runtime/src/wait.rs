@@ -7,7 +7,7 @@
 //! waiter sleeps (`clock_nanosleep`) until shortly before the next input is due, then polls with
 //! `sched_yield` until it comes, and blocks only if it is much later than expected.
 
-use pneuservo_interfaces::ports::{self, Listener};
+use pneuservo_interfaces::ports::{self, Listener, PortError};
 
 use crate::signals::{monotonic_ns, shutdown_requested, sleep_until_ns};
 
@@ -32,7 +32,7 @@ impl InputWaiter {
 
     /// Returns the ids of the events that arrived; empty when a signal interrupted the wait (the
     /// caller then looks at its shutdown flag).
-    pub fn wait(&mut self, listener: &Listener, ids: &mut Vec<usize>) -> Result<(), String> {
+    pub fn wait(&mut self, listener: &Listener, ids: &mut Vec<usize>) -> Result<(), PortError> {
         ports::poll_events(listener, ids)?;
         if !ids.is_empty() {
             return self.arrived();
@@ -60,7 +60,7 @@ impl InputWaiter {
         }
     }
 
-    fn arrived(&mut self) -> Result<(), String> {
+    fn arrived(&mut self) -> Result<(), PortError> {
         let now = monotonic_ns();
         if let Some(last) = self.last_arrival_ns {
             self.last_gap_ns = now.saturating_sub(last);

@@ -11,7 +11,7 @@ use crate::{Recorder, RecorderOptions, RecorderStats, ViewerError, ViewerMode};
 /// Writes the run logged at `run` to the recording `rrd`; the recording id is the log's name.
 pub fn log_to_rrd(run: &Path, rrd: &Path, decimation: u32) -> Result<RecorderStats, ViewerError> {
     let log = Log::read(run).map_err(|e| ViewerError::Ipc(format!("{e:#}")))?;
-    let params = log.header.params().map_err(|message| ViewerError::Config { path: run.to_path_buf(), message })?;
+    let params = log.header.params().map_err(|e| ViewerError::Config { path: run.to_path_buf(), message: e.to_string() })?;
     let mut assembler = CycleAssembler::new(params.period.ns);
     let mut references = Vec::new();
     for record in &log.records {

@@ -220,7 +220,7 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
     };
     if let Command::Live(_) = &cli.command {
         options.paced = true;
-        pneuservo_runtime::signals::install_signal_handlers().map_err(ViewerError::Ipc)?;
+        pneuservo_runtime::signals::install_signal_handlers().map_err(|e| ViewerError::Ipc(e.to_string()))?;
         crate::live::lower_priority();
     }
     let mut recorder = Recorder::open(&cli.viewer, &options)?;

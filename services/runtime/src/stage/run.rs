@@ -25,8 +25,8 @@ pub enum StageError {
     Receive { topic: &'static str, why: String },
     #[error("publish {topic}: {why}")]
     Publish { topic: &'static str, why: String },
-    #[error("{topic} listener: {why}")]
-    Wait { topic: &'static str, why: String },
+    #[error("{topic} listener: {source}")]
+    Wait { topic: &'static str, source: PortError },
 }
 
 /// Counters of a stage's run, returned when it stops.
@@ -99,7 +99,7 @@ pub fn run_stage<S: Stage>(stage: &mut S, params: &Params, domain: &str, iceoryx
     let mut waiter = InputWaiter::new(params.period.ns);
     let receive_err = |why: String| StageError::Receive { topic: S::INPUT.name, why };
     while !shutdown_requested() {
-        waiter.wait(&wake_in, &mut events).map_err(|why| StageError::Wait { topic: S::INPUT.name, why })?;
+        waiter.wait(&wake_in, &mut events).map_err(|source| StageError::Wait { topic: S::INPUT.name, source })?;
         if let Some(follower) = ctx.follower.as_mut() {
             follower.poll();
         }

@@ -82,7 +82,7 @@ impl<T: Sample> SideInput<T> {
                     _ => return Ok(None),
                 },
             };
-            ports::wait_events(&self.wake, timeout, &mut self.events).map_err(|why| StageError::Wait { topic: self.topic, why })?;
+            ports::wait_events(&self.wake, timeout, &mut self.events).map_err(|source| StageError::Wait { topic: self.topic, source })?;
         }
     }
 }
