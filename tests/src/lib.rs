@@ -2,6 +2,8 @@
 //! iceoryx2 domain, start single services and wait until they announce themselves, and a
 //! watchdog so that a hung process fails the test instead of hanging CI.
 
+pub mod faults;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::OnceLock;

@@ -1,0 +1,241 @@
+//! Faults injected into a running set and what the log says about them: how many cycles the
+//! valves took to go safe, whether a command was ever non-finite, samples lost, and how long the
+//! set took to track again. Shared by `tests/tests/restart.rs` and `examples/fault_suite.rs`.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use pneuservo_core::closed_loop::simulate;
+use pneuservo_core::config::Config;
+use pneuservo_core::params::Params;
+use pneuservo_core::trajectory::Trajectory;
+use pneuservo_interfaces::samples::watchdog;
+use pneuservo_interfaces::Role;
+use pneuservo_launcher::{RestartPolicy, UpOptions, UpReport};
+use pneuservo_logger::{Log, Record};
+use serde::Serialize;
+
+use crate::{bin_dir, domain, pid_of};
+
+/// The run every fault is injected into: 8 s of a 0.2 Hz sine, real time, the fault at 3 s.
+pub const TRAJECTORY: &str = "sine:0.15,0.05,0.2";
+pub const DURATION_S: f64 = 8.0;
+pub const FAULT_AT: Duration = Duration::from_secs(3);
+pub const MAX_MISSED: u64 = 10;
+
+/// What is done to the running set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fault {
+    /// SIGKILL the service.
+    Kill(Role),
+    /// SIGSTOP the service, then SIGCONT after this long.
+    Stop(Role, Duration),
+    /// Two busy threads (both cores of this machine) for this long.
+    CpuHog(Duration),
+}
+
+impl Fault {
+    pub fn name(&self) -> String {
+        match self {
+            Fault::Kill(r) => format!("SIGKILL {}", r.name()),
+            Fault::Stop(r, d) => format!("SIGSTOP {} for {} ms", r.name(), d.as_millis()),
+            Fault::CpuHog(d) => format!("CPU hog on 2 cores for {} s", d.as_secs()),
+        }
+    }
+}
+
+/// What the log and the report say about one fault.
+#[derive(Debug, Clone, Serialize)]
+pub struct Outcome {
+    pub fault: String,
+    pub controller: String,
+    /// The run ended as it should have (see `expected`), every check passed.
+    pub survived: bool,
+    pub expected: String,
+    /// Cycles from the last command before the fault to the first cycle in the safe state (None:
+    /// the commands never stopped for longer than the watchdog allows).
+    pub cycles_to_safe: Option<u64>,
+    /// The longest run of cycles without a command.
+    pub longest_gap_cycles: u64,
+    pub non_finite_commands: u64,
+    pub lost_samples: u64,
+    pub restarts: usize,
+    /// From the first command after the gap until the error stays within max(1 mm, 1.2 × the
+    /// error of the same run without the fault), s.
+    pub recovery_s: Option<f64>,
+    pub missed_cycles: u64,
+    pub why_not: Vec<String>,
+}
+
+fn signal(pid: u32, sig: i32) {
+    // SAFETY: kill(2) on a service of the set under test.
+    unsafe {
+        libc::kill(pid as libc::pid_t, sig);
+    }
+}
+
+/// Runs the set with `kind` (`mss` or `lugre`) in `domain_name`, injects `fault` at [`FAULT_AT`]
+/// and returns the run's report (or the error `up` ended with).
+pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> (anyhow::Result<UpReport>, Params, Trajectory) {
+    let toml = format!("[controller]\nkind = \"{kind}\"\n[safety]\nmax_missed_cycles = {MAX_MISSED}\n");
+    let config = Config::from_toml_str(&toml).expect("config");
+    let params = Params::new(&config).expect("params");
+    let trajectory = Trajectory::parse(TRAJECTORY).expect("trajectory");
+    let mut opts = UpOptions::new(config, toml, trajectory.clone());
+    opts.duration_s = Some(DURATION_S);
+    opts.log_dir = log_dir.to_path_buf();
+    opts.domain = domain(test);
+    opts.bin_dir = Some(bin_dir());
+    opts.restart = RestartPolicy::OnFailure;
+    let set_domain = opts.domain.clone();
+    let running = std::thread::spawn(move || pneuservo_launcher::up(&opts));
+    let pid_of_role = |role: Role| {
+        let started = Instant::now();
+        loop {
+            if let Some(pid) = pid_of(role.binary(), &set_domain) {
+                return pid;
+            }
+            assert!(started.elapsed() < Duration::from_secs(60), "{} never started", role.binary());
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    };
+    match fault {
+        Fault::Kill(role) => {
+            let pid = pid_of_role(role);
+            std::thread::sleep(FAULT_AT);
+            signal(pid, libc::SIGKILL);
+        }
+        Fault::Stop(role, pause) => {
+            let pid = pid_of_role(role);
+            std::thread::sleep(FAULT_AT);
+            signal(pid, libc::SIGSTOP);
+            std::thread::sleep(pause);
+            signal(pid, libc::SIGCONT);
+        }
+        Fault::CpuHog(length) => {
+            pid_of_role(Role::Controller);
+            std::thread::sleep(FAULT_AT);
+            let hogs: Vec<_> = (0..2)
+                .map(|_| {
+                    std::thread::spawn(move || {
+                        // The normal scheduler even when the suite runs under `chrt -f`: a hog
+                        // competes with the set as a build or a browser would.
+                        let normal = libc::sched_param { sched_priority: 0 };
+                        // SAFETY: sched_setscheduler(0, ..) changes this thread's policy only.
+                        unsafe {
+                            libc::sched_setscheduler(0, libc::SCHED_OTHER, &normal);
+                        }
+                        let until = Instant::now() + length;
+                        let mut x = 0u64;
+                        while Instant::now() < until {
+                            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+                        }
+                    })
+                })
+                .collect();
+            for h in hogs {
+                let _ = h.join();
+            }
+        }
+    }
+    (running.join().expect("up thread"), params, trajectory)
+}
+
+/// Reads the run's log and judges it.
+pub fn judge(fault: Fault, kind: &str, report: &UpReport, params: &Params, trajectory: &Trajectory) -> Outcome {
+    let mut why_not = Vec::new();
+    let log = match Log::read(&report.log_path) {
+        Ok(log) => log,
+        Err(e) => {
+            why_not.push(format!("log unreadable: {e}"));
+            return Outcome {
+                fault: fault.name(),
+                controller: kind.into(),
+                survived: false,
+                expected: String::new(),
+                cycles_to_safe: None,
+                longest_gap_cycles: 0,
+                non_finite_commands: 0,
+                lost_samples: report.log.lost,
+                restarts: report.restarts.len(),
+                recovery_s: None,
+                missed_cycles: report.missed_cycles,
+                why_not,
+            };
+        }
+    };
+    let mut truth = HashMap::new();
+    let mut statuses = Vec::new();
+    let mut commands = Vec::new();
+    let mut traces = Vec::new();
+    for r in &log.records {
+        match r {
+            Record::Truth(t) => {
+                truth.insert(t.header.seq, t.x_m);
+            }
+            Record::Status(s) => statuses.push((s.header.seq, s.watchdog)),
+            Record::Command(c) => commands.push((c.header.seq, c.u1_v.is_finite() && c.u2_v.is_finite())),
+            Record::Trace(t) => traces.push((t.header.seq, t.x1d_m)),
+            _ => {}
+        }
+    }
+    let non_finite_commands = commands.iter().filter(|(_, finite)| !finite).count() as u64;
+    if non_finite_commands > 0 {
+        why_not.push(format!("{non_finite_commands} non-finite commands"));
+    }
+    if report.log.lost > 0 {
+        why_not.push(format!("{} samples lost", report.log.lost));
+    }
+    let (gap_from, gap_to) = commands.windows(2).map(|w| (w[0].0, w[1].0)).max_by_key(|(a, b)| b.saturating_sub(*a)).unwrap_or((0, 0));
+    let longest_gap_cycles = gap_to.saturating_sub(gap_from);
+    let cycles_to_safe = (longest_gap_cycles > MAX_MISSED)
+        .then(|| statuses.iter().filter(|(k, w)| *k > gap_from && *w == watchdog::SAFE_STATE).map(|(k, _)| k - gap_from).min())
+        .flatten();
+    if longest_gap_cycles > MAX_MISSED {
+        match cycles_to_safe {
+            Some(c) if c <= MAX_MISSED + 1 => {}
+            other => why_not.push(format!("valves safe after {other:?} cycles of a {longest_gap_cycles}-cycle gap (allowed {})", MAX_MISSED + 1)),
+        }
+    }
+    // Recovery: against the same run without the fault, from the end of the gap (or the fault).
+    let period_s = params.period.s;
+    let fault_seq = (FAULT_AT.as_secs_f64() / period_s) as u64;
+    let back_from = if longest_gap_cycles > MAX_MISSED { gap_to } else { fault_seq };
+    let offline = simulate(params, trajectory, Some(DURATION_S)).expect("offline run");
+    let undisturbed_peak_m = offline.records.iter().filter(|r| r.seq >= back_from).map(|r| (r.truth.state.x_m - r.reference.x_m).abs()).fold(0.0, f64::max);
+    let allowed_m = 1e-3f64.max(1.2 * undisturbed_peak_m);
+    let errors: Vec<(u64, f64)> = traces.iter().filter(|(k, _)| *k >= back_from).filter_map(|(k, x1d)| truth.get(k).map(|x| (*k, (x - x1d).abs()))).collect();
+    let last_bad = errors.iter().filter(|(_, e)| *e > allowed_m).map(|(k, _)| *k).max();
+    let recovery_s = match (errors.last(), last_bad) {
+        (Some(&(last, _)), Some(bad)) if bad < last => Some((bad + 1 - back_from) as f64 * period_s),
+        (Some(_), None) => Some(0.0),
+        _ => None,
+    };
+    let expected = match fault {
+        Fault::Kill(Role::Plant | Role::Daq | Role::Logger) => "the run ends with an error naming the service; the log is readable".to_string(),
+        Fault::Kill(_) => "restarted; tracks again within 2 s".to_string(),
+        _ => "tracks again within 2 s".to_string(),
+    };
+    match recovery_s {
+        Some(r) if r <= 2.0 => {}
+        other => why_not.push(format!("error not back within max(1 mm, 1.2 × {:.3} mm) 2 s after the fault: recovery {other:?} s", undisturbed_peak_m * 1e3)),
+    }
+    if matches!(fault, Fault::Kill(_)) && report.restarts.len() != 1 {
+        why_not.push(format!("{} restarts", report.restarts.len()));
+    }
+    Outcome {
+        fault: fault.name(),
+        controller: kind.into(),
+        survived: why_not.is_empty(),
+        expected,
+        cycles_to_safe,
+        longest_gap_cycles,
+        non_finite_commands,
+        lost_samples: report.log.lost,
+        restarts: report.restarts.len(),
+        recovery_s,
+        missed_cycles: report.missed_cycles,
+        why_not,
+    }
+}
