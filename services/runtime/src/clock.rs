@@ -236,6 +236,20 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
             }
         };
 
+        // The board failed while this cycle's command went out (a write error, a board gone
+        // between the read and the write): the cycle ends in the safe state, as far as the board
+        // still answers, and its status says so.
+        let watchdog_state = if fault.is_none() && backend.fault().is_some() {
+            tracing::error!(seq = k, "board fault: valves to the safe state {:?}", params.safety.safe_state);
+            ports::notify(&lifecycle_out, lifecycle::SAFE_STATE);
+            in_safe_state = true;
+            report.safe_state_cycles += 1;
+            backend.apply(safe.0, safe.1, ts);
+            watchdog::SAFE_STATE
+        } else {
+            watchdog_state
+        };
+
         if k % 256 == 0 {
             running = (latency.quantile_ns(0.5), latency.quantile_ns(0.99), latency.max_ns());
         }
