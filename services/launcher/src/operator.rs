@@ -33,8 +33,9 @@ pub fn set_trajectory(
     timeout: Duration,
 ) -> anyhow::Result<Retarget> {
     let ports = Ports::new(domain, "operator", iceoryx2_config).with_context(|| format!("cannot join domain `{domain}`"))?;
+    let current = ports.subscriber(&OPERATOR_TRAJECTORY, 4)?;
+    // For its port counts (an idle set against one still starting).
     let trajectory_service = ports.service(&OPERATOR_TRAJECTORY)?;
-    let current = trajectory_service.subscriber_builder().buffer_size(4).create().map_err(|e| anyhow::anyhow!("operator/trajectory subscriber: {e:?}"))?;
     let status = ports.subscriber(&IO_STATUS, 64)?;
     // The controller reports the generation it runs in every trace; the history of the
     // trajectory topic may be gone with the process that published it.

@@ -112,8 +112,7 @@ pub fn sim_params(args: &SimArgs) -> Result<Params, ViewerError> {
 }
 
 /// Simulates offline and records every cycle.
-pub fn record_sim(args: &SimArgs, recorder: &mut Recorder) -> Result<u64, ViewerError> {
-    let params = sim_params(args)?;
+pub fn record_sim(args: &SimArgs, params: &Params, recorder: &mut Recorder) -> Result<u64, ViewerError> {
     let trajectory = Trajectory::parse(&args.trajectory)?;
     let run = pneuservo_core::closed_loop::simulate(&params, &trajectory, args.duration)?;
     let period_ns = params.period.ns;
@@ -198,11 +197,11 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
         Command::Live(args) => Some(pneuservo_runtime::cli::load_config(args.config.as_deref()).map_err(|e| ViewerError::Ipc(format!("{e:#}")))?),
         _ => None,
     };
-    let config_window_s = match (&cli.command, &live_config) {
-        (_, Some(loaded)) => Some(loaded.params.viewer_window_s),
-        (Command::Sim(args), None) => Some(sim_params(args)?.viewer_window_s),
+    let sim_params = match &cli.command {
+        Command::Sim(args) => Some(sim_params(args)?),
         _ => None,
     };
+    let config_window_s = live_config.as_ref().map(|l| &l.params).or(sim_params.as_ref()).map(|p| p.viewer_window_s);
     let seconds = |w: f64| (w > 0.0).then(|| Duration::from_secs_f64(w));
     if let Some(window) = cli.window {
         options.live_window = seconds(window);
@@ -225,12 +224,12 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
     }
     let mut recorder = Recorder::open(&cli.viewer, &options)?;
     eprintln!("pneuservo-viewer: {} (recording id {})", recorder.destination(), options.recording_id);
-    match (&cli.command, &live_config) {
-        (Command::Sim(args), _) => {
-            let cycles = record_sim(args, &mut recorder)?;
+    match (&cli.command, &live_config, &sim_params) {
+        (Command::Sim(args), _, Some(params)) => {
+            let cycles = record_sim(args, params, &mut recorder)?;
             eprintln!("pneuservo-viewer: {cycles} cycles");
         }
-        (Command::Live(args), Some(loaded)) => {
+        (Command::Live(args), Some(loaded), _) => {
             let started = Instant::now();
             let live = crate::live::run_live(args, loaded, &mut recorder)?;
             let cpu = crate::cpu::process_cpu_time().as_secs_f64();
@@ -253,7 +252,7 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
                 u.involuntary_switches
             );
         }
-        (Command::Live(_), None) | (Command::Inspect { .. }, _) => {}
+        (Command::Sim(_), _, None) | (Command::Live(_), None, _) | (Command::Inspect { .. }, _, _) => {}
     }
     recorder.finish(Duration::from_secs(10)).map(Some)
 }
