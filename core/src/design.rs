@@ -131,41 +131,58 @@ pub fn rates_for(omega_per_s: f64, shape: &AutoShape, mass_kg: f64, sigma0_n_per
 }
 
 /// The auto design: the largest ω whose loop is stable with the margin at every point, with τz
-/// pinned to `fixed_tau_z_per_s` when the user set it. If not even ω = `OMEGA_MIN` is stable,
-/// that is what the caller gets, with `stable` false.
+/// pinned to `fixed_tau_z_per_s` when the user set it. A delay margin no ω satisfies is given up
+/// a period at a time (a rig whose known dead time is already long is better served by the
+/// fastest design stable for the delays it has than by none), and the result says how many
+/// periods it kept. If not even ω = `OMEGA_MIN` is stable without a margin, that is what the
+/// caller gets, with `stable` false.
 pub fn auto_design(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>) -> AutoDesign {
+    for kept in (0..=shape.delay_margin_cycles).rev() {
+        let trial = AutoShape { delay_margin_cycles: kept, ..*shape };
+        if let Some(design) = largest_stable(params, &trial, fixed_tau_z_per_s) {
+            return design;
+        }
+    }
+    let rates = rates_at(params, shape, fixed_tau_z_per_s, OMEGA_MIN);
+    AutoDesign { rates, omega_per_s: OMEGA_MIN, stable: false, delay_margin_cycles: 0 }
+}
+
+fn rates_at(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>, omega: f64) -> LoopRates {
+    let lugre = params.controller.kind == crate::config::ControllerKind::Lugre;
+    let mut r = rates_for(omega, shape, params.rig.mass_kg, params.friction.sigma0_n_per_m, lugre);
+    if let (Some(tz), true) = (fixed_tau_z_per_s, lugre) {
+        r.tau_z_per_s = tz;
+    }
+    r
+}
+
+/// The largest ω stable with `shape`'s margins, if any ω of the searched range is.
+fn largest_stable(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>) -> Option<AutoDesign> {
     let spec = loop_spec(params);
     let late = delayed(&spec, shape.delay_margin_cycles);
     let points = operating_points(params);
-    let mass = params.rig.mass_kg;
-    let sigma0 = params.friction.sigma0_n_per_m;
-    let lugre = spec.lugre;
-    let rates_at = |omega: f64| {
-        let mut r = rates_for(omega, shape, mass, sigma0, lugre);
-        if let (Some(tz), true) = (fixed_tau_z_per_s, lugre) {
-            r.tau_z_per_s = tz;
-        }
-        r
-    };
     // The same criterion as `check(...).stable`, stopping at the first pole outside.
     let stable_at = |omega: f64| {
-        let rates = rates_at(omega);
+        let rates = rates_at(params, shape, fixed_tau_z_per_s, omega);
         points.iter().all(|p| {
             [1.0, shape.gain_margin, 1.0 / shape.gain_margin].iter().all(|&g| spec.pole_radius(&rates, p, g) < 1.0)
                 && late.pole_radius(&rates, p, 1.0) < 1.0
         })
     };
-    let design = |omega: f64, stable: bool| AutoDesign { rates: rates_at(omega), omega_per_s: omega, stable };
+    let design = |omega: f64| AutoDesign {
+        rates: rates_at(params, shape, fixed_tau_z_per_s, omega),
+        omega_per_s: omega,
+        stable: true,
+        delay_margin_cycles: shape.delay_margin_cycles,
+    };
     // The stable set need not start at 0 (too little feedback leaves the pneumatic spring and the
     // observer's slow modes undamped), so scan a geometric grid for the largest stable ω, then
     // refine between it and the next grid point.
     let grid: Vec<f64> = (0..=GRID).map(|i| OMEGA_MIN * (OMEGA_MAX / OMEGA_MIN).powf(i as f64 / GRID as f64)).collect();
-    let Some(best) = grid.iter().rposition(|&w| stable_at(w)) else {
-        return design(OMEGA_MIN, false);
-    };
+    let best = grid.iter().rposition(|&w| stable_at(w))?;
     let mut lo = grid[best];
     let Some(&next) = grid.get(best + 1) else {
-        return design(lo, true);
+        return Some(design(lo));
     };
     let mut hi = next;
     while hi / lo > 1.005 {
@@ -176,7 +193,7 @@ pub fn auto_design(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option
             hi = mid;
         }
     }
-    design(lo, true)
+    Some(design(lo))
 }
 
 /// Grid intervals of the scan over ω.
@@ -192,8 +209,12 @@ pub struct AutoDesign {
     pub rates: LoopRates,
     /// The scale ω = τ1/θ1, 1/s.
     pub omega_per_s: f64,
-    /// Whether even the result is stable with the margin (false: no ω in the searched range is).
+    /// Whether the result is stable with `delay_margin_cycles` (false: no ω in the searched
+    /// range is, even without a delay margin).
     pub stable: bool,
+    /// The delay margin the design kept: the shape's, or fewer periods when no ω was stable
+    /// with it.
+    pub delay_margin_cycles: usize,
 }
 
 /// B̂ = sqrt(B_min B_max) (Eq. 20), or the configured one.

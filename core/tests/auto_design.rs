@@ -86,3 +86,20 @@ fn the_design_slows_down_as_the_delays_grow() {
     let (none, lag, both) = (omega(0.0, 0.0), omega(0.003, 0.0), omega(0.003, 0.00232));
     assert!(none > lag && lag > both, "ω without delays {none}, with 3 ms lag {lag}, and 2 periods dead time {both}");
 }
+
+#[test]
+fn a_dead_time_too_long_for_the_delay_margin_keeps_the_fastest_design_stable_for_it() {
+    // Two periods of dead time: no scale is stable with a third (the margin), so the design gives
+    // the margin up rather than fall back to the slowest, unstable, scale.
+    let mut c = config(ControllerKind::Lugre, GainProfile::Auto, SensorProfile::Rig);
+    c.sensors.valve_dead_time_s = Some(0.00232);
+    let p = Params::new(&c).expect("valid");
+    let auto = p.controller.auto.expect("auto design");
+    assert!(auto.stable && auto.delay_margin_cycles == 0, "{auto:?}");
+    assert!(auto.omega_per_s > 5.0, "{auto:?}");
+    let kept = pneuservo_core::design::AutoShape { delay_margin_cycles: 0, ..p.controller.auto_shape };
+    let checked = check(&loop_spec(&p), &rates_of(&p), &operating_points(&p), &kept);
+    assert!(checked.stable, "{checked:?}");
+    let m = run(&c, "sine:0.15,0.1,0.1").metrics;
+    assert!(mm(m.ss_peak_error_m) <= 3.0 && m.saturated_fraction < 0.05, "{m:?}");
+}

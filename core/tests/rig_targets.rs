@@ -54,6 +54,7 @@ fn the_default_design_is_robust_to_mass_valve_lag_friction_and_supply() {
     for overrides in [
         &["truth.rig.mass_kg=1.0"][..],
         &["sensors.valve_time_constant_s=0.005"],
+        &["sensors.valve_dead_time_s=0.00232"],
         &["truth.friction.extend.static_force_n=39.0", "truth.friction.retract.static_force_n=32.5"],
         &["truth.rig.supply_pressure_pa=400000.0"],
     ] {
@@ -70,10 +71,19 @@ fn the_kalman_friction_model_and_its_disturbance_each_lower_the_slow_sine_error(
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
         run(&rig(ControllerKind::Lugre).with_overrides(&sets).expect("valid"), spec).metrics.ss_peak_error_m
     };
-    let plain = with(&["estimator.kalman_friction_model=false", "controller.disturbance_compensation=false"]);
+    let no_model = ["estimator.kalman_friction_model=false", "controller.disturbance_compensation=false"];
+    let plain = with(&no_model);
     let model = with(&["controller.disturbance_compensation=false"]);
     let default = with(&[]);
-    assert!(model < plain && default < model, "no model {} mm, model {} mm, model + d̂ {} mm", mm(plain), mm(model), mm(default));
+    assert!(default < model && default < plain, "no model {} mm, model {} mm, model + d̂ {} mm", mm(plain), mm(model), mm(default));
+    // Without the friction model the filter is too slow for the delay margin: its design gives
+    // the margin up, where the default keeps it.
+    let margin_kept = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let p = Params::new(&rig(ControllerKind::Lugre).with_overrides(&sets).expect("valid")).expect("params");
+        p.controller.auto.expect("auto design").delay_margin_cycles
+    };
+    assert_eq!((margin_kept(&no_model), margin_kept(&[])), (0, 1));
     let predicted = with(&["controller.force_prediction=true"]);
     assert!(predicted < default, "with the force prediction {} mm, without {} mm", mm(predicted), mm(default));
 }

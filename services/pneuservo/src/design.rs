@@ -5,7 +5,7 @@ use std::io::Write;
 
 use anyhow::Result;
 use pneuservo_core::closed_loop::controller_for;
-use pneuservo_core::design::{check, loop_spec, operating_points, LoopCheck};
+use pneuservo_core::design::{check, loop_spec, operating_points, AutoShape, LoopCheck};
 use pneuservo_core::gains::MssGains;
 use pneuservo_core::params::Params;
 use pneuservo_core::sampled_loop::LoopRates;
@@ -77,6 +77,9 @@ struct DesignJson {
     max_pole_radius_at_delay_margin: f64,
     gain_margin: f64,
     delay_margin_cycles: usize,
+    /// The delay margin the configuration asked for (`controller.auto_delay_margin_cycles`);
+    /// more than `delay_margin_cycles` when no design was stable with it.
+    delay_margin_cycles_asked: usize,
     stable: bool,
     positions: Vec<PositionJson>,
 }
@@ -86,16 +89,21 @@ pub fn evaluate(model: &Model) -> (GainsJson, LoopCheck, f64) {
     let p = &model.params;
     let controller = controller_for(p, &model.trajectory);
     let gains = GainsJson::new(p, controller.gains());
-    let shape = &p.controller.auto_shape;
+    // An auto design that had to give up part of its delay margin is checked with what it kept.
+    let shape = match p.controller.auto {
+        Some(auto) => AutoShape { delay_margin_cycles: auto.delay_margin_cycles, ..p.controller.auto_shape },
+        None => p.controller.auto_shape,
+    };
     let rates = LoopRates::from_gains(controller.gains(), gains.tau_z_per_s);
-    let checked = check(&loop_spec(p), &rates, &operating_points(p), shape);
+    let checked = check(&loop_spec(p), &rates, &operating_points(p), &shape);
     (gains, checked, shape.gain_margin)
 }
 
 pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
     let p = &model.params;
     let (gains, c, margin) = evaluate(model);
-    let delay_margin = p.controller.auto_shape.delay_margin_cycles;
+    let asked = p.controller.auto_shape.delay_margin_cycles;
+    let delay_margin = p.controller.auto.map_or(asked, |a| a.delay_margin_cycles);
     if json {
         let j = DesignJson {
             profile: format!("{:?}", p.controller.profile).to_lowercase(),
@@ -111,6 +119,7 @@ pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
             max_pole_radius_at_delay_margin: c.max_pole_radius_at_delay_margin,
             gain_margin: margin,
             delay_margin_cycles: delay_margin,
+            delay_margin_cycles_asked: asked,
             stable: c.stable,
             positions: c.radius_by_position.iter().map(|&(x_m, r)| PositionJson { x_m, max_pole_radius: r }).collect(),
         };
@@ -152,6 +161,12 @@ pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
         "  max |z| nominal {:.5}, with B x/÷ {margin}: {:.5}, with {delay_margin} more period(s) of dead time: {:.5}",
         c.max_pole_radius, c.max_pole_radius_at_margin, c.max_pole_radius_at_delay_margin
     )?;
+    if delay_margin < asked {
+        writeln!(
+            out,
+            "  note         no design is stable with {asked} more period(s) of dead time than the model's: this one keeps {delay_margin}"
+        )?;
+    }
     if c.stable {
         writeln!(out, "  verdict      stable with gain margin {margin} and delay margin {delay_margin} period(s) at every operating point")?;
     } else if c.max_pole_radius < 1.0 {

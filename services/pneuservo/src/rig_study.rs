@@ -36,8 +36,11 @@ pub const TUNED_MSS_TOML: &str = include_str!("../../../deploy/tuned/rig-mss.tom
 pub struct StudyRow {
     pub name: &'static str,
     pub overrides: String,
-    /// The scale the design found, 1/s, or None when no scale is stable with the margins.
+    /// The scale the design found, 1/s, or None when no scale is stable even without a delay
+    /// margin.
     pub omega_per_s: Option<f64>,
+    /// The design is stable only with less delay margin than the shape asks for.
+    pub margin_given_up: bool,
     pub metrics: Vec<Metrics>,
 }
 
@@ -64,8 +67,16 @@ pub fn estimator_steps(base: &Config) -> Result<Vec<StudyRow>> {
         .map(|(name, sets)| {
             let overrides: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
             let config = rig(base, ControllerKind::Lugre).with_overrides(&overrides)?;
-            let omega_per_s = Params::new(&config)?.controller.auto.filter(|a| a.stable).map(|a| a.omega_per_s);
-            Ok(StudyRow { name, overrides: overrides.join(" "), omega_per_s, metrics: run_scenarios(&config)? })
+            let params = Params::new(&config)?;
+            let asked = params.controller.auto_shape.delay_margin_cycles;
+            let design = params.controller.auto.filter(|a| a.stable);
+            Ok(StudyRow {
+                name,
+                overrides: overrides.join(" "),
+                omega_per_s: design.map(|a| a.omega_per_s),
+                margin_given_up: design.is_some_and(|a| a.delay_margin_cycles < asked),
+                metrics: run_scenarios(&config)?,
+            })
         })
         .collect()
 }
@@ -123,7 +134,11 @@ pub fn markdown(steps: &[StudyRow], fair: &FairComparison) -> String {
             "| {} | `{}` | {} | {} | {:.1} % | {:.3} |",
             row.name,
             row.overrides,
-            row.omega_per_s.map_or("no stable design with the margins".to_string(), |w| format!("{w:.1}")),
+            match (row.omega_per_s, row.margin_given_up) {
+                (None, _) => "no stable design".to_string(),
+                (Some(w), false) => format!("{w:.1}"),
+                (Some(w), true) => format!("{w:.1}, without the delay margin"),
+            },
             cells.join(" | "),
             sine.saturated_fraction * 100.0,
             sine.mean_abs_du_v

@@ -60,7 +60,8 @@ pub struct Candidate {
 #[derive(Debug, Clone, Serialize)]
 pub struct Score {
     pub candidate: Candidate,
-    /// The scale the delay-aware design chose for this shape, 1/s (0: no stable design).
+    /// The scale the delay-aware design chose for this shape, 1/s (0: no design stable with the
+    /// shape's delay margin).
     pub omega_per_s: f64,
     /// Largest steady-state peak error, mm.
     pub worst_mm: f64,
@@ -124,7 +125,9 @@ pub fn with_candidate(config: &Config, c: &Candidate) -> Config {
 pub fn evaluate(task: &Task, candidate: &Candidate) -> Result<Score> {
     let config = with_candidate(&task.config, candidate);
     let params = Params::new(&config)?;
-    let omega_per_s = params.controller.auto.filter(|a| a.stable).map_or(0.0, |a| a.omega_per_s);
+    // A shape whose design had to give up part of the delay margin counts as having none.
+    let asked = params.controller.auto_shape.delay_margin_cycles;
+    let omega_per_s = params.controller.auto.filter(|a| a.stable && a.delay_margin_cycles == asked).map_or(0.0, |a| a.omega_per_s);
     // One design per scenario (the gains depend on the reference's bounds), pinned for the family.
     let designs: Vec<(&Scenario, Trajectory, Config)> = task
         .scenarios
