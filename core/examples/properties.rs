@@ -11,7 +11,8 @@
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestRunner};
 
-use pneuservo_core::closed_loop::{controller_for, Compensator};
+use pneuservo_core::compensator::Compensator;
+use pneuservo_core::control::controller_for;
 use pneuservo_core::config::Config;
 use pneuservo_core::estimator::{Estimator, StateEstimate};
 use pneuservo_core::friction::FrictionEstimate;

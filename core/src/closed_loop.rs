@@ -1,11 +1,11 @@
 //! The whole loop in one process: the offline simulation. The process set runs the very same
 //! steps in the very same order, one per process, so both produce bit-identical traces.
 
-use crate::config::ControllerKind;
-use crate::control::{position_surface_m, ControlOutput, MssController};
+use crate::compensator::Compensator;
+use crate::control::{controller_for, ControlOutput, MssController};
 use crate::estimator::{Estimator, StateEstimate};
-use crate::friction::{FrictionEstimate, LugreObserver};
-use crate::gains::{design, MssGains};
+use crate::friction::FrictionEstimate;
+use crate::gains::MssGains;
 use crate::metrics::{self, MetricSample, Metrics};
 use crate::params::Params;
 use crate::plant::{Plant, PlantTruth};
@@ -61,39 +61,6 @@ impl CycleRecord {
             saturated: self.control.saturated,
         }
     }
-}
-
-/// The friction compensator's part of a cycle: the observer for `lugre`, nothing for `mss`.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Compensator {
-    None,
-    Lugre(LugreObserver),
-}
-
-impl Compensator {
-    pub fn new(params: &Params) -> Compensator {
-        match params.controller.kind {
-            ControllerKind::Mss => Compensator::None,
-            ControllerKind::Lugre => Compensator::Lugre(
-                LugreObserver::new(params.friction, params.tau_z_per_s).with_bound(params.observer.friction_bound_n),
-            ),
-        }
-    }
-
-    pub fn step(&mut self, estimate: &StateEstimate, reference: &ReferenceSample, ts_s: f64) -> FrictionEstimate {
-        match self {
-            Compensator::None => FrictionEstimate::default(),
-            Compensator::Lugre(observer) => {
-                observer.step(estimate.x2_m_s, position_surface_m(estimate.x1_m, reference), ts_s)
-            }
-        }
-    }
-}
-
-/// Builds the controller for a trajectory (gains depend on its derivative bounds).
-pub fn controller_for(params: &Params, trajectory: &Trajectory) -> MssController {
-    let gains: MssGains = design(&params.controller, &params.rig, &params.friction, &trajectory.bounds());
-    MssController::new(gains, &params.rig, &params.friction, params.controller.u_limit_v, params.controller.options)
 }
 
 #[derive(Debug, Clone)]

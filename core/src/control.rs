@@ -2,12 +2,13 @@
 
 use crate::estimator::StateEstimate;
 use crate::friction::{FrictionEstimate, LugreModel};
-use crate::gains::MssGains;
+use crate::gains::{self, MssGains};
 use crate::gas::VALVE_NEUTRAL_V;
 use crate::input_gain::InputGain;
-use crate::params::Rig;
-use crate::prediction::{ForcePredictor, PredictionSpec};
-use crate::trajectory::ReferenceSample;
+use crate::params::{ControlOptions, Params, Rig};
+use crate::prediction::ForcePredictor;
+use crate::safe_command::{self, CommandLimit};
+use crate::trajectory::{ReferenceSample, Trajectory};
 
 /// Every term of one control step, for the logger and the viewer.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -66,24 +67,6 @@ pub struct MssController {
     predictor: Option<ForcePredictor>,
 }
 
-/// Where the law departs from the paper's printed form (both off in the `paper` and `tuned`
-/// profiles, on in `auto`).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ControlOptions {
-    /// Divide by B(x, p1, p2, sign u) of Eq. (15) rather than by the constant B̂.
-    pub state_input_gain: bool,
-    /// Add the friction estimate's part of ẋ3d, (M τ1/θ1 + τ2/θ2) F̂ / M + dF̂/dt, to the known
-    /// part ẋ3d1. The paper leaves it to the robust gain τ3 (it treats F as unknown in ẍ1); with the
-    /// low rates a delayed loop allows, the omitted term is a force error of several newtons.
-    pub friction_feedforward: bool,
-    /// Add the Kalman filter's disturbance estimate d̂ to F̂: with the filter's own friction
-    /// model, d̂ is that model's error (a wrong F_st or σ2), which the observer's τz term alone
-    /// corrects only slowly.
-    pub disturbance_compensation: bool,
-    /// Some: s3 uses x3 predicted over the valves' dead time from the commands already sent
-    /// (a Smith predictor, [`crate::prediction`]) instead of the x3 measured now.
-    pub force_prediction: Option<PredictionSpec>,
-}
 
 impl MssController {
     pub fn new(gains: MssGains, rig: &Rig, friction: &LugreModel, u_limit_v: f64, options: ControlOptions) -> MssController {
@@ -141,8 +124,8 @@ impl MssController {
         };
         let u_unsat = numerator / input_gain;
 
-        let non_finite = !u_unsat.is_finite();
-        let u = if non_finite { 0.0 } else { u_unsat.clamp(-self.u_limit_v, self.u_limit_v) };
+        let non_finite = !safe_command::is_finite(u_unsat);
+        let u = CommandLimit::symmetric(self.u_limit_v).apply(u_unsat);
         if let Some(p) = self.predictor.as_mut() {
             p.record(u);
         }
@@ -165,6 +148,13 @@ impl MssController {
         }
     }
 }
+
+/// Builds the controller for a trajectory (gains depend on its derivative bounds).
+pub fn controller_for(params: &Params, trajectory: &Trajectory) -> MssController {
+    let gains: MssGains = gains::design(&params.controller, &params.rig, &params.friction, &trajectory.bounds());
+    MssController::new(gains, &params.rig, &params.friction, params.controller.u_limit_v, params.controller.options)
+}
+
 
 #[cfg(test)]
 mod tests {

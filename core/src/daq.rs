@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::params::ParamError;
+use crate::validate::ParamError;
 
 /// The DAQ backend of the DAQ bridge.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -112,9 +112,9 @@ impl Estimator {
                     Some(model) => model.step(self.kalman.velocity_m_s(), 0.0, ts_s).friction_hat_n,
                     None => 0.0,
                 };
-                let (_, v, d) = self.kalman.step(reading.position_m, x3_n - friction_n);
-                disturbance_hat_n = d;
-                v
+                let kalman = self.kalman.step(reading.position_m, x3_n - friction_n);
+                disturbance_hat_n = kalman.disturbance_n;
+                kalman.velocity_m_s
             }
         };
         self.last_position_m = Some(reading.position_m);

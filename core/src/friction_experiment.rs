@@ -7,7 +7,7 @@
 
 use std::f64::consts::TAU;
 
-use crate::trajectory::{ReferenceSample, TrajectoryBounds};
+use crate::reference::{ReferenceSample, TrajectoryBounds};
 use crate::trapezoid::Trapezoid;
 
 /// Hold at X0 before the first pass (the cylinder gets there from wherever it is), s.

@@ -83,12 +83,12 @@ impl KalmanVelocity {
         self.state[1]
     }
 
-    /// One cycle on the measured position and force; returns (x̂, v̂, d̂).
-    pub fn step(&mut self, position_m: f64, force_n: f64) -> (f64, f64, f64) {
+    /// One cycle on the measured position and force.
+    pub fn step(&mut self, position_m: f64, force_n: f64) -> KalmanEstimate {
         let Some(last) = self.last_force_n else {
             self.state = Vector3::new(position_m, 0.0, 0.0);
             self.last_force_n = Some(force_n);
-            return (position_m, 0.0, 0.0);
+            return KalmanEstimate { position_m, velocity_m_s: 0.0, disturbance_n: 0.0 };
         };
         // The force over the last period, taken as the mean of its ends.
         let mean_force_n = 0.5 * (last + force_n);
@@ -97,8 +97,19 @@ impl KalmanVelocity {
         // A non-finite input must not poison every later cycle.
         self.state = if next.iter().all(|v| v.is_finite()) { next } else { Vector3::new(position_m, 0.0, 0.0) };
         self.last_force_n = Some(force_n);
-        (self.state[0], self.state[1], self.state[2])
+        KalmanEstimate { position_m: self.state[0], velocity_m_s: self.state[1], disturbance_n: self.state[2] }
     }
+}
+
+/// The filter's state after one cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct KalmanEstimate {
+    /// x̂, m.
+    pub position_m: f64,
+    /// v̂, m/s.
+    pub velocity_m_s: f64,
+    /// d̂: the force the model does not explain (friction, mostly), N.
+    pub disturbance_n: f64,
 }
 
 #[cfg(test)]
@@ -113,7 +124,7 @@ mod tests {
         // True motion: force 20 N, friction 8 N → a = 24 m/s².
         let (mut x, mut v) = (0.0f64, 0.0f64);
         let (force, friction) = (20.0, 8.0);
-        let mut last = (0.0, 0.0, 0.0);
+        let mut last = KalmanEstimate::default();
         for _ in 0..100 {
             last = kf.step(x, force);
             let acc = (force - friction) / m;
@@ -122,7 +133,7 @@ mod tests {
         }
         // `last` is the estimate at the sample before the final update of (x, v).
         let v_at_last = v - (force - friction) / m * ts;
-        assert!((last.1 - v_at_last).abs() < 1e-3 * v_at_last.abs().max(1.0), "v̂ {} vs {v_at_last}", last.1);
-        assert!((last.2 - friction).abs() < 0.5, "d̂ {} vs {friction}", last.2);
+        assert!((last.velocity_m_s - v_at_last).abs() < 1e-3 * v_at_last.abs().max(1.0), "v̂ {} vs {v_at_last}", last.velocity_m_s);
+        assert!((last.disturbance_n - friction).abs() < 0.5, "d̂ {} vs {friction}", last.disturbance_n);
     }
 }

@@ -4,6 +4,7 @@
 //! ([`closed_loop`]) and the process set call the same functions and produce the same bits.
 
 pub mod closed_loop;
+pub mod compensator;
 pub mod config;
 pub mod control;
 pub mod daq;
@@ -21,11 +22,15 @@ pub mod noise;
 pub mod overrides;
 pub mod params;
 pub mod plant;
+pub mod plant_state;
 pub mod prediction;
 pub mod realtime;
+pub mod reference;
+pub mod safe_command;
+pub mod resolve;
 pub mod sampled_loop;
 pub mod sensor;
 pub mod trace;
 pub mod trajectory;
+pub mod validate;
 pub mod trapezoid;
-pub mod truth;

@@ -7,22 +7,10 @@ use std::collections::VecDeque;
 use crate::friction::LugreModel;
 use crate::gas::{Valve, VALVE_NEUTRAL_V};
 use crate::params::{Params, Rig};
+use crate::safe_command::CommandLimit;
 use crate::sensor::{SensorReading, Sensors};
 
-/// The true state of the plant.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PlantState {
-    /// Piston position x, m (0 = fully retracted).
-    pub x_m: f64,
-    /// Piston velocity v, m/s.
-    pub v_m_s: f64,
-    /// Chamber 1 (cap side) pressure, Pa absolute.
-    pub p1_pa: f64,
-    /// Chamber 2 (rod side) pressure, Pa absolute.
-    pub p2_pa: f64,
-    /// LuGre bristle deflection w, m.
-    pub w_m: f64,
-}
+pub use crate::plant_state::PlantState;
 
 impl PlantState {
     fn add_scaled(&self, rate: &PlantState, h: f64) -> PlantState {
@@ -178,7 +166,8 @@ impl Plant {
     /// Applies the valve commands over one period of `ts_s` seconds. Commands are clamped to the
     /// valves' 0-5 V, and a non-finite one is treated as neutral: it never reaches a valve.
     pub fn advance(&mut self, u1_v: f64, u2_v: f64, ts_s: f64) {
-        let clean = |u: f64| if u.is_finite() { self.sensors.dac(u.clamp(0.0, 5.0)) } else { VALVE_NEUTRAL_V };
+        let valve = CommandLimit::VALVE_V;
+        let clean = |u: f64| valve.clamp_finite(u).map_or(valve.safe, |u| self.sensors.dac(u));
         let commanded = [clean(u1_v), clean(u2_v)];
         let applied = if self.dead_time.is_empty() {
             commanded
@@ -204,7 +193,7 @@ impl Plant {
         if !(dt_s > 0.0 && dt_s.is_finite() && max_step_s > 0.0) {
             return;
         }
-        let target = valve_v.map(|u| if u.is_finite() { u.clamp(0.0, 5.0) } else { VALVE_NEUTRAL_V });
+        let target = valve_v.map(|u| CommandLimit::VALVE_V.apply(u));
         let steps = (dt_s / max_step_s).ceil().max(1.0);
         let h = dt_s / steps;
         let lag = if self.valve_time_constant_s > 0.0 { -(-h / self.valve_time_constant_s).exp_m1() } else { 1.0 };

@@ -1,9 +1,35 @@
 //! Simulated sensors and converters: ADC quantization, noise and offset on the way in,
 //! DAC quantization on the way out.
 
+use crate::config::SensorProfile;
 use crate::noise::GaussianNoise;
-use crate::params::SensorModel;
-use crate::plant::PlantState;
+use crate::plant_state::PlantState;
+
+
+/// Realism of simulated sensors and valves, with the profile resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorModel {
+    pub profile: SensorProfile,
+    pub velocity_measured: bool,
+    pub valve_time_constant_s: f64,
+    /// Dead time in whole control periods.
+    pub valve_dead_time_cycles: u32,
+    pub adc_bits: u32,
+    pub dac_bits: u32,
+    /// What the position ADC converts, m, [min, max]: with a `[daq]` board configured, the
+    /// position channel's input range through its calibration (a ±10 V input wired 0-10 V uses
+    /// half the codes, and a simulation of that config should too); else
+    /// [0, sensors.position_range_m].
+    pub position_adc_m: [f64; 2],
+    /// The same for both pressure ADCs, Pa gauge (the board's absolute range less the rig's
+    /// atmosphere); else [0, sensors.pressure_range_gauge_pa].
+    pub pressure_adc_gauge_pa: [f64; 2],
+    pub position_noise_m: f64,
+    pub pressure_noise_pa: f64,
+    pub position_offset_m: f64,
+    pub pressure_offset_pa: f64,
+    pub seed: u64,
+}
 
 /// What the DAQ board reads in a cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -5,7 +5,7 @@
 //! velocity ramp 0 → V of duration T_r (velocity = V · quintic smoothstep, so acceleration and
 //! jerk are continuous), cruise at V, and the mirrored ramp V → 0.
 
-use crate::trajectory::{ReferenceSample, TrajectoryBounds};
+use crate::reference::{ReferenceSample, TrajectoryBounds};
 
 /// Largest reference acceleration of a corner, m/s².
 pub const CORNER_ACCELERATION_M_S2: f64 = 4.0;

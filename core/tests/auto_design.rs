@@ -67,7 +67,7 @@ fn the_design_check_says_yes_to_the_auto_design_and_no_to_tuned_on_the_rig() {
 
     c.controller.profile = GainProfile::Tuned;
     let tuned = Params::new(&c).expect("valid");
-    let g = pneuservo_core::closed_loop::controller_for(&tuned, &pneuservo_core::trajectory::Trajectory::parse("step:0.25").expect("ok"));
+    let g = pneuservo_core::control::controller_for(&tuned, &pneuservo_core::trajectory::Trajectory::parse("step:0.25").expect("ok"));
     let rates = LoopRates::from_gains(g.gains(), tuned.tau_z_per_s);
     let checked = check(&loop_spec(&tuned), &rates, &operating_points(&tuned), &p.controller.auto_shape);
     assert!(!checked.stable && checked.max_pole_radius > 1.0, "{checked:?}");

@@ -5,7 +5,7 @@
 mod common;
 
 use common::{config, run};
-use pneuservo_core::closed_loop::controller_for;
+use pneuservo_core::control::controller_for;
 use pneuservo_core::config::{Config, ControllerKind, GainProfile, SensorProfile};
 use pneuservo_core::metrics::Metrics;
 use pneuservo_core::params::Params;

@@ -278,11 +278,6 @@ pub struct IoStatus {
 }
 
 impl ValveCommand {
-    /// Every voltage is a finite number.
-    pub fn is_finite(&self) -> bool {
-        self.u_v.is_finite() && self.u1_v.is_finite() && self.u2_v.is_finite()
-    }
-
     pub fn saturated(&self) -> bool {
         self.flags & command_flags::SATURATED != 0
     }

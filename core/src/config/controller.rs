@@ -30,7 +30,7 @@ pub struct EstimatorConfig {
     /// friction model, where d is only the model error; 300 without, where d is all the friction).
     pub kalman_disturbance_rate_n_per_s: Option<f64>,
     /// Kalman: take the LuGre model's friction, on the filter's own velocity, as a known force,
-    /// so d carries only the model error (default: true for controller.profile "auto").
+    /// so d carries only the model error. auto: true, tuned/paper: false.
     pub kalman_friction_model: Option<bool>,
 }
 
@@ -55,7 +55,7 @@ pub struct ObserverConfig {
     /// auto: κ in σ0 τz = κ (τ1/θ1)² τ2/θ2, the observer's integral action tied to the position loop.
     pub auto_integral_ratio: f64,
     /// Bound on |F̂|, N: F̂ is clamped and ŵ stops integrating beyond it (anti-windup).
-    /// auto: 2 (max F_st + max σ2 · controller.alpha1_m_s); tuned/paper: none.
+    /// auto: 2 × (max F_st + max σ2 alpha1_m_s), tuned/paper: none.
     pub friction_bound_n: Option<f64>,
 }
 
@@ -144,8 +144,7 @@ pub struct ControllerConfig {
     pub input_gain: Option<InputGainChoice>,
     /// Feed the friction estimate's part of ẋ3d forward. auto: true, tuned/paper: false.
     pub friction_feedforward: Option<bool>,
-    /// Add the Kalman filter's d̂ (its friction model's error) to F̂. auto with the LuGre
-    /// compensator: true; otherwise false.
+    /// Add the Kalman filter's d̂ (its friction model's error) to F̂. auto: true with kind "lugre", tuned/paper: false.
     pub disturbance_compensation: Option<bool>,
     /// s3 compares x3d with the force predicted over the valves' dead time from the commands
     /// already sent (a Smith predictor) instead of the force measured now.

@@ -6,22 +6,27 @@
 //! `sensors.profile`); setting them explicitly overrides the profile.
 //!
 //! The sections live with their neighbours: the physical rig and plant (`plant`), the sensors
-//! (`sensors`), estimation and control (`controller`), and the processes' own sections
-//! (`services`); the paths stay `pneuservo_core::config::*`.
+//! (`sensors`), estimation and control (`controller`), the processes' own sections
+//! (`services`), the simulated plant's own `[truth]` (`truth`) and the profiles' defaults
+//! (`profiles`); the paths stay `pneuservo_core::config::*`.
 
 mod controller;
 mod plant;
+mod profiles;
 mod sensors;
 mod services;
+mod truth;
 
 use serde::{Deserialize, Serialize};
 
 pub use self::controller::{
     ControllerConfig, ControllerKind, EstimatorChoice, EstimatorConfig, GainDesign, GainProfile, InputGainChoice, ObserverConfig,
 };
-pub use self::plant::{FrictionConfig, LugreSetConfig, PlantConfig, RigConfig, TimingConfig};
+pub use self::profiles::{doc_number, rows as profile_rows, GainDefaults, ProfileRow, SensorDefaults};
+pub use self::plant::{FrictionConfig, DEFAULT_SUBSTEPS, LugreSetConfig, PlantConfig, RigConfig, TimingConfig};
 pub use self::sensors::{SensorConfig, SensorProfile};
 pub use self::services::{LoggerConfig, SafeState, SafetyConfig, ViewerConfig};
+pub use self::truth::{TruthConfig, TruthFrictionConfig, TruthLugreSetConfig, TruthRigConfig};
 
 /// The complete default configuration, commented, as `pneuservo config default` prints it.
 /// A unit test checks that it parses to exactly [`Config::default`].
@@ -48,8 +53,8 @@ pub struct Config {
     /// Real-time treatment of the clock master.
     pub realtime: crate::realtime::RealtimeConfig,
     /// The simulated plant's own `[rig]` and `[friction]` keys (absent: the model's).
-    #[serde(skip_serializing_if = "crate::truth::TruthConfig::is_empty")]
-    pub truth: crate::truth::TruthConfig,
+    #[serde(skip_serializing_if = "TruthConfig::is_empty")]
+    pub truth: TruthConfig,
 }
 
 impl Config {

@@ -129,10 +129,14 @@ pub struct PlantConfig {
     pub initial_bristle_m: f64,
 }
 
+/// Default RK4 substeps per control period: the largest step whose steady-state metrics stay
+/// within 1 % of a 16x finer one (see `core/tests/substep_convergence.rs`).
+pub const DEFAULT_SUBSTEPS: u32 = 4;
+
 impl Default for PlantConfig {
     fn default() -> Self {
         PlantConfig {
-            substeps: crate::params::DEFAULT_SUBSTEPS,
+            substeps: DEFAULT_SUBSTEPS,
             initial_position_m: 0.0,
             initial_velocity_m_s: 0.0,
             initial_p1_pa: None,

@@ -1,8 +1,29 @@
 //! The controller's settings: gains, bounds and the profile's departures from the printed law.
 
-use super::validate::{finite, non_negative, positive, within, within_u32};
+use crate::validate::{finite, non_negative, positive, within, within_u32};
 use super::{ParamError, Rig};
-use crate::config::{ControllerConfig, ControllerKind, GainDesign, GainProfile, ObserverConfig};
+use crate::config::{ControllerConfig, ControllerKind, GainDefaults, GainDesign, GainProfile, ObserverConfig};
+use crate::prediction::PredictionSpec;
+
+
+/// Where the law departs from the paper's printed form (both off in the `paper` and `tuned`
+/// profiles, on in `auto`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlOptions {
+    /// Divide by B(x, p1, p2, sign u) of Eq. (15) rather than by the constant B̂.
+    pub state_input_gain: bool,
+    /// Add the friction estimate's part of ẋ3d, (M τ1/θ1 + τ2/θ2) F̂ / M + dF̂/dt, to the known
+    /// part ẋ3d1. The paper leaves it to the robust gain τ3 (it treats F as unknown in ẍ1); with the
+    /// low rates a delayed loop allows, the omitted term is a force error of several newtons.
+    pub friction_feedforward: bool,
+    /// Add the Kalman filter's disturbance estimate d̂ to F̂: with the filter's own friction
+    /// model, d̂ is that model's error (a wrong F_st or σ2), which the observer's τz term alone
+    /// corrects only slowly.
+    pub disturbance_compensation: bool,
+    /// Some: s3 uses x3 predicted over the valves' dead time from the commands already sent
+    /// (a Smith predictor, [`crate::prediction`]) instead of the x3 measured now.
+    pub force_prediction: Option<PredictionSpec>,
+}
 
 /// Controller settings; the gains are designed per trajectory by [`crate::gains::design`].
 #[derive(Debug, Clone, PartialEq)]
@@ -25,7 +46,7 @@ pub struct ControllerSetup {
     pub b_hat_n_per_s_v: Option<f64>,
     pub u_limit_v: f64,
     /// Departures of the law from the printed form, resolved from the profile.
-    pub options: crate::control::ControlOptions,
+    pub options: ControlOptions,
     /// Shape of the auto design (ratios of the rates, gain margin).
     pub auto_shape: crate::design::AutoShape,
     /// The auto design's result (profile `auto` only), filled in by [`crate::design::resolve_auto`].
@@ -41,7 +62,7 @@ pub(super) fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &
     let opt = |key: &str, v: Option<f64>| v.map(|v| positive(key, v)).transpose();
     let state_input_gain = match c.input_gain {
         Some(choice) => choice == crate::config::InputGainChoice::State,
-        None => c.profile == GainProfile::Auto,
+        None => GainDefaults::of(c.profile).input_gain == crate::config::InputGainChoice::State,
     };
     let setup = ControllerSetup {
         kind: c.kind,
@@ -67,12 +88,12 @@ pub(super) fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &
                 Err(ParamError::new("controller.u_limit_v", v, "must be > 0 and <= 2.5 (valve commands stay within 0-5 V)"))
             }
         })?,
-        options: crate::control::ControlOptions {
+        options: ControlOptions {
             state_input_gain,
-            friction_feedforward: c.friction_feedforward.unwrap_or(c.profile == GainProfile::Auto),
+            friction_feedforward: c.friction_feedforward.unwrap_or(GainDefaults::of(c.profile).friction_feedforward),
             disturbance_compensation: c
                 .disturbance_compensation
-                .unwrap_or(c.profile == GainProfile::Auto && c.kind == crate::config::ControllerKind::Lugre),
+                .unwrap_or(GainDefaults::of(c.profile).disturbance_compensation_with_lugre && c.kind == crate::config::ControllerKind::Lugre),
             // Filled in by Params::new, which knows the sensors' delays.
             force_prediction: None,
         },

@@ -1,9 +1,9 @@
 //! The velocity estimator (`auto` resolved, the Kalman tuning defaulted from the sensors) and the
 //! friction observer's bound, which the Kalman filter's friction model shares.
 
-use super::validate::positive;
+use crate::validate::positive;
 use super::{ParamError, Period, SensorModel};
-use crate::config::{Config, EstimatorChoice, GainProfile};
+use crate::config::{Config, EstimatorChoice, GainDefaults};
 use crate::friction::LugreModel;
 
 
@@ -58,8 +58,7 @@ pub(super) fn observer(config: &Config) -> Result<ObserverSetup, ParamError> {
     let friction_bound_n = match o.friction_bound_n {
         Some(v) => positive("observer.friction_bound_n", v)?,
         // The paper's and our first profile keep the unbounded observer, to show what it does.
-        None if config.controller.profile == GainProfile::Auto => 2.0 * physical,
-        None => f64::INFINITY,
+        None => GainDefaults::of(config.controller.profile).friction_bound_factor.map_or(f64::INFINITY, |k| k * physical),
     };
     Ok(ObserverSetup { friction_bound_n })
 }
@@ -79,7 +78,7 @@ pub(super) fn estimator(
     }
     let kind = match e.kind {
         EstimatorChoice::Auto if sensors.velocity_measured => EstimatorKind::Measured,
-        EstimatorChoice::Auto if config.controller.profile == GainProfile::Auto => EstimatorKind::Kalman,
+        EstimatorChoice::Auto if GainDefaults::of(config.controller.profile).kalman_estimator => EstimatorKind::Kalman,
         EstimatorChoice::Auto | EstimatorChoice::Differentiator => EstimatorKind::Differentiator,
         EstimatorChoice::Measured if sensors.velocity_measured => EstimatorKind::Measured,
         EstimatorChoice::Kalman => EstimatorKind::Kalman,
@@ -94,7 +93,7 @@ pub(super) fn estimator(
     let [adc_min_m, adc_max_m] = sensors.position_adc_m;
     let adc_step_m = if sensors.adc_bits == 0 { 0.0 } else { (adc_max_m - adc_min_m) / ((1u64 << sensors.adc_bits) - 1) as f64 };
     let sensor_noise_m = (sensors.position_noise_m.powi(2) + adc_step_m.powi(2) / 12.0).sqrt().max(1e-6);
-    let with_friction = e.kalman_friction_model.unwrap_or(config.controller.profile == GainProfile::Auto);
+    let with_friction = e.kalman_friction_model.unwrap_or(GainDefaults::of(config.controller.profile).kalman_friction_model);
     let kalman_friction = with_friction.then_some(KalmanFriction { model: *friction, bound_n: observer.friction_bound_n });
     // With the friction model d is only the model error and the force is known to the pressure
     // noise; without, d is all the friction and must move as fast as it does at a reversal.

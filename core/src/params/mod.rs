@@ -1,8 +1,8 @@
 //! Validated parameters. [`Params::new`] is the only way to build them, so every step function
 //! downstream works on values that are finite and within range and can never fail.
 //!
-//! One file per part of the result: the validation helpers and [`ParamError`] (`validate`), the
-//! rig, friction and initial plant state (`rig`), the simulated sensors (`sensors`), the
+//! One file per part of the result (the validation helpers and [`ParamError`] are
+//! `crate::validate`): the rig, friction, the simulated plant's model and initial state (`rig`), the simulated sensors (`sensors`), the
 //! estimator and friction observer (`estimator`) and the controller (`controller`); this file
 //! puts them together.
 
@@ -10,27 +10,23 @@ mod controller;
 mod estimator;
 mod rig;
 mod sensors;
-mod validate;
 
-use crate::config::{Config, GainProfile, SafeState};
+use crate::config::{Config, GainDefaults, SafeState};
 use crate::friction::LugreModel;
-use crate::truth::PlantModel;
 
 use self::controller::controller;
 use self::estimator::{estimator, observer};
 use self::rig::{plant, validate_friction, validate_rig};
 use self::sensors::sensors;
-use self::validate::{non_negative, within, within_u32};
+use crate::validate::{non_negative, within, within_u32};
 
-pub use self::controller::ControllerSetup;
+pub use self::controller::{ControlOptions, ControllerSetup};
 pub use self::estimator::{EstimatorKind, EstimatorSetup, KalmanFriction, ObserverSetup};
-pub use self::rig::{PlantSetup, Rig};
-pub use self::sensors::SensorModel;
-pub use self::validate::ParamError;
+pub use self::rig::{PlantModel, PlantSetup, Rig};
+pub use crate::sensor::SensorModel;
+pub use crate::validate::ParamError;
 
-/// Default RK4 substeps per control period: the largest step whose steady-state metrics stay
-/// within 1 % of a 16x finer one (see `core/tests/substep_convergence.rs`).
-pub const DEFAULT_SUBSTEPS: u32 = 4;
+pub use crate::config::DEFAULT_SUBSTEPS;
 /// The control period, exact in nanoseconds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Period {
@@ -105,11 +101,8 @@ impl Params {
         let controller = controller(&config.controller, &config.observer, &rig)?;
         let tau_z_per_s = match config.observer.tau_z_per_s {
             Some(v) => non_negative("observer.tau_z_per_s", v)?,
-            None => match controller.profile {
-                // auto: replaced by the designed value below.
-                GainProfile::Tuned | GainProfile::Auto => 50.0,
-                GainProfile::Paper => 5000.0,
-            },
+            // auto: replaced by the designed value below.
+            None => GainDefaults::of(controller.profile).tau_z_per_s,
         };
         let safety = SafetySetup {
             max_missed_cycles: within_u32("safety.max_missed_cycles", config.safety.max_missed_cycles, 1, 10_000)?,
@@ -136,7 +129,7 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::{EstimatorChoice, GainDesign, SensorProfile};
+    use crate::config::{EstimatorChoice, GainDesign, GainProfile, SensorProfile};
 
     fn err_of(edit: impl FnOnce(&mut Config)) -> ParamError {
         let mut c = Config::default();

@@ -1,7 +1,7 @@
 //! The rig and its friction (the model's, and the plant's from `[truth]`), and the initial plant
 //! state.
 
-use super::validate::{finite, non_negative, positive, within, within_u32};
+use crate::validate::{finite, non_negative, positive, within, within_u32};
 use super::ParamError;
 use crate::config::{Config, FrictionConfig, LugreSetConfig, RigConfig};
 use crate::friction::{LugreModel, LugreSet};
@@ -29,7 +29,7 @@ pub struct Rig {
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantSetup {
     pub substeps: u32,
-    pub initial: crate::plant::PlantState,
+    pub initial: crate::plant_state::PlantState,
 }
 
 /// Validates a `[rig]` (the model's, or the plant's from `[truth]`); errors name `{section}.KEY`.
@@ -95,7 +95,7 @@ pub(super) fn plant(config: &Config, rig: &Rig) -> Result<PlantSetup, ParamError
     let x = within("plant.initial_position_m", p.initial_position_m, 0.0, rig.stroke_m)?;
     Ok(PlantSetup {
         substeps: within_u32("plant.substeps", p.substeps, 1, 1000)?,
-        initial: crate::plant::PlantState {
+        initial: crate::plant_state::PlantState {
             x_m: x,
             v_m_s: finite("plant.initial_velocity_m_s", p.initial_velocity_m_s)?,
             p1_pa: positive("plant.initial_p1_pa", p.initial_p1_pa.unwrap_or(rig.atmosphere_pa))?,
@@ -103,4 +103,12 @@ pub(super) fn plant(config: &Config, rig: &Rig) -> Result<PlantSetup, ParamError
             w_m: finite("plant.initial_bristle_m", p.initial_bristle_m)?,
         },
     })
+}
+
+/// The simulated plant's cylinder and friction, validated: `[rig]` and `[friction]` with
+/// `[truth]` on top.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantModel {
+    pub rig: Rig,
+    pub friction: LugreModel,
 }

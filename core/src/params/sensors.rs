@@ -1,34 +1,11 @@
 //! The simulated sensors and valves, with the sensor profile's defaults resolved.
 
-use super::validate::{finite, non_negative, positive, within};
+use crate::validate::{finite, non_negative, positive, within};
 use super::{ParamError, Period};
-use crate::config::{Config, SensorProfile};
+use crate::config::{Config, SensorDefaults};
 use crate::daq::{ChannelRole, DaqBackend};
+use crate::sensor::SensorModel;
 
-/// Realism of simulated sensors and valves, with the profile resolved.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SensorModel {
-    pub profile: SensorProfile,
-    pub velocity_measured: bool,
-    pub valve_time_constant_s: f64,
-    /// Dead time in whole control periods.
-    pub valve_dead_time_cycles: u32,
-    pub adc_bits: u32,
-    pub dac_bits: u32,
-    /// What the position ADC converts, m, [min, max]: with a `[daq]` board configured, the
-    /// position channel's input range through its calibration (a ±10 V input wired 0-10 V uses
-    /// half the codes, and a simulation of that config should too); else
-    /// [0, sensors.position_range_m].
-    pub position_adc_m: [f64; 2],
-    /// The same for both pressure ADCs, Pa gauge (the board's absolute range less the rig's
-    /// atmosphere); else [0, sensors.pressure_range_gauge_pa].
-    pub pressure_adc_gauge_pa: [f64; 2],
-    pub position_noise_m: f64,
-    pub pressure_noise_pa: f64,
-    pub position_offset_m: f64,
-    pub pressure_offset_pa: f64,
-    pub seed: u64,
-}
 
 /// The span an input converter covers, in the units the simulated sensor converts (see
 /// [`SensorModel::position_adc_m`]). `daq` has been validated.
@@ -46,29 +23,28 @@ fn adc_span(config: &Config, role: ChannelRole, full_scale: f64, reference: f64)
 
 pub(super) fn sensors(config: &Config, period: Period, atmosphere_pa: f64) -> Result<SensorModel, ParamError> {
     let s = &config.sensors;
-    let rig = s.profile == SensorProfile::Rig;
-    let pick = |v: Option<f64>, paper: f64, rig_v: f64| v.unwrap_or(if rig { rig_v } else { paper });
-    let bits = |key: &str, v: Option<u32>| -> Result<u32, ParamError> {
-        let b = v.unwrap_or(if rig { 12 } else { 0 });
+    let d = SensorDefaults::of(s.profile);
+    let bits = |key: &str, v: Option<u32>, default: u32| -> Result<u32, ParamError> {
+        let b = v.unwrap_or(default);
         if b > 24 {
             return Err(ParamError::new(key, b, "must be 0 (ideal) or 1 to 24"));
         }
         Ok(b)
     };
-    let dead_time_s = within("sensors.valve_dead_time_s", pick(s.valve_dead_time_s, 0.0, 0.00116), 0.0, 1.0)?;
+    let dead_time_s = within("sensors.valve_dead_time_s", s.valve_dead_time_s.unwrap_or(d.valve_dead_time_s), 0.0, 1.0)?;
     Ok(SensorModel {
         profile: s.profile,
-        velocity_measured: s.velocity_measured.unwrap_or(!rig),
-        valve_time_constant_s: within("sensors.valve_time_constant_s", pick(s.valve_time_constant_s, 0.0, 0.003), 0.0, 10.0)?,
+        velocity_measured: s.velocity_measured.unwrap_or(d.velocity_measured),
+        valve_time_constant_s: within("sensors.valve_time_constant_s", s.valve_time_constant_s.unwrap_or(d.valve_time_constant_s), 0.0, 10.0)?,
         valve_dead_time_cycles: (dead_time_s / period.s).round() as u32,
-        adc_bits: bits("sensors.adc_bits", s.adc_bits)?,
-        dac_bits: bits("sensors.dac_bits", s.dac_bits)?,
+        adc_bits: bits("sensors.adc_bits", s.adc_bits, d.adc_bits)?,
+        dac_bits: bits("sensors.dac_bits", s.dac_bits, d.dac_bits)?,
         position_adc_m: adc_span(config, ChannelRole::Position, positive("sensors.position_range_m", s.position_range_m)?, 0.0),
         pressure_adc_gauge_pa: adc_span(config, ChannelRole::P1, positive("sensors.pressure_range_gauge_pa", s.pressure_range_gauge_pa)?, atmosphere_pa),
-        position_noise_m: non_negative("sensors.position_noise_m", pick(s.position_noise_m, 0.0, 2e-5))?,
-        pressure_noise_pa: non_negative("sensors.pressure_noise_pa", pick(s.pressure_noise_pa, 0.0, 300.0))?,
-        position_offset_m: finite("sensors.position_offset_m", pick(s.position_offset_m, 0.0, 0.0))?,
-        pressure_offset_pa: finite("sensors.pressure_offset_pa", pick(s.pressure_offset_pa, 0.0, 0.0))?,
+        position_noise_m: non_negative("sensors.position_noise_m", s.position_noise_m.unwrap_or(d.position_noise_m))?,
+        pressure_noise_pa: non_negative("sensors.pressure_noise_pa", s.pressure_noise_pa.unwrap_or(d.pressure_noise_pa))?,
+        position_offset_m: finite("sensors.position_offset_m", s.position_offset_m.unwrap_or(d.position_offset_m))?,
+        pressure_offset_pa: finite("sensors.pressure_offset_pa", s.pressure_offset_pa.unwrap_or(d.pressure_offset_pa))?,
         seed: s.seed,
     })
 }

@@ -2,14 +2,13 @@
 //! newest measurement is stale and never commanded from), the reference at t =
 //! `Period::cycle_time_s(k)`, for `lugre` the observer's friction estimate of the very same seq
 //! (the runtime's side input; missing or late: plain MSS for this cycle, and the mode says so),
-//! then `MssController::step`, rebuilt by `closed_loop::controller_for` whenever the trajectory's
+//! then `MssController::step`, rebuilt by `control::controller_for` whenever the trajectory's
 //! generation changes. A non-finite command is never published: it is replaced by neutral.
 
-use pneuservo_core::closed_loop::controller_for;
+use pneuservo_core::control::controller_for;
 use pneuservo_core::config::ControllerKind;
 use pneuservo_core::control::MssController;
 use pneuservo_core::friction::FrictionEstimate;
-use pneuservo_core::gas::VALVE_NEUTRAL_V;
 use pneuservo_core::params::Params;
 use pneuservo_interfaces::samples::{command_flags, command_mode};
 use pneuservo_interfaces::topics::{CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, OBSERVER_FRICTION};
@@ -78,18 +77,6 @@ impl ControllerStage {
     }
 }
 
-/// Neutral (u = 0, both valves at [`VALVE_NEUTRAL_V`]), flagged, if any voltage is not finite. Core's law
-/// already neutralises a non-finite u; this is the last guard before the valves.
-pub fn neutral_if_non_finite(mut command: ValveCommand) -> ValveCommand {
-    if !command.is_finite() {
-        command.u_v = 0.0;
-        command.u1_v = VALVE_NEUTRAL_V;
-        command.u2_v = VALVE_NEUTRAL_V;
-        command.flags |= command_flags::NON_FINITE;
-    }
-    command
-}
-
 impl Stage for ControllerStage {
     type Input = EstimatorState;
     type Output = ValveCommand;
@@ -127,7 +114,7 @@ impl Stage for ControllerStage {
         };
         let (_, law) = self.law.insert((generation, law));
         let control = law.step(&reference, &state.estimate(), &friction);
-        let command = neutral_if_non_finite(ValveCommand::from_control(cycle.header, &control, mode));
+        let command = ValveCommand::from_control(cycle.header, &control, mode).neutral_if_non_finite();
         if command.flags & command_flags::NON_FINITE != 0 {
             self.counters.non_finite += 1;
             let non_finite = self.counters.non_finite;

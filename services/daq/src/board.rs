@@ -3,6 +3,7 @@
 //! reports in m and Pa and takes valve volts.
 
 use pneuservo_core::daq::{Channel, DaqSetup};
+use pneuservo_core::safe_command::CommandLimit;
 use pneuservo_core::sensor::SensorReading;
 
 /// One analog input sample: volts, and the converter code it came from.
@@ -127,7 +128,7 @@ impl DaqBoard {
     /// Sets the valve voltages, V (0-5; a non-finite one is neutral), held until the next write.
     pub fn write(&mut self, u1_v: f64, u2_v: f64) -> Result<(), BoardError> {
         for (i, u) in [u1_v, u2_v].into_iter().enumerate() {
-            let valve_v = if u.is_finite() { u.clamp(0.0, 5.0) } else { VALVE_NEUTRAL_V };
+            let valve_v = CommandLimit::VALVE_V.apply(u);
             let c = &self.outputs[i];
             let out_v = c.to_units(valve_v).clamp(c.range_min_v, c.range_max_v);
             self.io.write_output(i, out_v)?;

@@ -1,6 +1,6 @@
 //! The friction observer process: `estimator/state` + the reference → `observer/friction`.
 //!
-//! Runs `closed_loop::Compensator::step` (the LuGre observer for `controller.kind = "lugre"`,
+//! Runs `compensator::Compensator::step` (the LuGre observer for `controller.kind = "lugre"`,
 //! nothing for `mss`) on every state estimate in seq order, with the reference of the same cycle
 //! evaluated from `operator/trajectory` at t = `Period::cycle_time_s(k)`. The logic is
 //! [`stage::ObserverStage`]; the loop is `pneuservo_runtime::stage::run_stage`.

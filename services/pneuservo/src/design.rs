@@ -4,7 +4,7 @@
 use std::io::Write;
 
 use anyhow::Result;
-use pneuservo_core::closed_loop::controller_for;
+use pneuservo_core::control::controller_for;
 use pneuservo_core::design::{check, loop_spec, operating_points, LoopCheck};
 use pneuservo_core::gains::MssGains;
 use pneuservo_core::params::Params;

@@ -28,7 +28,8 @@ pub fn spec(args: &ExperimentFrictionArgs) -> Result<String> {
 }
 
 pub fn run(args: &ExperimentFrictionArgs, out: &mut dyn Write) -> Result<()> {
-    let mut config = model::resolve_config(&args.setup, Some(ControllerArg::Mss))?;
+    let mut config = model::resolve_config(&args.setup, Some(ControllerArg::Mss))?.config;
+    // After `--set`, as always: the experiment's own controller settings are not the user's.
     pneuservo_core::friction_experiment::experiment_controller(&mut config);
     let params = Params::new(&config)?;
     let trajectory = Trajectory::parse(&spec(args)?)?;

@@ -24,7 +24,6 @@ use std::io::Write;
 use anyhow::{Context, Result};
 use cli::{Cli, Command, ConfigCommand, LogCommand, ExperimentCommand, IdentifyCommand, RigCommand};
 use pneuservo_core::config::DEFAULT_CONFIG_TOML;
-use pneuservo_core::params::Params;
 
 /// Runs one parsed command line, writing its normal output to `out`.
 pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
@@ -41,7 +40,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Tune(args) => tune_cmd::run(&args, out),
         Command::Trajectory(args) => up::set_trajectory(&args, out),
         Command::Reproduce(args) => {
-            let base = model::load_with_overrides(args.config.as_deref(), &args.set)?;
+            let base = model::load(args.config.as_deref(), &args.set)?.config;
             reproduce::run(&args.out, &base)
         }
         Command::Rig(RigCommand::Check(args)) => rig::check(&args, out),
@@ -61,8 +60,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             out.write_all(DEFAULT_CONFIG_TOML.as_bytes()).context("cannot write to stdout")
         }
         Command::Config(ConfigCommand::Check { file, set }) => {
-            let config = model::load_with_overrides(Some(&file), &set)?;
-            Params::new(&config).with_context(|| format!("invalid config file {}", file.display()))?;
+            let config = model::load(Some(&file), &set)?.config;
             writeln!(out, "{}: valid\n\n{}", file.display(), config.to_toml_string())?;
             Ok(())
         }

@@ -2,10 +2,11 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use pneuservo_core::config::{Config, ControllerKind, EstimatorChoice, GainProfile, SensorProfile};
 use pneuservo_core::params::Params;
 use pneuservo_core::trajectory::Trajectory;
+use pneuservo_runtime::config_file::{self, LoadedConfig};
 
 use crate::cli::{ControllerArg, EstimatorArg, ModelArgs, ProfileArg, SensorsArg, SetupArgs};
 
@@ -18,34 +19,15 @@ pub struct Model {
     pub duration_s: f64,
 }
 
-/// Reads a config file; errors name the file and the offending key.
-pub fn load_config(path: &Path) -> Result<Config> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config file {}", path.display()))?;
-    Config::from_toml_str(&text).with_context(|| format!("invalid config file {}", path.display()))
-}
-
-/// The config file, or the defaults without one.
-pub fn load_or_default(path: Option<&Path>) -> Result<Config> {
-    match path {
-        Some(path) => load_config(path),
-        None => Ok(Config::default()),
-    }
-}
-
-/// The config file (or the defaults) with `--set KEY=VALUE` overrides on top, not yet validated.
-pub fn load_with_overrides(path: Option<&Path>, set: &[String]) -> Result<Config> {
-    apply_overrides(&load_or_default(path)?, set)
-}
-
-/// `--set KEY=VALUE` on top of a config; errors name the argument and what is allowed.
-pub fn apply_overrides(config: &Config, set: &[String]) -> Result<Config> {
-    Ok(config.with_overrides(set)?)
+/// The config file (or the defaults) with `--set KEY=VALUE` overrides on top, validated, through
+/// the one resolver; errors name the file (or the argument), the key and the value.
+pub fn load(path: Option<&Path>, set: &[String]) -> Result<LoadedConfig> {
+    Ok(config_file::load(path, set)?)
 }
 
 /// Applies the flags on top of the config file (or the defaults), then `--set` on top of both.
 pub fn resolve(args: &ModelArgs) -> Result<Model> {
-    let config = resolve_config(&args.setup, args.controller)?;
-    let params = Params::new(&config)?;
+    let LoadedConfig { config, params, .. } = resolve_config(&args.setup, args.controller)?;
     let trajectory = Trajectory::parse(&args.trajectory)?;
     trajectory.check_stroke(params.rig.stroke_m)?;
     let duration_s = match args.duration {
@@ -59,9 +41,13 @@ pub fn resolve(args: &ModelArgs) -> Result<Model> {
 }
 
 /// The config file (or the defaults), the dedicated flags and the controller on top, then
-/// `--set` on top of all, not yet validated.
-pub fn resolve_config(args: &SetupArgs, controller: Option<ControllerArg>) -> Result<Config> {
-    let mut config = load_or_default(args.config.as_deref())?;
+/// `--set` on top of all (the most specific), validated.
+pub fn resolve_config(args: &SetupArgs, controller: Option<ControllerArg>) -> Result<LoadedConfig> {
+    Ok(config_file::load_with(args.config.as_deref(), |config| apply_flags(args, controller, config), &args.set)?)
+}
+
+/// The dedicated flags (`--controller`, `--profile`, `--sensors`, `--estimator`, `--period-us`).
+fn apply_flags(args: &SetupArgs, controller: Option<ControllerArg>, config: &mut Config) {
     if let Some(c) = controller {
         config.controller.kind = match c {
             ControllerArg::Mss => ControllerKind::Mss,
@@ -91,6 +77,4 @@ pub fn resolve_config(args: &SetupArgs, controller: Option<ControllerArg>) -> Re
     if let Some(us) = args.period_us {
         config.timing.period_us = us;
     }
-    // `--set` is the most specific: after the file and the dedicated flags.
-    apply_overrides(&config, &args.set)
 }

@@ -3,14 +3,12 @@
 use std::io::Write;
 
 use anyhow::{bail, Context, Result};
-use pneuservo_core::params::Params;
 
 use crate::cli::RigCheckArgs;
 use crate::model;
 
 pub fn check(args: &RigCheckArgs, out: &mut dyn Write) -> Result<()> {
-    let config = model::load_with_overrides(args.config.as_deref(), &args.set)?;
-    let params = Params::new(&config)?;
+    let params = model::load(args.config.as_deref(), &args.set)?.params;
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
         bail!("invalid --seconds {}: must be > 0", args.seconds);
     }

@@ -29,7 +29,7 @@ pub const FAMILY: [(&str, &[&str]); 6] = [
 /// (valve lag, dead time) then changes the plant, not the controller, as on a real rig.
 pub fn pinned(config: &Config, trajectory: &Trajectory) -> Result<Config> {
     let designed = Params::new(config)?;
-    let law = pneuservo_core::closed_loop::controller_for(&designed, trajectory);
+    let law = pneuservo_core::control::controller_for(&designed, trajectory);
     let g = law.gains();
     let mut config = config.clone();
     config.controller.tau1_m_s = Some(g.tau1_m_s);

@@ -3,29 +3,29 @@
 use std::io::Write;
 
 use anyhow::{bail, Context, Result};
-use pneuservo_core::config::{ControllerKind, GainProfile, SensorProfile};
+use pneuservo_core::config::{Config, ControllerKind, GainProfile, SensorProfile};
+use pneuservo_runtime::config_file::{self, LoadedConfig};
 
 use crate::cli::{ControllerArg, SensorsArg, TuneArgs};
-use crate::model::load_with_overrides;
 use crate::tune::{family, fragment, parse_scenarios, progress_bar, search, Plant, Task};
 
 pub fn run(args: &TuneArgs, out: &mut dyn Write) -> Result<()> {
-    let mut config = load_with_overrides(args.config.as_deref(), &[])?;
-    if let Some(c) = args.controller {
-        config.controller.kind = match c {
-            ControllerArg::Mss => ControllerKind::Mss,
-            ControllerArg::Lugre => ControllerKind::Lugre,
+    let flags = |config: &mut Config| {
+        if let Some(c) = args.controller {
+            config.controller.kind = match c {
+                ControllerArg::Mss => ControllerKind::Mss,
+                ControllerArg::Lugre => ControllerKind::Lugre,
+            };
+        }
+        config.sensors.profile = match args.sensors {
+            SensorsArg::Paper => SensorProfile::Paper,
+            SensorsArg::Rig => SensorProfile::Rig,
         };
-    }
-    config.sensors.profile = match args.sensors {
-        SensorsArg::Paper => SensorProfile::Paper,
-        SensorsArg::Rig => SensorProfile::Rig,
     };
-    let config = config.with_overrides(&args.set)?;
+    let LoadedConfig { config, params, .. } = config_file::load_with(args.config.as_deref(), flags, &args.set)?;
     if config.controller.profile != GainProfile::Auto {
         bail!("tune searches the shape of the auto design: controller.profile must be \"auto\", not {:?}", config.controller.profile);
     }
-    let params = pneuservo_core::params::Params::new(&config)?;
     if args.evaluations < 2 {
         bail!("invalid --evaluations {}: at least 2 (the default shape and one candidate)", args.evaluations);
     }

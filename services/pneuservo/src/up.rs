@@ -4,7 +4,6 @@ use std::io::Write;
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use pneuservo_core::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_launcher::{PlantKind, UpOptions};
 
@@ -43,12 +42,12 @@ pub fn set_options(set: &SetArgs, opts: &mut UpOptions) {
 }
 
 pub fn set_trajectory(args: &TrajectoryArgs, out: &mut dyn Write) -> Result<()> {
-    let mut config = model::load_or_default(args.config.as_deref())?;
-    if let Some(us) = args.period_us {
-        config.timing.period_us = us;
-    }
-    let config = model::apply_overrides(&config, &args.set)?;
-    let params = Params::new(&config)?;
+    let flags = |config: &mut pneuservo_core::config::Config| {
+        if let Some(us) = args.period_us {
+            config.timing.period_us = us;
+        }
+    };
+    let params = pneuservo_runtime::config_file::load_with(args.config.as_deref(), flags, &args.set)?.params;
     let trajectory = Trajectory::parse(&args.spec)?;
     trajectory.check_stroke(params.rig.stroke_m)?;
     let r = pneuservo_launcher::set_trajectory(

@@ -1,10 +1,8 @@
-//! The arguments every service binary takes, and loading its config.
+//! The arguments every service binary takes, and loading its config (through
+//! [`crate::config_file`], the one resolver).
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
-use pneuservo_core::config::Config;
-use pneuservo_core::params::Params;
 
 use pneuservo_interfaces::domain::DEFAULT_DOMAIN;
 
@@ -19,33 +17,22 @@ pub struct CommonArgs {
     /// An iceoryx2 config file (deploy/iceoryx2.toml); the domain's prefix is applied on top.
     #[arg(long, value_name = "FILE")]
     pub iceoryx2_config: Option<PathBuf>,
+    /// Overrides any config key, e.g. `--set rig.mass_kg=0.6` (repeatable, after the file).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
-/// A config as read, parsed and validated.
-#[derive(Debug, Clone)]
-pub struct LoadedConfig {
-    pub config: Config,
-    /// The text as written (empty for the defaults).
-    pub toml: String,
-    pub params: Params,
-}
+pub use crate::config_file::LoadedConfig;
 
 /// Reads, parses and validates a config file; errors name the file and the offending key.
 pub fn load_config(path: Option<&Path>) -> anyhow::Result<LoadedConfig> {
-    let Some(path) = path else {
-        let config = Config::default();
-        let params = Params::new(&config)?;
-        return Ok(LoadedConfig { config, toml: String::new(), params });
-    };
-    let toml = std::fs::read_to_string(path).with_context(|| format!("cannot read config {}", path.display()))?;
-    let config = Config::from_toml_str(&toml).map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
-    let params = Params::new(&config).map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
-    Ok(LoadedConfig { config, toml, params })
+    Ok(crate::config_file::load(path, &[])?)
 }
 
 impl CommonArgs {
+    /// The config of `--config` with `--set` on top, validated.
     pub fn load(&self) -> anyhow::Result<LoadedConfig> {
-        load_config(self.config.as_deref())
+        Ok(crate::config_file::load(self.config.as_deref(), &self.set)?)
     }
 }
 
@@ -70,5 +57,28 @@ pub fn service_main(role: &str, body: impl FnOnce() -> anyhow::Result<()>) -> st
             eprintln!("pneuservo-{role}: error: {e:#}");
             std::process::ExitCode::from(1)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::Parser;
+
+    use super::*;
+
+    #[derive(Debug, Parser)]
+    struct Service {
+        #[command(flatten)]
+        common: CommonArgs,
+    }
+
+    #[test]
+    fn every_service_takes_set_after_its_config() {
+        let args = Service::try_parse_from(["svc", "--set", "rig.mass_kg=0.6", "--set", "rig.mass_kg=0.7"]).expect("parses");
+        let loaded = args.common.load().expect("valid");
+        assert_eq!(loaded.params.rig.mass_kg, 0.7);
+        let args = Service::try_parse_from(["svc", "--set", "rig.mass_kg=-1"]).expect("parses");
+        let e = args.common.load().expect_err("negative").to_string();
+        assert_eq!(e, "invalid config: rig.mass_kg = -1: must be > 0");
     }
 }

@@ -13,7 +13,7 @@ use pneuservo_core::gas::VALVE_NEUTRAL_V;
 use pneuservo_core::params::Params;
 use pneuservo_core::plant::PlantTruth;
 use pneuservo_core::sensor::SensorReading;
-use crate::convert::{FromCore, MeasurementExt};
+use crate::convert::{FromCore, MeasurementExt, ValveCommandExt};
 use pneuservo_interfaces::ports::{self, Ports};
 use crate::signals::{monotonic_ns, shutdown_requested, sleep_until_ns, POLL_SHUTDOWN};
 use pneuservo_interfaces::samples::{io_status_flags, status_bits, watchdog, NO_LATENCY};
@@ -169,7 +169,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         loop {
             while let Some(sample) = commands.receive().map_err(|e| err("receive command", &e))? {
                 let c = *sample.payload();
-                if c.header.seq == k && command.is_none() && c.is_finite() {
+                if c.header.seq == k && command.is_none() && c.has_finite_voltages() {
                     latency_ns = monotonic_ns().saturating_sub(published_ns);
                     command = Some(c);
                 } else {

@@ -6,6 +6,7 @@ use pneuservo_core::control::ControlOutput;
 use pneuservo_core::estimator::StateEstimate;
 use pneuservo_core::friction::FrictionEstimate;
 use pneuservo_core::plant::PlantTruth as CoreTruth;
+use pneuservo_core::safe_command::{self, CommandLimit};
 use pneuservo_core::sensor::SensorReading;
 use pneuservo_core::trajectory::ReferenceSample;
 
@@ -102,9 +103,15 @@ impl ObserverFrictionExt for ObserverFriction {
     }
 }
 
-/// `ControlOutput` -> `ValveCommand`.
+/// `ControlOutput` -> `ValveCommand`, and core's one rule for a non-finite command applied to it.
 pub trait ValveCommandExt {
     fn from_control(header: CycleHeader, c: &ControlOutput, mode: u32) -> Self;
+    /// Every voltage is finite ([`safe_command::all_finite`]).
+    fn has_finite_voltages(&self) -> bool;
+    /// Neutral (u = [`safe_command::SAFE_U_V`], both valves at their safe value), flagged, if any
+    /// voltage is not finite. Core's law already neutralises a non-finite u; this is the last
+    /// guard before the valves.
+    fn neutral_if_non_finite(self) -> Self;
 }
 
 impl ValveCommandExt for ValveCommand {
@@ -117,6 +124,20 @@ impl ValveCommandExt for ValveCommand {
             flags |= command_flags::NON_FINITE;
         }
         ValveCommand { header, u_v: c.u_v, u1_v: c.u1_v, u2_v: c.u2_v, mode, flags, publish_count: 0 }
+    }
+
+    fn has_finite_voltages(&self) -> bool {
+        safe_command::all_finite(&[self.u_v, self.u1_v, self.u2_v])
+    }
+
+    fn neutral_if_non_finite(mut self) -> ValveCommand {
+        if !self.has_finite_voltages() {
+            self.u_v = safe_command::SAFE_U_V;
+            self.u1_v = CommandLimit::VALVE_V.safe;
+            self.u2_v = CommandLimit::VALVE_V.safe;
+            self.flags |= command_flags::NON_FINITE;
+        }
+        self
     }
 }
 

@@ -3,12 +3,14 @@
 //! * [`convert`]: bit-exact conversions between `core` values and samples;
 //! * [`trajectory`]: following the operator/trajectory topic;
 //! * [`clock`]: the clock-master loop of the plant simulator and the DAQ bridge ([`latency`]: its statistics);
-//! * [`cli`]: the arguments every service takes (`--config`, `--domain`, ...);
+//! * [`cli`]: the arguments every service takes (`--config`, `--set`, `--domain`, ...);
+//! * [`config_file`]: reading a config file for core's one resolver;
 //! * [`signals`]: SIGTERM/SIGINT handling and the monotonic clock shared by the services;
 //! * [`wait`]: waiting for a stage's periodic input;
 //! * [`stage`]: the [`stage::Stage`] trait of the per-cycle stages and [`stage::run_stage`], their loop.
 
 pub mod cli;
+pub mod config_file;
 pub mod clock;
 pub mod convert;
 pub mod latency;

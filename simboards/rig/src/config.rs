@@ -21,6 +21,7 @@ use std::path::PathBuf;
 
 use pneuservo_core::config::{Config, SensorProfile};
 use pneuservo_core::params::Params;
+use pneuservo_core::resolve::{self, ConfigOrigin};
 use serde::Deserialize;
 
 /// The environment variable naming the simulated board's config file.
@@ -76,19 +77,20 @@ pub struct SimBoardSetup {
 #[error("simulated board ({CONFIG_ENV}): {0}")]
 pub struct SimConfigError(pub String);
 
+/// The simulated plant's parameters, through core's one config resolver (this library cannot
+/// reach `pneuservo_runtime`, which needs the IPC layer, so it reads the file itself).
 fn plant_params(path: Option<&PathBuf>) -> Result<Params, SimConfigError> {
-    let config = match path {
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| SimConfigError(format!("cannot read {}: {e}", p.display())))?;
-            Config::from_toml_str(&text).map_err(|e| SimConfigError(format!("{}: {e}", p.display())))?
-        }
-        None => {
-            let mut c = Config::default();
-            c.sensors.profile = SensorProfile::Rig;
-            c
-        }
+    let text = match path {
+        Some(p) => Some(std::fs::read_to_string(p).map_err(|e| SimConfigError(format!("cannot read {}: {e}", p.display())))?),
+        None => None,
     };
-    Params::new(&config).map_err(|e| SimConfigError(e.to_string()))
+    let name = path.map(|p| p.display().to_string()).unwrap_or_default();
+    let (origin, flags): (ConfigOrigin<'_>, fn(&mut Config)) = match &text {
+        Some(text) => (ConfigOrigin::File { name: &name, text }, |_| {}),
+        // A simulated board is a rig: its sensors are the rig's unless a file says otherwise.
+        None => (ConfigOrigin::Defaults, |c| c.sensors.profile = SensorProfile::Rig),
+    };
+    Ok(resolve::resolve(origin, flags, &[]).map_err(|e| SimConfigError(e.to_string()))?.params)
 }
 
 impl SimBoardSetup {

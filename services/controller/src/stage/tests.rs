@@ -1,6 +1,6 @@
 use std::time::Duration;
 
-use pneuservo_core::closed_loop::controller_for;
+use pneuservo_core::control::controller_for;
 use pneuservo_core::config::Config;
 use pneuservo_core::friction::FrictionEstimate;
 use pneuservo_core::params::Params;
@@ -11,7 +11,7 @@ use pneuservo_runtime::convert::{EstimatorStateExt, ValveCommandExt};
 use pneuservo_runtime::stage::{Cycle, SideWait, Skip, Stage, StepOutput};
 use pneuservo_runtime::trajectory::TrajectorySchedule;
 
-use super::{neutral_if_non_finite, ControlCounters, ControllerStage};
+use super::{ControlCounters, ControllerStage};
 use crate::ControllerOptions;
 
 fn params(kind: &str) -> Params {
@@ -60,7 +60,7 @@ fn published(out: StepOutput<ValveCommand, ControllerTrace>) -> (ValveCommand, C
 }
 
 fn assert_within_limits(p: &Params, c: &ValveCommand) {
-    assert!(c.is_finite(), "{c:?}");
+    assert!(c.has_finite_voltages(), "{c:?}");
     assert!(c.u_v.abs() <= p.controller.u_limit_v, "{c:?}");
     assert_eq!((c.u1_v, c.u2_v), (2.5 + c.u_v, 2.5 - c.u_v), "{c:?}");
 }
@@ -173,11 +173,11 @@ fn non_finite_inputs_never_give_a_non_finite_command() {
 #[test]
 fn a_non_finite_command_is_replaced_by_a_flagged_neutral_one() {
     let mut c = ValveCommand { u_v: f64::NAN, u1_v: f64::INFINITY, u2_v: 1.0, ..ValveCommand::default() };
-    c = neutral_if_non_finite(c);
+    c = c.neutral_if_non_finite();
     assert_eq!((c.u_v, c.u1_v, c.u2_v), (0.0, 2.5, 2.5));
     assert_ne!(c.flags & command_flags::NON_FINITE, 0);
     let fine = ValveCommand { u_v: 1.0, u1_v: 3.5, u2_v: 1.5, ..ValveCommand::default() };
-    assert_eq!(neutral_if_non_finite(fine), fine);
+    assert_eq!(fine.neutral_if_non_finite(), fine);
 }
 
 #[test]

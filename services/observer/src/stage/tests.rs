@@ -1,4 +1,4 @@
-use pneuservo_core::closed_loop::Compensator;
+use pneuservo_core::compensator::Compensator;
 use pneuservo_core::config::Config;
 use pneuservo_core::params::Params;
 use pneuservo_core::trajectory::Trajectory;

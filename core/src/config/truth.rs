@@ -8,9 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{FrictionConfig, LugreSetConfig, RigConfig};
-use crate::friction::LugreModel;
-use crate::params::Rig;
+use super::{FrictionConfig, LugreSetConfig, RigConfig};
 
 /// `[truth]`: overrides of `[rig]` and `[friction]` for the simulated plant only.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -132,18 +130,10 @@ impl TruthLugreSetConfig {
     }
 }
 
-/// The simulated plant's cylinder and friction, validated: `[rig]` and `[friction]` with
-/// `[truth]` on top.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlantModel {
-    pub rig: Rig,
-    pub friction: LugreModel,
-}
-
 #[cfg(test)]
 mod tests {
-    use super::*;
     use crate::closed_loop::simulate;
+    use crate::params::PlantModel;
     use crate::config::{Config, DEFAULT_CONFIG_TOML};
     use crate::params::Params;
     use crate::trajectory::Trajectory;

@@ -1,4 +1,5 @@
-//! The checks every configuration value goes through, and the error that names its key.
+//! The checks every configuration value goes through, and the error that names its key (its own
+//! module, so that every section's owner — `params`, `daq`, `realtime` — validates without a circle).
 
 use thiserror::Error;
 
@@ -20,7 +21,7 @@ impl ParamError {
     }
 }
 
-pub(super) fn finite(key: &str, v: f64) -> Result<f64, ParamError> {
+pub(crate) fn finite(key: &str, v: f64) -> Result<f64, ParamError> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -28,7 +29,7 @@ pub(super) fn finite(key: &str, v: f64) -> Result<f64, ParamError> {
     }
 }
 
-pub(super) fn positive(key: &str, v: f64) -> Result<f64, ParamError> {
+pub(crate) fn positive(key: &str, v: f64) -> Result<f64, ParamError> {
     if finite(key, v)? > 0.0 {
         Ok(v)
     } else {
@@ -36,7 +37,7 @@ pub(super) fn positive(key: &str, v: f64) -> Result<f64, ParamError> {
     }
 }
 
-pub(super) fn non_negative(key: &str, v: f64) -> Result<f64, ParamError> {
+pub(crate) fn non_negative(key: &str, v: f64) -> Result<f64, ParamError> {
     if finite(key, v)? >= 0.0 {
         Ok(v)
     } else {
@@ -44,7 +45,7 @@ pub(super) fn non_negative(key: &str, v: f64) -> Result<f64, ParamError> {
     }
 }
 
-pub(super) fn within(key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ParamError> {
+pub(crate) fn within(key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ParamError> {
     if (lo..=hi).contains(&finite(key, v)?) {
         Ok(v)
     } else {
@@ -52,7 +53,7 @@ pub(super) fn within(key: &str, v: f64, lo: f64, hi: f64) -> Result<f64, ParamEr
     }
 }
 
-pub(super) fn within_u32(key: &str, v: u32, lo: u32, hi: u32) -> Result<u32, ParamError> {
+pub(crate) fn within_u32(key: &str, v: u32, lo: u32, hi: u32) -> Result<u32, ParamError> {
     if (lo..=hi).contains(&v) {
         Ok(v)
     } else {

@@ -1,0 +1,124 @@
+//! The one config resolver: text (or the defaults), then the caller's flags, then `--set`, then
+//! validation. Every binary goes through it, so a file, a flag and an override are checked by
+//! the same rules and every error names where the config came from, the key and the value.
+//!
+//! Reading the file is the caller's part (`core` does no I/O): `pneuservo_runtime::config_file`
+//! reads it and calls [`resolve`].
+
+use thiserror::Error;
+
+use crate::config::Config;
+use crate::overrides::OverrideError;
+use crate::params::{ParamError, Params};
+
+/// Where a config came from, for the error messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConfigOrigin<'a> {
+    /// No file: the built-in defaults.
+    Defaults,
+    /// A file; the name as the user wrote it.
+    File { name: &'a str, text: &'a str },
+}
+
+/// A config that cannot be resolved: the text says which file, which key and what is allowed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ConfigError {
+    #[error("invalid config file {file}: {source}")]
+    Parse {
+        file: String,
+        #[source]
+        source: toml::de::Error,
+    },
+    #[error(transparent)]
+    Override(#[from] OverrideError),
+    /// Out of range; `file` is `None` for the defaults.
+    #[error("{}{source}", file.as_ref().map(|f| format!("config file {f}: ")).unwrap_or_default())]
+    Invalid {
+        file: Option<String>,
+        #[source]
+        source: ParamError,
+    },
+}
+
+/// A config resolved and validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    pub config: Config,
+    pub params: Params,
+    /// Whether the flags or overrides changed what the file (or the defaults) said.
+    pub changed: bool,
+}
+
+/// The config of `origin`, parsed (unknown keys are an error naming the key), not yet validated.
+pub fn parse(origin: ConfigOrigin<'_>) -> Result<Config, ConfigError> {
+    match origin {
+        ConfigOrigin::Defaults => Ok(Config::default()),
+        ConfigOrigin::File { name, text } => {
+            Config::from_toml_str(text).map_err(|source| ConfigError::Parse { file: name.to_string(), source })
+        }
+    }
+}
+
+/// The config of `origin`, with `flags` applied (a binary's dedicated options such as
+/// `--profile`), then the `--set KEY=VALUE` overrides (later ones win), then validated once.
+pub fn resolve(origin: ConfigOrigin<'_>, flags: impl FnOnce(&mut Config), overrides: &[String]) -> Result<Resolved, ConfigError> {
+    let parsed = parse(origin)?;
+    let mut flagged = parsed.clone();
+    flags(&mut flagged);
+    let config = flagged.with_overrides(overrides)?;
+    let params = validate(origin, &config)?;
+    Ok(Resolved { changed: config != parsed, config, params })
+}
+
+/// Validates a config that came from `origin`; the error names the file.
+pub fn validate(origin: ConfigOrigin<'_>, config: &Config) -> Result<Params, ConfigError> {
+    let file = match origin {
+        ConfigOrigin::Defaults => None,
+        ConfigOrigin::File { name, .. } => Some(name.to_string()),
+    };
+    Params::new(config).map_err(|source| ConfigError::Invalid { file, source })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{ControllerKind, GainProfile};
+
+    fn file(text: &str) -> ConfigOrigin<'_> {
+        ConfigOrigin::File { name: "my.toml", text }
+    }
+
+    #[test]
+    fn the_defaults_resolve_to_the_default_params() {
+        let r = resolve(ConfigOrigin::Defaults, |_| {}, &[]).expect("defaults");
+        assert_eq!(r.config, Config::default());
+        assert_eq!(r.params, Params::new(&Config::default()).expect("valid"));
+        assert!(!r.changed);
+        assert!(!resolve(ConfigOrigin::Defaults, |_| {}, &["sensors.seed=1".into()]).expect("same value").changed);
+    }
+
+    #[test]
+    fn file_then_flags_then_set() {
+        let flags = |c: &mut Config| {
+            c.controller.kind = ControllerKind::Mss;
+            c.controller.profile = GainProfile::Paper;
+        };
+        let r = resolve(file("[rig]\nmass_kg = 0.6\n[controller]\nkind = \"lugre\"\n"), flags, &["controller.profile=tuned".into()]).expect("valid");
+        assert_eq!(r.config.rig.mass_kg, 0.6);
+        assert_eq!(r.config.controller.kind, ControllerKind::Mss, "the flag beats the file");
+        assert_eq!(r.config.controller.profile, GainProfile::Tuned, "--set beats the flag");
+        assert!(r.changed);
+    }
+
+    #[test]
+    fn errors_name_the_file_the_key_and_the_value() {
+        let e = resolve(file("[rig]\nmass_kgg = 1\n"), |_| {}, &[]).expect_err("unknown key").to_string();
+        assert!(e.starts_with("invalid config file my.toml: ") && e.contains("mass_kgg"), "{e}");
+        let e = resolve(file("[rig]\nmass_kg = -0.5\n"), |_| {}, &[]).expect_err("negative").to_string();
+        assert_eq!(e, "config file my.toml: invalid config: rig.mass_kg = -0.5: must be > 0");
+        let e = resolve(ConfigOrigin::Defaults, |_| {}, &["rig.mass_kg=-1".into()]).expect_err("negative").to_string();
+        assert_eq!(e, "invalid config: rig.mass_kg = -1: must be > 0");
+        let e = resolve(file(""), |_| {}, &["rig.mass_kgg=1".into()]).expect_err("unknown").to_string();
+        assert!(e.starts_with("invalid --set rig.mass_kgg=1: unknown key `mass_kgg`"), "{e}");
+    }
+}
