@@ -140,7 +140,7 @@ pub struct ControllerConfig {
     pub b_hat_n_per_s_v: Option<f64>,
     /// Saturation of u, V (u1 = 2.5 + u, u2 = 2.5 - u), in (0, 2.5].
     pub u_limit_v: f64,
-    /// Divide by the constant B̂ or by B(x, p, sign u). auto: "state", tuned/paper: "constant".
+    /// Divide by the constant B̂ or by B(x, p, sign u). auto: state, tuned/paper: constant.
     pub input_gain: Option<InputGainChoice>,
     /// Feed the friction estimate's part of ẋ3d forward. auto: true, tuned/paper: false.
     pub friction_feedforward: Option<bool>,
