@@ -5,6 +5,8 @@
 
 use std::collections::VecDeque;
 
+use crate::safe_command;
+
 /// What the predictor knows of the valves.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PredictionSpec {
@@ -63,7 +65,8 @@ impl ForcePredictor {
 
     /// Records the command sent this cycle; the oldest in flight acts over the coming period.
     pub fn record(&mut self, u_v: f64) {
-        let u_v = if u_v.is_finite() { u_v } else { 0.0 };
+        // The law already applies `safe_command` before recording; a caller that does not gets the same rule.
+        let u_v = if safe_command::is_finite(u_v) { u_v } else { safe_command::SAFE_U_V };
         self.in_flight_v.push_front(u_v);
         let acting = self.in_flight_v.pop_back().unwrap_or(u_v);
         self.valve_v = acting + (self.valve_v - acting) * self.spec.lag_decay();
