@@ -7,7 +7,7 @@ use pneuservo_core::metrics::{self, Metrics};
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::samples::NO_LATENCY;
 use pneuservo_interfaces::topics::{IO_STATUS, MEASUREMENT};
-use pneuservo_logger::{Log, LogEnd};
+use pneuservo_log::{Log, LogEnd};
 use serde::Serialize;
 
 use crate::export::run_rows;

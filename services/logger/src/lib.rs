@@ -1,12 +1,9 @@
-//! The logger process: every sample of every topic, appended to one file per run
-//! ([`format`]), flushed every `logger.flush_interval_ms` and on shutdown.
+//! The logger process: every sample of every topic, appended to one file per run (the format
+//! of [`pneuservo_log`]), flushed every `logger.flush_interval_ms` and on shutdown.
 //!
 //! It needs no per-cycle wake-up: its subscribers have [`LOGGER_BUFFER`]-sample buffers, which it
 //! drains every [`DRAIN_INTERVAL`]. Sequence gaps are counted per topic, logged and written into
-//! the final [`format::LoggerStats`] record, never silently skipped. The reading side
-//! ([`format::Log`]) is what `pneuservo log export` and the launcher use.
-
-pub mod format;
+//! the final [`LoggerStats`] record, never silently skipped.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -19,8 +16,9 @@ use pneuservo_interfaces::topics::{
 };
 use pneuservo_interfaces::{Role, ZeroCopySend};
 
-pub use format::{Log, LogEnd, LogHeader, LogWriter, Record};
-use format::{LoggerStats, TopicLoss, TrajectoryRecord, FORMAT_VERSION};
+// Readers that predate the log crate name these through the logger.
+pub use pneuservo_log::{Log, LogEnd, LogHeader, LogWriter, Record};
+use pneuservo_log::{LoggerStats, TopicLoss, TrajectoryRecord, FORMAT_VERSION};
 
 /// How often the buffers are drained. At 30 k cycles/s a 4096-sample buffer lasts 140 ms.
 pub const DRAIN_INTERVAL: Duration = Duration::from_millis(2);

@@ -1,11 +1,14 @@
 //! What the viewer shows of one control cycle.
 
 use pneuservo_core::closed_loop::CycleRecord;
+use pneuservo_interfaces::samples::NO_LATENCY;
+use pneuservo_log::JoinedCycle;
 
 /// One control cycle as the viewer shows it, in the units of DESIGN §6 (SI, pressures absolute).
 ///
-/// The bridge fills one of these per `seq` from the samples of the topics (measurement, truth,
-/// estimator, observer, controller command/trace, io status). A value that is not available is
+/// A projection of the samples of one `seq` (measurement, truth, estimator, observer, controller
+/// command/trace, io status) as joined by [`pneuservo_log`]: live, from a log, or from an offline
+/// run alike, so all their recordings hold the same values. A value that is not available is
 /// `NaN` (e.g. the truth on the rig, the latency in an offline run); that series then simply gets
 /// no sample for this cycle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,30 +79,41 @@ impl ViewerCycle {
         }
     }
 
-    /// One cycle of an offline run (`pneuservo_core::closed_loop::simulate`): the measurement is
-    /// the sensor reading, the truth is the simulator's; an offline run has no loop latency (NaN)
-    /// and never misses a cycle.
-    pub fn from_record(record: &CycleRecord, period_ns: u64) -> ViewerCycle {
-        ViewerCycle {
-            seq: record.seq,
-            t_ns: record.seq.saturating_mul(period_ns),
-            x_ref_m: record.reference.x_m,
-            x_m: record.reading.position_m,
-            x_true_m: record.truth.state.x_m,
-            v_hat_m_s: record.estimate.x2_m_s,
-            v_true_m_s: record.truth.state.v_m_s,
-            p1_pa: record.reading.p1_pa,
-            p2_pa: record.reading.p2_pa,
-            u_v: record.control.u_v,
-            u1_v: record.control.u1_v,
-            u2_v: record.control.u2_v,
-            friction_hat_n: record.friction.friction_hat_n,
-            friction_true_n: record.truth.friction_n,
-            s1_m: record.control.s1_m,
-            s2_m_s: record.control.s2_m_s,
-            s3_n: record.control.s3_n,
-            latency_us: f64::NAN,
-            missed_cycles: 0,
+    /// The viewer's values of a joined cycle; a topic it lacks leaves its values absent.
+    pub fn from_joined(c: &JoinedCycle, period_ns: u64) -> ViewerCycle {
+        let mut v = ViewerCycle::empty(c.seq, c.seq.saturating_mul(period_ns));
+        if let Some(m) = &c.measurement {
+            (v.x_m, v.p1_pa, v.p2_pa) = (m.position_m, m.p1_pa, m.p2_pa);
         }
+        if let Some(t) = &c.truth {
+            (v.x_true_m, v.v_true_m_s, v.friction_true_n) = (t.x_m, t.v_m_s, t.friction_n);
+        }
+        if let Some(s) = &c.state {
+            v.v_hat_m_s = s.x2_m_s;
+        }
+        if let Some(f) = &c.friction {
+            v.friction_hat_n = f.friction_hat_n;
+        }
+        if let Some(cmd) = &c.command {
+            (v.u_v, v.u1_v, v.u2_v) = (cmd.u_v, cmd.u1_v, cmd.u2_v);
+        }
+        if let Some(t) = &c.trace {
+            v.x_ref_m = t.x1d_m;
+            // What the controller actually used wins over the observer's estimate.
+            v.friction_hat_n = t.friction_hat_n;
+            (v.s1_m, v.s2_m_s, v.s3_n) = (t.s1_m, t.s2_m_s, t.s3_n);
+        }
+        if let Some(s) = &c.status {
+            v.latency_us = if s.command_latency_ns == NO_LATENCY { f64::NAN } else { s.command_latency_ns as f64 / 1e3 };
+            v.missed_cycles = s.missed_cycles;
+        }
+        v
+    }
+
+    /// One cycle of an offline run (`pneuservo_core::closed_loop::simulate`), through the same
+    /// projection: the measurement is the sensor reading, the truth is the simulator's; an
+    /// offline run has no loop latency (NaN) and never misses a cycle.
+    pub fn from_record(record: &CycleRecord, period_ns: u64) -> ViewerCycle {
+        ViewerCycle::from_joined(&JoinedCycle::from_record(record, period_ns), period_ns)
     }
 }

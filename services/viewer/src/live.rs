@@ -20,12 +20,12 @@ use pneuservo_interfaces::topics::{
 };
 use pneuservo_interfaces::samples::io_status_flags;
 use pneuservo_interfaces::{ports, Role, ZeroCopySend};
+use pneuservo_log::CycleJoin;
 use pneuservo_runtime::cli::{CommonArgs, LoadedConfig};
 use pneuservo_runtime::signals::shutdown_requested;
 
-use crate::assemble::CycleAssembler;
 use crate::recorder::reference_event;
-use crate::{Recorder, ViewerError};
+use crate::{Recorder, ViewerCycle, ViewerError};
 
 /// How often the bridge drains its subscribers.
 pub const DRAIN_INTERVAL: Duration = Duration::from_millis(5);
@@ -100,7 +100,8 @@ pub fn run_live(args: &CommonArgs, loaded: &LoadedConfig, recorder: &mut Recorde
     let lifecycle = ports.lifecycle_notifier().map_err(ipc)?;
     ports.announce_ready(&lifecycle, Role::Viewer);
 
-    let mut assembler = CycleAssembler::new(loaded.params.period.ns);
+    let period_ns = loaded.params.period.ns;
+    let mut join = CycleJoin::new();
     let mut stats = LiveStats::default();
     let mut last_measurement: Option<u64> = None;
     let budget = Duration::from_nanos((loaded.params.period.ns as f64 * WORK_SHARE) as u64);
@@ -119,31 +120,31 @@ pub fn run_live(args: &CommonArgs, loaded: &LoadedConfig, recorder: &mut Recorde
         drain(&status, |s| {
             lockstep |= s.flags & io_status_flags::LOCKSTEP != 0;
             run_finished |= s.flags & io_status_flags::FINISHED != 0;
-            assembler.status(s);
+            join.push(s);
         })?;
         drain(&measurement, |m| {
             if let Some(last) = last_measurement {
                 stats.behind_drops += m.header.seq.saturating_sub(last + 1);
             }
             last_measurement = Some(m.header.seq);
-            assembler.measurement(m);
+            join.push(m);
         })?;
-        drain(&truth, |t| assembler.truth(t))?;
-        drain(&state, |s| assembler.state(s))?;
-        drain(&friction, |f| assembler.friction(f))?;
-        drain(&command, |c| assembler.command(c))?;
-        drain(&trace, |t| assembler.trace(t))?;
+        drain(&truth, |t| join.push(t))?;
+        drain(&state, |s| join.push(s))?;
+        drain(&friction, |f| join.push(f))?;
+        drain(&command, |c| join.push(c))?;
+        drain(&trace, |t| join.push(t))?;
         let mut references = Vec::new();
         drain(&trajectory, |t| references.push(*t))?;
         for t in &references {
             recorder.event(t.header.seq, t.header.t_ns, &reference_event(t.spec_str(), t.header.seq, t.generation))?;
         }
         // A finished run has no newer cycles to wait for, and the loop no longer needs the CPU.
-        let ready = if stopping || finish_run { assembler.drain_all() } else { assembler.ready(STATUS_LAG) };
-        for cycle in &ready {
-            recorder.push(cycle)?;
-        }
+        let ready = if stopping || finish_run { join.drain_all() } else { join.ready(STATUS_LAG) };
         stats.cycles += ready.len() as u64;
+        for cycle in ready {
+            recorder.push(&ViewerCycle::from_joined(&cycle, period_ns))?;
+        }
         recorder.tick()?;
         if finish_run {
             recorder.flush()?;
@@ -153,7 +154,7 @@ pub fn run_live(args: &CommonArgs, loaded: &LoadedConfig, recorder: &mut Recorde
         } else if after_cycle {
             recorder.send_sealed(Some(woke + budget))?;
         }
-        let backlog = (assembler.open_cycles() + recorder.pending()) as u64;
+        let backlog = (join.open_cycles() + recorder.pending()) as u64;
         stats.max_backlog_cycles = stats.max_backlog_cycles.max(backlog);
         if stopping {
             break;
@@ -169,6 +170,6 @@ pub fn run_live(args: &CommonArgs, loaded: &LoadedConfig, recorder: &mut Recorde
         }
         woke = Instant::now();
     }
-    stats.late_samples = assembler.late();
+    stats.late_samples = join.late();
     Ok(stats)
 }

@@ -1,0 +1,75 @@
+//! The start of a log: the magic, the format version and the header (what the run ran with).
+
+use serde::{Deserialize, Serialize};
+
+pub const MAGIC: &[u8; 8] = b"PNEULOG\0";
+/// Bumped whenever a byte of the layout or of a logged type changes.
+pub const FORMAT_VERSION: u32 = 2;
+/// Magic and version, before the header frame.
+pub const PREAMBLE_LEN: usize = 12;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LogHeader {
+    pub format_version: u32,
+    /// Wall-clock start of the log, ms since the Unix epoch.
+    pub created_unix_ms: u64,
+    pub domain: String,
+    /// The config as the services read it (empty: the built-in defaults).
+    pub config_toml: String,
+    /// `pneuservo-logger <version>`.
+    pub writer: String,
+}
+
+impl LogHeader {
+    /// The validated parameters of the config stored in the header: what the run ran with.
+    pub fn params(&self) -> Result<pneuservo_core::params::Params, StoredConfigError> {
+        let config = pneuservo_core::config::Config::from_toml_str(&self.config_toml)?;
+        Ok(pneuservo_core::params::Params::new(&config)?)
+    }
+}
+
+/// The config stored in a log header does not parse or validate (a log of another version).
+#[derive(Debug, thiserror::Error)]
+pub enum StoredConfigError {
+    #[error("config stored in the log: {0}")]
+    Parse(#[from] toml::de::Error),
+    #[error("config stored in the log: {0}")]
+    Invalid(#[from] pneuservo_core::params::ParamError),
+}
+
+/// The version in a preamble, or why `bytes` does not start with one.
+pub(crate) fn preamble_version(bytes: &[u8]) -> Result<u32, PreambleError> {
+    let magic_part = &bytes[..bytes.len().min(MAGIC.len())];
+    if magic_part != &MAGIC[..magic_part.len()] {
+        return Err(PreambleError::Magic);
+    }
+    match bytes.get(MAGIC.len()..PREAMBLE_LEN) {
+        Some(v) => Ok(u32::from_le_bytes([v[0], v[1], v[2], v[3]])),
+        None => Err(PreambleError::Short { len: bytes.len() }),
+    }
+}
+
+pub(crate) enum PreambleError {
+    Magic,
+    Short { len: usize },
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A header for tests: the built-in config.
+    pub(crate) fn header() -> LogHeader {
+        LogHeader { format_version: FORMAT_VERSION, created_unix_ms: 1, domain: "test".into(), config_toml: String::new(), writer: "test".into() }
+    }
+
+    #[test]
+    fn a_preamble_is_the_magic_then_the_version() {
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        assert!(matches!(preamble_version(&bytes), Ok(FORMAT_VERSION)));
+        assert!(matches!(preamble_version(&bytes[..5]), Err(PreambleError::Short { len: 5 })));
+        assert!(matches!(preamble_version(b"PNEUX"), Err(PreambleError::Magic)));
+        assert!(header().params().is_ok());
+    }
+}
