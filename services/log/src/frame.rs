@@ -21,14 +21,14 @@ pub enum FrameError {
 }
 
 /// Writes `payload` as one frame.
-pub(crate) fn write_frame(out: &mut impl Write, payload: &[u8]) -> std::io::Result<()> {
+pub fn write_frame(out: &mut impl Write, payload: &[u8]) -> std::io::Result<()> {
     out.write_all(&(payload.len() as u32).to_le_bytes())?;
     out.write_all(&crc32fast::hash(payload).to_le_bytes())?;
     out.write_all(payload)
 }
 
 /// The payload of the frame at `bytes[at..]`, whose length may be at most `max_len`.
-pub(crate) fn read_frame(bytes: &[u8], at: usize, max_len: usize) -> Result<&[u8], FrameError> {
+pub fn read_frame(bytes: &[u8], at: usize, max_len: usize) -> Result<&[u8], FrameError> {
     let rest = bytes.get(at..).unwrap_or_default();
     let Some(head) = rest.get(..FRAME_HEAD_LEN) else {
         return Err(FrameError::Short { bytes: rest.len() as u64, needed: FRAME_HEAD_LEN as u64 });

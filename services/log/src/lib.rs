@@ -30,7 +30,7 @@ mod writer;
 
 pub use counts::TopicCount;
 pub use error::{HeaderDamage, LogError};
-pub use frame::{FrameError, FRAME_HEAD_LEN, MAX_RECORD_LEN};
+pub use frame::{read_frame, write_frame, FrameError, FRAME_HEAD_LEN, MAX_RECORD_LEN};
 pub use header::{LogHeader, StoredConfigError, FORMAT_VERSION, MAGIC, PREAMBLE_LEN};
 pub use join::{CycleJoin, CycleSample, Cycles, JoinedCycle};
 pub use projection::TRACE_ROW_NEEDS;
