@@ -7,7 +7,7 @@ use pneuservo_core::metrics::MetricSample;
 use pneuservo_core::params::Params;
 use pneuservo_core::trace::TraceRow;
 use pneuservo_interfaces::IoStatus;
-use pneuservo_log::{Log, LogEnd, Record};
+use pneuservo_log::{Log, LogEnd, Record, Topics};
 
 /// The rows of a run, one per cycle that has a state estimate, a command and a controller trace.
 #[derive(Debug, Clone)]
@@ -16,6 +16,8 @@ pub struct RunRows {
     pub metric_samples: Vec<MetricSample>,
     /// Cycles seen on some topic but left out because a chain sample was missing.
     pub incomplete_cycles: u64,
+    /// The chain topics the incomplete cycles lacked.
+    pub incomplete_lacked: Topics,
     /// The clock master's reports, in seq order.
     pub statuses: Vec<IoStatus>,
     pub params: Params,
@@ -32,19 +34,22 @@ pub fn run_rows(log: &Log) -> anyhow::Result<RunRows> {
     let cycles = log.cycles();
     let mut rows = Vec::with_capacity(cycles.len());
     let mut metric_samples = Vec::with_capacity(cycles.len());
-    let mut incomplete_cycles = 0;
+    let (mut incomplete_cycles, mut incomplete_lacked) = (0, Topics::NONE);
     for cycle in cycles {
         match (cycle.trace_row(&params.period), cycle.metric_sample(&params.period)) {
             (Ok(row), Ok(sample)) => {
                 rows.push(row);
                 metric_samples.push(sample);
             }
-            _ => incomplete_cycles += 1,
+            (Err(lacked), _) | (_, Err(lacked)) => {
+                incomplete_cycles += 1;
+                incomplete_lacked = incomplete_lacked | lacked;
+            }
         }
     }
     let mut statuses: Vec<IoStatus> = log.records.iter().filter_map(|r| if let Record::Status(s) = r { Some(*s) } else { None }).collect();
     statuses.sort_by_key(|s| s.header.seq);
-    Ok(RunRows { rows, metric_samples, incomplete_cycles, statuses, params })
+    Ok(RunRows { rows, metric_samples, incomplete_cycles, incomplete_lacked, statuses, params })
 }
 
 /// The CSV text of rows, exactly as `pneuservo sim --csv` writes it (DESIGN §6 byte-identity).
@@ -57,6 +62,7 @@ pub fn trace_csv(rows: &[TraceRow]) -> String {
 pub struct ExportReport {
     pub rows: usize,
     pub incomplete_cycles: u64,
+    pub incomplete_lacked: Topics,
     pub lost: u64,
     pub end: LogEnd,
 }
@@ -65,7 +71,7 @@ impl std::fmt::Display for ExportReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "{} rows", self.rows)?;
         if self.incomplete_cycles > 0 {
-            write!(f, ", {} incomplete cycles left out", self.incomplete_cycles)?;
+            write!(f, ", {} incomplete cycles left out (lacking {})", self.incomplete_cycles, self.incomplete_lacked)?;
         }
         if self.lost > 0 {
             write!(f, ", {} samples lost while logging", self.lost)?;
@@ -83,5 +89,28 @@ pub fn log_export(run: &Path, csv: &Path) -> anyhow::Result<ExportReport> {
     let log = Log::read(run)?;
     let rr = run_rows(&log)?;
     std::fs::write(csv, trace_csv(&rr.rows)).with_context(|| format!("cannot write {}", csv.display()))?;
-    Ok(ExportReport { rows: rr.rows.len(), incomplete_cycles: rr.incomplete_cycles, lost: log.lost(), end: log.end.clone() })
+    Ok(ExportReport { rows: rr.rows.len(), incomplete_cycles: rr.incomplete_cycles, incomplete_lacked: rr.incomplete_lacked, lost: log.lost(), end: log.end.clone() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState, ValveCommand};
+    use pneuservo_log::LogHeader;
+
+    #[test]
+    fn a_cycle_without_its_command_is_left_out_and_named() {
+        let h = |seq| CycleHeader::new(seq, 1_160_000);
+        let records = vec![
+            Record::State(EstimatorState { header: h(0), ..Default::default() }),
+            Record::Command(ValveCommand { header: h(0), ..Default::default() }),
+            Record::Trace(ControllerTrace { header: h(0), ..Default::default() }),
+            Record::State(EstimatorState { header: h(1), ..Default::default() }),
+            Record::Trace(ControllerTrace { header: h(1), ..Default::default() }),
+        ];
+        let header = LogHeader { format_version: pneuservo_log::FORMAT_VERSION, created_unix_ms: 0, domain: "t".into(), config_toml: String::new(), writer: "t".into() };
+        let rr = run_rows(&Log { header, records, end: LogEnd::Clean }).expect("rows");
+        assert_eq!((rr.rows.len(), rr.incomplete_cycles), (1, 1));
+        assert_eq!(rr.incomplete_lacked.to_string(), "controller/command");
+    }
 }
