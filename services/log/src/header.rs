@@ -21,21 +21,19 @@ pub struct LogHeader {
 }
 
 impl LogHeader {
-    /// The validated parameters of the config stored in the header: what the run ran with.
+    /// The validated parameters of the config stored in the header: what the run ran with,
+    /// through the same resolver as every binary's config.
     pub fn params(&self) -> Result<pneuservo_core::params::Params, StoredConfigError> {
-        let config = pneuservo_core::config::Config::from_toml_str(&self.config_toml)?;
-        Ok(pneuservo_core::params::Params::new(&config)?)
+        use pneuservo_core::resolve::{resolve, ConfigOrigin};
+        let origin = ConfigOrigin::File { name: "stored in the log", text: &self.config_toml };
+        Ok(resolve(origin, |_| {}, &[])?.params)
     }
 }
 
 /// The config stored in a log header does not parse or validate (a log of another version).
 #[derive(Debug, thiserror::Error)]
-pub enum StoredConfigError {
-    #[error("config stored in the log: {0}")]
-    Parse(#[from] toml::de::Error),
-    #[error("config stored in the log: {0}")]
-    Invalid(#[from] pneuservo_core::params::ParamError),
-}
+#[error("the run's config: {0}")]
+pub struct StoredConfigError(#[from] pneuservo_core::resolve::ConfigError);
 
 /// The version in a preamble, or why `bytes` does not start with one.
 pub(crate) fn preamble_version(bytes: &[u8]) -> Result<u32, PreambleError> {
