@@ -15,6 +15,7 @@ pub mod rig;
 pub mod rig_study;
 pub mod robustness;
 pub mod sim;
+pub mod sim_viewer;
 pub mod tune;
 pub mod tune_cmd;
 pub mod up;
@@ -31,7 +32,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
     match cli.command {
         Command::Sim(args) => {
             let model = model::resolve(&args.model)?;
-            sim::run(&model, args.csv.as_deref(), args.json, out)
+            let viewer = args.viewer.as_ref().map(|mode| sim_viewer::SimViewer { mode, window_s: args.viewer_window });
+            sim::run(&model, args.csv.as_deref(), args.json, viewer, out)
         }
         Command::Design(args) => {
             let model = model::resolve(&args.model)?;

@@ -9,6 +9,7 @@ use pneuservo_core::closed_loop::{simulate, Run};
 use pneuservo_core::trace::to_csv;
 
 use crate::model::Model;
+use crate::sim_viewer::SimViewer;
 
 /// The trace as CSV text: header and one row per cycle.
 pub fn trace_csv(run: &Run) -> String {
@@ -16,15 +17,24 @@ pub fn trace_csv(run: &Run) -> String {
     to_csv(&rows)
 }
 
-pub fn run(model: &Model, csv: Option<&Path>, json: bool, out: &mut dyn Write) -> Result<()> {
+/// Simulates `model`, writes the CSV and shows the run in `viewer` if asked, then prints the
+/// metrics (one JSON object with `json`).
+pub fn run(model: &Model, csv: Option<&Path>, json: bool, viewer: Option<SimViewer<'_>>, out: &mut dyn Write) -> Result<()> {
     let started = Instant::now();
     let run = simulate(&model.params, &model.trajectory, Some(model.duration_s))?;
     let wall_s = started.elapsed().as_secs_f64();
     if let Some(path) = csv {
         std::fs::write(path, trace_csv(&run)).with_context(|| format!("cannot write {}", path.display()))?;
     }
+    let shown = match viewer {
+        Some(viewer) => crate::sim_viewer::show(&run, model, viewer)?,
+        None => None,
+    };
     let m = &run.metrics;
     if json {
+        if let Some((destination, stats)) = &shown {
+            eprintln!("pneuservo sim: viewer: {destination}: {} cycles", stats.kept);
+        }
         let mut object = serde_json::to_value(m.summary(m.cycles as u64, wall_s))?;
         object["gains"] = serde_json::to_value(crate::design::GainsJson::new(&model.params, &run.gains))?;
         writeln!(out, "{object}")?;
@@ -58,6 +68,9 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, out: &mut dyn Write) -
     )?;
     if let Some(path) = csv {
         writeln!(out, "  trace            {}", path.display())?;
+    }
+    if let Some((destination, stats)) = &shown {
+        writeln!(out, "  viewer           {destination}: {} cycles", stats.kept)?;
     }
     Ok(())
 }

@@ -18,7 +18,7 @@ pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
     let mut opts = UpOptions::new(model.config.clone(), config_toml, model.trajectory.clone());
     opts.duration_s = Some(model.duration_s);
     set_options(&args.process, &mut opts);
-    opts.viewer = args.viewer.clone();
+    opts.viewer = args.viewer.to_string();
     opts.json = args.json;
     let report = pneuservo_launcher::up(&opts)?;
     if args.json {

@@ -40,13 +40,13 @@ cleanup() {
 }
 trap cleanup EXIT
 
-# 1. The recording: an offline run of the loop (the same code as `pneuservo sim`), saved by the
+# 1. The recording: an offline run of the loop (`pneuservo sim --viewer save=...`), saved by the
 #    viewer bridge's Recorder with its entities, styling and default blueprint.
-(cd "$repo" && cargo build --release -p pneuservo-viewer)
+(cd "$repo" && cargo build --release -p pneuservo)
 window_args=()
-[ -n "${WINDOW:-}" ] && window_args=(--window "$WINDOW")
-"$CARGO_TARGET_DIR/release/pneuservo-viewer" --viewer "save=$work/run.rrd" --recording-id "screenshot-$controller-$trajectory" \
-    "${window_args[@]}" sim --trajectory "$trajectory" --controller "$controller"
+[ -n "${WINDOW:-}" ] && window_args=(--viewer-window "$WINDOW")
+"$CARGO_TARGET_DIR/release/pneuservo" sim --trajectory "$trajectory" --controller "$controller" \
+    --viewer "save=$work/run.rrd" "${window_args[@]}"
 [ -n "${KEEP_RRD:-}" ] && cp "$work/run.rrd" "$KEEP_RRD"
 
 # 2. Serve it with the web viewer.

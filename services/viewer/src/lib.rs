@@ -22,26 +22,30 @@ use std::path::PathBuf;
 pub mod assemble;
 pub mod batch;
 pub mod blueprint;
+pub mod cli;
 pub mod cpu;
 pub mod cycle;
 pub mod from_log;
+pub mod inspect;
 pub mod live;
 pub mod mode;
+pub mod offline;
 pub mod recorder;
 pub mod rrd;
 pub mod series;
-pub mod sim;
 
 pub use crate::blueprint::{default_blueprint, default_layout, send_default_blueprint};
 pub use crate::cycle::ViewerCycle;
 pub use crate::from_log::log_to_rrd;
 pub use crate::live::{run_live, LiveStats};
+pub use crate::offline::record_run;
 pub use crate::mode::{ModeError, ViewerMode};
 pub use crate::recorder::{
-    BlueprintPolicy, Destination, Recorder, RecorderOptions, RecorderStats, APPLICATION_ID, TIMELINE_SEQ, TIMELINE_TIME,
+    new_recording_id, BlueprintPolicy, Destination, Recorder, RecorderOptions, RecorderStats, APPLICATION_ID, TIMELINE_SEQ, TIMELINE_TIME,
 };
 pub use crate::series::{Series, SERIES};
-pub use crate::sim::{run, Cli};
+pub use crate::cli::{run, Cli};
+pub use crate::rrd::RrdError;
 
 /// Everything that can go wrong in the viewer bridge.
 #[derive(Debug, thiserror::Error)]
@@ -56,14 +60,10 @@ pub enum ViewerError {
     Flush(#[from] rerun::sink::SinkFlushError),
     #[error("rerun chunk: {0}")]
     Chunk(#[from] rerun::log::ChunkError),
-    #[error("decoding .rrd: {0}")]
-    Decode(#[from] re_log_encoding::rrd::DecodeError),
+    #[error(transparent)]
+    Rrd(#[from] RrdError),
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
-    #[error(transparent)]
-    Param(#[from] pneuservo_core::params::ParamError),
-    #[error(transparent)]
-    Trajectory(#[from] pneuservo_core::trajectory::TrajectoryError),
     #[error("blueprint: {0}")]
     Blueprint(String),
     #[error("config {path}: {message}")]

@@ -26,7 +26,7 @@ use self::columns::send_column;
 use self::link::GrpcLink;
 
 pub use self::destination::{unused_path, Destination};
-pub use self::options::{BlueprintPolicy, RecorderOptions};
+pub use self::options::{new_recording_id, BlueprintPolicy, RecorderOptions};
 
 /// Rerun application id of every pneuservo recording (blueprints are per application).
 pub const APPLICATION_ID: &str = "pneuservo";

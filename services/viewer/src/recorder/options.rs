@@ -82,6 +82,28 @@ impl RecorderOptions {
     }
 }
 
+impl RecorderOptions {
+    /// The views' time window: `explicit` (`--window`, s; 0 the whole run) for live views and
+    /// files alike; without it, the config's `viewer.window_s` live and the whole run in a file.
+    pub fn set_window(&mut self, explicit: Option<f64>, config_window_s: f64) {
+        // Negative, NaN or beyond Duration's range: the whole run (callers refuse those first).
+        let seconds = |w: f64| Duration::try_from_secs_f64(w).ok().filter(|d| !d.is_zero());
+        match explicit {
+            Some(window) => {
+                self.live_window = seconds(window);
+                self.file_window = seconds(window);
+            }
+            None => self.live_window = seconds(config_window_s),
+        }
+    }
+}
+
+/// A recording id unique to this start: `pneuservo-<unix ms>-<pid>`.
+pub fn new_recording_id() -> String {
+    let ms = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_millis()).unwrap_or(0);
+    format!("pneuservo-{ms}-{}", std::process::id())
+}
+
 fn sanitize(id: &str) -> String {
     id.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
 }

@@ -1,5 +1,11 @@
-//! Reads an .rrd back (tests, `log to-rrd` checks): the series per entity on both timelines, their
-//! static styling, and what blueprint the file carries.
+//! Reads an .rrd back (`pneuservo-viewer inspect`, tests, `log to-rrd` checks): the series per
+//! entity on both timelines, their static styling, and what blueprint the file carries. A file
+//! that is damaged, cut short or not an .rrd at all is an [`RrdError`] naming the file, the byte
+//! where reading stopped and why; the SDK's decoder itself stops quietly at a partial message or
+//! at trailing bytes, so those are checked here.
+
+mod error;
+mod framing;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::BufReader;
@@ -12,7 +18,8 @@ use rerun::log::{Chunk, LogMsg};
 use rerun::{Component as _, Scalars, SeriesLines, TextLog, TimelineName};
 
 use crate::recorder::{EVENTS_PATH, TIMELINE_SEQ, TIMELINE_TIME};
-use crate::ViewerError;
+
+pub use self::error::RrdError;
 
 /// One series as stored: rows sorted by `seq`.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -66,9 +73,30 @@ fn component_names<'a>(chunk: &'a Chunk, component: rerun::ComponentIdentifier) 
     chunk.iter_slices::<String>(component).flatten().map(|s| s.to_string())
 }
 
-/// Decodes `path` completely.
-pub fn read_rrd(path: &Path) -> Result<RrdContents, ViewerError> {
-    let file = std::fs::File::open(path).map_err(|source| ViewerError::Io { path: path.to_path_buf(), source })?;
+/// Decodes `path` completely; anything but a whole, undamaged recording is an [`RrdError`].
+pub fn read_rrd(path: &Path) -> Result<RrdContents, RrdError> {
+    let io = |source| RrdError::Io { path: path.to_path_buf(), source };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let len = file.metadata().map_err(io)?.len();
+    if len == 0 {
+        return Err(RrdError::Empty { path: path.to_path_buf() });
+    }
+    framing::check(path, len)?;
+    // The decoder (arrow's IPC reader under it) panics on some damaged chunks, e.g. a buffer
+    // offset past its body: that is a damaged file too, reported at the message it was reading.
+    let offset = std::cell::Cell::new(0u64);
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| decode(path, file, len, &offset))) {
+        Ok(result) => result,
+        Err(payload) => {
+            let message = payload.downcast_ref::<String>().cloned().or_else(|| payload.downcast_ref::<&str>().map(|s| (*s).to_owned()));
+            Err(RrdError::DecoderPanic { path: path.to_path_buf(), offset: offset.get(), message: message.unwrap_or_default() })
+        }
+    }
+}
+
+/// Decodes the messages of `file` (`len` bytes), keeping `offset` at the message being read.
+fn decode(path: &Path, file: std::fs::File, len: u64, offset: &std::cell::Cell<u64>) -> Result<RrdContents, RrdError> {
+    let io = |source| RrdError::Io { path: path.to_path_buf(), source };
     let mut contents = RrdContents::default();
     let time_name = TimelineName::from(TIMELINE_TIME);
     let seq_name = TimelineName::from(TIMELINE_SEQ);
@@ -77,8 +105,13 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, ViewerError> {
     let event_text = TextLog::descriptor_text().component;
     let mut rows: BTreeMap<String, Vec<(i64, i64, f64)>> = BTreeMap::new();
 
-    for msg in DecoderApp::decode_lazy(BufReader::new(file)) {
-        match msg? {
+    let mut messages = DecoderApp::decode_lazy(BufReader::new(file));
+    loop {
+        offset.set(messages.num_bytes_processed());
+        let offset = offset.get();
+        let Some(msg) = messages.next() else { break };
+        let msg = msg.map_err(|source| RrdError::Decode { path: path.to_path_buf(), offset, source })?;
+        match msg {
             LogMsg::SetStoreInfo(info) => {
                 let id = &info.info.store_id;
                 contents.application_ids.insert(id.application_id().to_string());
@@ -90,7 +123,7 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, ViewerError> {
             }
             LogMsg::BlueprintActivationCommand(cmd) => contents.blueprint_activations.push((cmd.make_active, cmd.make_default)),
             LogMsg::ArrowMsg(store_id, msg) => {
-                let chunk = Chunk::from_arrow_msg(&msg)?;
+                let chunk = Chunk::from_arrow_msg(&msg).map_err(|source| RrdError::Chunk { path: path.to_path_buf(), offset, source })?;
                 let entity = chunk.entity_path().to_string().trim_start_matches('/').to_owned();
                 if store_id.is_blueprint() {
                     read_blueprint_chunk(&chunk, &entity, &mut contents);
@@ -123,6 +156,13 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, ViewerError> {
                 }
             }
         }
+    }
+    let offset = messages.num_bytes_processed();
+    if offset < len {
+        return Err(RrdError::Incomplete { path: path.to_path_buf(), offset, len });
+    }
+    if !framing::ends_with_end_of_stream(path, len).map_err(io)? {
+        return Err(RrdError::NoEnd { path: path.to_path_buf(), len });
     }
     contents.events.sort();
     for (entity, mut r) in rows {
