@@ -111,14 +111,31 @@ pub struct Target {
     pub inputs: fn(&[u8]) -> BoxedStrategy<Vec<u8>>,
 }
 
+/// Up to 4 KiB of noise from a generated seed (proptest's own byte vectors cost ~1 ms a case to
+/// generate, more than reading them).
+fn noise() -> impl Strategy<Value = Vec<u8>> {
+    (any::<u64>(), 0..4096usize).prop_map(|(seed, len)| {
+        let mut state = seed | 1;
+        (0..len)
+            .map(|_| {
+                // xorshift64
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 56) as u8
+            })
+            .collect()
+    })
+}
+
 fn arbitrary(_: &[u8]) -> BoxedStrategy<Vec<u8>> {
-    proptest::collection::vec(any::<u8>(), 0..4096).boxed()
+    prop_oneof![1 => proptest::collection::vec(any::<u8>(), 0..64), 9 => noise()].boxed()
 }
 
 /// The recording's stream header (magic, version, options), then garbage: past the first check.
 fn header_then_arbitrary(base: &[u8]) -> BoxedStrategy<Vec<u8>> {
     let header = base[..12].to_vec();
-    proptest::collection::vec(any::<u8>(), 0..4096).prop_map(move |tail| [header.clone(), tail].concat()).boxed()
+    noise().prop_map(move |tail| [header.clone(), tail].concat()).boxed()
 }
 
 fn truncations(base: &[u8]) -> BoxedStrategy<Vec<u8>> {

@@ -4,6 +4,7 @@
 //! where reading stopped and why; the SDK's decoder itself stops quietly at a partial message or
 //! at trailing bytes, so those are checked here.
 
+mod chunk;
 mod error;
 mod framing;
 
