@@ -63,7 +63,11 @@ pub fn check(bytes: &[u8], path: &Path, must_refuse: bool) -> Outcome {
         return Outcome::Failure(format!("cannot write the case to {}: {e}", path.display()));
     }
     let outcome = std::panic::catch_unwind(AssertUnwindSafe(|| read_rrd(path)));
-    let escaped = PANICS.lock().ok().and_then(|mut p| p.drain(..).last());
+    let escaped = PANICS.lock().ok().and_then(|mut p| {
+        let last = p.pop();
+        p.clear();
+        last
+    });
     match outcome {
         Ok(Ok(_)) if must_refuse => Outcome::Failure(format!("{} bytes read as a whole recording", bytes.len())),
         Ok(Ok(_)) => Outcome::Read,
