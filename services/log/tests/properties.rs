@@ -1,7 +1,7 @@
-//! The property targets of `examples/properties.rs` with proptest's default case count, 256
+//! The property targets of `examples/log_properties.rs` with proptest's default case count, 256
 //! (PROPTEST_CASES to change; the example runs 100 000 per target and prints the table).
 
-#[path = "../examples/properties.rs"]
+#[path = "../examples/log_properties.rs"]
 #[allow(dead_code)]
 mod properties;
 

@@ -1,8 +1,8 @@
 //! Property checks of the log reader, run with many generated cases:
 //!
 //! ```sh
-//! cargo run --release -p pneuservo-log --example properties            # 100 000 cases per target
-//! cargo run --release -p pneuservo-log --example properties -- 1000    # fewer
+//! cargo run --release -p pneuservo-log --example log_properties            # 100 000 cases per target
+//! cargo run --release -p pneuservo-log --example log_properties -- 1000    # fewer
 //! ```
 //!
 //! Prints, per target, the cases run and the failures (a panic is a failure). The same targets
