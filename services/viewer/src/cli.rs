@@ -70,7 +70,7 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
     options.batch_cycles = cli.batch;
     options.max_delay = Duration::from_millis(cli.max_delay_ms);
     // The config is loaded once, before the recorder opens: its blueprint carries the window.
-    let loaded = pneuservo_runtime::cli::load_config(args.config.as_deref()).map_err(|e| ViewerError::Ipc(format!("{e:#}")))?;
+    let loaded = args.load().map_err(|e| ViewerError::Settings(e.to_string()))?;
     options.set_window(cli.window, loaded.params.viewer_window_s);
     if let Some(path) = &cli.fallback {
         options.spawn_fallback = path.clone();

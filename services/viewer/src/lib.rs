@@ -67,6 +67,9 @@ pub enum ViewerError {
     Blueprint(String),
     #[error("config {path}: {message}")]
     Config { path: PathBuf, message: String },
+    /// The bridge's own `--config`/`--set` do not resolve (the text names file, key and value).
+    #[error("{0}")]
+    Settings(String),
     #[error("{0}")]
     Ipc(String),
 }
