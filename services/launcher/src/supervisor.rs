@@ -131,6 +131,11 @@ fn describe(status: ExitStatus) -> String {
             _ => "",
         };
         format!("was killed by signal {sig}{name}")
+    } else if status.code() == Some(i32::from(pneuservo_runtime::cli::EXIT_NO_SPACE)) {
+        format!(
+            "exited with status {}: no space to write its file (disk full, quota or file size limit; ENOSPC/EFBIG)",
+            pneuservo_runtime::cli::EXIT_NO_SPACE
+        )
     } else {
         format!("exited with status {}", status.code().unwrap_or(-1))
     }

@@ -63,7 +63,7 @@ impl<T: std::fmt::Debug + Copy + ZeroCopySend + 'static> Tracked<T> {
                 self.last_seq = Some(seq);
             }
             self.received += 1;
-            log.write(&record(&v))?;
+            log.write(&record(&v)).map_err(write_failed)?;
             n += 1;
         }
         Ok(n)
@@ -71,6 +71,17 @@ impl<T: std::fmt::Debug + Copy + ZeroCopySend + 'static> Tracked<T> {
 
     fn loss(&self) -> TopicLoss {
         TopicLoss { topic: self.name.to_string(), received: self.received, lost: self.lost }
+    }
+}
+
+/// A failed write of the log, saying so plainly when the disk (or the file size limit) is full:
+/// the service then exits with [`pneuservo_runtime::cli::EXIT_NO_SPACE`], which the launcher names.
+fn write_failed(e: format::LogError) -> anyhow::Error {
+    let e = anyhow::Error::new(e);
+    if pneuservo_runtime::cli::is_no_space(&e) {
+        e.context("cannot write the log: no space left (disk full, quota or file size limit); the log is readable up to its last whole record")
+    } else {
+        e.context("cannot write the log")
     }
 }
 
@@ -116,7 +127,7 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
             break;
         }
         if last_flush.elapsed() >= opts.flush_interval {
-            log.sync()?;
+            log.sync().map_err(write_failed)?;
             last_flush = Instant::now();
         }
         if n < LOGGER_BUFFER / 8 {
@@ -127,8 +138,8 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
         records: log.records(),
         topics: vec![measurement.loss(), truth.loss(), state.loss(), friction.loss(), command.loss(), trace.loss(), status.loss(), trajectory.loss()],
     };
-    log.write(&Record::Stats(stats.clone()))?;
-    log.sync()?;
+    log.write(&Record::Stats(stats.clone())).map_err(write_failed)?;
+    log.sync().map_err(write_failed)?;
     let lost: u64 = stats.topics.iter().map(|t| t.lost).sum();
     tracing::info!(records = stats.records, lost, "logger stopped");
     Ok(stats)

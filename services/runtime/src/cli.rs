@@ -55,8 +55,20 @@ pub fn init_tracing() {
     let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).try_init();
 }
 
+/// The exit code of a service whose file could not grow: the disk is full (ENOSPC), the quota or
+/// the file size limit (RLIMIT_FSIZE: EFBIG) is reached. The launcher names it (EX_IOERR).
+pub const EXIT_NO_SPACE: u8 = 74;
+
+/// Whether `e` or one of its causes is a write that found no space (see [`EXIT_NO_SPACE`]).
+pub fn is_no_space(e: &anyhow::Error) -> bool {
+    use std::io::ErrorKind;
+    e.chain().filter_map(|c| c.downcast_ref::<std::io::Error>()).any(|io| {
+        matches!(io.kind(), ErrorKind::StorageFull | ErrorKind::FileTooLarge | ErrorKind::QuotaExceeded)
+    })
+}
+
 /// Runs a service's `main`: tracing, signal handlers, then `body`; an error is printed to stderr
-/// with its causes and the process exits with code 1.
+/// with its causes and the process exits with code 1 ([`EXIT_NO_SPACE`] for a full disk).
 pub fn service_main(role: &str, body: impl FnOnce() -> anyhow::Result<()>) -> std::process::ExitCode {
     init_tracing();
     if let Err(e) = crate::signals::install_signal_handlers() {
@@ -64,11 +76,26 @@ pub fn service_main(role: &str, body: impl FnOnce() -> anyhow::Result<()>) -> st
         return std::process::ExitCode::from(1);
     }
     crate::signals::tighten_timer_slack();
+    crate::signals::fail_writes_past_the_file_size_limit();
     match body() {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("pneuservo-{role}: error: {e:#}");
-            std::process::ExitCode::from(1)
+            std::process::ExitCode::from(if is_no_space(&e) { EXIT_NO_SPACE } else { 1 })
         }
+    }
+}
+
+#[cfg(test)]
+mod no_space_tests {
+    use super::*;
+
+    #[test]
+    fn a_full_disk_or_file_size_limit_anywhere_in_the_chain_is_no_space() {
+        let efbig = anyhow::Error::new(std::io::Error::from_raw_os_error(libc::EFBIG)).context("write log");
+        let enospc = anyhow::Error::new(std::io::Error::from_raw_os_error(libc::ENOSPC));
+        let denied = anyhow::Error::new(std::io::Error::from_raw_os_error(libc::EACCES));
+        assert!(is_no_space(&efbig) && is_no_space(&enospc));
+        assert!(!is_no_space(&denied) && !is_no_space(&anyhow::anyhow!("no io error")));
     }
 }

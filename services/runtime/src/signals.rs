@@ -63,6 +63,16 @@ pub fn tighten_timer_slack() {
     }
 }
 
+/// Ignores SIGXFSZ: a write past the file size limit (RLIMIT_FSIZE) then fails with EFBIG, which
+/// the service reports (and exits with [`crate::cli::EXIT_NO_SPACE`]), instead of the signal
+/// killing the process without a word.
+pub fn fail_writes_past_the_file_size_limit() {
+    // SAFETY: SIG_IGN for SIGXFSZ installs no handler code.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+}
+
 /// Longest a loop blocks before it looks at the shutdown flag again.
 pub const POLL_SHUTDOWN: std::time::Duration = std::time::Duration::from_millis(50);
 
