@@ -1,6 +1,6 @@
 //! The fault suite (issue 9): each fault injected into a real-time run of the process set
 //! (8 s of a 0.2 Hz sine, `--restart on-failure`, the fault 3 s in), judged from the run's log,
-//! and a corrupted log read back. Prints the table; `--json` prints one object with `tried`,
+//! the logger's disk filling up, and a corrupted log read back. Prints the table; `--json` prints one object with `tried`,
 //! `survived`, `lost_samples` and `faults`.
 //!
 //!   cargo build --release --workspace --examples && target/release/examples/fault_suite [--json]
@@ -10,29 +10,8 @@ use std::time::Duration;
 
 use pneuservo_interfaces::Role;
 use pneuservo_logger::Log;
-use pneuservo_process_tests::faults::{judge, run_with, Fault, Outcome, MAX_MISSED};
+use pneuservo_process_tests::faults::{disk_full, judge, run_with, Fault, Outcome, MAX_MISSED};
 use pneuservo_process_tests::temp_dir;
-
-fn only_log(dir: &Path) -> Option<PathBuf> {
-    std::fs::read_dir(dir).ok()?.flatten().map(|e| e.path()).find(|p| p.extension().is_some_and(|e| e == "pnlog"))
-}
-
-fn blank(fault: String, controller: &str, expected: &str) -> Outcome {
-    Outcome {
-        fault,
-        controller: controller.into(),
-        survived: false,
-        expected: expected.into(),
-        cycles_to_safe: None,
-        longest_gap_cycles: 0,
-        non_finite_commands: 0,
-        lost_samples: 0,
-        restarts: 0,
-        recovery_s: None,
-        missed_cycles: 0,
-        why_not: Vec::new(),
-    }
-}
 
 /// A fault the set must survive: the run completes and the log says all is well.
 fn survivable(fault: Fault, kind: &str, n: usize) -> (Outcome, Option<PathBuf>) {
@@ -45,9 +24,9 @@ fn survivable(fault: Fault, kind: &str, n: usize) -> (Outcome, Option<PathBuf>) 
             (judge(fault, kind, &report, &params, &trajectory), Some(path))
         }
         Err(e) => {
-            let mut o = blank(fault.name(), kind, "tracks again within 2 s");
+            let mut o = Outcome::failed(fault.name(), kind, "tracks again within 2 s");
             o.why_not.push(format!("the run failed: {e:#}"));
-            (o, only_log(&dir))
+            (o, disk_full::log_in(&dir))
         }
     }
 }
@@ -58,14 +37,14 @@ fn fatal(role: Role, kind: &str, n: usize) -> Outcome {
     let test = format!("fs{n}");
     let dir = temp_dir(&test);
     let fault = Fault::Kill(role);
-    let mut o = blank(fault.name(), kind, "the run ends with an error naming the service; the log is readable");
+    let mut o = Outcome::failed(fault.name(), kind, "the run ends with an error naming the service; the log is readable");
     let (report, _, _) = run_with(fault, kind, &test, &dir);
     match report {
         Ok(_) => o.why_not.push("the run did not fail".into()),
         Err(e) if !format!("{e:#}").contains(role.name()) => o.why_not.push(format!("the error does not name {}: {e:#}", role.name())),
         Err(_) => {}
     }
-    match only_log(&dir).map(|p| Log::read(&p)) {
+    match disk_full::log_in(&dir).map(|p| Log::read(&p)) {
         Some(Ok(log)) => {
             o.lost_samples = log.lost();
             if log.records.is_empty() {
@@ -82,7 +61,7 @@ fn fatal(role: Role, kind: &str, n: usize) -> Outcome {
 /// Bit flips and a truncation of a good log: read back, it either loads up to the damage or
 /// fails with a message; it never panics.
 fn corrupted(log: &Path, n: usize) -> Outcome {
-    let mut o = blank("corrupted log (8 bit flips; truncated to 61 %)".into(), "-", "read back up to the damage or refused with a message; no panic");
+    let mut o = Outcome::failed("corrupted log (8 bit flips; truncated to 61 %)".into(), "-", "read back up to the damage or refused with a message; no panic");
     let Ok(bytes) = std::fs::read(log) else {
         o.why_not.push(format!("cannot read {}", log.display()));
         return o;
@@ -130,6 +109,8 @@ fn main() {
         (Fault::Stop(Role::Observer, pause), "lugre"),
         (Fault::Stop(Role::Logger, pause), "lugre"),
         (Fault::Stop(Role::Plant, pause), "lugre"),
+        (Fault::Kill(Role::Viewer), "lugre"),
+        (Fault::Stop(Role::Viewer, pause), "lugre"),
         (Fault::CpuHog(Duration::from_secs(5)), "lugre"),
     ];
     for (fault, kind) in survivable_faults {
@@ -141,6 +122,13 @@ fn main() {
     for role in [Role::Plant, Role::Logger] {
         eprintln!("fault_suite: SIGKILL {} (fatal)", role.name());
         outcomes.push(fatal(role, "lugre", next()));
+    }
+    {
+        eprintln!("fault_suite: {} (fatal)", Fault::DiskFull.name());
+        let test = format!("fs{}", next());
+        let dir = temp_dir(&test);
+        let (run, _, _) = run_with(Fault::DiskFull, "lugre", &test, &dir);
+        outcomes.push(disk_full::judge("lugre", &run, &dir));
     }
     if let Some(log) = &a_log {
         outcomes.push(corrupted(log, next()));

@@ -1,6 +1,10 @@
 //! Faults injected into a running set and what the log says about them: how many cycles the
 //! valves took to go safe, whether a command was ever non-finite, samples lost, and how long the
-//! set took to track again. Shared by `tests/tests/restart.rs` and `examples/fault_suite.rs`.
+//! set took to track again. Shared by `tests/tests/restart.rs`, `tests/tests/faults.rs` and
+//! `examples/fault_suite.rs`.
+
+pub mod disk_full;
+pub mod viewer;
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -10,7 +14,9 @@ use pneuservo_core::closed_loop::simulate;
 use pneuservo_core::config::Config;
 use pneuservo_core::params::Params;
 use pneuservo_core::trajectory::Trajectory;
+use pneuservo_interfaces::ports::Ports;
 use pneuservo_interfaces::samples::watchdog;
+use pneuservo_interfaces::topics::IO_STATUS;
 use pneuservo_interfaces::Role;
 use pneuservo_launcher::{RestartPolicy, UpOptions, UpReport};
 use pneuservo_logger::{Log, Record};
@@ -33,6 +39,9 @@ pub enum Fault {
     Stop(Role, Duration),
     /// Two busy threads (both cores of this machine) for this long.
     CpuHog(Duration),
+    /// The logger's file may grow only [`disk_full::ROOM`] more bytes (RLIMIT_FSIZE, set with
+    /// prlimit(2): no root needed): its next writes fail as on a full disk.
+    DiskFull,
 }
 
 impl Fault {
@@ -41,6 +50,16 @@ impl Fault {
             Fault::Kill(r) => format!("SIGKILL {}", r.name()),
             Fault::Stop(r, d) => format!("SIGSTOP {} for {} ms", r.name(), d.as_millis()),
             Fault::CpuHog(d) => format!("CPU hog on 2 cores for {} s", d.as_secs()),
+            Fault::DiskFull => "logger's disk full (RLIMIT_FSIZE)".to_string(),
+        }
+    }
+
+    /// The role the fault is done to, if it is one process.
+    pub fn role(&self) -> Option<Role> {
+        match self {
+            Fault::Kill(r) | Fault::Stop(r, _) => Some(*r),
+            Fault::DiskFull => Some(Role::Logger),
+            Fault::CpuHog(_) => None,
         }
     }
 }
@@ -88,6 +107,9 @@ pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> (anyhow
     opts.domain = domain(test);
     opts.bin_dir = Some(bin_dir());
     opts.restart = RestartPolicy::OnFailure;
+    if fault.role() == Some(Role::Viewer) {
+        opts.viewer = format!("save={}", viewer::live_rrd(log_dir).display());
+    }
     let set_domain = opts.domain.clone();
     let running = std::thread::spawn(move || pneuservo_launcher::up(&opts));
     let pid_of_role = |role: Role| {
@@ -100,7 +122,19 @@ pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> (anyhow
             std::thread::sleep(Duration::from_millis(20));
         }
     };
+    if fault.role() == Some(Role::Viewer) {
+        // The bridge announces itself last (its recording opens first): a fault before the set
+        // cycles would be one while starting, which ends the run.
+        wait_cycling(&set_domain);
+    }
     match fault {
+        Fault::DiskFull => {
+            let pid = pid_of_role(Role::Logger);
+            std::thread::sleep(FAULT_AT);
+            if let Err(e) = disk_full::limit_file_size(pid, log_dir) {
+                eprintln!("fault_suite: cannot limit the logger's file size, the disk-full fault is not injected: {e}");
+            }
+        }
         Fault::Kill(role) => {
             let pid = pid_of_role(role);
             std::thread::sleep(FAULT_AT);
@@ -142,6 +176,66 @@ pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> (anyhow
     (running.join().expect("up thread"), params, trajectory)
 }
 
+/// What a log says about the valves: the longest run of cycles without a command, how soon the
+/// watchdog put the valves safe in it, and non-finite commands.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Safety {
+    pub gap_from: u64,
+    pub gap_to: u64,
+    pub longest_gap_cycles: u64,
+    pub cycles_to_safe: Option<u64>,
+    pub non_finite_commands: u64,
+    /// Status records in the safe state.
+    pub safe_statuses: u64,
+}
+
+impl Safety {
+    pub fn of(log: &Log) -> Safety {
+        let mut statuses = Vec::new();
+        let mut commands = Vec::new();
+        for r in &log.records {
+            match r {
+                Record::Status(s) => statuses.push((s.header.seq, s.watchdog)),
+                Record::Command(c) => commands.push((c.header.seq, c.u1_v.is_finite() && c.u2_v.is_finite())),
+                _ => {}
+            }
+        }
+        let non_finite_commands = commands.iter().filter(|(_, finite)| !finite).count() as u64;
+        let (gap_from, gap_to) = commands.windows(2).map(|w| (w[0].0, w[1].0)).max_by_key(|(a, b)| b.saturating_sub(*a)).unwrap_or((0, 0));
+        let longest_gap_cycles = gap_to.saturating_sub(gap_from);
+        let cycles_to_safe = (longest_gap_cycles > MAX_MISSED)
+            .then(|| statuses.iter().filter(|(k, w)| *k > gap_from && *w == watchdog::SAFE_STATE).map(|(k, _)| k - gap_from).min())
+            .flatten();
+        let safe_statuses = statuses.iter().filter(|(_, w)| *w == watchdog::SAFE_STATE).count() as u64;
+        Safety { gap_from, gap_to, longest_gap_cycles, cycles_to_safe, non_finite_commands, safe_statuses }
+    }
+
+    /// The checks every fault must pass: no non-finite command, and a gap longer than the
+    /// watchdog allows ends in the safe state within `MAX_MISSED + 1` cycles.
+    pub fn check(&self, why_not: &mut Vec<String>) {
+        if self.non_finite_commands > 0 {
+            why_not.push(format!("{} non-finite commands", self.non_finite_commands));
+        }
+        if self.longest_gap_cycles > MAX_MISSED {
+            match self.cycles_to_safe {
+                Some(c) if c <= MAX_MISSED + 1 => {}
+                other => why_not.push(format!("valves safe after {other:?} cycles of a {}-cycle gap (allowed {})", self.longest_gap_cycles, MAX_MISSED + 1)),
+            }
+        }
+    }
+}
+
+/// Waits until the set in `domain` publishes its first status (it cycles).
+fn wait_cycling(domain: &str) {
+    let ports = Ports::new(domain, "fault-injector", None).expect("join the set's domain");
+    let status = ports.subscriber(&IO_STATUS, 16).expect("status subscriber");
+    let started = Instant::now();
+    while !matches!(status.receive(), Ok(Some(_))) {
+        assert!(started.elapsed() < Duration::from_secs(60), "the set in {domain} never cycled");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 /// Reads the run's log and judges it.
 pub fn judge(fault: Fault, kind: &str, report: &UpReport, params: &Params, trajectory: &Trajectory) -> Outcome {
     let mut why_not = Vec::new();
@@ -149,59 +243,34 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, params: &Params, traje
         Ok(log) => log,
         Err(e) => {
             why_not.push(format!("log unreadable: {e}"));
-            return Outcome {
-                fault: fault.name(),
-                controller: kind.into(),
-                survived: false,
-                expected: String::new(),
-                cycles_to_safe: None,
-                longest_gap_cycles: 0,
-                non_finite_commands: 0,
-                lost_samples: report.log.lost,
-                restarts: report.restarts.len(),
-                recovery_s: None,
-                missed_cycles: report.missed_cycles,
-                why_not,
-            };
+            let mut o = Outcome::failed(fault.name(), kind, "");
+            o.lost_samples = report.log.lost;
+            o.restarts = report.restarts.len();
+            o.missed_cycles = report.missed_cycles;
+            o.why_not = why_not;
+            return o;
         }
     };
     let mut truth = HashMap::new();
-    let mut statuses = Vec::new();
-    let mut commands = Vec::new();
     let mut traces = Vec::new();
     for r in &log.records {
         match r {
             Record::Truth(t) => {
                 truth.insert(t.header.seq, t.x_m);
             }
-            Record::Status(s) => statuses.push((s.header.seq, s.watchdog)),
-            Record::Command(c) => commands.push((c.header.seq, c.u1_v.is_finite() && c.u2_v.is_finite())),
             Record::Trace(t) => traces.push((t.header.seq, t.x1d_m)),
             _ => {}
         }
     }
-    let non_finite_commands = commands.iter().filter(|(_, finite)| !finite).count() as u64;
-    if non_finite_commands > 0 {
-        why_not.push(format!("{non_finite_commands} non-finite commands"));
-    }
+    let safety = Safety::of(&log);
+    safety.check(&mut why_not);
     if report.log.lost > 0 {
         why_not.push(format!("{} samples lost", report.log.lost));
-    }
-    let (gap_from, gap_to) = commands.windows(2).map(|w| (w[0].0, w[1].0)).max_by_key(|(a, b)| b.saturating_sub(*a)).unwrap_or((0, 0));
-    let longest_gap_cycles = gap_to.saturating_sub(gap_from);
-    let cycles_to_safe = (longest_gap_cycles > MAX_MISSED)
-        .then(|| statuses.iter().filter(|(k, w)| *k > gap_from && *w == watchdog::SAFE_STATE).map(|(k, _)| k - gap_from).min())
-        .flatten();
-    if longest_gap_cycles > MAX_MISSED {
-        match cycles_to_safe {
-            Some(c) if c <= MAX_MISSED + 1 => {}
-            other => why_not.push(format!("valves safe after {other:?} cycles of a {longest_gap_cycles}-cycle gap (allowed {})", MAX_MISSED + 1)),
-        }
     }
     // Recovery: against the same run without the fault, from the end of the gap (or the fault).
     let period_s = params.period.s;
     let fault_seq = (FAULT_AT.as_secs_f64() / period_s) as u64;
-    let back_from = if longest_gap_cycles > MAX_MISSED { gap_to } else { fault_seq };
+    let back_from = if safety.longest_gap_cycles > MAX_MISSED { safety.gap_to } else { fault_seq };
     let offline = simulate(params, trajectory, Some(DURATION_S)).expect("offline run");
     let undisturbed_peak_m = offline.records.iter().filter(|r| r.seq >= back_from).map(|r| (r.truth.state.x_m - r.reference.x_m).abs()).fold(0.0, f64::max);
     let allowed_m = 1e-3f64.max(1.2 * undisturbed_peak_m);
@@ -214,6 +283,8 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, params: &Params, traje
     };
     let expected = match fault {
         Fault::Kill(Role::Plant | Role::Daq | Role::Logger) => "the run ends with an error naming the service; the log is readable".to_string(),
+        Fault::Kill(Role::Viewer) => "restarted; the loop unaffected; both .rrd files readable".to_string(),
+        Fault::Stop(Role::Viewer, _) => "the loop unaffected; the .rrd readable".to_string(),
         Fault::Kill(_) => "restarted; tracks again within 2 s".to_string(),
         _ => "tracks again within 2 s".to_string(),
     };
@@ -224,18 +295,43 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, params: &Params, traje
     if matches!(fault, Fault::Kill(_)) && report.restarts.len() != 1 {
         why_not.push(format!("{} restarts", report.restarts.len()));
     }
+    if fault.role() == Some(Role::Viewer) {
+        viewer::check_unaffected(&safety, &mut why_not);
+        let log_dir = report.log_path.parent().unwrap_or(Path::new("."));
+        viewer::check_recordings(log_dir, matches!(fault, Fault::Kill(_)), fault_seq, report.cycles, &mut why_not);
+    }
     Outcome {
         fault: fault.name(),
         controller: kind.into(),
         survived: why_not.is_empty(),
         expected,
-        cycles_to_safe,
-        longest_gap_cycles,
-        non_finite_commands,
+        cycles_to_safe: safety.cycles_to_safe,
+        longest_gap_cycles: safety.longest_gap_cycles,
+        non_finite_commands: safety.non_finite_commands,
         lost_samples: report.log.lost,
         restarts: report.restarts.len(),
         recovery_s,
         missed_cycles: report.missed_cycles,
         why_not,
+    }
+}
+
+impl Outcome {
+    /// An outcome with nothing measured yet and not survived (fill in what is known).
+    pub fn failed(fault: String, controller: &str, expected: &str) -> Outcome {
+        Outcome {
+            fault,
+            controller: controller.into(),
+            survived: false,
+            expected: expected.into(),
+            cycles_to_safe: None,
+            longest_gap_cycles: 0,
+            non_finite_commands: 0,
+            lost_samples: 0,
+            restarts: 0,
+            recovery_s: None,
+            missed_cycles: 0,
+            why_not: Vec::new(),
+        }
     }
 }
