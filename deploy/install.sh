@@ -68,7 +68,7 @@ if [ -f "$ETC/pneuservo.toml" ]; then
 else
     run install -D -m 644 deploy/pneuservo.toml "$ETC/pneuservo.toml"
 fi
-if [ -d "$STATE" ]; then echo "up to date: $STATE"; else run install -d -m 755 "$STATE"; fi
+if [ -d "$STATE" ]; then echo "up to date: $STATE"; else run install -d -m 750 "$STATE"; fi
 if [ -z "$ROOT" ]; then
     run chown pneuservo:pneuservo "$STATE"
     run systemctl daemon-reload

@@ -85,3 +85,18 @@ fn every_stage_unit_restarts_on_failure_as_up_does() {
         assert!(unit.contains(&format!("StartLimitBurst={}", pneuservo_launcher::MAX_RESTARTS)), "{s}: not at most MAX_RESTARTS restarts");
     }
 }
+
+#[test]
+fn every_unit_keeps_its_files_from_other_users() {
+    for s in ["logger", "estimator", "observer", "controller", "daq", "plant", "viewer"] {
+        let unit = std::fs::read_to_string(deploy(&format!("systemd/pneuservo-{s}.service"))).expect("unit");
+        assert!(unit.contains("UMask=0027") && unit.contains("User=pneuservo") && unit.contains("Group=pneuservo"), "{s}: no UMask=0027 for the pneuservo user");
+        if unit.contains("StateDirectory=") {
+            assert!(unit.contains("StateDirectoryMode=0750"), "{s}: the runs directory is open to others");
+        }
+    }
+    let logger = std::fs::read_to_string(deploy("systemd/pneuservo-logger.service")).expect("logger unit");
+    assert!(logger.contains("--log-mode 640 --log-group pneuservo"), "the logger's files are not owner/group-only");
+    let no_space = format!("RestartPreventExitStatus={}", pneuservo_runtime::cli::EXIT_NO_SPACE);
+    assert!(logger.contains(&no_space), "a full disk would restart the logger in a loop");
+}

@@ -30,6 +30,9 @@ pub struct LoggerOptions {
     pub flush_interval: Duration,
     /// The config text to store in the header.
     pub config_toml: String,
+    /// The log file's mode (e.g. 0o640) and group (None: this process's group).
+    pub file_mode: u32,
+    pub group: Option<String>,
 }
 
 struct Tracked<T: std::fmt::Debug + ZeroCopySend + 'static> {
@@ -106,6 +109,7 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
         writer: format!("pneuservo-logger {}", env!("CARGO_PKG_VERSION")),
     };
     let mut log = LogWriter::create(out, &header)?;
+    pneuservo_runtime::file_access::restrict(out, opts.file_mode, opts.group.as_deref())?;
     let lifecycle = ports.lifecycle_notifier()?;
     ports.announce_ready(&lifecycle, Role::Logger);
     tracing::info!(out = %out.display(), domain, "logger up");

@@ -4,6 +4,7 @@
 //! * [`trajectory`]: following the operator/trajectory topic;
 //! * [`clock`]: the clock-master loop of the plant simulator and the DAQ bridge ([`latency`]: its statistics);
 //! * [`cli`]: the arguments every service takes (`--config`, `--domain`, ...);
+//! * [`file_access`]: the mode and group of the files a service writes (the logs);
 //! * [`signals`]: SIGTERM/SIGINT handling and the monotonic clock shared by the services;
 //! * [`wait`]: waiting for a stage's periodic input;
 //! * [`stage`]: the [`stage::Stage`] trait of the per-cycle stages and [`stage::run_stage`], their loop.
@@ -11,6 +12,7 @@
 pub mod cli;
 pub mod clock;
 pub mod convert;
+pub mod file_access;
 pub mod latency;
 pub mod realtime;
 pub mod signals;
