@@ -75,6 +75,18 @@ impl Launch {
             let run_id = self.log_path.file_stem().map_or_else(|| self.domain.clone(), |s| s.to_string_lossy().into_owned());
             cmd.arg("--viewer").arg(&self.viewer).arg("--recording-id").arg(&run_id);
             cmd.arg("--fallback").arg(self.log_path.with_extension("rrd")).arg("live");
+            // In SCHED_IDLE from its first instruction: a launcher run under `chrt -f` would
+            // otherwise hand its priority to the bridge, whose start-up (loading Rerun, a
+            // restart's dead-node cleanup) then holds a core from the loop's stages until the
+            // bridge lowers itself (measured: 14 cycles without a command at a restart).
+            // SAFETY: sched_setscheduler is async-signal-safe and touches only the child.
+            unsafe {
+                std::os::unix::process::CommandExt::pre_exec(&mut cmd, || {
+                    let param = libc::sched_param { sched_priority: 0 };
+                    libc::sched_setscheduler(0, libc::SCHED_IDLE, &param);
+                    Ok(())
+                });
+            }
         }
         cmd.arg("--config").arg(&self.config_path).arg("--domain").arg(&self.domain);
         if let Some(c) = &self.iceoryx2_config {
