@@ -17,12 +17,9 @@ use pneuservo_process_tests::temp_dir;
 fn survivable(fault: Fault, kind: &str, n: usize) -> (Outcome, Option<PathBuf>) {
     let test = format!("fs{n}");
     let dir = temp_dir(&test);
-    let (report, params, trajectory) = run_with(fault, kind, &test, &dir);
-    match report {
-        Ok(report) => {
-            let path = report.log_path.clone();
-            (judge(fault, kind, &report, &params, &trajectory), Some(path))
-        }
+    let run = run_with(fault, kind, &test, &dir);
+    match &run.report {
+        Ok(report) => (judge(fault, kind, report, &run), Some(report.log_path.clone())),
         Err(e) => {
             let mut o = Outcome::failed(fault.name(), kind, "tracks again within 2 s");
             o.why_not.push(format!("the run failed: {e:#}"));
@@ -38,8 +35,7 @@ fn fatal(role: Role, kind: &str, n: usize) -> Outcome {
     let dir = temp_dir(&test);
     let fault = Fault::Kill(role);
     let mut o = Outcome::failed(fault.name(), kind, "the run ends with an error naming the service; the log is readable");
-    let (report, _, _) = run_with(fault, kind, &test, &dir);
-    match report {
+    match run_with(fault, kind, &test, &dir).report {
         Ok(_) => o.why_not.push("the run did not fail".into()),
         Err(e) if !format!("{e:#}").contains(role.name()) => o.why_not.push(format!("the error does not name {}: {e:#}", role.name())),
         Err(_) => {}
@@ -127,8 +123,8 @@ fn main() {
         eprintln!("fault_suite: {} (fatal)", Fault::DiskFull.name());
         let test = format!("fs{}", next());
         let dir = temp_dir(&test);
-        let (run, _, _) = run_with(Fault::DiskFull, "lugre", &test, &dir);
-        outcomes.push(disk_full::judge("lugre", &run, &dir));
+        let run = run_with(Fault::DiskFull, "lugre", &test, &dir);
+        outcomes.push(disk_full::judge("lugre", &run.report, &dir));
     }
     if let Some(log) = &a_log {
         outcomes.push(corrupted(log, next()));
@@ -156,7 +152,11 @@ fn main() {
                 o.why_not.join("; ")
             );
         }
-        println!("{survived} of {} faults survived, {lost} samples lost; safe = cycles from the last command to the safe state (allowed {})", outcomes.len(), MAX_MISSED + 1);
+        println!(
+            "{survived} of {} faults survived, {lost} samples lost; safe = cycles from the last command to the safe state (allowed {})",
+            outcomes.len(),
+            MAX_MISSED + 1
+        );
     }
     if survived < outcomes.len() {
         std::process::exit(1);

@@ -14,9 +14,9 @@ const WATCHDOG: Duration = Duration::from_secs(240);
 fn viewer_fault(fault: Fault, test: &'static str) {
     with_watchdog(WATCHDOG, move || {
         let dir = temp_dir(test);
-        let (report, params, trajectory) = run_with(fault, "lugre", test, &dir);
-        let report = report.expect("the run survives a viewer fault");
-        let outcome = judge(fault, "lugre", &report, &params, &trajectory);
+        let run = run_with(fault, "lugre", test, &dir);
+        let report = run.report.as_ref().expect("the run survives a viewer fault");
+        let outcome = judge(fault, "lugre", report, &run);
         eprintln!("{test}: {}", serde_json::to_string(&outcome).unwrap_or_default());
         if matches!(fault, Fault::Kill(_)) {
             assert_eq!(report.restarts.len(), 1, "{:?}", report.restarts);
@@ -25,7 +25,8 @@ fn viewer_fault(fault: Fault, test: &'static str) {
         // A loop starved by the machine tracks worse with or without the fault: then only the
         // safety and recording checks count.
         let starved = report.missed_cycles as f64 / report.cycles.max(1) as f64 > 0.01;
-        let failures: Vec<&String> = outcome.why_not.iter().filter(|w| !(starved && (w.starts_with("error not back") || w.starts_with("the loop noticed")))).collect();
+        let failures: Vec<&String> =
+            outcome.why_not.iter().filter(|w| !(starved && (w.starts_with("error not back") || w.starts_with("the loop noticed")))).collect();
         assert!(failures.is_empty(), "{failures:?}");
         assert_eq!(outcome.lost_samples, 0);
         let _ = std::fs::remove_dir_all(&dir);
@@ -47,8 +48,8 @@ fn a_full_disk_ends_the_run_naming_the_logger_and_the_log_reads_back() {
     with_watchdog(WATCHDOG, || {
         let test = "fault-disk-full";
         let dir = temp_dir(test);
-        let (run, _, _) = run_with(Fault::DiskFull, "lugre", test, &dir);
-        let outcome = disk_full::judge("lugre", &run, &dir);
+        let run = run_with(Fault::DiskFull, "lugre", test, &dir);
+        let outcome = disk_full::judge("lugre", &run.report, &dir);
         eprintln!("{test}: {}", serde_json::to_string(&outcome).unwrap_or_default());
         assert!(outcome.survived, "{:?}", outcome.why_not);
         let _ = std::fs::remove_dir_all(&dir);

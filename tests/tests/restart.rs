@@ -14,12 +14,12 @@ fn killed_and_restarted(role: Role, kind: &'static str, test: &'static str) {
     with_watchdog(WATCHDOG, move || {
         let dir = temp_dir(test);
         let fault = Fault::Kill(role);
-        let (report, params, trajectory) = run_with(fault, kind, test, &dir);
-        let report = report.expect("the run survives the kill");
+        let run = run_with(fault, kind, test, &dir);
+        let report = run.report.as_ref().expect("the run survives the kill");
         assert_eq!(report.restarts.len(), 1, "{:?}", report.restarts);
         assert_eq!(report.restarts[0].service, role.name());
         assert!(report.restarts[0].how.contains("SIGKILL"), "{:?}", report.restarts);
-        let outcome = judge(fault, kind, &report, &params, &trajectory);
+        let outcome = judge(fault, kind, report, &run);
         eprintln!("{test}: {}", serde_json::to_string(&outcome).unwrap_or_default());
         if role == Role::Observer {
             // The controller goes on without the friction estimate (plain MSS, flagged): no gap.

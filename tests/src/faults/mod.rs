@@ -96,7 +96,7 @@ fn signal(pid: u32, sig: i32) {
 
 /// Runs the set with `kind` (`mss` or `lugre`) in `domain_name`, injects `fault` at [`FAULT_AT`]
 /// and returns the run's report (or the error `up` ended with).
-pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> (anyhow::Result<UpReport>, Params, Trajectory) {
+pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> Run {
     let toml = format!("[controller]\nkind = \"{kind}\"\n[safety]\nmax_missed_cycles = {MAX_MISSED}\n");
     let config = Config::from_toml_str(&toml).expect("config");
     let params = Params::new(&config).expect("params");
@@ -122,11 +122,10 @@ pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> (anyhow
             std::thread::sleep(Duration::from_millis(20));
         }
     };
-    if fault.role() == Some(Role::Viewer) {
-        // The bridge announces itself last (its recording opens first): a fault before the set
-        // cycles would be one while starting, which ends the run.
-        wait_cycling(&set_domain);
-    }
+    // The bridge announces itself last (its recording opens first): a fault before the set
+    // cycles would be one while starting, which ends the run. Its judge needs the cycle of the fault.
+    let status = (fault.role() == Some(Role::Viewer)).then(|| StatusWatch::cycling(&set_domain));
+    let mut injected_seq = None;
     match fault {
         Fault::DiskFull => {
             let pid = pid_of_role(Role::Logger);
@@ -138,11 +137,13 @@ pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> (anyhow
         Fault::Kill(role) => {
             let pid = pid_of_role(role);
             std::thread::sleep(FAULT_AT);
+            injected_seq = status.as_ref().and_then(StatusWatch::last_seq);
             signal(pid, libc::SIGKILL);
         }
         Fault::Stop(role, pause) => {
             let pid = pid_of_role(role);
             std::thread::sleep(FAULT_AT);
+            injected_seq = status.as_ref().and_then(StatusWatch::last_seq);
             signal(pid, libc::SIGSTOP);
             std::thread::sleep(pause);
             signal(pid, libc::SIGCONT);
@@ -173,7 +174,18 @@ pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> (anyhow
             }
         }
     }
-    (running.join().expect("up thread"), params, trajectory)
+    Run { report: running.join().expect("up thread"), params, trajectory, injected_seq }
+}
+
+/// A run with a fault in it.
+#[derive(Debug)]
+pub struct Run {
+    /// The run's report, or the error `up` ended with.
+    pub report: anyhow::Result<UpReport>,
+    pub params: Params,
+    pub trajectory: Trajectory,
+    /// The last cycle the set had reported when the fault was injected (viewer faults only).
+    pub injected_seq: Option<u64>,
 }
 
 /// What a log says about the valves: the longest run of cycles without a command, how soon the
@@ -225,19 +237,38 @@ impl Safety {
     }
 }
 
-/// Waits until the set in `domain` publishes its first status (it cycles).
-fn wait_cycling(domain: &str) {
-    let ports = Ports::new(domain, "fault-injector", None).expect("join the set's domain");
-    let status = ports.subscriber(&IO_STATUS, 16).expect("status subscriber");
-    let started = Instant::now();
-    while !matches!(status.receive(), Ok(Some(_))) {
-        assert!(started.elapsed() < Duration::from_secs(60), "the set in {domain} never cycled");
-        std::thread::sleep(Duration::from_millis(5));
+/// The clock master's status stream of a running set, seen from the fault injector.
+struct StatusWatch {
+    _ports: Ports,
+    status: pneuservo_interfaces::ports::Subscriber<pneuservo_interfaces::IoStatus>,
+}
+
+impl StatusWatch {
+    /// Waits until the set in `domain` publishes its first status (it cycles).
+    fn cycling(domain: &str) -> StatusWatch {
+        let ports = Ports::new(domain, "fault-injector", None).expect("join the set's domain");
+        let status = ports.subscriber(&IO_STATUS, 16).expect("status subscriber");
+        let started = Instant::now();
+        while !matches!(status.receive(), Ok(Some(_))) {
+            assert!(started.elapsed() < Duration::from_secs(60), "the set in {domain} never cycled");
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        StatusWatch { _ports: ports, status }
+    }
+
+    /// The newest cycle reported since the last call.
+    fn last_seq(&self) -> Option<u64> {
+        let mut last = None;
+        while let Ok(Some(sample)) = self.status.receive() {
+            last = Some(sample.payload().header.seq);
+        }
+        last
     }
 }
 
 /// Reads the run's log and judges it.
-pub fn judge(fault: Fault, kind: &str, report: &UpReport, params: &Params, trajectory: &Trajectory) -> Outcome {
+pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome {
+    let (params, trajectory) = (&run.params, &run.trajectory);
     let mut why_not = Vec::new();
     let log = match Log::read(&report.log_path) {
         Ok(log) => log,
@@ -296,7 +327,7 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, params: &Params, traje
         why_not.push(format!("{} restarts", report.restarts.len()));
     }
     if fault.role() == Some(Role::Viewer) {
-        viewer::check_unaffected(&safety, &mut why_not);
+        viewer::check_unaffected(&log, run.injected_seq, &mut why_not);
         let log_dir = report.log_path.parent().unwrap_or(Path::new("."));
         viewer::check_recordings(log_dir, matches!(fault, Fault::Kill(_)), fault_seq, report.cycles, &mut why_not);
     }
