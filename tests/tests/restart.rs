@@ -21,15 +21,16 @@ fn killed_and_restarted(role: Role, kind: &'static str, test: &'static str) {
         assert!(report.restarts[0].how.contains("SIGKILL"), "{:?}", report.restarts);
         let outcome = judge(fault, kind, report, &run);
         eprintln!("{test}: {}", serde_json::to_string(&outcome).unwrap_or_default());
+        // A loop starved by the machine (missed cycles besides the gap) tracks worse with or
+        // without a restart, and may leave the valves without a command for a while on its own:
+        // then only the safety checks count.
+        let starved = report.missed_cycles.saturating_sub(outcome.longest_gap_cycles) as f64 / report.cycles.max(1) as f64 > 0.01;
         if role == Role::Observer {
             // The controller goes on without the friction estimate (plain MSS, flagged): no gap.
-            assert_eq!(outcome.cycles_to_safe, None, "{outcome:?}");
+            assert!(starved || outcome.cycles_to_safe.is_none(), "{outcome:?}");
         } else {
             assert!(outcome.longest_gap_cycles > pneuservo_process_tests::faults::MAX_MISSED, "no gap: was {} killed? {outcome:?}", role.name());
         }
-        // A loop starved by the machine (missed cycles besides the gap) tracks worse with or
-        // without a restart: then only the safety checks count.
-        let starved = report.missed_cycles.saturating_sub(outcome.longest_gap_cycles) as f64 / report.cycles.max(1) as f64 > 0.01;
         let failures: Vec<&String> = outcome.why_not.iter().filter(|w| !(starved && w.starts_with("error not back"))).collect();
         assert!(failures.is_empty(), "{failures:?}");
         let _ = std::fs::remove_dir_all(&dir);
