@@ -28,6 +28,9 @@ pub struct LoggerOptions {
     pub flush_interval: Duration,
     /// The config text to store in the header.
     pub config_toml: String,
+    /// The log file's mode (e.g. 0o640) and group (None: this process's group).
+    pub file_mode: u32,
+    pub group: Option<String>,
 }
 
 struct Tracked<T: std::fmt::Debug + ZeroCopySend + 'static> {
@@ -61,7 +64,7 @@ impl<T: std::fmt::Debug + Copy + ZeroCopySend + 'static> Tracked<T> {
                 self.last_seq = Some(seq);
             }
             self.received += 1;
-            log.write(&record(&v))?;
+            log.write(&record(&v)).map_err(write_failed)?;
             n += 1;
         }
         Ok(n)
@@ -69,6 +72,17 @@ impl<T: std::fmt::Debug + Copy + ZeroCopySend + 'static> Tracked<T> {
 
     fn loss(&self) -> TopicLoss {
         TopicLoss { topic: self.name.to_string(), received: self.received, lost: self.lost }
+    }
+}
+
+/// A failed write of the log, saying so plainly when the disk (or the file size limit) is full:
+/// the service then exits with [`pneuservo_runtime::cli::EXIT_NO_SPACE`], which the launcher names.
+fn write_failed(e: pneuservo_log::LogError) -> anyhow::Error {
+    let e = anyhow::Error::new(e);
+    if pneuservo_runtime::cli::is_no_space(&e) {
+        e.context("cannot write the log: no space left (disk full, quota or file size limit); the log is readable up to its last whole record")
+    } else {
+        e.context("cannot write the log")
     }
 }
 
@@ -93,6 +107,7 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
         writer: format!("pneuservo-logger {}", env!("CARGO_PKG_VERSION")),
     };
     let mut log = LogWriter::create(out, &header)?;
+    pneuservo_runtime::file_access::restrict(out, opts.file_mode, opts.group.as_deref())?;
     let lifecycle = ports.lifecycle_notifier()?;
     ports.announce_ready(&lifecycle, Role::Logger);
     tracing::info!(out = %out.display(), domain, "logger up");
@@ -114,7 +129,7 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
             break;
         }
         if last_flush.elapsed() >= opts.flush_interval {
-            log.sync()?;
+            log.sync().map_err(write_failed)?;
             last_flush = Instant::now();
         }
         if n < LOGGER_BUFFER / 8 {
@@ -125,8 +140,8 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
         records: log.records(),
         topics: vec![measurement.loss(), truth.loss(), state.loss(), friction.loss(), command.loss(), trace.loss(), status.loss(), trajectory.loss()],
     };
-    log.write(&Record::Stats(stats.clone()))?;
-    log.sync()?;
+    log.write(&Record::Stats(stats.clone())).map_err(write_failed)?;
+    log.sync().map_err(write_failed)?;
     let lost: u64 = stats.topics.iter().map(|t| t.lost).sum();
     tracing::info!(records = stats.records, lost, "logger stopped");
     Ok(stats)
