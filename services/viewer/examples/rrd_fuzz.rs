@@ -1,14 +1,15 @@
 //! Damaged input for the .rrd reader (`read_rrd`, what `pneuservo-viewer inspect` reads):
 //! arbitrary bytes, a stream header followed by arbitrary bytes, every truncation and bit flips
 //! of a real small recording. No input may panic; a refused one must be an error naming the file,
-//! and a truncated recording must be refused.
+//! and a truncated recording must never read as a whole one: refused, or read up to its last
+//! whole message and marked unfinished (what a killed bridge leaves).
 //!
 //! ```sh
 //! cargo run --release -p pneuservo-viewer --example rrd_fuzz               # ≤ 60 s or 100 000 cases per target
 //! cargo run --release -p pneuservo-viewer --example rrd_fuzz -- 10 1000    # seconds, cases per target
 //! ```
 //!
-//! Prints, per target, the cases run, how many were read and refused (and of those, how many
+//! Prints, per target, the cases run, how many were read (whole, or unfinished) and refused (and of those, how many
 //! after a panic of the SDK's decoder that the reader caught and reported), the failures (a wrong
 //! outcome) and the panics that escaped the reader, and the rate. `tests/rrd_fuzz.rs` runs the same targets with
 //! proptest's case count (`PROPTEST_CASES`, default 64 there).
@@ -32,13 +33,15 @@ use pneuservo_viewer::{record_run, Recorder, RecorderOptions, ViewerMode};
 /// What one input did.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
-    /// Read as a recording.
+    /// Read as a whole recording.
     Read,
+    /// Read up to where it is cut, and marked unfinished.
+    ReadUnfinished,
     /// Refused with an error that names the file.
     Refused,
     /// Refused so, after the decoder panicked inside the reader (caught there: a damaged chunk).
     RefusedAfterDecoderPanic,
-    /// The wrong outcome: read although it must be refused, or an error without the file's name.
+    /// The wrong outcome: read as whole although it is cut, or an error without the file's name.
     Failure(String),
     /// The reader panicked.
     Panic(String),
@@ -57,8 +60,9 @@ pub fn quiet_panics() {
     }));
 }
 
-/// Writes `bytes` to `path` and reads it back; `must_refuse`: reading it is a failure.
-pub fn check(bytes: &[u8], path: &Path, must_refuse: bool) -> Outcome {
+/// Writes `bytes` to `path` and reads it back; `cut`: reading it as a whole recording is a
+/// failure.
+pub fn check(bytes: &[u8], path: &Path, cut: bool) -> Outcome {
     if let Err(e) = std::fs::write(path, bytes) {
         return Outcome::Failure(format!("cannot write the case to {}: {e}", path.display()));
     }
@@ -69,7 +73,8 @@ pub fn check(bytes: &[u8], path: &Path, must_refuse: bool) -> Outcome {
         last
     });
     match outcome {
-        Ok(Ok(_)) if must_refuse => Outcome::Failure(format!("{} bytes read as a whole recording", bytes.len())),
+        Ok(Ok(c)) if c.unfinished.is_some() => Outcome::ReadUnfinished,
+        Ok(Ok(_)) if cut => Outcome::Failure(format!("{} bytes read as a whole recording", bytes.len())),
         Ok(Ok(_)) => Outcome::Read,
         Ok(Err(e)) if e.to_string().contains(&path.display().to_string()) => match e {
             RrdError::DecoderPanic { .. } => Outcome::RefusedAfterDecoderPanic,
@@ -106,12 +111,12 @@ pub fn small_recording(dir: &Path) -> Vec<u8> {
     built().unwrap_or_else(|e| panic!("cannot record the small recording: {e}"))
 }
 
-/// A target: its name, whether every input must be refused, and its inputs built from the
+/// A target: its name, whether every input is cut (never a whole recording), and its inputs built from the
 /// small recording.
 #[derive(Debug)]
 pub struct Target {
     pub name: &'static str,
-    pub must_refuse: bool,
+    pub cut: bool,
     pub inputs: fn(&[u8]) -> BoxedStrategy<Vec<u8>>,
 }
 
@@ -161,10 +166,10 @@ fn bit_flips(base: &[u8]) -> BoxedStrategy<Vec<u8>> {
 }
 
 pub const TARGETS: [Target; 4] = [
-    Target { name: "arbitrary bytes", must_refuse: false, inputs: arbitrary },
-    Target { name: "header + arbitrary", must_refuse: false, inputs: header_then_arbitrary },
-    Target { name: "truncations", must_refuse: true, inputs: truncations },
-    Target { name: "bit flips", must_refuse: false, inputs: bit_flips },
+    Target { name: "arbitrary bytes", cut: false, inputs: arbitrary },
+    Target { name: "header + arbitrary", cut: false, inputs: header_then_arbitrary },
+    Target { name: "truncations", cut: true, inputs: truncations },
+    Target { name: "bit flips", cut: false, inputs: bit_flips },
 ];
 
 /// Counts of one target's run.
@@ -172,6 +177,8 @@ pub const TARGETS: [Target; 4] = [
 pub struct Tally {
     pub cases: u64,
     pub read: u64,
+    /// Of them, read up to a cut and marked unfinished.
+    pub unfinished: u64,
     pub refused: u64,
     /// Of them, refused after a decoder panic the reader caught.
     pub caught: u64,
@@ -191,8 +198,12 @@ pub fn run_target(target: &Target, base: &[u8], path: &Path, cases: u64, budget:
             Err(e) => panic!("{}: cannot generate an input: {e}", target.name),
         };
         tally.cases += 1;
-        match check(&bytes, path, target.must_refuse) {
+        match check(&bytes, path, target.cut) {
             Outcome::Read => tally.read += 1,
+            Outcome::ReadUnfinished => {
+                tally.read += 1;
+                tally.unfinished += 1;
+            }
             Outcome::Refused => tally.refused += 1,
             Outcome::RefusedAfterDecoderPanic => {
                 tally.refused += 1;
@@ -220,8 +231,8 @@ fn main() {
     println!("small recording: {} bytes; at most {cases} cases or {seconds} s per target", base.len());
     quiet_panics();
     println!(
-        "{:20} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7} {:>9}",
-        "target", "cases", "read", "refused", "(caught)", "failures", "panics", "wall s", "cases/s"
+        "{:20} {:>8} {:>8} {:>10} {:>8} {:>8} {:>8} {:>7} {:>7} {:>9}",
+        "target", "cases", "read", "unfinished", "refused", "(caught)", "failures", "panics", "wall s", "cases/s"
     );
     let mut bad = 0;
     for target in &TARGETS {
@@ -229,10 +240,11 @@ fn main() {
         let tally = run_target(target, &base, &dir.join("case.rrd"), cases, Duration::from_secs_f64(seconds));
         let wall = started.elapsed().as_secs_f64();
         println!(
-            "{:20} {:>8} {:>8} {:>8} {:>8} {:>8} {:>7} {:>7.1} {:>9.0}",
+            "{:20} {:>8} {:>8} {:>10} {:>8} {:>8} {:>8} {:>7} {:>7.1} {:>9.0}",
             target.name,
             tally.cases,
             tally.read,
+            tally.unfinished,
             tally.refused,
             tally.caught,
             tally.failures.len(),

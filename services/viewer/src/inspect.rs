@@ -18,6 +18,9 @@ pub fn inspect(file: &Path, dump: Option<&str>) -> Result<(), ViewerError> {
 }
 
 fn write_inspection(out: &mut impl Write, contents: &RrdContents, dump: Option<&str>) -> std::io::Result<()> {
+    if let Some(why) = &contents.unfinished {
+        writeln!(out, "unfinished recording: {why}")?;
+    }
     writeln!(out, "recordings: {:?}, applications: {:?}", contents.recording_ids, contents.application_ids)?;
     writeln!(out, "blueprint stores: {}, activations (active, default): {:?}", contents.blueprint_stores.len(), contents.blueprint_activations)?;
     for (class, views) in &contents.views {

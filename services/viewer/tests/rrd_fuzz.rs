@@ -27,8 +27,8 @@ fn check_target(name: &str) {
     let path = dir.join(format!("{}.rrd", name.replace(' ', "-")));
     let cases = std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(64);
     let mut runner = TestRunner::new(Config { cases, failure_persistence: None, ..Config::default() });
-    let outcome = runner.run(&(target.inputs)(base), |bytes| match check(&bytes, &path, target.must_refuse) {
-        Outcome::Read | Outcome::Refused | Outcome::RefusedAfterDecoderPanic => Ok(()),
+    let outcome = runner.run(&(target.inputs)(base), |bytes| match check(&bytes, &path, target.cut) {
+        Outcome::Read | Outcome::ReadUnfinished | Outcome::Refused | Outcome::RefusedAfterDecoderPanic => Ok(()),
         Outcome::Failure(f) => Err(TestCaseError::fail(f)),
         Outcome::Panic(p) => Err(TestCaseError::fail(format!("panic: {p}"))),
     });
@@ -57,7 +57,7 @@ fn a_stream_header_then_garbage_is_refused_without_a_panic() {
 }
 
 #[test]
-fn every_truncation_of_a_recording_is_refused_naming_the_file() {
+fn no_truncation_of_a_recording_reads_as_a_whole_one() {
     check_target("truncations");
 }
 
@@ -78,12 +78,17 @@ fn the_errors_say_what_is_wrong() {
     for (bytes, says) in [
         (&b""[..], "is empty: not an .rrd"),
         (&b"not a recording at all"[..], "does not decode"),
-        (&base[..base.len() / 2], "cut short"),
         (&[&base[..], &b"trailing"[..]].concat()[..], "trailing bytes"),
     ] {
         let m = message(bytes);
         assert!(m.contains(&name) && m.contains(says), "{m:?} lacks {says:?}");
     }
+    // A recording cut short (its writer killed) reads up to the cut and says so.
+    std::fs::write(&path, &base[..base.len() / 2]).expect("write");
+    let half = pneuservo_viewer::rrd::read_rrd(&path).expect("the whole messages before the cut read");
+    let why = half.unfinished.expect("marked unfinished");
+    assert!(why.contains("cut short at byte") || why.contains("no end-of-stream marker"), "{why}");
+    assert!(!half.series.is_empty(), "the first half holds series");
     let missing = pneuservo_viewer::rrd::read_rrd(&dir.join("nonexistent.rrd")).err().map(|e| e.to_string()).unwrap_or_default();
     assert!(missing.contains("cannot read") && missing.contains("nonexistent.rrd"), "{missing}");
 }

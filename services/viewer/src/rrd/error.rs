@@ -16,14 +16,10 @@ pub enum RrdError {
     Decode { path: PathBuf, offset: u64, source: DecodeError },
     #[error("{path} is not a readable .rrd: the chunk of the message at byte {offset} is invalid: {source}")]
     Chunk { path: PathBuf, offset: u64, source: rerun::log::ChunkError },
-    #[error("{path} is damaged or cut short: the message at byte {offset} claims {claimed} bytes, but only {remaining} follow")]
-    Oversized { path: PathBuf, offset: u64, claimed: u64, remaining: u64 },
     #[error("{path} is damaged: the message at byte {offset} is malformed: {problem}")]
     Malformed { path: PathBuf, offset: u64, problem: String },
     #[error("{path} is damaged: the decoder gave up on the message at byte {offset}: {message}")]
     DecoderPanic { path: PathBuf, offset: u64, message: String },
     #[error("{path} is cut short or has trailing bytes: its messages end at byte {offset} of {len} (a partial message or garbage follows)")]
     Incomplete { path: PathBuf, offset: u64, len: u64 },
-    #[error("{path} ends without the end-of-stream marker after {len} bytes: it is truncated (was its writer stopped before it finished?)")]
-    NoEnd { path: PathBuf, len: u64 },
 }

@@ -1,8 +1,9 @@
 //! The .rrd framing, checked before the SDK's decoder sees the file. The decoder trusts the
 //! lengths in the file: it allocates what a message header or a compressed chunk claims (a
 //! flipped bit in a length aborts the process for want of memory) and indexes past a footer that
-//! claims more than one entry (a panic). These checks refuse such a file with an [`RrdError`]
-//! instead; everything else about it is the decoder's to judge.
+//! claims more than one entry (a panic). These checks refuse such a file with an [`RrdError`], or
+//! say where it is cut so that only the whole messages before are decoded; everything else about
+//! it is the decoder's to judge.
 //!
 //! A stream is a 12-byte stream header (`RRF2`, version, options), then messages of a 16-byte
 //! header (kind, length; little-endian u64 each) and a payload; an end message (kind 0) is followed
@@ -21,8 +22,18 @@ const KIND_ARROW_MSG: u64 = 2;
 /// A message kind above this is no message header: the decoder looks for a new stream there.
 const KIND_MAX: u64 = 3;
 
-/// Walks the framing of `path` (`len` bytes) and refuses a length the file cannot hold.
-pub fn check(path: &Path, len: u64) -> Result<(), RrdError> {
+/// Where a file is cut: the message at byte `offset` claims `claimed` bytes, `remaining` follow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Cut {
+    pub offset: u64,
+    pub claimed: u64,
+    pub remaining: u64,
+}
+
+/// Walks the framing of `path` (`len` bytes). A message that claims more bytes than the file
+/// holds is where the file is cut (a writer killed mid-message, or a damaged length): the
+/// decoder must stop before it, so it is returned.
+pub fn check(path: &Path, len: u64) -> Result<Option<Cut>, RrdError> {
     let io = |source| RrdError::Io { path: path.to_path_buf(), source };
     let mut file = BufReader::new(std::fs::File::open(path).map_err(io)?);
     let mut pos = 0u64;
@@ -47,7 +58,7 @@ pub fn check(path: &Path, len: u64) -> Result<(), RrdError> {
             let at = pos;
             pos += MESSAGE_HEADER_BYTES;
             if size > len - pos {
-                return Err(RrdError::Oversized { path: path.to_path_buf(), offset: at, claimed: size, remaining: len - pos });
+                return Ok(Some(Cut { offset: at, claimed: size, remaining: len - pos }));
             }
             if kind == KIND_ARROW_MSG {
                 let mut message = vec![0u8; size as usize];
@@ -75,7 +86,7 @@ pub fn check(path: &Path, len: u64) -> Result<(), RrdError> {
         }
         break;
     }
-    Ok(())
+    Ok(None)
 }
 
 /// Whether `path` ends in an end-of-stream marker: the stream footer (its last 12 bytes are

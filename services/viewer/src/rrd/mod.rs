@@ -1,15 +1,18 @@
 //! Reads an .rrd back (`pneuservo-viewer inspect`, tests, `log to-rrd` checks): the series per
 //! entity on both timelines, their static styling, and what blueprint the file carries. A file
-//! that is damaged, cut short or not an .rrd at all is an [`RrdError`] naming the file, the byte
-//! where reading stopped and why; the SDK's decoder itself stops quietly at a partial message or
-//! at trailing bytes, so those are checked here.
+//! that is damaged or not an .rrd at all is an [`RrdError`] naming the file, the byte where
+//! reading stopped and why. A recording whose writer was stopped before it finished (a killed
+//! bridge: no end-of-stream marker, or a last message cut short) is read up to its last whole
+//! message and says so in [`RrdContents::unfinished`], as a log is read up to its last whole
+//! record. The SDK's decoder itself stops quietly at a partial message or at trailing bytes, so
+//! those are checked here.
 
 mod chunk;
 mod error;
 mod framing;
 
 use std::collections::{BTreeMap, BTreeSet};
-use std::io::BufReader;
+use std::io::{BufReader, Read as _};
 use std::path::Path;
 
 use re_log_encoding::rrd::DecoderApp;
@@ -46,6 +49,9 @@ impl SeriesData {
 /// What an .rrd holds.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RrdContents {
+    /// `None` for a whole recording; else why it ends early (its writer was stopped before it
+    /// finished), and what was read is everything before.
+    pub unfinished: Option<String>,
     /// Recording ids of the data stores.
     pub recording_ids: BTreeSet<String>,
     /// Application ids of all stores.
@@ -82,11 +88,11 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, RrdError> {
     if len == 0 {
         return Err(RrdError::Empty { path: path.to_path_buf() });
     }
-    framing::check(path, len)?;
+    let cut = framing::check(path, len)?;
     // The decoder (arrow's IPC reader under it) panics on some damaged chunks, e.g. a buffer
     // offset past its body: that is a damaged file too, reported at the message it was reading.
     let offset = std::cell::Cell::new(0u64);
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| decode(path, file, len, &offset))) {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| decode(path, file, len, cut, &offset))) {
         Ok(result) => result,
         Err(payload) => {
             let message = payload.downcast_ref::<String>().cloned().or_else(|| payload.downcast_ref::<&str>().map(|s| (*s).to_owned()));
@@ -95,8 +101,9 @@ pub fn read_rrd(path: &Path) -> Result<RrdContents, RrdError> {
     }
 }
 
-/// Decodes the messages of `file` (`len` bytes), keeping `offset` at the message being read.
-fn decode(path: &Path, file: std::fs::File, len: u64, offset: &std::cell::Cell<u64>) -> Result<RrdContents, RrdError> {
+/// Decodes the messages of `file` (`len` bytes; up to the `cut` if there is one), keeping
+/// `offset` at the message being read.
+fn decode(path: &Path, file: std::fs::File, len: u64, cut: Option<framing::Cut>, offset: &std::cell::Cell<u64>) -> Result<RrdContents, RrdError> {
     let io = |source| RrdError::Io { path: path.to_path_buf(), source };
     let mut contents = RrdContents::default();
     let time_name = TimelineName::from(TIMELINE_TIME);
@@ -106,7 +113,8 @@ fn decode(path: &Path, file: std::fs::File, len: u64, offset: &std::cell::Cell<u
     let event_text = TextLog::descriptor_text().component;
     let mut rows: BTreeMap<String, Vec<(i64, i64, f64)>> = BTreeMap::new();
 
-    let mut messages = DecoderApp::decode_lazy(BufReader::new(file));
+    let readable = cut.map_or(len, |c| c.offset);
+    let mut messages = DecoderApp::decode_lazy(BufReader::new(file.take(readable)));
     loop {
         offset.set(messages.num_bytes_processed());
         let offset = offset.get();
@@ -159,12 +167,19 @@ fn decode(path: &Path, file: std::fs::File, len: u64, offset: &std::cell::Cell<u
         }
     }
     let offset = messages.num_bytes_processed();
-    if offset < len {
+    if offset < readable {
         return Err(RrdError::Incomplete { path: path.to_path_buf(), offset, len });
     }
-    if !framing::ends_with_end_of_stream(path, len).map_err(io)? {
-        return Err(RrdError::NoEnd { path: path.to_path_buf(), len });
-    }
+    contents.unfinished = match cut {
+        Some(c) => Some(format!(
+            "cut short at byte {}: the message there claims {} bytes, {} follow; read up to it",
+            c.offset, c.claimed, c.remaining
+        )),
+        None if !framing::ends_with_end_of_stream(path, len).map_err(io)? => {
+            Some(format!("no end-of-stream marker after {len} bytes (its writer was stopped before it finished)"))
+        }
+        None => None,
+    };
     contents.events.sort();
     for (entity, mut r) in rows {
         r.sort_by_key(|(_, seq, _)| *seq);
