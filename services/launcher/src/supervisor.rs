@@ -205,6 +205,10 @@ impl ProcessSet {
     pub(crate) fn stop(&mut self, order: &[Role], grace: Duration) -> Vec<String> {
         let mut problems = Vec::new();
         for role in order {
+            let grace = match role {
+                Role::Viewer => grace.max(pneuservo_runtime::cli::VIEWER_FINISH_TIMEOUT + Duration::from_secs(2)),
+                _ => grace,
+            };
             for s in self.services.iter_mut().filter(|s| s.role == *role) {
                 if s.exited.is_some() {
                     continue;

@@ -36,6 +36,11 @@ impl CommonArgs {
     }
 }
 
+/// How long the viewer bridge, once stopped, waits for a slow viewer to take its last batches.
+/// The launcher waits this long and a margin before it kills the bridge, so a live viewer that
+/// lags (a web viewer rendering in software on the same PC) does not make the run end unclean.
+pub const VIEWER_FINISH_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
+
 /// `tracing` to stderr, filtered by `RUST_LOG` (default `info`).
 pub fn init_tracing() {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));

@@ -102,5 +102,5 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
         u.voluntary_switches,
         u.involuntary_switches
     );
-    recorder.finish(Duration::from_secs(10)).map(Some)
+    recorder.finish(pneuservo_runtime::cli::VIEWER_FINISH_TIMEOUT).map(Some)
 }
