@@ -10,7 +10,9 @@
 # Environment: WAIT (s, default 40), WEB_PORT (9090), GRPC_PORT (9876), CDP_PORT (9222),
 #   TRAJECTORY (sine:0.15,0.1,0.5), CONTROLLER (lugre), KEEP_RRD (path to keep the .rrd),
 #   WINDOW (s: open on the last WINDOW seconds of the run, e.g. 4 for the steady state; default:
-#   the whole run).
+#   the whole run), LIVE (1: a live run instead, `pneuservo up --viewer connect=...` streaming
+#   into the web viewer while the page is open, so the views scroll with `viewer.window_s`;
+#   DURATION s of run, default 120, under `chrt -f 5` when allowed).
 set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
@@ -30,9 +32,11 @@ command -v chromium >/dev/null || { echo "no chromium on PATH: apt-get install -
 work=$(mktemp -d)
 rerun_pid=""
 chromium_pid=""
+up_pid=""
 cleanup() {
     # Both run in their own process group (setsid): the pip `rerun` is a wrapper around the real
     # binary, and chromium has helper processes.
+    [ -n "$up_pid" ] && kill "$up_pid" 2>/dev/null || true
     [ -n "$chromium_pid" ] && kill -- "-$chromium_pid" 2>/dev/null || true
     [ -n "$rerun_pid" ] && kill -- "-$rerun_pid" 2>/dev/null || true
     wait 2>/dev/null || true
@@ -40,19 +44,31 @@ cleanup() {
 }
 trap cleanup EXIT
 
-# 1. The recording: an offline run of the loop (`pneuservo sim --viewer save=...`), saved by the
-#    viewer bridge's Recorder with its entities, styling and default blueprint.
 (cd "$repo" && cargo build --release -p pneuservo)
-window_args=()
-[ -n "${WINDOW:-}" ] && window_args=(--viewer-window "$WINDOW")
-"$CARGO_TARGET_DIR/release/pneuservo" sim --trajectory "$trajectory" --controller "$controller" \
-    --viewer "save=$work/run.rrd" "${window_args[@]}"
-[ -n "${KEEP_RRD:-}" ] && cp "$work/run.rrd" "$KEEP_RRD"
+if [ "${LIVE:-0}" = 1 ]; then
+    # 1-2. The web viewer serves gRPC; the process set streams a live run into it.
+    setsid rerun --web-viewer --bind 127.0.0.1 --web-viewer-port "$web_port" --port "$grpc_port" --renderer webgl \
+        >"$work/rerun.log" 2>&1 &
+    rerun_pid=$!
+    rt=()
+    chrt -f 5 true 2>/dev/null && rt=(chrt -f 5)
+    (cd "$repo" && "${rt[@]}" "$CARGO_TARGET_DIR/release/pneuservo" up --trajectory "$trajectory" --controller "$controller" \
+        --duration "${DURATION:-120}" --viewer "connect=rerun+http://127.0.0.1:$grpc_port/proxy" >"$work/up.log" 2>&1) &
+    up_pid=$!
+else
+    # 1. The recording: an offline run of the loop (`pneuservo sim --viewer save=...`), saved by the
+    #    viewer bridge's Recorder with its entities, styling and default blueprint.
+    window_args=()
+    [ -n "${WINDOW:-}" ] && window_args=(--viewer-window "$WINDOW")
+    "$CARGO_TARGET_DIR/release/pneuservo" sim --trajectory "$trajectory" --controller "$controller" \
+        --viewer "save=$work/run.rrd" "${window_args[@]}"
+    [ -n "${KEEP_RRD:-}" ] && cp "$work/run.rrd" "$KEEP_RRD"
 
-# 2. Serve it with the web viewer.
-setsid rerun --web-viewer --bind 127.0.0.1 --web-viewer-port "$web_port" --port "$grpc_port" --renderer webgl \
-    "$work/run.rrd" >"$work/rerun.log" 2>&1 &
-rerun_pid=$!
+    # 2. Serve it with the web viewer.
+    setsid rerun --web-viewer --bind 127.0.0.1 --web-viewer-port "$web_port" --port "$grpc_port" --renderer webgl \
+        "$work/run.rrd" >"$work/rerun.log" 2>&1 &
+    rerun_pid=$!
+fi
 url=""
 for _ in $(seq 1 60); do
     url=$(sed -n 's/.*connect at \(http[^ ]*\).*/\1/p' "$work/rerun.log" | head -n 1)
