@@ -64,6 +64,29 @@ fn build_binaries(profile_dir: &Path) {
         cmd.arg("--release");
     }
     cmd.env("CARGO_TARGET_DIR", target_dir);
+    // Cargo gives a test the package's own variables; a build script that reruns when one of them
+    // changes (ring's: CARGO_MANIFEST_DIR, CARGO_PKG_NAME, ...) would see them differ from the
+    // shell's `cargo test` and rebuild ring and rerun's tree here, then again in the next `cargo
+    // test` (50 s each on this machine). Without them the build is a no-op after the tests' own.
+    for (key, _) in std::env::vars_os() {
+        let Some(name) = key.to_str() else { continue };
+        let from_cargo_for_the_test = name.starts_with("CARGO_PKG_")
+            || name.starts_with("CARGO_BIN_EXE_")
+            || matches!(
+                name,
+                "CARGO_MANIFEST_DIR"
+                    | "CARGO_MANIFEST_PATH"
+                    | "CARGO_MANIFEST_LINKS"
+                    | "CARGO_CRATE_NAME"
+                    | "CARGO_PRIMARY_PACKAGE"
+                    | "CARGO_TARGET_TMPDIR"
+                    | "CARGO_RUSTC_CURRENT_DIR"
+                    | "OUT_DIR"
+            );
+        if from_cargo_for_the_test {
+            cmd.env_remove(&key);
+        }
+    }
     let status = cmd.status().expect("run cargo build");
     assert!(status.success(), "building the service binaries failed; build them first: cargo build --workspace");
 }
