@@ -95,16 +95,20 @@ fn main() {
         n += 1;
         n
     };
+    // Every SIGKILL with both controllers (plain MSS runs the observer too, and ignores it).
     let survivable_faults: Vec<(Fault, &str)> = vec![
         (Fault::Kill(Role::Controller), "mss"),
         (Fault::Kill(Role::Controller), "lugre"),
+        (Fault::Kill(Role::Estimator), "mss"),
         (Fault::Kill(Role::Estimator), "lugre"),
+        (Fault::Kill(Role::Observer), "mss"),
         (Fault::Kill(Role::Observer), "lugre"),
         (Fault::Stop(Role::Controller, pause), "lugre"),
         (Fault::Stop(Role::Estimator, pause), "lugre"),
         (Fault::Stop(Role::Observer, pause), "lugre"),
         (Fault::Stop(Role::Logger, pause), "lugre"),
         (Fault::Stop(Role::Plant, pause), "lugre"),
+        (Fault::Kill(Role::Viewer), "mss"),
         (Fault::Kill(Role::Viewer), "lugre"),
         (Fault::Stop(Role::Viewer, pause), "lugre"),
         (Fault::CpuHog(Duration::from_secs(5)), "lugre"),
@@ -116,8 +120,10 @@ fn main() {
         outcomes.push(o);
     }
     for role in [Role::Plant, Role::Logger] {
-        eprintln!("fault_suite: SIGKILL {} (fatal)", role.name());
-        outcomes.push(fatal(role, "lugre", next()));
+        for kind in ["mss", "lugre"] {
+            eprintln!("fault_suite: SIGKILL {} ({kind}, fatal)", role.name());
+            outcomes.push(fatal(role, kind, next()));
+        }
     }
     {
         eprintln!("fault_suite: {} (fatal)", Fault::DiskFull.name());
