@@ -137,9 +137,12 @@ pub fn rates_for(omega_per_s: f64, shape: &AutoShape, mass_kg: f64, sigma0_n_per
 /// periods it kept. If not even ω = `OMEGA_MIN` is stable without a margin, that is what the
 /// caller gets, with `stable` false.
 pub fn auto_design(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>) -> AutoDesign {
+    // The loop and its operating points do not depend on the margin: built once for every trial.
+    let spec = loop_spec(params);
+    let points = operating_points(params);
     for kept in (0..=shape.delay_margin_cycles).rev() {
         let trial = AutoShape { delay_margin_cycles: kept, ..*shape };
-        if let Some(design) = largest_stable(params, &trial, fixed_tau_z_per_s) {
+        if let Some(design) = largest_stable(params, &spec, &points, &trial, fixed_tau_z_per_s) {
             return design;
         }
     }
@@ -156,11 +159,16 @@ fn rates_at(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>, 
     r
 }
 
-/// The largest ω stable with `shape`'s margins, if any ω of the searched range is.
-fn largest_stable(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>) -> Option<AutoDesign> {
-    let spec = loop_spec(params);
-    let late = delayed(&spec, shape.delay_margin_cycles);
-    let points = operating_points(params);
+/// The largest ω for which the loop `spec` is stable at `points` with `shape`'s margins, if any
+/// ω of the searched range is.
+fn largest_stable(
+    params: &Params,
+    spec: &LoopSpec,
+    points: &[OperatingPoint],
+    shape: &AutoShape,
+    fixed_tau_z_per_s: Option<f64>,
+) -> Option<AutoDesign> {
+    let late = delayed(spec, shape.delay_margin_cycles);
     // The same criterion as `check(...).stable`, stopping at the first pole outside.
     let stable_at = |omega: f64| {
         let rates = rates_at(params, shape, fixed_tau_z_per_s, omega);

@@ -84,8 +84,8 @@ struct DesignJson {
     positions: Vec<PositionJson>,
 }
 
-/// The designed gains and their check, for a model.
-pub fn evaluate(model: &Model) -> (GainsJson, LoopCheck, f64) {
+/// The designed gains, their check, and the margins it was checked with, for a model.
+pub fn evaluate(model: &Model) -> (GainsJson, LoopCheck, AutoShape) {
     let p = &model.params;
     let controller = controller_for(p, &model.trajectory);
     let gains = GainsJson::new(p, controller.gains());
@@ -96,14 +96,14 @@ pub fn evaluate(model: &Model) -> (GainsJson, LoopCheck, f64) {
     };
     let rates = LoopRates::from_gains(controller.gains(), gains.tau_z_per_s);
     let checked = check(&loop_spec(p), &rates, &operating_points(p), &shape);
-    (gains, checked, shape.gain_margin)
+    (gains, checked, shape)
 }
 
 pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
     let p = &model.params;
-    let (gains, c, margin) = evaluate(model);
+    let (gains, c, checked_with) = evaluate(model);
+    let (margin, delay_margin) = (checked_with.gain_margin, checked_with.delay_margin_cycles);
     let asked = p.controller.auto_shape.delay_margin_cycles;
-    let delay_margin = p.controller.auto.map_or(asked, |a| a.delay_margin_cycles);
     if json {
         let j = DesignJson {
             profile: format!("{:?}", p.controller.profile).to_lowercase(),
