@@ -18,6 +18,8 @@ pub enum ConfigOrigin<'a> {
     Defaults,
     /// A file; the name as the user wrote it.
     File { name: &'a str, text: &'a str },
+    /// Several files (name, text), each layered over the ones before it (later ones win).
+    Layers(&'a [(String, String)]),
 }
 
 /// A config that cannot be resolved: the text says which file, which key and what is allowed.
@@ -56,6 +58,9 @@ pub fn parse(origin: ConfigOrigin<'_>) -> Result<Config, ConfigError> {
         ConfigOrigin::File { name, text } => {
             Config::from_toml_str(text).map_err(|source| ConfigError::Parse { file: name.to_string(), source })
         }
+        ConfigOrigin::Layers(files) => files.iter().try_fold(Config::default(), |below, (name, text)| {
+            below.layered(text).map_err(|source| ConfigError::Parse { file: name.clone(), source })
+        }),
     }
 }
 
@@ -75,6 +80,7 @@ pub fn validate(origin: ConfigOrigin<'_>, config: &Config) -> Result<Params, Con
     let file = match origin {
         ConfigOrigin::Defaults => None,
         ConfigOrigin::File { name, .. } => Some(name.to_string()),
+        ConfigOrigin::Layers(files) => Some(files.iter().map(|(name, _)| name.as_str()).collect::<Vec<_>>().join(" + ")),
     };
     Params::new(config).map_err(|source| ConfigError::Invalid { file, source })
 }
@@ -108,6 +114,19 @@ mod tests {
         assert_eq!(r.config.controller.kind, ControllerKind::Mss, "the flag beats the file");
         assert_eq!(r.config.controller.profile, GainProfile::Tuned, "--set beats the flag");
         assert!(r.changed);
+    }
+
+    #[test]
+    fn layered_files_later_win_and_errors_name_their_file() {
+        let files = [("a.toml".to_string(), "[rig]\nmass_kg = 0.6\nstroke_m = 0.4\n".to_string()), ("b.toml".to_string(), "[rig]\nmass_kg = 0.7\n".to_string())];
+        let r = resolve(ConfigOrigin::Layers(&files), |_| {}, &[]).expect("valid");
+        assert_eq!((r.config.rig.mass_kg, r.config.rig.stroke_m), (0.7, 0.4));
+        let bad = [files[0].clone(), ("b.toml".to_string(), "[rig]\nmass_kgg = 1\n".to_string())];
+        let e = resolve(ConfigOrigin::Layers(&bad), |_| {}, &[]).expect_err("unknown key").to_string();
+        assert!(e.starts_with("invalid config file b.toml: ") && e.contains("mass_kgg"), "{e}");
+        let negative = [files[0].clone(), ("b.toml".to_string(), "[rig]\nmass_kg = -1.0\n".to_string())];
+        let e = resolve(ConfigOrigin::Layers(&negative), |_| {}, &[]).expect_err("negative").to_string();
+        assert_eq!(e, "config file a.toml + b.toml: invalid config: rig.mass_kg = -1: must be > 0");
     }
 
     #[test]

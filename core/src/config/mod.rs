@@ -58,9 +58,31 @@ pub struct Config {
 }
 
 impl Config {
-    /// Parses a TOML document; unknown keys are an error naming the key.
+    /// Parses a TOML document over the defaults; unknown keys are an error naming the key.
     pub fn from_toml_str(text: &str) -> Result<Config, toml::de::Error> {
-        toml::from_str(text)
+        Config::default().layered(text)
+    }
+
+    /// This config with the keys of a TOML document on top: a key the document does not name
+    /// keeps its value here, so a file may hold a part of a section (`[friction.extend]` with
+    /// only `static_force_n`, an identified `[friction]`, a tuned fragment) and several files
+    /// can be layered, later ones winning. Unknown keys and wrong types are errors naming the
+    /// key and its place in the document.
+    pub fn layered(&self, text: &str) -> Result<Config, toml::de::Error> {
+        // Read on its own first, so an unknown key or a wrong type is reported with its place in
+        // this document; a missing key is not an error here, the layers below have it.
+        match toml::from_str::<Config>(text) {
+            Err(e) if !e.message().starts_with("missing field") => return Err(e),
+            _ => {}
+        }
+        let layer: toml::Table = toml::from_str(text)?;
+        let below = toml::Value::try_from(self).map_err(|e| <toml::de::Error as serde::de::Error>::custom(e.to_string()))?;
+        let mut merged = match below {
+            toml::Value::Table(table) => table,
+            _ => toml::Table::new(),
+        };
+        merge(&mut merged, layer);
+        toml::Value::Table(merged).try_into()
     }
 
     /// The configuration as TOML (every key, no comments).
@@ -70,9 +92,40 @@ impl Config {
     }
 }
 
+/// `layer`'s keys into `base`, tables key by key (arrays and values are replaced whole).
+fn merge(base: &mut toml::Table, layer: toml::Table) {
+    for (key, value) in layer {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(below)), toml::Value::Table(above)) => merge(below, above),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_part_of_a_section_keeps_the_rest() {
+        let c = Config::from_toml_str("[friction.retract]\nstatic_force_n = 20.0\n").expect("partial section");
+        let d = Config::default();
+        assert_eq!(c.friction.retract.static_force_n, 20.0);
+        assert_eq!((c.friction.retract.coulomb_force_n, &c.friction.extend), (d.friction.retract.coulomb_force_n, &d.friction.extend));
+    }
+
+    #[test]
+    fn layers_later_win_and_errors_point_into_their_document() {
+        let base = Config::from_toml_str("[rig]\nmass_kg = 0.6\nstroke_m = 0.4\n").expect("first");
+        let c = base.layered("[rig]\nmass_kg = 0.7\n[daq.position]\nrange_v = [0.0, 10.0]\n").expect("second");
+        assert_eq!((c.rig.mass_kg, c.rig.stroke_m, c.daq.position.range_v), (0.7, 0.4, [0.0, 10.0]));
+        let e = base.layered("[rig]\nmass_kgg = 1.0\n").expect_err("unknown key").to_string();
+        assert!(e.contains("mass_kgg") && e.contains("line 2"), "{e}");
+        let e = base.layered("[rig]\nmass_kg = \"heavy\"\n").expect_err("wrong type").to_string();
+        assert!(e.contains("mass_kg") && e.contains("line 2"), "{e}");
+    }
 
     #[test]
     fn the_printed_default_is_the_default() {

@@ -95,7 +95,8 @@ impl Default for FrictionConfig {
     }
 }
 
-/// One direction's static LuGre parameters.
+/// One direction's static LuGre parameters. A file may name only some of them: it is layered
+/// over the defaults of its own direction (`Config::layered`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LugreSetConfig {

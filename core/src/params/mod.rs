@@ -8,6 +8,7 @@
 
 mod controller;
 mod estimator;
+mod plausibility;
 mod rig;
 mod sensors;
 
@@ -21,6 +22,7 @@ use self::sensors::sensors;
 use crate::validate::{non_negative, within, within_u32};
 
 pub use self::controller::{ControlOptions, ControllerSetup};
+pub use self::plausibility::{implausible, Implausible};
 pub use self::estimator::{EstimatorKind, EstimatorSetup, KalmanFriction, ObserverSetup};
 pub use self::rig::{PlantModel, PlantSetup, Rig};
 pub use crate::sensor::SensorModel;

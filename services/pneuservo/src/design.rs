@@ -99,7 +99,68 @@ pub fn evaluate(model: &Model) -> (GainsJson, LoopCheck, AutoShape) {
     (gains, checked, shape)
 }
 
+/// What `design` concludes about a design, for the commands that act on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Verdict {
+    /// Stable with the gain and delay margins it was checked with.
+    Stable,
+    /// Stable at the model, but not with the margins: it may limit-cycle on a plant a little off.
+    NotWithMargin { max_pole_radius_at_margin: f64 },
+    /// A pole of the linearised sampled loop outside the unit circle: it will limit-cycle.
+    Unstable { max_pole_radius: f64 },
+}
+
+impl Verdict {
+    pub fn of(c: &LoopCheck) -> Verdict {
+        if c.stable {
+            Verdict::Stable
+        } else if c.max_pole_radius < 1.0 {
+            Verdict::NotWithMargin { max_pole_radius_at_margin: c.max_pole_radius_at_margin.max(c.max_pole_radius_at_delay_margin) }
+        } else {
+            Verdict::Unstable { max_pole_radius: c.max_pole_radius }
+        }
+    }
+
+    /// The verdict of the model's design.
+    pub fn of_model(model: &Model) -> Verdict {
+        Verdict::of(&evaluate(model).1)
+    }
+
+    pub fn is_unstable(self) -> bool {
+        matches!(self, Verdict::Unstable { .. })
+    }
+}
+
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Verdict::Stable => write!(f, "stable with margin"),
+            Verdict::NotWithMargin { max_pole_radius_at_margin } => {
+                write!(f, "stable at the model but not with margin (largest |z| with the margins {max_pole_radius_at_margin:.4})")
+            }
+            Verdict::Unstable { max_pole_radius } => {
+                write!(f, "UNSTABLE (largest |z| of the linearised sampled loop {max_pole_radius:.4} >= 1: it will limit-cycle)")
+            }
+        }
+    }
+}
+
+/// The error for an unstable design, for `design` (non-zero exit) and the commands that refuse one.
+pub fn unstable_design(verdict: Verdict) -> anyhow::Error {
+    anyhow::anyhow!("the design is {verdict}; see `pneuservo design` with the same flags")
+}
+
+/// Prints the design report; an unstable design is an error (after the report), so the exit
+/// code says it to scripts.
 pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
+    report(model, json, out)?;
+    match Verdict::of_model(model) {
+        verdict @ Verdict::Unstable { .. } => Err(unstable_design(verdict)),
+        _ => Ok(()),
+    }
+}
+
+fn report(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
     let p = &model.params;
     let (gains, c, checked_with) = evaluate(model);
     let (margin, delay_margin) = (checked_with.gain_margin, checked_with.delay_margin_cycles);

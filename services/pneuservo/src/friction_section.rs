@@ -39,6 +39,8 @@ pub struct FrictionSection {
     pub rows: Vec<TrackingRow>,
     pub experiment_s: f64,
     pub wall_s: f64,
+    /// The figure it wrote ([`FIGURE`] in the output folder).
+    pub figure: std::path::PathBuf,
 }
 
 /// `base` with the section's plant, rig sensors and `kind`.
@@ -66,7 +68,8 @@ pub fn run(base: &Config, out: &Path) -> Result<FrictionSection> {
     let current = config.friction.clone();
     let section = fit.to_config(&current);
     let identified = Identified { identification: fit, current: current.clone(), section: section.clone(), runs: vec!["(offline experiment)".into()] };
-    crate::identify_plot::draw(&identified, &out.join(FIGURE))?;
+    let figure = out.join(FIGURE);
+    crate::identify_plot::draw(&identified, &figure)?;
     let truth = config.truth.friction(&config.friction);
     let reference = Trajectory::parse(REFERENCE)?;
     let sets = [("true", truth.clone()), ("identified", section), ("default (Table 1)", current)];
@@ -79,7 +82,7 @@ pub fn run(base: &Config, out: &Path) -> Result<FrictionSection> {
             Ok(TrackingRow { name, friction, metrics })
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(FrictionSection { identified, truth, rows, experiment_s: experiment.default_duration_s(), wall_s: started.elapsed().as_secs_f64() })
+    Ok(FrictionSection { identified, truth, rows, experiment_s: experiment.default_duration_s(), wall_s: started.elapsed().as_secs_f64(), figure })
 }
 
 fn mm(v: f64) -> String {

@@ -44,12 +44,28 @@ pub fn draw(id: &Identified, path: &Path) -> Result<()> {
             }))
             .map_err(|e| err(&e))?;
         let curve: Vec<(f64, f64)> = (0..=200).map(|i| v_min * 0.8 * (v_max * 1.5 / (v_min * 0.8)).powf(f64::from(i) / 200.0)).map(|v| (v, fitted_force_n(fit, v))).collect();
-        let kept = if fit.static_force_n.determined { "" } else { " (F_st, v_s, n kept from config)" };
+        // Where F_st, v_s and n were kept from the config, only the part of the curve above the
+        // slowest steady slide rests on data (F_cl, σ2); below it is the configured Stribeck
+        // curve, drawn dashed so it is not read as fitted.
+        let fitted_from = if fit.static_force_n.determined {
+            0.0
+        } else {
+            mine.iter().filter(|p| p.is_steady()).map(|p| p.velocity_m_s.abs()).fold(f64::INFINITY, f64::min)
+        };
+        let (configured, fitted): (Vec<(f64, f64)>, Vec<(f64, f64)>) = curve.into_iter().partition(|&(v, _)| v < fitted_from);
+        let label = if fit.static_force_n.determined { format!("{name}: fit") } else { format!("{name}: fit of F_cl, σ2 (steady slides)") };
         chart
-            .draw_series(LineSeries::new(curve, color.stroke_width(2)))
+            .draw_series(LineSeries::new(fitted, color.stroke_width(2)))
             .map_err(|e| err(&e))?
-            .label(format!("{name}: fit{kept}"))
+            .label(label)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        if !configured.is_empty() {
+            chart
+                .draw_series(DashedLineSeries::new(configured, 6, 5, color.stroke_width(1)))
+                .map_err(|e| err(&e))?
+                .label(format!("{name}: F_st, v_s, n as configured (not fitted)"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y)], color.stroke_width(1)));
+        }
     }
     chart
         .draw_series(std::iter::once(Text::new("filled: steady slide (fitted); hollow: stick-slip or stuck (not used); bars ±2σ", (v_min, f_max * 0.97), ("sans-serif", 14))))

@@ -31,6 +31,10 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
     match cli.command {
         Command::Sim(args) => {
             let model = model::resolve(&args.model)?;
+            let verdict = design::Verdict::of_model(&model);
+            if verdict.is_unstable() {
+                eprintln!("pneuservo: warning: simulating a design that is {verdict}");
+            }
             let viewer = args.viewer.as_ref().map(|mode| sim_viewer::SimViewer { mode, window_s: args.viewer_window });
             sim::run(&model, args.csv.as_deref(), args.json, viewer, out)
         }
@@ -42,7 +46,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Tune(args) => tune_cmd::run(&args, out),
         Command::Trajectory(args) => up::set_trajectory(&args, out),
         Command::Reproduce(args) => {
-            let base = model::load(args.config.as_deref(), &args.set)?.config;
+            let base = pneuservo_runtime::config_file::load_layers(&args.config, |_| {}, &args.set)?.config;
             reproduce::run(&args.out, &base)
         }
         Command::Rig(RigCommand::Check(args)) => rig::check(&args, out),
@@ -61,9 +65,14 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Config(ConfigCommand::Default) => {
             out.write_all(DEFAULT_CONFIG_TOML.as_bytes()).context("cannot write to stdout")
         }
-        Command::Config(ConfigCommand::Check { file, set }) => {
-            let config = model::load(Some(&file), &set)?.config;
-            writeln!(out, "{}: valid\n\n{}", file.display(), config.to_toml_string())?;
+        Command::Config(ConfigCommand::Check { file, set, allow_unstable }) => {
+            let loaded = model::load(Some(&file), &set)?;
+            model::warn_implausible(&loaded.config);
+            let verdict = design::Verdict::of_model(&model::Model::of_config(loaded.config.clone(), loaded.params)?);
+            if verdict.is_unstable() && !allow_unstable {
+                return Err(design::unstable_design(verdict).context(format!("{}: not valid for a rig (--allow-unstable accepts it)", file.display())));
+            }
+            writeln!(out, "{}: valid; design {verdict}\n\n{}", file.display(), loaded.config.to_toml_string())?;
             Ok(())
         }
     }

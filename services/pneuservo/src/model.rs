@@ -19,6 +19,25 @@ pub struct Model {
     pub duration_s: f64,
 }
 
+/// Prints a warning on stderr for each valid but implausible value (a slip of unit, swapped areas).
+pub fn warn_implausible(config: &Config) -> usize {
+    let found = pneuservo_core::params::implausible(config);
+    for i in &found {
+        eprintln!("pneuservo: warning: {i}");
+    }
+    found.len()
+}
+
+impl Model {
+    /// A resolved config with a step to mid-stroke and its default length, for the commands
+    /// that check a config without a run (`config check`).
+    pub fn of_config(config: Config, params: Params) -> Result<Model> {
+        let trajectory = Trajectory::parse(&format!("step:{}", params.rig.stroke_m / 2.0))?;
+        let duration_s = trajectory.default_duration_s();
+        Ok(Model { config, params, trajectory, duration_s })
+    }
+}
+
 /// The config file (or the defaults) with `--set KEY=VALUE` overrides on top, validated, through
 /// the one resolver; errors name the file (or the argument), the key and the value.
 pub fn load(path: Option<&Path>, set: &[String]) -> Result<LoadedConfig> {
@@ -43,7 +62,7 @@ pub fn resolve(args: &ModelArgs) -> Result<Model> {
 /// The config file (or the defaults), the dedicated flags and the controller on top, then
 /// `--set` on top of all (the most specific), validated.
 pub fn resolve_config(args: &SetupArgs, controller: Option<ControllerArg>) -> Result<LoadedConfig> {
-    Ok(config_file::load_with(args.config.as_deref(), |config| apply_flags(args, controller, config), &args.set)?)
+    Ok(config_file::load_layers(&args.config, |config| apply_flags(args, controller, config), &args.set)?)
 }
 
 /// The dedicated flags (`--controller`, `--profile`, `--sensors`, `--estimator`, `--period-us`).

@@ -214,13 +214,14 @@ pub fn run(out: &Path, base: &Config) -> Result<()> {
     let path = out.join("report.md");
     std::fs::write(&path, report).with_context(|| format!("cannot write {}", path.display()))?;
     println!(
-        "pneuservo reproduce: {} results from {} runs, {} cycles in {:.1} s; wrote {} and {} figures",
+        "pneuservo reproduce: {} results from {} runs, {} cycles in {:.1} s; wrote {}, {} figures of the scenarios and the identification's {}",
         repro.outcomes.len(),
         repro.simulated_runs,
         repro.cycles,
         repro.wall_s,
         path.display(),
-        figures.len()
+        figures.len(),
+        friction.figure.display()
     );
     Ok(())
 }

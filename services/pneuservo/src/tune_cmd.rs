@@ -22,7 +22,7 @@ pub fn run(args: &TuneArgs, out: &mut dyn Write) -> Result<()> {
             SensorsArg::Rig => SensorProfile::Rig,
         };
     };
-    let LoadedConfig { config, params, .. } = config_file::load_with(args.config.as_deref(), flags, &args.set)?;
+    let LoadedConfig { config, params, .. } = config_file::load_layers(&args.config, flags, &args.set)?;
     if config.controller.profile != GainProfile::Auto {
         bail!("tune searches the shape of the auto design: controller.profile must be \"auto\", not {:?}", config.controller.profile);
     }

@@ -8,10 +8,13 @@ use pneuservo_core::trajectory::Trajectory;
 use pneuservo_launcher::{PlantKind, UpOptions};
 
 use crate::cli::{PlantArg, SetArgs, TrajectoryArgs, UpArgs};
+use crate::design::{unstable_design, Verdict};
 use crate::model;
 
 pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
     let model = model::resolve(&args.model)?;
+    model::warn_implausible(&model.config);
+    check_design(&model, &args.process)?;
     // The services read the resolved config (file plus flags), so they run what was asked for.
     let config_toml = model.config.to_toml_string();
     let mut opts = UpOptions::new(model.config.clone(), config_toml, model.trajectory.clone());
@@ -25,6 +28,22 @@ pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
     } else {
         write!(out, "{}", report.to_text())?;
     }
+    Ok(())
+}
+
+/// On the rig an unstable design is refused unless `--allow-unstable`; on the simulator, and
+/// when allowed, it is a warning on stderr.
+pub fn check_design(model: &model::Model, set: &SetArgs) -> Result<()> {
+    let verdict = Verdict::of_model(model);
+    if !verdict.is_unstable() {
+        return Ok(());
+    }
+    if set.plant == PlantArg::Daq && !set.allow_unstable {
+        return Err(unstable_design(verdict).context("refusing to run it on the rig (--plant daq); --allow-unstable runs it anyway"));
+    }
+    let why = if set.allow_unstable { " (--allow-unstable)" } else { "" };
+    tracing::warn!("running a design that is {verdict}{why}");
+    eprintln!("pneuservo: warning: running a design that is {verdict}{why}");
     Ok(())
 }
 

@@ -97,7 +97,10 @@ fn design_says_yes_to_the_default_and_no_to_tuned_on_the_rig() {
         assert!(auto["gains"][key].as_f64().expect("number") > 0.0, "{key}: {auto}");
     }
     assert_eq!(auto["positions"].as_array().expect("list").len(), 10);
-    let tuned = json(&["design", "--sensors", "rig", "--profile", "tuned", "--json"]);
+    let o = pneuservo(&["design", "--sensors", "rig", "--profile", "tuned", "--json"]);
+    assert!(!o.status.success(), "an unstable design exits non-zero");
+    assert!(stderr(&o).contains("UNSTABLE"), "{}", stderr(&o));
+    let tuned: serde_json::Value = serde_json::from_slice(&o.stdout).expect("the report still printed, one JSON object");
     assert_eq!(tuned["stable"], false, "{tuned}");
     assert!(tuned["max_pole_radius"].as_f64().expect("number") > 1.0);
     assert!(tuned["max_loop_gain"].as_f64().expect("number") > 2.0);
@@ -272,6 +275,7 @@ fn tune_writes_a_fragment_that_config_accepts_and_prints_both_worst_errors() {
     for key in ["default_worst_mm", "tuned_worst_mm", "evaluations", "default", "tuned"] {
         assert!(json.get(key).is_some(), "no `{key}` in {json}");
     }
+    assert_eq!(json["evaluations"], 3, "--evaluations 3 evaluates 3 shapes: {json}");
     let default_mm = json["default_worst_mm"].as_f64().expect("a number");
     let tuned_mm = json["tuned_worst_mm"].as_f64().expect("a number");
     assert!(default_mm.is_finite() && tuned_mm.is_finite() && default_mm > 0.0, "{default_mm} {tuned_mm}");

@@ -37,6 +37,20 @@ pub fn read_text(path: Option<&Path>) -> Result<Option<String>, ConfigFileError>
     path.map(|p| std::fs::read_to_string(p).map_err(|source| ConfigFileError::Read { file: p.display().to_string(), source })).transpose()
 }
 
+/// Reads `paths` in order, each layered over the ones before (none: the defaults; one: as
+/// [`load_with`]), applies `flags` then the `--set` overrides, validates.
+pub fn load_layers(paths: &[std::path::PathBuf], flags: impl FnOnce(&mut Config), overrides: &[String]) -> Result<LoadedConfig, ConfigFileError> {
+    if paths.len() < 2 {
+        return load_with(paths.first().map(|p| p.as_path()), flags, overrides);
+    }
+    let files = paths
+        .iter()
+        .map(|p| Ok((p.display().to_string(), read_text(Some(p))?.unwrap_or_default())))
+        .collect::<Result<Vec<(String, String)>, ConfigFileError>>()?;
+    let resolved = resolve::resolve(ConfigOrigin::Layers(&files), flags, overrides)?;
+    Ok(LoadedConfig { toml: resolved.config.to_toml_string(), config: resolved.config, params: resolved.params })
+}
+
 /// Reads `path` (none: the defaults), applies `flags` then the `--set` overrides, validates.
 pub fn load_with(path: Option<&Path>, flags: impl FnOnce(&mut Config), overrides: &[String]) -> Result<LoadedConfig, ConfigFileError> {
     let text = read_text(path)?;

@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Screenshot of the Rerun web viewer showing a sine run under the simulator with the default
-# blueprint (issue 4, item 5) -> services/viewer/docs/viewer-sine.png.
+# blueprint -> OUT.png (default ./viewer-sine.png; pass services/viewer/docs/viewer-sine.png to
+# refresh the tracked one on purpose).
 #
 # Needs: the viewer `pip install rerun-sdk==0.36.3`, `apt-get update && apt-get install -y chromium`,
 # python3 (stdlib only). The native viewer renders black under Xvfb on these machines; the web
 # viewer in headless Chromium with SwiftShader works.
 #
+#   cargo build --release -p pneuservo      # first: the script builds nothing
 #   services/viewer/scripts/screenshot.sh [OUT.png]
 # Environment: WAIT (s, default 40), WEB_PORT (9090), GRPC_PORT (9876), CDP_PORT (9222),
 #   TRAJECTORY (sine:0.15,0.1,0.5), CONTROLLER (lugre), KEEP_RRD (path to keep the .rrd),
@@ -17,7 +19,7 @@ set -euo pipefail
 
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../../.." && pwd)
-out=${1:-$here/../docs/viewer-sine.png}
+out=${1:-$PWD/viewer-sine.png}
 wait_s=${WAIT:-40}
 web_port=${WEB_PORT:-9090}
 grpc_port=${GRPC_PORT:-9876}
@@ -44,7 +46,10 @@ cleanup() {
 }
 trap cleanup EXIT
 
-(cd "$repo" && cargo build --release -p pneuservo)
+[ -x "$CARGO_TARGET_DIR/release/pneuservo" ] || {
+    echo "no $CARGO_TARGET_DIR/release/pneuservo: build it first (cargo build --release -p pneuservo)" >&2
+    exit 1
+}
 if [ "${LIVE:-0}" = 1 ]; then
     # 1-2. The web viewer serves gRPC; the process set streams a live run into it.
     setsid rerun --web-viewer --bind 127.0.0.1 --web-viewer-port "$web_port" --port "$grpc_port" --renderer webgl \

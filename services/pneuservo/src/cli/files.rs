@@ -37,5 +37,8 @@ pub enum ConfigCommand {
         /// Set any config key on top of the file, KEY=VALUE (repeatable), checked like the file.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Call a file valid although its design is unstable (`pneuservo design` says why).
+        #[arg(long)]
+        allow_unstable: bool,
     },
 }

@@ -37,9 +37,11 @@ pub struct SetupArgs {
     /// Control period, µs [config: timing.period_us, default 1160].
     #[arg(long)]
     pub period_us: Option<u32>,
-    /// Configuration file (TOML); see `pneuservo config default`.
+    /// Configuration file (TOML); see `pneuservo config default`. Repeatable: each file is
+    /// layered over the ones before (later wins), e.g. the rig's file, then an identified
+    /// `friction.toml`, then a tuned fragment; a file may hold only part of a section.
     #[arg(long)]
-    pub config: Option<PathBuf>,
+    pub config: Vec<PathBuf>,
     /// Set any config key, KEY=VALUE, e.g. truth.rig.mass_kg=1.0 or sensors.valve_time_constant_s=0.005
     /// (repeatable, later wins; a bare word is a string). Applied after the config file and the
     /// flags above, so it is the most specific; checked like the file.

@@ -45,16 +45,17 @@ pub struct TuneArgs {
     /// Sensor realism of the simulated plant [default: rig, the stand-in for a real rig].
     #[arg(long, value_enum, default_value = "rig")]
     pub sensors: SensorsArg,
-    /// The model (TOML); the plants of the family are built around it.
+    /// The model (TOML; repeatable, later files layered over earlier ones); the plants of the
+    /// family are built around it.
     #[arg(long)]
-    pub config: Option<PathBuf>,
+    pub config: Vec<PathBuf>,
     /// Set any config key of the model, KEY=VALUE (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Scenarios, separated by `;`.
     #[arg(long, default_value = crate::tune::DEFAULT_SCENARIOS)]
     pub scenarios: String,
-    /// Candidate shapes evaluated at most (each runs every scenario on every plant).
+    /// Candidate shapes evaluated, the default shape included (each runs every scenario on every plant).
     #[arg(long, default_value_t = 80)]
     pub evaluations: usize,
     /// Tune on the model only, without the family of plants around it.
@@ -74,9 +75,10 @@ pub struct ReproduceArgs {
     #[arg(long, default_value = "out/reproduce")]
     pub out: PathBuf,
     /// Base configuration of every scenario (TOML); each scenario sets its own controller kind,
-    /// gain profile, sensor profile and estimator on top.
+    /// gain profile, sensor profile and estimator on top. Repeatable, later files layered over
+    /// earlier ones.
     #[arg(long)]
-    pub config: Option<PathBuf>,
+    pub config: Vec<PathBuf>,
     /// Set any config key of the base configuration, KEY=VALUE (repeatable), e.g.
     /// truth.rig.mass_kg=1.0; applied after --config, under each scenario's own settings.
     #[arg(long = "set", value_name = "KEY=VALUE")]

@@ -45,6 +45,10 @@ pub struct SetArgs {
     /// dies again, up to 3 times; the watchdog holds the valves safe meanwhile.
     #[arg(long, default_value = "never", value_parser = |s: &str| s.parse::<pneuservo_launcher::RestartPolicy>())]
     pub restart: pneuservo_launcher::RestartPolicy,
+    /// Run a design that `pneuservo design` calls unstable on the rig (`--plant daq` refuses one
+    /// otherwise); the run's stderr says so.
+    #[arg(long)]
+    pub allow_unstable: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

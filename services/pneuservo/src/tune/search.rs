@@ -120,6 +120,15 @@ pub fn search(task: &Task, progress: &ProgressBar) -> Result<Outcome> {
             step /= 2.0;
         }
     }
+    // What the pattern search could not use (fewer than 2 per dimension left) goes to more of the
+    // spread, so `--evaluations N` evaluates N shapes.
+    let rest = task.max_evaluations.saturating_sub(evaluations);
+    for (u, s) in run_batch((spread..spread + rest).map(halton).collect())? {
+        if s.cost() < best.1.cost() {
+            best = (u, s);
+        }
+    }
+    evaluations += rest;
     progress.finish_and_clear();
     Ok(Outcome {
         controller: match params.controller.kind {
