@@ -7,7 +7,10 @@
 #
 # --dry-run  print what would be done, do nothing
 # --root DIR install below DIR (for packaging or a test); no user, no systemctl
-# Run from the repository root after `cargo build --release --workspace`.
+# Run from the repository root after `cargo build --release --workspace`, and AFTER the board's
+# library (libcomedi0, whose postinst creates the group iocard; or Advantech's DAQNavi): the
+# pneuservo user is added to the device groups that exist when this runs (PNEUSERVO_DEVICE_GROUPS,
+# default "iocard plugdev"); a group created later needs this script run again.
 set -eu
 
 DRY=0
@@ -16,7 +19,7 @@ while [ $# -gt 0 ]; do
     case "$1" in
         --dry-run) DRY=1 ;;
         --root) shift; ROOT="${1:?--root needs a directory}" ;;
-        -h|--help) sed -n '2,10p' "$0"; exit 0 ;;
+        -h|--help) sed -n '2,14p' "$0"; exit 0 ;;
         *) echo "install.sh: unknown argument $1 (see --help)" >&2; exit 2 ;;
     esac
     shift
@@ -52,9 +55,14 @@ if [ -z "$ROOT" ]; then
     else
         run useradd --system --no-create-home --home-dir /var/lib/pneuservo --shell /usr/sbin/nologin pneuservo
     fi
-    # comedi's device files belong to group iocard on Debian; USB boards often to plugdev.
-    for g in iocard plugdev; do
-        if getent group "$g" >/dev/null 2>&1 && ! id -nG pneuservo 2>/dev/null | tr ' ' '\n' | grep -qx "$g"; then
+    # comedi's device files belong to group iocard on Debian (created by libcomedi0's postinst);
+    # USB boards often to plugdev.
+    for g in ${PNEUSERVO_DEVICE_GROUPS:-iocard plugdev}; do
+        if ! getent group "$g" >/dev/null 2>&1; then
+            echo "note: group $g does not exist: the daq unit cannot open a device of that group. If the board's package creates it (iocard: libcomedi0), install that package, then run install.sh again"
+        elif id -nG pneuservo 2>/dev/null | tr ' ' '\n' | grep -qx "$g"; then
+            echo "user pneuservo is in group $g"
+        else
             run usermod -a -G "$g" pneuservo
         fi
     done

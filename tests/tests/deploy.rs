@@ -77,6 +77,36 @@ fn install_sh_is_idempotent_and_its_dry_run_changes_nothing() {
     let _ = std::fs::remove_dir_all(&root);
 }
 
+/// Without `--root` (the rig's own install), a dry run shows the `pneuservo` user being added to
+/// each device group that exists, after it is created, and says which group is missing and that
+/// its package must come first.
+#[test]
+fn install_sh_dry_run_adds_the_user_to_the_device_groups_that_exist() {
+    let bins = pneuservo_process_tests::bin_dir();
+    if bins != pneuservo_process_tests::repo_root().join("target/release") {
+        eprintln!("install.sh installs target/release; this build is {}: skipped", bins.display());
+        return;
+    }
+    let gid = std::process::Command::new("id").arg("-gn").output().expect("id -gn");
+    let group = String::from_utf8_lossy(&gid.stdout).trim().to_string();
+    let out = std::process::Command::new("sh")
+        .arg("deploy/install.sh")
+        .arg("--dry-run")
+        .env("PNEUSERVO_DEVICE_GROUPS", format!("no-such-group-pneuservo {group}"))
+        .current_dir(pneuservo_process_tests::repo_root())
+        .output()
+        .expect("run install.sh");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "install.sh --dry-run failed: {}{stdout}", String::from_utf8_lossy(&out.stderr));
+    let missing = stdout.lines().position(|l| l.starts_with("note: group no-such-group-pneuservo does not exist") && l.contains("run install.sh again"));
+    assert!(missing.is_some(), "the missing group is named: {stdout}");
+    let added = stdout.lines().position(|l| l == format!("would run: usermod -a -G {group} pneuservo") || l == format!("user pneuservo is in group {group}"));
+    assert!(added.is_some(), "the user joins the existing group {group}: {stdout}");
+    if let Some(created) = stdout.lines().position(|l| l.starts_with("would run: useradd")) {
+        assert!(created < added.unwrap_or(0), "the user is created before it joins a group: {stdout}");
+    }
+}
+
 #[test]
 fn every_stage_unit_restarts_on_failure_as_up_does() {
     for s in ["estimator", "observer", "controller", "viewer"] {
