@@ -43,8 +43,13 @@ pub enum BoardError {
     Symbol { backend: &'static str, library: String, symbol: &'static str, detail: String },
     #[error("{backend} backend: cannot open the device {device} (daq.device): {text}")]
     Device { backend: &'static str, device: String, text: String },
-    #[error("{key}: {text}")]
-    Channel { key: String, text: String },
+    /// A channel the board lacks: `{key} = {value}: {text}`, the text saying what the board
+    /// offers (no value where the key was left to its default).
+    #[error("{key}{}: {text}", value.as_ref().map(|v| format!(" = {v}")).unwrap_or_default())]
+    Channel { key: String, value: Option<String>, text: String },
+    /// SIGINT/SIGTERM during a check that moves the valves: it stops and sets them safe.
+    #[error("interrupted: the valves were set to the safe state")]
+    Interrupted,
     #[error("{backend} board {device}: {op} failed: {text}")]
     Io { backend: &'static str, device: String, op: String, text: String },
 }

@@ -3,7 +3,9 @@
 //! It runs the loop and safety logic shared with the plant simulator
 //! ([`pneuservo_runtime::clock::run_clock_master`]) around a board opened from `[daq]`: the
 //! `comedi` backend (libcomedi) or the `daqnavi` backend (Advantech libbiodaq), each loading its
-//! vendor library at run time. A board error ends the run with the valves safe (if the board
+//! vendor library at run time. The valves are set to the safe state as soon as the board is
+//! open, before anything else, and stay there until the first command. A board error ends the
+//! run with the valves safe (if the board
 //! still answers) and the board's own text; an input outside its calibrated range for
 //! `safety.max_missed_cycles` cycles holds the valves safe until the run ends, then fails it.
 
@@ -12,6 +14,7 @@ pub mod board;
 pub mod comedi;
 pub mod daqnavi;
 pub mod open;
+pub mod polarity;
 pub mod rig_check;
 
 pub use backend::{BoardBackend, Failure};
@@ -26,8 +29,12 @@ use pneuservo_runtime::clock::{run_clock_master, safe_voltages, ClockOptions, Cl
 /// the safe state.
 pub fn run(params: &Params, opts: &ClockOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>) -> anyhow::Result<ClockReport> {
     // The board first: a missing library or device fails at once, before any IPC.
-    let board = open_board(&params.daq)?;
-    tracing::info!(board = board.describe(), "DAQ board open");
+    let mut board = open_board(&params.daq)?;
+    // The outputs hold their power-on or last value until written: the safe state right away,
+    // held until the first command arrives (the clock master starts from it, too).
+    let (u1, u2) = safe_voltages(params.safety.safe_state);
+    board.write(u1, u2).map_err(|e| anyhow::anyhow!("cannot set the valves to the safe state after opening the board: {e}"))?;
+    tracing::info!(board = board.describe(), u1_v = u1, u2_v = u2, "DAQ board open, valves in the safe state");
     pneuservo_runtime::realtime::apply(&params.realtime)?;
     let ports = Ports::new(domain, Role::Daq.name(), iceoryx2_config)?;
     let mut backend = BoardBackend::new(board, params.safety.max_missed_cycles);

@@ -10,8 +10,9 @@ pub fn open_board(setup: &DaqSetup) -> Result<DaqBoard, BoardError> {
         DaqBackend::None => {
             return Err(BoardError::Channel {
                 key: "daq.backend".into(),
+                value: Some("\"none\"".into()),
                 text: format!(
-                    "= \"none\": no DAQ board configured; set daq.backend to \"comedi\" or \"daqnavi\" (allowed: {}), \
+                    "no DAQ board configured; set daq.backend to \"comedi\" or \"daqnavi\" (allowed: {}), \
                      e.g. --config deploy/examples/sim-comedi.toml, or run the plant simulator (`pneuservo up --plant sim`)",
                     DaqBackend::ALLOWED
                 ),

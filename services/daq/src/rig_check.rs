@@ -1,23 +1,19 @@
 //! `pneuservo rig check`: bring-up of a rig with the valves held in the safe state. Reads every
 //! input at the loop period for a few seconds (per channel mean, σ, min/max in units and counts;
 //! flags a rail, a reading outside the calibrated range, a constant channel), measures how late
-//! the timer wakes at that period (the `clock_probe` measurement), and with `move` gives a small,
-//! bounded valve pulse each way to check the valve polarity.
+//! the timer wakes at that period (the `clock_probe` measurement), and with `move` gives small,
+//! bounded valve pulses each way to check the valve polarity ([`crate::polarity`]). The wiring
+//! (channel flags, polarity) decides the verdict; the timer is reported apart, as a warning.
 
-use pneuservo_core::gas::VALVE_NEUTRAL_V;
+use pneuservo_core::daq::ChannelRole;
 use pneuservo_core::params::Params;
 use pneuservo_runtime::clock::safe_voltages;
 use pneuservo_runtime::signals::{monotonic_ns, sleep_until_ns, tighten_timer_slack};
 use serde::Serialize;
 
 use crate::board::{BoardError, DaqBoard};
-
-/// Valve command of the polarity pulse, V around 2.5 (u1 = 2.5 + u, u2 = 2.5 - u).
-pub const PULSE_U_V: f64 = 0.3;
-/// Length of each pulse, s.
-pub const PULSE_S: f64 = 0.05;
-/// The motion a pulse must cause to count, m.
-pub const PULSE_MIN_MOTION_M: f64 = 0.0005;
+use crate::polarity::check_polarity;
+pub use crate::polarity::Polarity;
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct ChannelStats {
@@ -51,14 +47,6 @@ pub struct TimerStats {
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
-pub struct Polarity {
-    pub extend_motion_m: f64,
-    pub retract_motion_m: f64,
-    /// `ok`, `reversed` or `no motion`.
-    pub verdict: String,
-}
-
-#[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct RigCheckReport {
     pub board: String,
     pub safe_valves_v: [f64; 2],
@@ -66,7 +54,14 @@ pub struct RigCheckReport {
     pub channels: Vec<ChannelStats>,
     pub timer: TimerStats,
     pub polarity: Option<Polarity>,
-    /// No channel flagged, timer ok, polarity ok (when checked).
+    /// The wiring: no channel flagged and, with `--move`, the polarity `ok`. Decides the exit code.
+    pub wiring_ok: bool,
+    /// The timer: no wake-up later than half a period. A warning only: it says how the PC keeps
+    /// time at the loop period, not how the rig is wired.
+    pub timer_ok: bool,
+    /// What is not right but does not fail the check (the timer).
+    pub warnings: Vec<String>,
+    /// The same as `wiring_ok`.
     pub ok: bool,
 }
 
@@ -84,15 +79,6 @@ fn quantile_us(sorted_ns: &[u64], q: f64) -> f64 {
         return 0.0;
     }
     sorted_ns[((sorted_ns.len() - 1) as f64 * q) as usize] as f64 / 1e3
-}
-
-/// Reads the position for `seconds` with the valves at `u`, returning its last mean minus its first.
-fn pulse(board: &mut DaqBoard, u_v: f64, seconds: f64) -> Result<f64, BoardError> {
-    let x0 = board.read()?.sensors.position_m;
-    board.write(VALVE_NEUTRAL_V + u_v, VALVE_NEUTRAL_V - u_v)?;
-    std::thread::sleep(std::time::Duration::from_secs_f64(seconds));
-    let x1 = board.read()?.sensors.position_m;
-    Ok(x1 - x0)
 }
 
 /// Runs the check on an open board; the valves end in the safe state whatever happens.
@@ -175,39 +161,52 @@ fn measure(board: &mut DaqBoard, params: &Params, seconds: f64, move_valves: boo
         late_over_period: over_period,
         verdict: if over_period > 0 { "too late" } else if over_half > 0 { "marginal" } else { "ok" }.to_string(),
     };
-    let polarity = if move_valves {
-        let (s1, s2) = safe_voltages(params.safety.safe_state);
-        let extend = pulse(board, PULSE_U_V, PULSE_S)?;
-        board.write(s1, s2)?;
-        let retract = pulse(board, -PULSE_U_V, PULSE_S)?;
-        board.write(s1, s2)?;
-        let verdict = if extend > PULSE_MIN_MOTION_M && retract < -PULSE_MIN_MOTION_M {
-            "ok"
-        } else if extend < -PULSE_MIN_MOTION_M && retract > PULSE_MIN_MOTION_M {
-            "reversed"
-        } else {
-            "no motion"
-        };
-        Some(Polarity { extend_motion_m: extend, retract_motion_m: retract, verdict: verdict.to_string() })
+    let polarity = if move_valves { Some(check_polarity(board, params)?) } else { None };
+    let wiring_ok = channels.iter().all(|c| c.flags.is_empty()) && polarity.as_ref().is_none_or(|p| p.verdict == "ok");
+    let timer_ok = timer.verdict == "ok";
+    let mut warnings = Vec::new();
+    if !timer_ok {
+        warnings.push(format!(
+            "timer {}: {} of {} wake-ups later than half the {:.0} µs period (max {:.0} µs); the loop would miss cycles: see the README's timing notes (isolated CPU, SCHED_FIFO)",
+            timer.verdict, timer.late_over_half_period, timer.wakeups, timer.period_us, timer.late_max_us
+        ));
+    }
+    let seconds = cycles as f64 * params.period.s;
+    Ok(RigCheckReport { board: board.describe(), safe_valves_v: [0.0; 2], seconds, channels, timer, polarity, wiring_ok, timer_ok, warnings, ok: wiring_ok })
+}
+
+/// How a channel's values are shown: scale from SI, unit, decimals of the mean and of σ.
+fn display_unit(key: &str) -> (f64, &'static str, usize, usize) {
+    if key == ChannelRole::Position.key() {
+        (1e3, "mm", 3, 4)
     } else {
-        None
-    };
-    let ok = channels.iter().all(|c| c.flags.is_empty()) && timer.verdict == "ok" && polarity.as_ref().is_none_or(|p| p.verdict == "ok");
-    Ok(RigCheckReport { board: board.describe(), safe_valves_v: [0.0; 2], seconds: cycles as f64 * params.period.s, channels, timer, polarity, ok })
+        (1e-3, "kPa", 2, 3)
+    }
 }
 
 impl RigCheckReport {
-    /// The table a terminal shows.
+    /// The table a terminal shows (positions in mm, pressures in kPa absolute, σ in the same unit).
     pub fn to_text(&self) -> String {
         let mut s = format!(
-            "board {}: valves held at {:.2} / {:.2} V, {:.1} s at the loop period\n{:<13} {:>14} {:>12} {:>14} {:>14}   {:>22}  verdict\n",
+            "board {}: valves held at {:.2} / {:.2} V, {:.1} s at the loop period\n{:<13} {:>14} {:>14} {:>14} {:>14}   {:>22}  verdict\n",
             self.board, self.safe_valves_v[0], self.safe_valves_v[1], self.seconds, "channel", "mean", "σ", "min", "max", "counts mean/σ/min/max"
         );
         for c in &self.channels {
             let verdict = if c.flags.is_empty() { "ok".to_string() } else { c.flags.join(", ").to_uppercase() };
+            let (scale, unit, d, ds) = display_unit(&c.key);
+            let cell = |v: f64, d: usize| format!("{:>10.d$} {unit:<3}", v * scale);
             s += &format!(
-                "{:<13} {:>12.6} {:<1} {:>12.3e} {:>12.6} {:>12.6}   {:>7.1}/{:>4.1}/{:>4}/{:>4} of {}  {verdict}\n",
-                c.key, c.mean, c.unit, c.std, c.min, c.max, c.counts_mean, c.counts_std, c.counts_min, c.counts_max, c.maxdata
+                "{:<13} {} {} {} {}   {:>7.1}/{:>4.1}/{:>4}/{:>4} of {}  {verdict}\n",
+                c.key,
+                cell(c.mean, d),
+                cell(c.std, ds),
+                cell(c.min, d),
+                cell(c.max, d),
+                c.counts_mean,
+                c.counts_std,
+                c.counts_min,
+                c.counts_max,
+                c.maxdata
             );
         }
         let t = &self.timer;
@@ -216,14 +215,95 @@ impl RigCheckReport {
             t.period_us, t.wakeups, t.late_p50_us, t.late_p99_us, t.late_p999_us, t.late_max_us, t.late_over_half_period, t.late_over_period, t.verdict.to_uppercase()
         );
         if let Some(p) = &self.polarity {
+            for q in &p.pulses {
+                s += &format!(
+                    "  pulse {} to {:+.2} V in {:.2} s: {:.2} mm -> {:.2} mm, moved {:+.2} mm{}\n",
+                    if q.direction > 0 { "extend " } else { "retract" },
+                    q.u_end_v,
+                    q.seconds,
+                    q.before_m * 1e3,
+                    q.after_m * 1e3,
+                    q.motion_m * 1e3,
+                    if q.settled { "" } else { " (still moving)" }
+                );
+            }
             s += &format!(
-                "valve polarity: +{PULSE_U_V} V for {PULSE_S} s moved {:+.2} mm, -{PULSE_U_V} V moved {:+.2} mm: {}\n",
+                "valve polarity (a pulse must move {:.2} mm): extend moved {:+.2} mm, retract moved {:+.2} mm: {}\n",
+                p.threshold_m * 1e3,
                 p.extend_motion_m * 1e3,
                 p.retract_motion_m * 1e3,
                 p.verdict.to_uppercase()
             );
         }
-        s += if self.ok { "rig check: OK\n" } else { "rig check: see the flags above\n" };
+        for w in &self.warnings {
+            s += &format!("warning: {w}\n");
+        }
+        s += if self.wiring_ok { "rig check: wiring OK\n" } else { "rig check: WIRING FLAGGED, see above\n" };
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn channel(key: &str, unit: &str, mean: f64, std: f64) -> ChannelStats {
+        ChannelStats {
+            key: key.into(),
+            unit: unit.into(),
+            mean,
+            std,
+            min: mean - 3.0 * std,
+            max: mean + 3.0 * std,
+            counts_mean: 2048.0,
+            counts_std: 0.5,
+            counts_min: 2047,
+            counts_max: 2049,
+            maxdata: 4095,
+            flags: vec![],
+        }
+    }
+
+    fn report(timer_verdict: &str) -> RigCheckReport {
+        RigCheckReport {
+            board: "sim".into(),
+            safe_valves_v: [2.5, 2.5],
+            seconds: 1.0,
+            channels: vec![channel("daq.position", "m", 0.1234567, 2.1e-5), channel("daq.p1", "Pa", 100_123.456789, 312.5)],
+            timer: TimerStats {
+                period_us: 1160.0,
+                wakeups: 862,
+                late_p50_us: 60.0,
+                late_p99_us: 900.0,
+                late_p999_us: 1500.0,
+                late_max_us: 2000.0,
+                late_over_half_period: 12,
+                late_over_period: 3,
+                verdict: timer_verdict.into(),
+            },
+            polarity: None,
+            wiring_ok: true,
+            timer_ok: timer_verdict == "ok",
+            warnings: if timer_verdict == "ok" { vec![] } else { vec!["timer too late".into()] },
+            ok: true,
+        }
+    }
+
+    #[test]
+    fn the_table_shows_mm_and_kpa_with_the_unit_of_sigma() {
+        let text = report("ok").to_text();
+        let p = text.lines().find(|l| l.starts_with("daq.position")).expect("position row");
+        assert!(p.contains("123.457 mm") && p.contains("0.0210 mm"), "{p}");
+        let p1 = text.lines().find(|l| l.starts_with("daq.p1")).expect("p1 row");
+        assert!(p1.contains("100.12 kPa") && p1.contains("0.312 kPa"), "{p1}");
+        assert!(!p1.contains("100123.456"), "no pascals to 6 decimals: {p1}");
+    }
+
+    #[test]
+    fn a_late_timer_is_a_warning_apart_from_the_wiring_verdict() {
+        let text = report("too late").to_text();
+        assert!(text.contains("warning: timer too late") && text.ends_with("rig check: wiring OK\n"), "{text}");
+        let json = serde_json::to_value(report("too late")).expect("json");
+        assert_eq!((json["wiring_ok"].as_bool(), json["timer_ok"].as_bool(), json["ok"].as_bool()), (Some(true), Some(false), Some(true)));
     }
 }

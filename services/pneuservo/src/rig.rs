@@ -12,6 +12,8 @@ pub fn check(args: &RigCheckArgs, out: &mut dyn Write) -> Result<()> {
     if !(args.seconds.is_finite() && args.seconds > 0.0) {
         bail!("invalid --seconds {}: must be > 0", args.seconds);
     }
+    // Ctrl-C during a pulse stops it with the valves safe instead of leaving them at the pulse.
+    pneuservo_runtime::signals::install_signal_handlers()?;
     let mut board = pneuservo_daq::open_board(&params.daq)?;
     let report = pneuservo_daq::rig_check::rig_check(&mut board, &params, args.seconds, args.move_valves).context("rig check")?;
     if args.json {
@@ -19,8 +21,11 @@ pub fn check(args: &RigCheckArgs, out: &mut dyn Write) -> Result<()> {
     } else {
         write!(out, "{}", report.to_text())?;
     }
-    if !report.ok {
-        bail!("rig check: something is flagged (see above)");
+    for w in &report.warnings {
+        tracing::warn!("{w}");
+    }
+    if !report.wiring_ok {
+        bail!("rig check: the wiring is flagged (see above)");
     }
     Ok(())
 }

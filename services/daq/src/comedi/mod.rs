@@ -38,8 +38,8 @@ pub struct ComediIo {
     insnlist: bool,
 }
 
-fn channel_error(key: String, text: impl Into<String>) -> BoardError {
-    BoardError::Channel { key, text: text.into() }
+fn channel_error(key: String, value: Option<String>, text: impl Into<String>) -> BoardError {
+    BoardError::Channel { key, value, text: text.into() }
 }
 
 /// Finds the channel's subdevice, checks its channel number and finds the range index whose
@@ -51,18 +51,25 @@ fn resolve(dev: &ffi::Device, c: &Channel, kind: std::ffi::c_int) -> Result<Reso
         Some(s) => s,
         None => dev
             .find_subdevice_by_type(kind, 0)
-            .map_err(|e| channel_error(format!("{key}.subdevice"), format!("the board has no {what} subdevice ({e})")))?,
+            .map_err(|e| channel_error(format!("{key}.subdevice"), None, format!("the board has no {what} subdevice ({e})")))?,
     };
-    let n = dev.n_channels(subdevice).map_err(|e| channel_error(format!("{key}.subdevice"), format!("subdevice {subdevice}: {e}")))?;
+    let given_subdevice = c.subdevice.map(|s| s.to_string());
+    let n = dev.n_channels(subdevice).map_err(|e| channel_error(format!("{key}.subdevice"), given_subdevice.clone(), format!("subdevice {subdevice}: {e}")))?;
     if c.channel >= n {
-        return Err(channel_error(format!("{key}.channel"), format!("= {}: subdevice {subdevice} has channels 0 to {}", c.channel, n.saturating_sub(1))));
+        return Err(channel_error(
+            format!("{key}.channel"),
+            Some(c.channel.to_string()),
+            format!("not on the board: its {what} subdevice {subdevice} has channels 0 to {} (allowed: 0 to {})", n.saturating_sub(1), n.saturating_sub(1)),
+        ));
     }
-    let n_ranges = dev.n_ranges(subdevice, c.channel).map_err(|e| channel_error(format!("{key}.subdevice"), format!("subdevice {subdevice} is not {what}: {e}")))?;
+    let n_ranges = dev
+        .n_ranges(subdevice, c.channel)
+        .map_err(|e| channel_error(format!("{key}.subdevice"), given_subdevice.clone(), format!("subdevice {subdevice} is not {what}: {e}")))?;
     let mut offered = Vec::new();
     for i in 0..n_ranges {
-        let r = dev.range(subdevice, c.channel, i).map_err(|e| channel_error(format!("{key}.range_v"), e))?;
+        let r = dev.range(subdevice, c.channel, i).map_err(|e| channel_error(format!("{key}.range_v"), None, e))?;
         if r.unit == ffi::UNIT_VOLT && (r.min - c.range_min_v).abs() < 1e-6 && (r.max - c.range_max_v).abs() < 1e-6 {
-            let maxdata = dev.maxdata(subdevice, c.channel).map_err(|e| channel_error(format!("{key}.channel"), e))?;
+            let maxdata = dev.maxdata(subdevice, c.channel).map_err(|e| channel_error(format!("{key}.channel"), Some(c.channel.to_string()), e))?;
             return Ok(Resolved { key, subdevice, channel: c.channel, range: i, min_v: r.min, max_v: r.max, maxdata });
         }
         if r.unit == ffi::UNIT_VOLT {
@@ -71,7 +78,8 @@ fn resolve(dev: &ffi::Device, c: &Channel, kind: std::ffi::c_int) -> Result<Reso
     }
     Err(channel_error(
         format!("{key}.range_v"),
-        format!("= [{}, {}] V: subdevice {subdevice} channel {} offers {}", c.range_min_v, c.range_max_v, c.channel, offered.join(", ")),
+        Some(format!("[{}, {}] V", c.range_min_v, c.range_max_v)),
+        format!("not offered: subdevice {subdevice} channel {} offers {} (allowed: one of those)", c.channel, offered.join(", ")),
     ))
 }
 

@@ -51,16 +51,16 @@ pub struct DaqNaviIo {
 
 fn resolve(ctrl: &ffi::Ctrl, c: &Channel) -> Result<Resolved, BoardError> {
     let key = c.role.key();
-    let err = |k: &str, text: String| BoardError::Channel { key: format!("{key}.{k}"), text };
+    let err = |k: &str, value: String, text: String| BoardError::Channel { key: format!("{key}.{k}"), value: Some(value), text };
     let n = ctrl.channel_count();
     if c.channel as i64 >= i64::from(n) {
-        return Err(err("channel", format!("= {}: the device has channels 0 to {}", c.channel, n - 1)));
+        return Err(err("channel", c.channel.to_string(), format!("not on the device: it has channels 0 to {} (allowed: 0 to {})", n - 1, n - 1)));
     }
     let Some(&(value_range, min_v, max_v)) = VALUE_RANGES.iter().find(|(_, lo, hi)| (lo - c.range_min_v).abs() < 1e-6 && (hi - c.range_max_v).abs() < 1e-6) else {
         let known: Vec<String> = VALUE_RANGES.iter().map(|(_, lo, hi)| format!("[{lo}, {hi}]")).collect();
-        return Err(err("range_v", format!("= [{}, {}] V is no DAQNavi voltage range ({})", c.range_min_v, c.range_max_v, known.join(", "))));
+        return Err(err("range_v", format!("[{}, {}] V", c.range_min_v, c.range_max_v), format!("no DAQNavi voltage range (allowed: {})", known.join(", "))));
     };
-    ctrl.set_value_range(c.channel as i32, value_range).map_err(|e| err("range_v", format!("= [{min_v}, {max_v}] V: the device refuses it: {e}")))?;
+    ctrl.set_value_range(c.channel as i32, value_range).map_err(|e| err("range_v", format!("[{min_v}, {max_v}] V"), format!("the device refuses it: {e}")))?;
     Ok(Resolved { key, channel: c.channel as i32, min_v, max_v })
 }
 

@@ -8,7 +8,8 @@ use clap::{Args, Subcommand};
 pub enum RigCommand {
     /// With the valves in the safe state: every input's mean, σ, min/max in units and counts with
     /// rail / range / constant flags, and the timer's lateness at the loop period; `--move` adds
-    /// a small valve pulse each way to check the polarity. Exits non-zero if anything is flagged.
+    /// small, bounded valve pulses each way to check the polarity. Exits non-zero if the wiring is
+    /// flagged (a channel, the polarity); a late timer is a warning.
     Check(RigCheckArgs),
 }
 
