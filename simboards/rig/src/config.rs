@@ -9,6 +9,11 @@
 //!                                             # ([rig], [friction], [truth], [sensors], [plant], [timing]);
 //!                                             # default: the built-in defaults with sensors.profile = "rig"
 //! device = "/dev/comedi0"                     # the device it answers to (default per board)
+//! power_on_v = [2.5, 2.5]                     # the analog outputs before the first write, V
+//!                                             # (a real board: 0 V, or what it last held)
+//! io_log = "/tmp/board.log"                   # appends one line per call: `t_ns open|read|write
+//!                                             # channel volts AO0 AO1` (t from the open; the
+//!                                             # outputs as written after the call); default none
 //! [fault]
 //! kind = "none"        # "none", "stuck" (an input reads a constant), "read_error" (reads fail,
 //!                      # writes work), "vanish" (the board is gone: every call fails)
@@ -61,6 +66,8 @@ impl Default for FaultConfig {
 pub struct SimBoardConfig {
     pub config: Option<PathBuf>,
     pub device: Option<String>,
+    pub power_on_v: Option<[f64; 2]>,
+    pub io_log: Option<PathBuf>,
     pub fault: FaultConfig,
 }
 
@@ -69,6 +76,10 @@ pub struct SimBoardConfig {
 pub struct SimBoardSetup {
     pub params: Params,
     pub device: Option<String>,
+    /// The analog outputs before the first write, V.
+    pub power_on_v: [f64; 2],
+    /// Where every board call is logged (none: nowhere).
+    pub io_log: Option<PathBuf>,
     pub fault: FaultConfig,
 }
 
@@ -104,6 +115,7 @@ impl SimBoardSetup {
             }
             _ => SimBoardConfig::default(),
         };
-        Ok(SimBoardSetup { params: plant_params(board.config.as_ref())?, device: board.device, fault: board.fault })
+        let power_on_v = board.power_on_v.unwrap_or([pneuservo_core::gas::VALVE_NEUTRAL_V; 2]);
+        Ok(SimBoardSetup { params: plant_params(board.config.as_ref())?, device: board.device, power_on_v, io_log: board.io_log, fault: board.fault })
     }
 }

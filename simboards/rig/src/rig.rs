@@ -8,7 +8,6 @@
 
 use std::collections::VecDeque;
 
-use pneuservo_core::gas::VALVE_NEUTRAL_V;
 use pneuservo_core::params::Params;
 use pneuservo_core::plant::Plant;
 
@@ -62,6 +61,8 @@ pub struct SimRig {
     /// Writes waiting out the dead time: (time they act, AO channel, volts).
     pending: VecDeque<(u64, usize, f64)>,
     fault: FaultConfig,
+    /// Every call, one line each (tests read what the outputs were when).
+    io_log: Option<std::fs::File>,
 }
 
 impl SimRig {
@@ -74,17 +75,31 @@ impl SimRig {
         params.sensors.dac_bits = 0;
         params.sensors.valve_dead_time_cycles = 0;
         let now = monotonic_ns();
-        SimRig {
+        let io_log = setup.io_log.as_ref().and_then(|p| std::fs::OpenOptions::new().create(true).append(true).open(p).ok());
+        let mut rig = SimRig {
             plant: Plant::new(&params),
             atmosphere_pa: params.truth.rig.atmosphere_pa,
             max_step_s: params.period.s / f64::from(params.plant.substeps),
             dead_time_ns,
             opened_ns: now,
             last_ns: now,
-            outputs_v: [VALVE_NEUTRAL_V; 2],
-            valves_v: [VALVE_NEUTRAL_V; 2],
+            outputs_v: setup.power_on_v,
+            valves_v: setup.power_on_v,
             pending: VecDeque::new(),
             fault: setup.fault.clone(),
+            io_log,
+        };
+        rig.log(now, "open", 0, f64::NAN);
+        rig
+    }
+
+    /// Appends `t_ns op channel volts AO0 AO1` to the io log, if there is one (one write per
+    /// line, unbuffered: the bridge may exit without closing the board).
+    fn log(&mut self, now_ns: u64, op: &str, channel: u32, volts: f64) {
+        if let Some(f) = self.io_log.as_mut() {
+            use std::io::Write;
+            let line = format!("{} {op} {channel} {volts} {} {}\n", now_ns.saturating_sub(self.opened_ns), self.outputs_v[0], self.outputs_v[1]);
+            let _ = f.write_all(line.as_bytes());
         }
     }
 
@@ -134,12 +149,14 @@ impl SimRig {
             return Ok(self.fault.stuck_v);
         }
         let reading = self.plant.measure();
-        Ok(match channel {
+        let volts = match channel {
             0 => reading.position_m / POSITION_M_PER_V,
             1 => (reading.p1_pa - self.atmosphere_pa) / PRESSURE_PA_PER_V,
             2 => (reading.p2_pa - self.atmosphere_pa) / PRESSURE_PA_PER_V,
             _ => 0.0,
-        })
+        };
+        self.log(now, "read", channel, volts);
+        Ok(volts)
     }
 
     /// Sets analog output `channel` (0 or 1: the valves; others go nowhere) to `volts`.
@@ -151,6 +168,7 @@ impl SimRig {
             *slot = volts;
             self.pending.push_back((now + self.dead_time_ns, channel as usize, volts));
         }
+        self.log(now, "write", channel, volts);
         Ok(())
     }
 
@@ -205,6 +223,25 @@ mod tests {
         std::thread::sleep(std::time::Duration::from_millis(300));
         let x1 = r.read_input_v(0).expect("read") * POSITION_M_PER_V;
         assert!(x1 > x0 + 0.01, "the piston should have moved out: {x0} -> {x1}");
+    }
+
+    #[test]
+    fn the_outputs_start_at_their_power_on_value_and_every_call_is_logged() {
+        let log = std::env::temp_dir().join(format!("pneuservo-simrig-io-{}.log", std::process::id()));
+        let _ = std::fs::remove_file(&log);
+        let mut setup = SimBoardSetup::from_env().expect("defaults");
+        setup.power_on_v = [5.0, 0.0];
+        setup.io_log = Some(log.clone());
+        let mut r = SimRig::new(&setup);
+        assert_eq!(r.outputs_v(), [5.0, 0.0]);
+        r.read_input_v(0).expect("read");
+        r.write_output_v(1, 2.5).expect("write");
+        let text = std::fs::read_to_string(&log).expect("io log");
+        let ops: Vec<Vec<&str>> = text.lines().map(|l| l.split_whitespace().skip(1).collect()).collect();
+        assert_eq!(ops[0], ["open", "0", "NaN", "5", "0"]);
+        assert_eq!(ops[1][..2], ["read", "0"]);
+        assert_eq!(ops[2], ["write", "1", "2.5", "5", "2.5"]);
+        let _ = std::fs::remove_file(&log);
     }
 
     #[test]
