@@ -232,6 +232,32 @@ fn channel(role: ChannelRole, c: &ChannelConfig, valid: [f64; 2]) -> Result<Chan
     })
 }
 
+/// Refuses two channels of one kind (inputs, or outputs) on the same board channel: both valves
+/// on one output, or a pressure read from the position input, passes every other check and
+/// only shows when the piston moves. A `subdevice` left out is the backend's first one of that
+/// kind, so it equals only another left-out one.
+fn distinct_channels(channels: &[Channel]) -> Result<(), ParamError> {
+    for (i, a) in channels.iter().enumerate() {
+        for b in &channels[..i] {
+            if a.subdevice == b.subdevice && a.channel == b.channel {
+                let kind = if ChannelRole::INPUTS.contains(&a.role) { "analog input" } else { "analog output" };
+                let subdevice = a.subdevice.map(|s| format!(" on subdevice {s}")).unwrap_or_default();
+                return Err(ParamError::new(
+                    &format!("{}.channel", a.role.key()),
+                    a.channel,
+                    format!(
+                        "{kind} channel {}{subdevice} is already {}.channel: each of {} needs a channel of its own",
+                        a.channel,
+                        b.role.key(),
+                        channels.iter().map(|c| c.role.key()).collect::<Vec<_>>().join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl DaqSetup {
     pub fn new(d: &DaqConfig) -> Result<DaqSetup, ParamError> {
         let position_valid = finite_pair("daq.position_valid_m", d.position_valid_m)?;
@@ -250,6 +276,8 @@ impl DaqSetup {
                 None => Ok(default.to_string()),
             }
         };
+        distinct_channels(&inputs)?;
+        distinct_channels(&outputs)?;
         let (library, _) = d.backend.default_library();
         Ok(DaqSetup {
             backend: d.backend,
@@ -294,6 +322,29 @@ mod tests {
         let mut c = DaqConfig::default();
         c.device = Some(" ".into());
         assert_eq!(DaqSetup::new(&c).expect_err("device").key, "daq.device");
+    }
+
+    #[test]
+    fn two_channels_of_one_kind_on_one_board_channel_are_refused_naming_both() {
+        let mut c = DaqConfig::default();
+        c.valve2.channel = 0;
+        let e = DaqSetup::new(&c).expect_err("both valves on AO0");
+        assert_eq!((e.key.as_str(), e.value.as_str()), ("daq.valve2.channel", "0"));
+        assert!(e.allowed.contains("daq.valve1.channel") && e.allowed.contains("analog output channel 0"), "{e}");
+        let mut c = DaqConfig::default();
+        c.p1.channel = 0;
+        let e = DaqSetup::new(&c).expect_err("p1 on the position input");
+        assert_eq!(e.key, "daq.p1.channel");
+        assert!(e.allowed.contains("daq.position.channel") && e.allowed.contains("analog input channel 0"), "{e}");
+        // The same number on another subdevice, or an input and an output of one number, is fine.
+        let mut c = DaqConfig::default();
+        c.p1.channel = 0;
+        c.p1.subdevice = Some(2);
+        DaqSetup::new(&c).expect("another subdevice");
+        let mut c = DaqConfig::default();
+        c.valve1.channel = 2;
+        c.valve2.channel = 0;
+        DaqSetup::new(&c).expect("AO2 and AO0 next to AI0..AI2");
     }
 
     #[test]
