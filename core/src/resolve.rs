@@ -38,6 +38,14 @@ pub enum ConfigError {
         #[source]
         source: ParamError,
     },
+    /// Out of range after `--set`: the key the error names was set on the command line (or the
+    /// file alone is valid, so the command line made it invalid); `set` is what was given.
+    #[error("--set {set}: {source}")]
+    InvalidSet {
+        set: String,
+        #[source]
+        source: ParamError,
+    },
 }
 
 /// A config resolved and validated.
@@ -66,8 +74,31 @@ pub fn resolve(origin: ConfigOrigin<'_>, flags: impl FnOnce(&mut Config), overri
     let mut flagged = parsed.clone();
     flags(&mut flagged);
     let config = flagged.with_overrides(overrides)?;
-    let params = validate(origin, &config)?;
+    let params = validate(origin, &config).map_err(|e| blame_overrides(e, &flagged, overrides))?;
     Ok(Resolved { changed: config != parsed, config, params })
+}
+
+/// The key of a `KEY=VALUE` override.
+fn override_key(arg: &str) -> &str {
+    arg.split_once('=').map_or(arg, |(k, _)| k).trim()
+}
+
+/// An invalid value that came from `--set` is blamed on it, not on the file: the last override
+/// of the key (or of a table holding it, or a key within it), else, when the config without the
+/// overrides is valid, all of them.
+fn blame_overrides(e: ConfigError, without: &Config, overrides: &[String]) -> ConfigError {
+    let ConfigError::Invalid { source, file } = e else { return e };
+    let key = source.key.as_str();
+    let within = |outer: &str, inner: &str| inner == outer || inner.strip_prefix(outer).is_some_and(|rest| rest.starts_with('.'));
+    let set = overrides.iter().rev().find(|o| {
+        let k = override_key(o);
+        within(k, key) || within(key, k)
+    });
+    match set {
+        Some(arg) => ConfigError::InvalidSet { set: arg.trim().to_string(), source },
+        None if !overrides.is_empty() && Params::new(without).is_ok() => ConfigError::InvalidSet { set: overrides.join(" --set "), source },
+        None => ConfigError::Invalid { file, source },
+    }
 }
 
 /// Validates a config that came from `origin`; the error names the file.
@@ -117,8 +148,22 @@ mod tests {
         let e = resolve(file("[rig]\nmass_kg = -0.5\n"), |_| {}, &[]).expect_err("negative").to_string();
         assert_eq!(e, "config file my.toml: invalid config: rig.mass_kg = -0.5: must be > 0");
         let e = resolve(ConfigOrigin::Defaults, |_| {}, &["rig.mass_kg=-1".into()]).expect_err("negative").to_string();
-        assert_eq!(e, "invalid config: rig.mass_kg = -1: must be > 0");
+        assert_eq!(e, "--set rig.mass_kg=-1: invalid config: rig.mass_kg = -1: must be > 0");
         let e = resolve(file(""), |_| {}, &["rig.mass_kgg=1".into()]).expect_err("unknown").to_string();
         assert!(e.starts_with("invalid --set rig.mass_kgg=1: unknown key `mass_kgg`"), "{e}");
+    }
+
+    #[test]
+    fn a_bad_value_from_set_is_blamed_on_set_not_on_the_file() {
+        let e = resolve(file(""), |_| {}, &["rig.mass_kg=0.6".into(), "daq.position.range_v=[10.0,-10.0]".into()]).expect_err("reversed range").to_string();
+        assert!(e.starts_with("--set daq.position.range_v=[10.0,-10.0]: invalid config: daq.position.range_v = [10, -10]"), "{e}");
+        assert!(!e.contains("my.toml"), "{e}");
+        // A table set whole, and a key the override made invalid elsewhere.
+        let e = resolve(file(""), |_| {}, &["daq.valve2.channel=0".into()]).expect_err("both valves on AO0").to_string();
+        assert!(e.starts_with("--set daq.valve2.channel=0: ") && e.contains("daq.valve1.channel"), "{e}");
+        let e = resolve(file("[daq.valve2]\nchannel = 0\nrange_v = [0.0, 5.0]\ngain = 1.0\noffset = 0.0\n"), |_| {}, &["daq.valve1.channel=5".into()]);
+        assert!(e.is_ok(), "the override made it valid: {e:?}");
+        let e = resolve(file("[rig]\nmass_kg = -0.5\n"), |_| {}, &["rig.stroke_m=0.3".into()]).expect_err("the file's value").to_string();
+        assert!(e.starts_with("config file my.toml: "), "a value of the file stays the file's: {e}");
     }
 }

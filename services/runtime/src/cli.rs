@@ -97,7 +97,7 @@ mod tests {
         assert_eq!(loaded.params.rig.mass_kg, 0.7);
         let args = Service::try_parse_from(["svc", "--set", "rig.mass_kg=-1"]).expect("parses");
         let e = args.common.load().expect_err("negative").to_string();
-        assert_eq!(e, "invalid config: rig.mass_kg = -1: must be > 0");
+        assert_eq!(e, "--set rig.mass_kg=-1: invalid config: rig.mass_kg = -1: must be > 0");
     }
 }
 
