@@ -117,7 +117,8 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
 
     let mut latency = LatencyStats::default();
     let mut report = ClockReport::default();
-    let mut held = (VALVE_NEUTRAL_V, VALVE_NEUTRAL_V);
+    // Until the first command arrives a missed cycle holds the safe state, not a guess.
+    let mut held = safe;
     let mut consecutive: u32 = 0;
     let mut in_safe_state = false;
     let mut previous_missed = false;
