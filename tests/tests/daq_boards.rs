@@ -178,7 +178,7 @@ fn a_missing_device_is_named() {
 
 #[test]
 fn a_channel_or_range_the_board_lacks_names_the_key() {
-    refused("daq-badch", &["daq.p2.channel=16"], &["daq.p2.channel", "channels 0 to 15"]);
+    refused("daq-badch", &["daq.p2.channel=16"], &["daq.p2.channel = 16: ", "channels 0 to 15"]);
     refused("daq-badrange", &["daq.valve1.range_v=[0.0, 2.0]"], &["daq.valve1.range_v", "[0, 5], [0, 10]"]);
 }
 
@@ -206,6 +206,9 @@ fn rig_check_flags_a_stuck_channel(board: &'static str, name: &'static str) {
         let report: serde_json::Value = serde_json::from_str(&text).expect("one JSON object");
         let flags: Vec<String> = report["channels"].as_array().expect("channels").iter().flat_map(|c| c["flags"].as_array().cloned().unwrap_or_default()).map(|f| f.to_string()).collect();
         assert!(!flags.iter().any(|f| f.contains("rail")), "a healthy board has no rail: {text}");
+        // The timer is a warning only: a loaded machine's late wake-ups do not fail the wiring.
+        assert!(healthy.status.success() && report["wiring_ok"] == true, "a healthy board passes whatever the timer says: {text}");
+        assert!(report["timer_ok"].is_boolean(), "{text}");
         let stuck = run("[fault]\nkind = \"stuck\"\nafter_s = 0.0\nchannel = 1\nstuck_v = 10.0\n", false);
         let table = String::from_utf8_lossy(&stuck.stdout);
         eprintln!("{table}");
