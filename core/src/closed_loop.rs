@@ -130,6 +130,6 @@ pub fn simulate(params: &Params, trajectory: &Trajectory, duration_s: Option<f64
     let records: Vec<CycleRecord> = (0..cycles).map(|_| lp.step()).collect();
     let samples: Vec<MetricSample> = records.iter().map(CycleRecord::metric_sample).collect();
     let shape = trajectory.metric_shape(params.plant.initial.x_m);
-    let metrics = metrics::compute(&samples, &shape, params.period.s);
+    let metrics = metrics::compute(&samples, &shape, params.period.s).require_length(0.0, trajectory.default_duration_s(), params.period.s);
     Ok(Run { records, metrics, gains: *lp.controller().gains() })
 }

@@ -30,12 +30,36 @@ pub struct Metrics {
     /// Fraction of saturated samples in the steady-state window.
     pub saturated_fraction: f64,
     pub cycles: usize,
+    /// The end of the run's last cycle, s.
+    pub end_s: f64,
     /// Length of the steady-state window, s.
     pub window_s: f64,
+    /// Set when the run (or the time since the trajectory in force started) is shorter than the
+    /// trajectory needs: the window then lies in the transient and is no steady state.
+    pub short_run: Option<ShortRun>,
+}
+
+/// A run too short for its trajectory's steady state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShortRun {
+    /// How long the trajectory in force ran, s.
+    pub ran_s: f64,
+    /// How long it needs: its transient plus the window (the trajectory's default length), s.
+    pub needs_s: f64,
+}
+
+impl std::fmt::Display for ShortRun {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the trajectory ran {:.3} s, shorter than the {:.3} s it needs (transient + steady-state window): the window lies in the transient, not in the steady state",
+            self.ran_s, self.needs_s
+        )
+    }
 }
 
 /// The metrics as `--json` prints them (DESIGN §7): errors in mm, plus cycles and wall time.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MetricsSummary {
     pub rise_time_s: Option<f64>,
     pub ss_peak_error_mm: f64,
@@ -44,6 +68,10 @@ pub struct MetricsSummary {
     pub saturated_fraction: f64,
     pub cycles: u64,
     pub wall_s: f64,
+    /// False when the run was shorter than its trajectory needs ([`ShortRun`]).
+    pub steady_state_valid: bool,
+    /// Why not, in words (null when valid).
+    pub steady_state_warning: Option<String>,
 }
 
 impl Metrics {
@@ -57,7 +85,20 @@ impl Metrics {
             saturated_fraction: self.saturated_fraction,
             cycles,
             wall_s,
+            steady_state_valid: self.short_run.is_none(),
+            steady_state_warning: self.short_run.map(|r| r.to_string()),
         }
+    }
+
+    /// Marks the metrics as no steady state if the trajectory in force, started at `since_s`,
+    /// ran less than the `needs_s` it needs (its default length) before the run's end.
+    pub fn require_length(mut self, since_s: f64, needs_s: f64, ts_s: f64) -> Metrics {
+        let ran_s = self.end_s - since_s;
+        // Half a period of slack for the rounding of the run's cycle count.
+        if ran_s < needs_s - 0.5 * ts_s {
+            self.short_run = Some(ShortRun { ran_s, needs_s });
+        }
+        self
     }
 }
 
@@ -77,12 +118,16 @@ fn first_crossing(samples: &[MetricSample], after_s: f64, level: f64, rising: bo
         .map(|s| s.t_s)
 }
 
-/// Computes the metrics of a run of `samples` (one per cycle, period `ts_s`).
+/// Computes the metrics of a run of `samples` (one per cycle, period `ts_s`, in time order).
+/// The window is the last [`window_s`] of time, read from the samples' cycle times: cycles
+/// missing from the run (missed, left out) do not move it into the past.
 pub fn compute(samples: &[MetricSample], shape: &MetricShape, ts_s: f64) -> Metrics {
-    let duration_s = samples.len() as f64 * ts_s;
+    // The end of the last cycle: cycle k covers [k Ts, (k + 1) Ts).
+    let end_s = samples.iter().map(|s| s.t_s).fold(f64::NEG_INFINITY, f64::max) + ts_s;
+    let end_s = if end_s.is_finite() { end_s } else { 0.0 };
     let window = window_s(shape);
     // Half a period of slack so that rounding of k·Ts never drops the first sample of the window.
-    let start_s = duration_s - window - 0.5 * ts_s;
+    let start_s = end_s - window - 0.5 * ts_s;
     let in_window: Vec<&MetricSample> = samples.iter().filter(|s| s.t_s > start_s).collect();
     let error = |s: &MetricSample| match shape {
         MetricShape::Step { to_m, .. } => s.x_m - to_m,
@@ -107,7 +152,7 @@ pub fn compute(samples: &[MetricSample], shape: &MetricShape, ts_s: f64) -> Metr
         }
         MetricShape::Sine { .. } => None,
     };
-    Metrics { rise_time_s, ss_peak_error_m, ss_rms_error_m, mean_abs_du_v, saturated_fraction, cycles: samples.len(), window_s: window }
+    Metrics { rise_time_s, ss_peak_error_m, ss_rms_error_m, mean_abs_du_v, saturated_fraction, cycles: samples.len(), window_s: window, end_s, short_run: None }
 }
 
 #[cfg(test)]
@@ -152,5 +197,39 @@ mod tests {
         assert!((m.ss_peak_error_m - 0.002).abs() < 1e-9);
         assert!((m.ss_rms_error_m - 0.002 / 2f64.sqrt()).abs() < 1e-6);
         assert!(m.rise_time_s.is_none());
+    }
+
+    #[test]
+    fn the_window_is_the_last_second_of_time_even_with_missed_cycles() {
+        let ts = 0.001;
+        // 10 s of a step held at 0.2 m, with 2 mm of error from 5 s to 8.5 s, and the cycles of
+        // 8.5 s to 9.5 s missing (a fault): the last second of time holds only 0.5 s of samples,
+        // all of them on target; a window of the last 1000 samples would reach into the fault.
+        let samples: Vec<MetricSample> = (0..10_000)
+            .map(|k| f64::from(k) * ts)
+            .filter(|t| !(8.5..9.5).contains(t))
+            .map(|t| {
+                let x = if (5.0..8.5).contains(&t) { 0.202 } else { 0.2 };
+                MetricSample { t_s: t, x_ref_m: 0.2, x_m: x, u_v: 0.0, saturated: false }
+            })
+            .collect();
+        let m = compute(&samples, &MetricShape::Step { from_m: 0.2, to_m: 0.2, at_s: 0.0 }, ts);
+        assert!(m.ss_peak_error_m < 1e-12, "the window reached back to {}", m.ss_peak_error_m);
+        assert!((m.end_s - 10.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_run_shorter_than_its_trajectory_needs_is_no_steady_state() {
+        let ts = 0.001;
+        let samples: Vec<MetricSample> =
+            (0..20_000).map(|k| MetricSample { t_s: f64::from(k) * ts, x_ref_m: 0.0, x_m: 0.0, u_v: 0.0, saturated: false }).collect();
+        let m = compute(&samples, &MetricShape::Sine { period_s: 10.0 }, ts);
+        let short = m.require_length(0.0, 30.0, ts);
+        assert_eq!(short.short_run, Some(ShortRun { ran_s: m.end_s, needs_s: 30.0 }));
+        assert!(!short.summary(20_000, 1.0).steady_state_valid);
+        assert!(short.short_run.expect("short").to_string().contains("transient"));
+        // Long enough, to the cycle; and a trajectory that started late is judged from its start.
+        assert_eq!(m.require_length(0.0, 20.0, ts).short_run, None);
+        assert!(m.require_length(5.0, 20.0, ts).short_run.is_some());
     }
 }

@@ -34,6 +34,16 @@ pub enum MetricShape {
     Sine { period_s: f64 },
 }
 
+impl MetricShape {
+    /// The shape of a trajectory that started `start_s` into the run.
+    pub fn starting_at(self, start_s: f64) -> MetricShape {
+        match self {
+            MetricShape::Step { from_m, to_m, at_s } => MetricShape::Step { from_m, to_m, at_s: at_s + start_s },
+            sine => sine,
+        }
+    }
+}
+
 impl Trajectory {
     /// The reference at `t_s` seconds after the trajectory starts.
     pub fn sample(&self, t_s: f64) -> ReferenceSample {

@@ -54,6 +54,9 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, viewer: Option<SimView
     }
     writeln!(out, "  ss peak error    {:.3} mm   (last {} s)", m.ss_peak_error_m * 1e3, m.window_s)?;
     writeln!(out, "  ss RMS error     {:.3} mm", m.ss_rms_error_m * 1e3)?;
+    if let Some(short) = m.short_run {
+        writeln!(out, "  warning          not a steady state: {short}")?;
+    }
     writeln!(out, "  mean |du|        {:.4} V", m.mean_abs_du_v)?;
     writeln!(out, "  saturated        {:.1} %", m.saturated_fraction * 100.0)?;
     writeln!(out, "  wall             {wall_s:.3} s ({:.0}x real time)", model.duration_s / wall_s.max(1e-9))?;
