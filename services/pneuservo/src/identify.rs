@@ -133,6 +133,15 @@ pub fn to_json(id: &Identified) -> serde_json::Value {
 /// The command: fit, then write the section, the plot, the table or JSON.
 pub fn run(args: &IdentifyFrictionArgs, out: &mut dyn Write) -> Result<()> {
     let started = std::time::Instant::now();
+    // One log twice would count its segments twice (and shrink the standard errors by √2); an
+    // output over a log would destroy it.
+    pneuservo_runtime::same_file::refuse_duplicates(&args.runs)?;
+    let runs: Vec<&std::path::Path> = args.runs.iter().map(|p| p.as_path()).collect();
+    for (output, what) in [(&args.out, "--out file"), (&args.plot, "--plot file")] {
+        if let Some(output) = output {
+            pneuservo_runtime::same_file::refuse_output_over_input(output, &runs, what)?;
+        }
+    }
     let id = identify_runs(&args.runs)?;
     let text = section_toml(&id);
     // The section must be one `--config` accepts: checked before anything is written.

@@ -25,6 +25,46 @@ use std::io::Write;
 use anyhow::{Context, Result};
 use cli::{Cli, Command, ConfigCommand, LogCommand, ExperimentCommand, IdentifyCommand, RigCommand};
 use pneuservo_core::config::DEFAULT_CONFIG_TOML;
+use pneuservo_runtime::same_file::refuse_output_over_input;
+
+/// `tracing` to stderr, filtered by `RUST_LOG`; coloured only on a terminal.
+pub fn init_tracing() {
+    use std::io::IsTerminal;
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .init();
+}
+
+/// The exit code of a command, its error printed once to stderr. Output cut off by its reader
+/// (`pneuservo ... | head`: EPIPE) ends the command quietly.
+pub fn exit_code(result: Result<()>) -> std::process::ExitCode {
+    let Err(e) = result else { return std::process::ExitCode::SUCCESS };
+    let broken_pipe = e.chain().any(|c| c.downcast_ref::<std::io::Error>().is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe));
+    if broken_pipe {
+        return std::process::ExitCode::SUCCESS;
+    }
+    eprintln!("pneuservo: error: {}", error_text(&e));
+    std::process::ExitCode::FAILURE
+}
+
+/// The error and its causes, each said once: a context that already quotes its cause (a
+/// message built with `{e}`) does not repeat it.
+pub fn error_text(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let cause = cause.to_string();
+        if text.contains(&cause) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&cause);
+    }
+    text
+}
 
 /// Runs one parsed command line, writing its normal output to `out`.
 pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
@@ -49,11 +89,13 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Experiment(ExperimentCommand::Friction(args)) => experiment::run(&args, out),
         Command::Identify(IdentifyCommand::Friction(args)) => identify::run(&args, out),
         Command::Log(LogCommand::Export { run, csv }) => {
+            refuse_output_over_input(&csv, &[&run], "CSV file")?;
             let report = pneuservo_launcher::log_export(&run, &csv)?;
             writeln!(out, "{}: {report}; wrote {}", run.display(), csv.display())?;
             Ok(())
         }
         Command::Log(LogCommand::ToRrd { run, file, decimate }) => {
+            refuse_output_over_input(&file, &[&run], ".rrd file")?;
             let stats = pneuservo_viewer::log_to_rrd(&run, &file, decimate).with_context(|| format!("cannot turn {} into a recording", run.display()))?;
             writeln!(out, "{}: {} cycles into {}", run.display(), stats.kept, file.display())?;
             Ok(())

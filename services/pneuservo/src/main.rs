@@ -1,13 +1,8 @@
 use clap::Parser;
 
 fn main() -> std::process::ExitCode {
-    tracing_subscriber::fmt().with_env_filter(tracing_subscriber::EnvFilter::from_default_env()).with_writer(std::io::stderr).init();
+    pneuservo::init_tracing();
     let cli = pneuservo::cli::Cli::parse();
-    match pneuservo::run(cli, &mut std::io::stdout().lock()) {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("pneuservo: error: {e:#}");
-            std::process::ExitCode::FAILURE
-        }
-    }
+    let result = pneuservo::run(cli, &mut std::io::stdout().lock());
+    pneuservo::exit_code(result)
 }

@@ -17,6 +17,7 @@ pub mod convert;
 pub mod file_access;
 pub mod latency;
 pub mod realtime;
+pub mod same_file;
 pub mod signals;
 pub mod stage;
 pub mod trajectory;

@@ -8,7 +8,7 @@ use clap::Subcommand;
 pub enum LogCommand {
     /// Write a logged run as the CSV of `pneuservo sim --csv`.
     Export {
-        /// The run's log file (`runs/*.pslog`).
+        /// The run's log file (`runs/*.pnlog`).
         run: PathBuf,
         /// The CSV file to write.
         #[arg(long)]
