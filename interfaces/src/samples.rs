@@ -226,6 +226,42 @@ impl OperatorTrajectory {
     }
 }
 
+/// `pneuservo/operator/trajectory_ack` (history 1 per publisher): what a service that follows
+/// the trajectory did with the last one it received, and the newest generation it holds. Each
+/// follower publishes one when it starts (`verdict` [`ack_verdict::NONE`], generation 0) and one
+/// for every trajectory it receives, so a late subscriber (`pneuservo trajectory`) learns from
+/// the history which followers are up and the generation in force, and then sees each take (or
+/// ignore) the new one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
+#[repr(C)]
+#[type_name("pneuservo.TrajectoryAck.v1")]
+pub struct TrajectoryAck {
+    /// `seq` = the start cycle of the trajectory received (0 for the start-up announcement).
+    pub header: CycleHeader,
+    /// The generation received (0 for the start-up announcement).
+    pub generation: u64,
+    /// The newest generation this follower holds after taking the sample in (0: none).
+    pub in_force: u64,
+    /// The follower: a `Role` id.
+    pub role: u32,
+    /// An [`ack_verdict`] value.
+    pub verdict: u32,
+}
+
+/// `TrajectoryAck::verdict` values.
+pub mod ack_verdict {
+    /// The start-up announcement: nothing received yet.
+    pub const NONE: u32 = 0;
+    /// Taken into the schedule.
+    pub const ACCEPTED: u32 = 1;
+    /// The very generation it holds, again (a history replayed): nothing to do.
+    pub const ALREADY: u32 = 2;
+    /// Ignored: not newer than the generation in force.
+    pub const STALE_GENERATION: u32 = 3;
+    /// Rejected: the spec does not parse or leaves the stroke.
+    pub const INVALID: u32 = 4;
+}
+
 /// `IoStatus::watchdog` values.
 pub mod watchdog {
     /// Commands arrive in time.

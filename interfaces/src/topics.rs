@@ -7,7 +7,8 @@
 use std::marker::PhantomData;
 
 use crate::samples::{
-    ControllerTrace, EstimatorState, IoStatus, Measurement, ObserverFriction, OperatorTrajectory, PlantTruth, ValveCommand,
+    ControllerTrace, EstimatorState, IoStatus, Measurement, ObserverFriction, OperatorTrajectory, PlantTruth, TrajectoryAck,
+    ValveCommand,
 };
 
 /// Largest receive buffer a subscriber may ask for: the logger's, which drains every few
@@ -73,6 +74,10 @@ pub const CONTROLLER_TRACE: Topic<ControllerTrace> = Topic::new("pneuservo/contr
 /// publishers: the launcher and a second `pneuservo` command changing the reference.
 pub const OPERATOR_TRAJECTORY: Topic<OperatorTrajectory> =
     Topic::new("pneuservo/operator/trajectory", Some("pneuservo/operator/trajectory/wake"), 4, 1);
+/// History 1 per publisher: each follower's last answer (see [`TrajectoryAck`]). Publishers: the
+/// clock master, the observer and the controller, plus room for restarted ones whose dead
+/// predecessors are not cleaned up yet.
+pub const TRAJECTORY_ACK: Topic<TrajectoryAck> = Topic::new("pneuservo/operator/trajectory_ack", None, MAX_NODES, 1);
 /// Its wake-up rings once the cycle is over (command applied, status out): the loop is idle for
 /// most of a period from then on, the time the viewer bridge works in.
 pub const IO_STATUS: Topic<IoStatus> = Topic::new("pneuservo/io/status", Some("pneuservo/io/status/wake"), 1, 0);

@@ -136,6 +136,21 @@ pub fn with_watchdog<T: Send + 'static>(limit: Duration, f: impl FnOnce() -> T +
     }
 }
 
+/// `pneuservo trajectory` from a test: publishes `trajectory` to the set of `domain` with `lead`,
+/// retrying until the set (started by `up` on another thread) is up and answers.
+pub fn retarget_when_up(domain: &str, trajectory: &pneuservo_core::trajectory::Trajectory, period: pneuservo_core::params::Period, lead: Duration) -> pneuservo_launcher::Retarget {
+    let started = Instant::now();
+    loop {
+        match pneuservo_launcher::set_trajectory(domain, None, trajectory, period, lead, Duration::from_millis(500)) {
+            Ok(r) => return r,
+            Err(e) => {
+                assert!(started.elapsed() < Duration::from_secs(60), "the running set never answered: {e:#}");
+                std::thread::sleep(Duration::from_millis(100));
+            }
+        }
+    }
+}
+
 /// A process set started piece by piece, for tests that kill members.
 #[derive(Debug)]
 pub struct Harness {

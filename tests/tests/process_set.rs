@@ -215,19 +215,10 @@ fn a_second_command_changes_the_reference_of_a_running_set() {
         opts.bin_dir = Some(bin_dir());
         let domain_name = opts.domain.clone();
         let running = std::thread::spawn(move || pneuservo_launcher::up(&opts));
-        // Retry until the set is up and answers.
         let new_reference = Trajectory::parse("step:0.2").expect("trajectory");
-        let started = std::time::Instant::now();
-        let retarget = loop {
-            // A generous lead: on a loaded machine a service can be off the CPU for tens of ms.
-            match pneuservo_launcher::set_trajectory(&domain_name, None, &new_reference, params.period, Duration::from_millis(1000), Duration::from_millis(500)) {
-                Ok(r) => break r,
-                Err(e) => {
-                    assert!(started.elapsed() < Duration::from_secs(60), "the running set never answered: {e:#}");
-                    std::thread::sleep(Duration::from_millis(100));
-                }
-            }
-        };
+        // A generous lead: on a loaded machine a service can be off the CPU for tens of ms.
+        let retarget = pneuservo_process_tests::retarget_when_up(&domain_name, &new_reference, params.period, Duration::from_millis(1000));
+        assert_eq!(retarget.taken_by, [Role::Plant, Role::Observer, Role::Controller], "every follower takes the change");
         assert_eq!(retarget.generation, 2);
         let report = running.join().expect("up thread").expect("up");
         let log = Log::read(&report.log_path).expect("log");

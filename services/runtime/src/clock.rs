@@ -89,7 +89,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
     let cycle_over = ports.wake_notifier(&IO_STATUS)?;
     let commands = ports.subscriber(&CONTROLLER_COMMAND, STAGE_BUFFER)?;
     let wake_in = ports.wake_listener(&CONTROLLER_COMMAND)?;
-    let mut follower = TrajectoryFollower::new(ports, params.rig.stroke_m, params.period)?;
+    let mut follower = TrajectoryFollower::new(ports, role, params.rig.stroke_m, params.period)?;
     let wake_trajectory = ports.wake_listener(&OPERATOR_TRAJECTORY)?;
     let lifecycle_out = ports.lifecycle_notifier()?;
     ports.announce_ready(&lifecycle_out, role);
@@ -271,6 +271,9 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         };
         statuses.send_copy(status).map_err(|e| err("publish io/status", &e))?;
         ports::wake(&cycle_over);
+        // Off the cycle's critical path: answer a trajectory change (the clock master needs no
+        // reference, but `pneuservo trajectory` asks every follower whether it took it).
+        follower.poll();
         k += 1;
         report.cycles = k;
         if fault == Some(BackendFault::Fatal) || backend.fault() == Some(BackendFault::Fatal) {
@@ -288,6 +291,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         ports::notify(&lifecycle_out, lifecycle::CLOCK_FINISHED);
         while !shutdown_requested() {
             ports::wait_events_blocking(&wake_trajectory, &mut events).map_err(|e| anyhow::anyhow!("trajectory listener: {e}"))?;
+            follower.poll();
         }
     }
     Ok(report)

@@ -87,7 +87,7 @@ pub fn run_stage<S: Stage>(stage: &mut S, params: &Params, domain: &str, iceoryx
     };
     let measurements = if S::WATCHES_MEASUREMENT { Some(ports.subscriber(&MEASUREMENT, STAGE_BUFFER)?) } else { None };
     if S::FOLLOWS_TRAJECTORY {
-        ctx.follower = Some(TrajectoryFollower::new(&ports, params.rig.stroke_m, params.period)?);
+        ctx.follower = Some(TrajectoryFollower::new(&ports, S::ROLE, params.rig.stroke_m, params.period)?);
     }
     let lifecycle = ports.lifecycle_notifier()?;
     ports.announce_ready(&lifecycle, S::ROLE);
