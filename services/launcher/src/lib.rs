@@ -285,12 +285,19 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
     let wall_s = t_start.elapsed().as_secs_f64();
     let problems = set.stop(&STOP_ORDER, Duration::from_secs(5));
     drop(set);
+    // The viewer bridge only shows the run (the logger is its record): one that had to be killed
+    // is named in the report, the run is still reported.
+    let (viewer_problems, problems): (Vec<(Role, String)>, Vec<(Role, String)>) = problems.into_iter().partition(|(role, _)| *role == Role::Viewer);
     if !problems.is_empty() {
-        bail!("the set did not stop cleanly: {}; log: {}", problems.join("; "), log_path.display());
+        bail!("the set did not stop cleanly: {}; log: {}", texts(&problems).join("; "), log_path.display());
+    }
+    for (_, problem) in &viewer_problems {
+        tracing::warn!("{problem}: the run is reported all the same (its log is the record)");
     }
 
     let mut report = report(&log_path, &opts.trajectory, wall_s, interrupted, opts.lockstep)?;
     report.restarts = restarts;
+    report.unclean = texts(&viewer_problems);
     Ok(report)
 }
 
@@ -303,12 +310,16 @@ fn lifecycle_events(listener: &ports::Listener, events: &mut Vec<usize>) -> anyh
 
 const LIFECYCLE_POLL: Duration = Duration::from_millis(10);
 
-fn extra(problems: &[String]) -> String {
+fn extra(problems: &[(Role, String)]) -> String {
     if problems.is_empty() {
         String::new()
     } else {
-        format!(" (also: {})", problems.join("; "))
+        format!(" (also: {})", texts(problems).join("; "))
     }
+}
+
+fn texts(problems: &[(Role, String)]) -> Vec<String> {
+    problems.iter().map(|(_, text)| text.clone()).collect()
 }
 
 /// The newest trajectory of the run, and the newest of our own publisher's history.

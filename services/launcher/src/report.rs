@@ -7,7 +7,7 @@ use pneuservo_core::metrics::{self, Metrics};
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::samples::NO_LATENCY;
 use pneuservo_interfaces::topics::{IO_STATUS, MEASUREMENT};
-use pneuservo_log::{Log, LogEnd};
+use pneuservo_log::{Log, LogEnd, Record, TrajectoryRecord};
 use serde::Serialize;
 
 use crate::export::run_rows;
@@ -76,6 +76,48 @@ pub struct UpReport {
     pub lockstep: bool,
     /// Stages started again after they died (`--restart on-failure`).
     pub restarts: Vec<Restart>,
+    /// The trajectory the metrics are against: the one in force at the end of the run.
+    pub trajectory: InForce,
+    /// Services that did not stop cleanly without spoiling the run (a viewer bridge killed
+    /// after its grace), with what happened.
+    pub unclean: Vec<String>,
+}
+
+/// The trajectory in force at the end of a run, and from when.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InForce {
+    pub trajectory: Trajectory,
+    pub generation: u64,
+    pub start_seq: u64,
+    pub start_s: f64,
+}
+
+impl InForce {
+    /// Whether a trajectory change replaced the launch trajectory.
+    pub fn changed(&self) -> bool {
+        self.generation > 1 || self.start_seq > 0
+    }
+}
+
+/// The trajectory in force at cycle `last_seq`, by the stages' rule (a newer generation replaces
+/// what starts at or after its start), from the log's trajectory records; `launch` if there are
+/// none.
+pub fn in_force(records: &[TrajectoryRecord], last_seq: u64, launch: &Trajectory, period_s: f64) -> anyhow::Result<InForce> {
+    let mut by_generation: Vec<&TrajectoryRecord> = records.iter().collect();
+    by_generation.sort_by_key(|r| r.generation);
+    let mut schedule: Vec<&TrajectoryRecord> = Vec::new();
+    for r in by_generation {
+        if schedule.iter().any(|a| a.generation >= r.generation) {
+            continue;
+        }
+        schedule.retain(|a| a.start_seq < r.start_seq);
+        schedule.push(r);
+    }
+    let Some(r) = schedule.iter().rev().find(|a| a.start_seq <= last_seq) else {
+        return Ok(InForce { trajectory: launch.clone(), generation: 1, start_seq: 0, start_s: 0.0 });
+    };
+    let trajectory = Trajectory::parse(&r.spec).map_err(|e| anyhow::anyhow!("the log's trajectory of generation {} (`{}`): {e}", r.generation, r.spec))?;
+    Ok(InForce { trajectory, generation: r.generation, start_seq: r.start_seq, start_s: r.start_seq as f64 * period_s })
 }
 
 impl UpReport {
@@ -88,6 +130,12 @@ impl UpReport {
             map.insert("latency_us".into(), serde_json::to_value(self.latency_us).unwrap_or_default());
             map.insert("log".into(), serde_json::to_value(&self.log).unwrap_or_default());
             map.insert("restarts".into(), serde_json::to_value(&self.restarts).unwrap_or_default());
+            map.insert("unclean".into(), serde_json::to_value(&self.unclean).unwrap_or_default());
+            let t = &self.trajectory;
+            map.insert(
+                "trajectory".into(),
+                serde_json::json!({ "spec": t.trajectory.to_string(), "generation": t.generation, "start_seq": t.start_seq, "start_s": t.start_s }),
+            );
         }
         object
     }
@@ -99,7 +147,7 @@ impl UpReport {
         let l = &self.latency_us;
         format!(
             "run: {} cycles in {:.3} s ({:.0} cycles/s){}{}\n\
-             rise time {rise}, steady-state peak error {:.3} mm, RMS {:.3} mm, mean |du| {:.4} V, saturated {:.1} %\n\
+             {}rise time {rise}, steady-state peak error {:.3} mm, RMS {:.3} mm, mean |du| {:.4} V, saturated {:.1} %\n{}\
              missed cycles {} ({} after a late wake-up of the clock master: the machine's timer; {} with the clock on time: a late stage), latency measurement -> command: p50 {:.1} us, p99 {:.1} us, p99.9 {:.1} us, max {:.1} us\n\
              log {}: {} records, {} lost{}\n{}",
             self.cycles,
@@ -107,10 +155,17 @@ impl UpReport {
             self.cycles as f64 / self.wall_s.max(1e-9),
             if self.lockstep { ", lockstep" } else { ", real time" },
             if self.interrupted { ", interrupted" } else { "" },
+            if self.trajectory.changed() {
+                let t = &self.trajectory;
+                format!("against the trajectory in force at the end: {} (generation {}, from cycle {}, t = {:.3} s)\n", t.trajectory, t.generation, t.start_seq, t.start_s)
+            } else {
+                String::new()
+            },
             m.ss_peak_error_m * 1e3,
             m.ss_rms_error_m * 1e3,
             m.mean_abs_du_v,
             m.saturated_fraction * 100.0,
+            m.short_run.map_or(String::new(), |short| format!("warning: not a steady state: {short}\n")),
             self.missed_cycles,
             self.missed_from.late_wakeup,
             self.missed_from.late_stage,
@@ -123,7 +178,7 @@ impl UpReport {
             self.log.lost,
             if self.log.clean { "" } else { " (the log does not end cleanly)" },
             self.restarts.iter().map(|r| format!("restarted {} at {:.3} s: it {}\n", r.service, r.at_s, r.how)).collect::<String>(),
-        )
+        ) + &self.unclean.iter().map(|u| format!("unclean stop: {u}\n")).collect::<String>()
     }
 }
 
@@ -140,8 +195,17 @@ fn percentile(sorted: &[u64], q: f64) -> u64 {
 pub fn report(log_path: &Path, trajectory: &Trajectory, wall_s: f64, interrupted: bool, lockstep: bool) -> anyhow::Result<UpReport> {
     let log = Log::read(log_path)?;
     let rr = run_rows(&log)?;
-    let shape = trajectory.metric_shape(rr.params.plant.initial.x_m);
-    let metrics = metrics::compute(&rr.metric_samples, &shape, rr.params.period.s);
+    let ts = rr.params.period.s;
+    let records: Vec<TrajectoryRecord> = log.records.iter().filter_map(|r| if let Record::Trajectory(t) = r { Some(t.clone()) } else { None }).collect();
+    let last_seq = rr.metric_samples.last().map_or(0, |s| (s.t_s / ts).round() as u64);
+    let force = in_force(&records, last_seq, trajectory, ts)?;
+    // A trajectory that replaced another starts from where the piston was then.
+    let from_m = match rr.metric_samples.iter().find(|s| s.t_s >= force.start_s - 0.5 * ts) {
+        Some(s) if force.start_seq > 0 => s.x_m,
+        _ => rr.params.plant.initial.x_m,
+    };
+    let shape = force.trajectory.metric_shape(from_m).starting_at(force.start_s);
+    let metrics = metrics::compute(&rr.metric_samples, &shape, ts).require_length(force.start_s, force.trajectory.default_duration_s(), ts);
     let mut latencies: Vec<u64> = rr.statuses.iter().map(|s| s.command_latency_ns).filter(|l| *l != NO_LATENCY).collect();
     latencies.sort_unstable();
     let us = |ns: u64| ns as f64 / 1e3;
@@ -177,13 +241,34 @@ pub fn report(log_path: &Path, trajectory: &Trajectory, wall_s: f64, interrupted
         interrupted,
         lockstep,
         restarts: Vec::new(),
+        trajectory: force,
+        unclean: Vec::new(),
     })
 }
 
 #[cfg(test)]
 mod tests {
-    use super::MissedFrom;
+    use super::{in_force, MissedFrom};
+    use pneuservo_core::trajectory::Trajectory;
     use pneuservo_interfaces::IoStatus;
+    use pneuservo_log::TrajectoryRecord;
+
+    #[test]
+    fn the_trajectory_in_force_is_the_newest_generation_that_started() {
+        let launch = Trajectory::parse("step:0.1").expect("spec");
+        let r = |generation, start_seq, spec: &str| TrajectoryRecord { generation, start_seq, spec: spec.into() };
+        let records = [r(1, 0, "step:0.1"), r(3, 9000, "step:0.3"), r(2, 5000, "step:0.2"), r(1, 0, "step:0.1")];
+        let at = |seq| in_force(&records, seq, &launch, 0.001).expect("in force");
+        assert_eq!((at(4999).generation, at(4999).trajectory.to_string()), (1, launch.to_string()));
+        let second = at(8999);
+        assert_eq!((second.generation, second.start_seq, second.trajectory.to_string()), (2, 5000, "step:0.2".to_string()));
+        assert!((second.start_s - 5.0).abs() < 1e-12 && second.changed());
+        assert_eq!(at(20_000).generation, 3);
+        // A newer generation that starts earlier replaces the one that had not started.
+        let replaced = [r(1, 0, "step:0.1"), r(2, 9000, "step:0.2"), r(3, 6000, "step:0.3")];
+        assert_eq!(in_force(&replaced, 20_000, &launch, 0.001).expect("in force").generation, 3);
+        assert!(!in_force(&[], 100, &launch, 0.001).expect("launch").changed());
+    }
 
     #[test]
     fn missed_cycles_are_put_down_to_the_timer_or_a_stage() {

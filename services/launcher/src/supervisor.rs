@@ -201,8 +201,8 @@ impl ProcessSet {
     }
 
     /// SIGTERM each child in the given order, wait (then SIGKILL after `grace`), reap. Returns
-    /// the children that did not exit cleanly.
-    pub(crate) fn stop(&mut self, order: &[Role], grace: Duration) -> Vec<String> {
+    /// the children that did not exit cleanly, with what happened.
+    pub(crate) fn stop(&mut self, order: &[Role], grace: Duration) -> Vec<(Role, String)> {
         let mut problems = Vec::new();
         for role in order {
             let grace = match role {
@@ -240,7 +240,7 @@ impl ProcessSet {
                 let status = match status {
                     Some(st) => st,
                     None => {
-                        problems.push(format!("{} did not stop within {grace:?} of SIGTERM and was killed", role.name()));
+                        problems.push((*role, format!("{} did not stop within {grace:?} of SIGTERM and was killed", role.name())));
                         let _ = s.child.kill();
                         match s.child.wait() {
                             Ok(st) => st,
@@ -249,8 +249,9 @@ impl ProcessSet {
                     }
                 };
                 s.exited = Some(status);
-                if !status.success() {
-                    problems.push(format!("{} {}", role.name(), describe(status)));
+                // Killed after the grace: said above already.
+                if !status.success() && problems.last().is_none_or(|(r, _)| r != role) {
+                    problems.push((*role, format!("{} {}", role.name(), describe(status))));
                 }
             }
         }

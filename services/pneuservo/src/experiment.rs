@@ -39,6 +39,7 @@ pub fn run(args: &ExperimentFrictionArgs, out: &mut dyn Write) -> Result<()> {
     let mut opts = UpOptions::new(config.clone(), config.to_toml_string(), trajectory);
     opts.duration_s = Some(duration_s);
     crate::up::set_options(&args.process, &mut opts);
+    crate::up::note_new_log_dir(&args.process.log);
     let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::new(cycles) };
     bar.set_style(
         ProgressStyle::with_template("{spinner} friction experiment [{bar:40}] {percent:>3}% {msg} (elapsed {elapsed}, eta {eta})")

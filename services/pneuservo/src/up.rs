@@ -12,6 +12,11 @@ use crate::model;
 
 pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
     let model = model::resolve(&args.model)?;
+    // Checked before anything starts: a bad path would end the run with an empty log.
+    if let pneuservo_viewer::ViewerMode::Save(file) = &args.viewer {
+        check_writable(file).with_context(|| format!("--viewer save={}: cannot write the recording there", file.display()))?;
+    }
+    note_new_log_dir(&args.process.log);
     // The services read the resolved config (file plus flags), so they run what was asked for.
     let config_toml = model.config.to_toml_string();
     let mut opts = UpOptions::new(model.config.clone(), config_toml, model.trajectory.clone());
@@ -21,11 +26,36 @@ pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
     opts.json = args.json;
     let report = pneuservo_launcher::up(&opts)?;
     if args.json {
-        writeln!(out, "{}", report.to_json())?;
+        let mut object = report.to_json();
+        // The gains the controller designed for the trajectory in force at the end (DESIGN §7).
+        let law = pneuservo_core::control::controller_for(&model.params, &report.trajectory.trajectory);
+        object["gains"] = serde_json::to_value(crate::design::GainsJson::new(&model.params, law.gains()))?;
+        writeln!(out, "{object}")?;
     } else {
         write!(out, "{}", report.to_text())?;
     }
     Ok(())
+}
+
+/// Says on stderr that `--log DIR` does not exist and will be created (a typo would otherwise go
+/// unnoticed until the log is looked for).
+pub fn note_new_log_dir(dir: &std::path::Path) {
+    if !dir.exists() {
+        eprintln!("pneuservo: note: the log directory {} does not exist: creating it", dir.display());
+    }
+}
+
+/// Whether `file` can be written: an existing file is opened for writing (not truncated), a new
+/// one created and removed again.
+pub fn check_writable(file: &std::path::Path) -> std::io::Result<()> {
+    if file.is_dir() {
+        return Err(std::io::Error::new(std::io::ErrorKind::IsADirectory, "it is a directory"));
+    }
+    if file.exists() {
+        return std::fs::OpenOptions::new().write(true).open(file).map(drop);
+    }
+    std::fs::OpenOptions::new().write(true).create_new(true).open(file)?;
+    std::fs::remove_file(file)
 }
 
 /// The process-set flags into the launcher's options.
@@ -59,6 +89,14 @@ pub fn set_trajectory(args: &TrajectoryArgs, out: &mut dyn Write) -> Result<()> 
         Duration::from_secs(2),
     )
     .with_context(|| format!("cannot change the trajectory in domain `{}`", args.domain))?;
-    writeln!(out, "trajectory {trajectory} (generation {}) starts at cycle {} (the set was at cycle {})", r.generation, r.start_seq, r.current_seq)?;
+    let taken_by: Vec<&str> = r.taken_by.iter().map(|role| role.name()).collect();
+    writeln!(
+        out,
+        "trajectory {trajectory} (generation {}) starts at cycle {} (the set was at cycle {}); taken by {}",
+        r.generation,
+        r.start_seq,
+        r.current_seq,
+        taken_by.join(", ")
+    )?;
     Ok(())
 }

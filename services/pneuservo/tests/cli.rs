@@ -282,3 +282,76 @@ fn tune_writes_a_fragment_that_config_accepts_and_prints_both_worst_errors() {
     assert!(!o.status.success() && stderr(&o).contains("wave:1"), "{}", stderr(&o));
     assert!(!never.exists(), "a refused tune wrote its fragment");
 }
+
+#[test]
+fn a_run_log_is_never_written_over() {
+    let dir = temp_dir("overwrite");
+    let run = dir.join("RUN.pnlog");
+    let content = b"pneuservo run log stand-in: the refusal comes before any read".to_vec();
+    std::fs::write(&run, &content).expect("write");
+    std::os::unix::fs::symlink(&run, dir.join("link.pnlog")).expect("symlink");
+    let run_s = run.display().to_string();
+    let names = [run_s.clone(), format!("{}/./RUN.pnlog", dir.display()), dir.join("link.pnlog").display().to_string()];
+    for output in &names {
+        for args in [vec!["log", "export", run_s.as_str(), "--csv", output.as_str()], vec!["log", "to-rrd", run_s.as_str(), output.as_str()]] {
+            let o = pneuservo(&args);
+            assert!(!o.status.success(), "{args:?} must refuse");
+            assert!(stderr(&o).contains("it is the input"), "{args:?}: {}", stderr(&o));
+            assert_eq!(std::fs::read(&run).expect("read"), content, "{args:?} changed the log");
+        }
+    }
+    // The same log twice would count its segments twice.
+    let o = pneuservo(&["identify", "friction", &run_s, &names[1]]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("given a second time"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_short_run_says_it_has_no_steady_state() {
+    let short = sim_metrics(&["--trajectory", "sine:0.15,0.1,0.1", "--duration", "20"]);
+    assert_eq!(short["steady_state_valid"], false, "{short}");
+    assert!(short["steady_state_warning"].as_str().is_some_and(|w| w.contains("30.000 s")), "{short}");
+    let full = sim_metrics(&["--trajectory", "sine:0.15,0.1,0.5", "--duration", "6"]);
+    assert_eq!((full["steady_state_valid"].clone(), full["steady_state_warning"].clone()), (serde_json::Value::Bool(true), serde_json::Value::Null));
+    let o = pneuservo(&["sim", "--trajectory", "step:0.1", "--duration", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("warning          not a steady state"));
+}
+
+#[test]
+fn errors_are_said_once_without_colour_and_a_closed_pipe_is_quiet() {
+    let o = pneuservo(&["sim", "--period-us", "0"]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert_eq!(err.matches("timing.period_us").count(), 1, "said more than once: {err}");
+    assert!(!err.contains('\u{1b}'), "colour codes in piped stderr: {err:?}");
+    let o = pneuservo(&["log", "export", "--help"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("runs/*.pnlog"));
+    // A reader that stops early (`| head`): no "Broken pipe" error.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pneuservo"))
+        .args(["config", "default"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    drop(child.stdout.take());
+    let o = child.wait_with_output().expect("wait");
+    assert!(o.status.success() && o.stderr.is_empty(), "{:?}: {}", o.status, stderr(&o));
+}
+
+#[test]
+fn up_checks_the_recording_path_before_it_starts_and_notes_a_new_log_dir() {
+    let dir = temp_dir("save-path");
+    let logs = dir.join("logs");
+    let o = pneuservo(&["up", "--viewer", "save=/nonexistent/dir/live.rrd", "--log", logs.to_str().expect("utf-8"), "--domain", "cli-save-path"]);
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("--viewer save=/nonexistent/dir/live.rrd") && !err.contains("backtrace"), "{err}");
+    assert!(!logs.exists(), "no run, no log directory: {err}");
+    // `--plant daq` without a board fails after the note, before anything is made.
+    let o = pneuservo(&["up", "--plant", "daq", "--log", logs.to_str().expect("utf-8"), "--domain", "cli-save-path"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains(&format!("the log directory {} does not exist: creating it", logs.display())), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}

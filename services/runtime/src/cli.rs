@@ -41,10 +41,16 @@ impl CommonArgs {
 /// lags (a web viewer rendering in software on the same PC) does not make the run end unclean.
 pub const VIEWER_FINISH_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(10);
 
-/// `tracing` to stderr, filtered by `RUST_LOG` (default `info`).
+/// `tracing` to stderr, filtered by `RUST_LOG` (default `info`); coloured only on a terminal.
 pub fn init_tracing() {
+    use std::io::IsTerminal;
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let _ = tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).with_target(false).try_init();
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_target(false)
+        .try_init();
 }
 
 /// The exit code of a service whose file could not grow: the disk is full (ENOSPC), the quota or
