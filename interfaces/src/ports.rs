@@ -90,8 +90,7 @@ impl Ports {
         self.service(topic)?.publisher_builder().create().map_err(|e| {
             let why = format!("{e:?}");
             if why.contains("ExceedsMaxSupportedPublishers") {
-                let what = if topic.name.contains("measurement") { "plant or DAQ bridge" } else { "controller" };
-                PortError::PublisherTaken { service: topic.name.to_string(), max: topic.max_publishers, what: what.into(), why }
+                PortError::PublisherTaken { service: topic.name.to_string(), max: topic.max_publishers, what: producer(topic.name).into(), why }
             } else {
                 service_err(topic.name, why)
             }
@@ -147,6 +146,18 @@ impl Ports {
     /// Announces on [`LIFECYCLE_EVENT`] that `role` has all its ports.
     pub fn announce_ready(&self, notifier: &Notifier, role: Role) {
         notify(notifier, role as usize);
+    }
+}
+
+/// The process that publishes on a topic, for "is another ... already running".
+fn producer(topic: &str) -> &'static str {
+    match topic {
+        t if t == topics::MEASUREMENT.name || t == topics::IO_STATUS.name => "plant or DAQ bridge",
+        t if t == topics::PLANT_TRUTH.name => "plant",
+        t if t == topics::ESTIMATOR_STATE.name => "estimator",
+        t if t == topics::OBSERVER_FRICTION.name => "observer",
+        t if t == topics::CONTROLLER_COMMAND.name || t == topics::CONTROLLER_TRACE.name => "controller",
+        _ => "publisher of this topic",
     }
 }
 
@@ -214,4 +225,17 @@ pub fn subscriber_count<T: Debug + ZeroCopySend + 'static>(service: &PubSub<T>) 
 pub fn publisher_count<T: Debug + ZeroCopySend + 'static>(service: &PubSub<T>) -> usize {
     use iceoryx2::prelude::PortFactory;
     service.dynamic_config().number_of_publishers()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_refused_publisher_names_the_process_that_owns_the_topic() {
+        assert_eq!(producer(topics::ESTIMATOR_STATE.name), "estimator");
+        assert_eq!(producer(topics::OBSERVER_FRICTION.name), "observer");
+        assert_eq!(producer(topics::CONTROLLER_COMMAND.name), "controller");
+        assert_eq!(producer(topics::MEASUREMENT.name), "plant or DAQ bridge");
+    }
 }

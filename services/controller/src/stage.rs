@@ -91,11 +91,19 @@ impl Stage for ControllerStage {
     const FOLLOWS_TRAJECTORY: bool = true;
     const WATCHES_MEASUREMENT: bool = true;
 
+    /// `lugre` waits for the friction estimate of the cycle (in lockstep as long as the observer
+    /// runs). Plain MSS does not use it, but in lockstep waits for it all the same: else the
+    /// chain outruns the observer, whose input queue overflows (its estimates lose cycles, and
+    /// the log's record count depends on timing).
     fn side_wait(&self, cycle: &Cycle<'_>, _: &EstimatorState) -> Option<SideWait> {
-        if !self.lugre || self.is_stale(cycle) || cycle.trajectory.active_at(cycle.header.seq).is_none() {
+        if self.is_stale(cycle) || cycle.trajectory.active_at(cycle.header.seq).is_none() {
             return None;
         }
-        Some(if self.opts.lockstep { SideWait::WhilePublished } else { SideWait::For(self.opts.friction_wait) })
+        match (self.lugre, self.opts.lockstep) {
+            (_, true) => Some(SideWait::WhilePublished),
+            (true, false) => Some(SideWait::For(self.opts.friction_wait)),
+            (false, false) => None,
+        }
     }
 
     fn step(&mut self, cycle: &Cycle<'_>, state: &EstimatorState, side: Option<&ObserverFriction>) -> StepOutput<ValveCommand, ControllerTrace> {

@@ -74,7 +74,7 @@ fn mss_commands_are_core_s_law_on_the_reference_of_the_same_cycle() {
     let mut stage = ControllerStage::new(&p, &real_time(&p));
     for seq in 0..200 {
         let x = state(&p, seq, 0.0005 * seq as f64, 0.05);
-        assert_eq!(stage.side_wait(&cycle(&x, &s, Some(seq)), &x), None, "mss never waits for the observer");
+        assert_eq!(stage.side_wait(&cycle(&x, &s, Some(seq)), &x), None, "mss in real time never waits for the observer");
         let (command, trace) = published(stage.step(&cycle(&x, &s, Some(seq)), &x, None));
         let control = law.step(&trajectory.sample(p.period.cycle_time_s(seq)), &x.estimate(), &FrictionEstimate::default());
         assert_eq!(command, ValveCommand::from_control(x.header, &control, command_mode::MSS), "seq {seq}");
@@ -126,6 +126,22 @@ fn lugre_waits_for_the_friction_of_the_cycle_as_configured() {
     assert_eq!(ControllerStage::new(&p, &opts).side_wait(&cycle(&x, &s, None), &x), Some(SideWait::For(Duration::from_micros(300))));
     let lockstep = ControllerOptions::new(&p, true);
     assert_eq!(ControllerStage::new(&p, &lockstep).side_wait(&cycle(&x, &s, None), &x), Some(SideWait::WhilePublished));
+}
+
+#[test]
+fn mss_in_lockstep_waits_for_the_observer_and_ignores_its_estimate() {
+    let p = params("mss");
+    let s = schedule(&p, &[("step:0.1", 1, 0)]);
+    let x = state(&p, 0, 0.0, 0.0);
+    let mut stage = ControllerStage::new(&p, &ControllerOptions::new(&p, true));
+    // The chain must not outrun the observer (its input queue would overflow).
+    assert_eq!(stage.side_wait(&cycle(&x, &s, None), &x), Some(SideWait::WhilePublished));
+    let friction = ObserverFriction { header: x.header, friction_hat_n: 40.0, ..Default::default() };
+    let with = published(stage.step(&cycle(&x, &s, None), &x, Some(&friction)));
+    let mut fresh = ControllerStage::new(&p, &ControllerOptions::new(&p, true));
+    let without = published(fresh.step(&cycle(&x, &s, None), &x, None));
+    assert_eq!(with, without, "plain MSS does not use the friction estimate");
+    assert_eq!(with.0.mode, command_mode::MSS);
 }
 
 #[test]
