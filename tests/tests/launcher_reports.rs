@@ -115,3 +115,39 @@ fn lockstep_runs_lose_no_input_and_repeat_their_record_counts() {
         let _ = std::fs::remove_dir_all(&dir);
     });
 }
+
+/// `pneuservo experiment friction --lockstep` (plain MSS, 135 k cycles): (stderr, the run log).
+fn friction_experiment(test: &str, dir: &std::path::Path) -> (String, pneuservo_logger::Log) {
+    let run_dir = dir.join(test);
+    let out = Command::new(bin_dir().join("pneuservo"))
+        .args(["experiment", "friction", "--lockstep", "--quiet"])
+        .arg("--domain")
+        .arg(domain(test))
+        .arg("--log")
+        .arg(&run_dir)
+        .output()
+        .expect("run pneuservo experiment friction");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{test}: {stderr}");
+    let log = std::fs::read_dir(&run_dir).expect("log dir").flatten().map(|e| e.path()).find(|p| p.extension().is_some_and(|e| e == "pnlog")).expect("a run log");
+    (stderr, pneuservo_logger::Log::read(&log).expect("log"))
+}
+
+#[test]
+fn the_lockstep_friction_experiment_loses_no_input_and_repeats_its_records() {
+    with_watchdog(WATCHDOG, || {
+        let dir = temp_dir("lockstep-friction");
+        // Before the fix the chain outran the observer here: 122 and 41 warnings (12 131 and
+        // 4 795 states lost by the observer) in two runs.
+        let (a_err, a) = friction_experiment("lsf-1", &dir);
+        let (b_err, b) = friction_experiment("lsf-2", &dir);
+        for err in [&a_err, &b_err] {
+            assert!(!err.contains("input samples lost"), "a stage lost inputs in lockstep:\n{}", err.lines().filter(|l| l.contains("lost")).take(5).collect::<Vec<_>>().join("\n"));
+        }
+        let counts = |log: &pneuservo_logger::Log| log.topic_counts().iter().map(|c| (c.topic, c.received, c.lost)).collect::<Vec<_>>();
+        assert_eq!(counts(&a), counts(&b), "two identical lockstep runs logged different samples");
+        assert_eq!(a.records.len(), b.records.len());
+        assert!(counts(&a).iter().all(|&(_, _, lost)| lost == 0), "{:?}", counts(&a));
+        let _ = std::fs::remove_dir_all(&dir);
+    });
+}
