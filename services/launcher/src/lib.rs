@@ -34,7 +34,7 @@ pub use report::{report, LatencyUs, LogCounts, MissedFrom, UpReport};
 pub use supervisor::{restartable, Restart, RestartPolicy, MAX_RESTARTS};
 
 use log_path::unique_log_path;
-use supervisor::{Launch, ProcessSet, STOP_ORDER};
+use supervisor::{Launch, Problems, ProcessSet, STOP_ORDER};
 
 /// Which clock master runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -287,7 +287,7 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
     drop(set);
     // The viewer bridge only shows the run (the logger is its record): one that had to be killed
     // is named in the report, the run is still reported.
-    let (viewer_problems, problems): (Vec<(Role, String)>, Vec<(Role, String)>) = problems.into_iter().partition(|(role, _)| *role == Role::Viewer);
+    let (viewer_problems, problems): (Problems, Problems) = problems.into_iter().partition(|(role, _)| *role == Role::Viewer);
     if !problems.is_empty() {
         bail!("the set did not stop cleanly: {}; log: {}", texts(&problems).join("; "), log_path.display());
     }

@@ -153,6 +153,9 @@ fn describe(status: ExitStatus) -> String {
     }
 }
 
+/// The services that did not stop cleanly, each with what happened.
+pub(crate) type Problems = Vec<(Role, String)>;
+
 /// The process set of a run, stopped (in order) when dropped.
 #[derive(Debug)]
 pub(crate) struct ProcessSet {
@@ -202,7 +205,7 @@ impl ProcessSet {
 
     /// SIGTERM each child in the given order, wait (then SIGKILL after `grace`), reap. Returns
     /// the children that did not exit cleanly, with what happened.
-    pub(crate) fn stop(&mut self, order: &[Role], grace: Duration) -> Vec<(Role, String)> {
+    pub(crate) fn stop(&mut self, order: &[Role], grace: Duration) -> Problems {
         let mut problems = Vec::new();
         for role in order {
             let grace = match role {
