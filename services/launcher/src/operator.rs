@@ -193,7 +193,8 @@ impl Seen {
                 roles.push(r);
             }
         }
-        roles.sort();
+        // The clock master first, then the chain's order.
+        roles.sort_by_key(|r| if matches!(r, Role::Plant | Role::Daq) { 0 } else { *r as usize });
         roles
     }
 }
