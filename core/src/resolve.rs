@@ -39,13 +39,10 @@ pub enum ConfigError {
         source: ParamError,
     },
     /// Out of range after `--set`: the key the error names was set on the command line (or the
-    /// file alone is valid, so the command line made it invalid); `set` is what was given.
-    #[error("--set {set}: {source}")]
-    InvalidSet {
-        set: String,
-        #[source]
-        source: ParamError,
-    },
+    /// file alone is valid, so the command line made it invalid); `set` is what was given. The
+    /// error is in the text and not a `source`, so a `{:#}` chain prints it once.
+    #[error("--set {set}: {error}")]
+    InvalidSet { set: String, error: ParamError },
 }
 
 /// A config resolved and validated.
@@ -95,8 +92,8 @@ fn blame_overrides(e: ConfigError, without: &Config, overrides: &[String]) -> Co
         within(k, key) || within(key, k)
     });
     match set {
-        Some(arg) => ConfigError::InvalidSet { set: arg.trim().to_string(), source },
-        None if !overrides.is_empty() && Params::new(without).is_ok() => ConfigError::InvalidSet { set: overrides.join(" --set "), source },
+        Some(arg) => ConfigError::InvalidSet { set: arg.trim().to_string(), error: source },
+        None if !overrides.is_empty() && Params::new(without).is_ok() => ConfigError::InvalidSet { set: overrides.join(" --set "), error: source },
         None => ConfigError::Invalid { file, source },
     }
 }
@@ -158,6 +155,9 @@ mod tests {
         let e = resolve(file(""), |_| {}, &["rig.mass_kg=0.6".into(), "daq.position.range_v=[10.0,-10.0]".into()]).expect_err("reversed range").to_string();
         assert!(e.starts_with("--set daq.position.range_v=[10.0,-10.0]: invalid config: daq.position.range_v = [10, -10]"), "{e}");
         assert!(!e.contains("my.toml"), "{e}");
+        // The text has it all; no source for a `{:#}` chain to print a second time.
+        let e = resolve(file(""), |_| {}, &["rig.mass_kg=-1".into()]).expect_err("negative");
+        assert!(std::error::Error::source(&e).is_none(), "{e}");
         // A table set whole, and a key the override made invalid elsewhere.
         let e = resolve(file(""), |_| {}, &["daq.valve2.channel=0".into()]).expect_err("both valves on AO0").to_string();
         assert!(e.starts_with("--set daq.valve2.channel=0: ") && e.contains("daq.valve1.channel"), "{e}");
