@@ -24,7 +24,8 @@ pub struct RigCheckArgs {
     /// How long to read the inputs, s.
     #[arg(long, default_value_t = 3.0)]
     pub seconds: f64,
-    /// Add a bounded valve pulse in each direction and check that the position moves the expected way.
+    /// Add small valve pulses each way (ramped, stopped after a few mm, the valves safe and the
+    /// piston still between them) and check that the position moves the expected way.
     #[arg(long = "move")]
     pub move_valves: bool,
     /// Print one JSON object.
