@@ -151,3 +151,25 @@ fn the_lockstep_friction_experiment_loses_no_input_and_repeats_its_records() {
         let _ = std::fs::remove_dir_all(&dir);
     });
 }
+
+#[test]
+fn a_service_logging_to_a_pipe_writes_no_colour_codes() {
+    with_watchdog(WATCHDOG, || {
+        let child = Command::new(bin_dir().join(Role::Estimator.binary()))
+            .arg("--domain")
+            .arg(domain("no-colour"))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn the estimator");
+        std::thread::sleep(Duration::from_millis(500));
+        // SAFETY: kill(2) on the child this test started.
+        unsafe {
+            libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
+        }
+        let out = child.wait_with_output().expect("wait");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("estimator up"), "{err}");
+        assert!(!err.contains('\u{1b}'), "colour codes in a piped log: {err:?}");
+    });
+}

@@ -110,3 +110,18 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::error_text;
+
+    #[test]
+    fn a_cause_the_context_already_quotes_is_said_once() {
+        let cause = std::io::Error::other("timing.period_us = 0: must be within [100, 100000]");
+        let e = anyhow::Error::new(std::io::Error::other(cause.to_string())).context(format!("invalid config: {cause}"));
+        assert_eq!(format!("{e:#}").matches("timing.period_us").count(), 2, "anyhow's own chain repeats it");
+        assert_eq!(error_text(&e), "invalid config: timing.period_us = 0: must be within [100, 100000]");
+        let e = anyhow::anyhow!("no such file").context("cannot read a.toml");
+        assert_eq!(error_text(&e), "cannot read a.toml: no such file");
+    }
+}
