@@ -158,6 +158,8 @@ fn a_service_logging_to_a_pipe_writes_no_colour_codes() {
         let child = Command::new(bin_dir().join(Role::Estimator.binary()))
             .arg("--domain")
             .arg(domain("no-colour"))
+            // Not NO_COLOR: the pipe alone must turn the colours off.
+            .env_remove("NO_COLOR")
             .stdout(std::process::Stdio::null())
             .stderr(std::process::Stdio::piped())
             .spawn()
