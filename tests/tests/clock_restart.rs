@@ -78,7 +78,14 @@ fn after_a_clock_master_restart_every_stage_follows_a_new_trajectory() {
         let x = last_x.expect("the restarted plant cycles");
         assert!((x - 0.05).abs() < 0.005, "the piston is at {x} m, not at the new 0.05 m");
 
-        let statuses = h.stop(&[Role::Plant, Role::Controller, Role::Observer, Role::Estimator]);
+        // A follower that is gone is named, and the command fails.
+        let observer = h.finish(Role::Observer, Duration::from_secs(1));
+        assert!(observer.status.success(), "observer {}", observer.status);
+        let (ok, out, err) = trajectory(&d, "step:0.1");
+        assert!(!ok, "a trajectory the observer never took must fail: {out}");
+        assert!(err.contains("observer: no answer") && err.contains("taken by: plant, controller"), "{err}");
+
+        let statuses = h.stop(&[Role::Plant, Role::Controller, Role::Estimator]);
         for (role, status) in statuses {
             assert!(status.success(), "{} {status}", role.name());
         }
