@@ -29,7 +29,10 @@ fn options(test: &str, spec: &str, duration_s: f64) -> (UpOptions, Params, std::
 #[test]
 fn metrics_are_against_the_trajectory_in_force_at_the_end() {
     with_watchdog(WATCHDOG, || {
-        let (opts, params, dir) = options("in-force", "step:0.1", 8.0);
+        let (mut opts, params, dir) = options("in-force", "step:0.1", 8.0);
+        // With a viewer bridge the trajectory topic has all its subscribers: the change must
+        // still go through (it failed with ExceedsMaxSupportedSubscribers).
+        opts.viewer = format!("save={}", dir.join("live.rrd").display());
         let d = opts.domain.clone();
         let running = std::thread::spawn(move || pneuservo_launcher::up(&opts));
         let second = Trajectory::parse("step:0.2").expect("trajectory");

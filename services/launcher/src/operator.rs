@@ -45,8 +45,10 @@ pub fn set_trajectory(
     timeout: Duration,
 ) -> anyhow::Result<Retarget> {
     let ports = Ports::new(domain, "operator", iceoryx2_config).with_context(|| format!("cannot join domain `{domain}`"))?;
-    let current = ports.subscriber(&OPERATOR_TRAJECTORY, 4)?;
-    // For its port counts (an idle set against one still starting).
+    // No subscriber of our own on the trajectory topic: its 6 are taken when a viewer bridge runs
+    // (plant, observer, controller, logger, viewer, launcher); the followers' answers say which
+    // generation they hold. The service only for its port counts (an idle set against one still
+    // starting).
     let trajectory_service = ports.service(&OPERATOR_TRAJECTORY)?;
     let status = ports.subscriber(&IO_STATUS, 64)?;
     // The controller reports the generation it runs in every trace.
@@ -65,7 +67,7 @@ pub fn set_trajectory(
     // The status subscriber only sees samples published after it connected: wait for one. An idle
     // set does not cycle: its followers answer when nudged.
     while started.elapsed() < timeout {
-        seen.take(&current, &status, &trace, &acks);
+        seen.take(&status, &trace, &acks);
         let clock_answered = seen.clock().is_some();
         if seen.current_seq.is_some() && clock_answered && REQUIRED.iter().all(|r| seen.acks.contains_key(r)) {
             break;
@@ -145,7 +147,7 @@ const CONFIRM_TIMEOUT: Duration = Duration::from_secs(1);
 /// What the set told us before we published.
 #[derive(Debug, Default)]
 struct Seen {
-    /// The newest generation of the trajectory topic's history and of the controller's trace.
+    /// The newest generation in the controller's trace.
     published: u64,
     current_seq: Option<u64>,
     /// Each follower's last answer.
@@ -153,10 +155,7 @@ struct Seen {
 }
 
 impl Seen {
-    fn take(&mut self, current: &Subscriber<OperatorTrajectory>, status: &Subscriber<IoStatus>, trace: &Subscriber<ControllerTrace>, acks: &Subscriber<TrajectoryAck>) {
-        while let Ok(Some(sample)) = current.receive() {
-            self.published = self.published.max(sample.payload().generation);
-        }
+    fn take(&mut self, status: &Subscriber<IoStatus>, trace: &Subscriber<ControllerTrace>, acks: &Subscriber<TrajectoryAck>) {
         while let Ok(Some(sample)) = status.receive() {
             self.current_seq = Some(sample.payload().header.seq);
         }
