@@ -88,19 +88,23 @@ pub fn set_trajectory(
             let lead_cycles = lead.as_nanos().div_ceil(u128::from(period.ns)) as u64;
             k + lead_cycles.max(1)
         }
-        // A clock master waiting for its first trajectory (new, or restarted): from cycle 0.
-        (None, Some(ack)) if ack.in_force == 0 => 0,
+        // A clock master waiting for its first trajectory (new, or restarted): from cycle 0,
+        // unless a launcher (`up` holds its publisher from before it starts the set) is about to
+        // send it its first.
+        (None, Some(ack)) if ack.in_force == 0 => {
+            if other_publishers(&trajectory_service) > 0 {
+                bail!("the set in domain `{domain}` is still starting (its launcher has not sent its trajectory yet): try again");
+            }
+            0
+        }
         (None, Some(_)) => bail!(
             "the set in domain `{domain}` has a trajectory but reported no cycle within {timeout:?} (is its clock master running, and not in lockstep?)"
         ),
         (None, None) => {
-            let (subscribers, publishers) = (ports::subscriber_count(&trajectory_service).saturating_sub(1), ports::publisher_count(&trajectory_service).saturating_sub(1));
-            if subscribers == 0 {
+            if ports::subscriber_count(&trajectory_service) == 0 {
                 bail!("no process set in domain `{domain}`: nothing subscribes to {}", OPERATOR_TRAJECTORY.name);
             }
-            // `up` holds its publisher from before it starts the set: a set still starting would
-            // take this as its first trajectory.
-            if publishers > 0 {
+            if other_publishers(&trajectory_service) > 0 {
                 bail!("the set in domain `{domain}` is still starting (its launcher has not sent its trajectory yet): try again");
             }
             bail!("no clock master (plant or DAQ bridge) answered in domain `{domain}` within {timeout:?}: start it first");
@@ -133,6 +137,11 @@ pub fn set_trajectory(
         );
     }
     Ok(Retarget { generation, start_seq, current_seq: seen.current_seq.unwrap_or(0), taken_by })
+}
+
+/// Publishers of the trajectory topic besides our own.
+fn other_publishers(service: &ports::PubSub<OperatorTrajectory>) -> usize {
+    ports::publisher_count(service).saturating_sub(1)
 }
 
 /// How long an idle set is looked at before its followers are nudged, and before they count as
