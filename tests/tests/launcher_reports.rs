@@ -29,7 +29,10 @@ fn options(test: &str, spec: &str, duration_s: f64) -> (UpOptions, Params, std::
 #[test]
 fn metrics_are_against_the_trajectory_in_force_at_the_end() {
     with_watchdog(WATCHDOG, || {
-        let (opts, params, dir) = options("in-force", "step:0.1", 8.0);
+        let (mut opts, params, dir) = options("in-force", "step:0.1", 8.0);
+        // With a viewer bridge the trajectory topic has all its subscribers: the change must
+        // still go through (it failed with ExceedsMaxSupportedSubscribers).
+        opts.viewer = format!("save={}", dir.join("live.rrd").display());
         let d = opts.domain.clone();
         let running = std::thread::spawn(move || pneuservo_launcher::up(&opts));
         let second = Trajectory::parse("step:0.2").expect("trajectory");
@@ -149,5 +152,29 @@ fn the_lockstep_friction_experiment_loses_no_input_and_repeats_its_records() {
         assert_eq!(a.records.len(), b.records.len());
         assert!(counts(&a).iter().all(|&(_, _, lost)| lost == 0), "{:?}", counts(&a));
         let _ = std::fs::remove_dir_all(&dir);
+    });
+}
+
+#[test]
+fn a_service_logging_to_a_pipe_writes_no_colour_codes() {
+    with_watchdog(WATCHDOG, || {
+        let child = Command::new(bin_dir().join(Role::Estimator.binary()))
+            .arg("--domain")
+            .arg(domain("no-colour"))
+            // Not NO_COLOR: the pipe alone must turn the colours off.
+            .env_remove("NO_COLOR")
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("spawn the estimator");
+        std::thread::sleep(Duration::from_millis(500));
+        // SAFETY: kill(2) on the child this test started.
+        unsafe {
+            libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
+        }
+        let out = child.wait_with_output().expect("wait");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("estimator up"), "{err}");
+        assert!(!err.contains('\u{1b}'), "colour codes in a piped log: {err:?}");
     });
 }

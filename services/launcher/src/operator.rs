@@ -45,8 +45,10 @@ pub fn set_trajectory(
     timeout: Duration,
 ) -> anyhow::Result<Retarget> {
     let ports = Ports::new(domain, "operator", iceoryx2_config).with_context(|| format!("cannot join domain `{domain}`"))?;
-    let current = ports.subscriber(&OPERATOR_TRAJECTORY, 4)?;
-    // For its port counts (an idle set against one still starting).
+    // No subscriber of our own on the trajectory topic: its 6 are taken when a viewer bridge runs
+    // (plant, observer, controller, logger, viewer, launcher); the followers' answers say which
+    // generation they hold. The service only for its port counts (an idle set against one still
+    // starting).
     let trajectory_service = ports.service(&OPERATOR_TRAJECTORY)?;
     let status = ports.subscriber(&IO_STATUS, 64)?;
     // The controller reports the generation it runs in every trace.
@@ -65,7 +67,7 @@ pub fn set_trajectory(
     // The status subscriber only sees samples published after it connected: wait for one. An idle
     // set does not cycle: its followers answer when nudged.
     while started.elapsed() < timeout {
-        seen.take(&current, &status, &trace, &acks);
+        seen.take(&status, &trace, &acks);
         let clock_answered = seen.clock().is_some();
         if seen.current_seq.is_some() && clock_answered && REQUIRED.iter().all(|r| seen.acks.contains_key(r)) {
             break;
@@ -86,19 +88,23 @@ pub fn set_trajectory(
             let lead_cycles = lead.as_nanos().div_ceil(u128::from(period.ns)) as u64;
             k + lead_cycles.max(1)
         }
-        // A clock master waiting for its first trajectory (new, or restarted): from cycle 0.
-        (None, Some(ack)) if ack.in_force == 0 => 0,
+        // A clock master waiting for its first trajectory (new, or restarted): from cycle 0,
+        // unless a launcher (`up` holds its publisher from before it starts the set) is about to
+        // send it its first.
+        (None, Some(ack)) if ack.in_force == 0 => {
+            if other_publishers(&trajectory_service) > 0 {
+                bail!("the set in domain `{domain}` is still starting (its launcher has not sent its trajectory yet): try again");
+            }
+            0
+        }
         (None, Some(_)) => bail!(
             "the set in domain `{domain}` has a trajectory but reported no cycle within {timeout:?} (is its clock master running, and not in lockstep?)"
         ),
         (None, None) => {
-            let (subscribers, publishers) = (ports::subscriber_count(&trajectory_service).saturating_sub(1), ports::publisher_count(&trajectory_service).saturating_sub(1));
-            if subscribers == 0 {
+            if ports::subscriber_count(&trajectory_service) == 0 {
                 bail!("no process set in domain `{domain}`: nothing subscribes to {}", OPERATOR_TRAJECTORY.name);
             }
-            // `up` holds its publisher from before it starts the set: a set still starting would
-            // take this as its first trajectory.
-            if publishers > 0 {
+            if other_publishers(&trajectory_service) > 0 {
                 bail!("the set in domain `{domain}` is still starting (its launcher has not sent its trajectory yet): try again");
             }
             bail!("no clock master (plant or DAQ bridge) answered in domain `{domain}` within {timeout:?}: start it first");
@@ -133,6 +139,11 @@ pub fn set_trajectory(
     Ok(Retarget { generation, start_seq, current_seq: seen.current_seq.unwrap_or(0), taken_by })
 }
 
+/// Publishers of the trajectory topic besides our own.
+fn other_publishers(service: &ports::PubSub<OperatorTrajectory>) -> usize {
+    ports::publisher_count(service).saturating_sub(1)
+}
+
 /// How long an idle set is looked at before its followers are nudged, and before they count as
 /// all there is.
 const NUDGE_AFTER: Duration = Duration::from_millis(30);
@@ -145,7 +156,7 @@ const CONFIRM_TIMEOUT: Duration = Duration::from_secs(1);
 /// What the set told us before we published.
 #[derive(Debug, Default)]
 struct Seen {
-    /// The newest generation of the trajectory topic's history and of the controller's trace.
+    /// The newest generation in the controller's trace.
     published: u64,
     current_seq: Option<u64>,
     /// Each follower's last answer.
@@ -153,10 +164,7 @@ struct Seen {
 }
 
 impl Seen {
-    fn take(&mut self, current: &Subscriber<OperatorTrajectory>, status: &Subscriber<IoStatus>, trace: &Subscriber<ControllerTrace>, acks: &Subscriber<TrajectoryAck>) {
-        while let Ok(Some(sample)) = current.receive() {
-            self.published = self.published.max(sample.payload().generation);
-        }
+    fn take(&mut self, status: &Subscriber<IoStatus>, trace: &Subscriber<ControllerTrace>, acks: &Subscriber<TrajectoryAck>) {
         while let Ok(Some(sample)) = status.receive() {
             self.current_seq = Some(sample.payload().header.seq);
         }
