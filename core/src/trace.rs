@@ -31,6 +31,28 @@ pub struct TraceRow {
 pub const CSV_HEADER: &str =
     "t_s,x_ref_m,x_m,v_m_s,p1_pa,p2_pa,u_v,friction_hat_n,x_true_m,v_true_m_s,friction_true_n,u1_v,u2_v,u_unsat_v,s1_m,s2_m_s,s3_n";
 
+/// The names of the columns of [`CSV_HEADER`], in the order of [`TraceRow::values`] (the
+/// Parquet export's float columns).
+pub const COLUMNS: [&str; 17] = [
+    "t_s",
+    "x_ref_m",
+    "x_m",
+    "v_m_s",
+    "p1_pa",
+    "p2_pa",
+    "u_v",
+    "friction_hat_n",
+    "x_true_m",
+    "v_true_m_s",
+    "friction_true_n",
+    "u1_v",
+    "u2_v",
+    "u_unsat_v",
+    "s1_m",
+    "s2_m_s",
+    "s3_n",
+];
+
 /// The CSV text of a run: the header, then one line per row. `pneuservo sim --csv` and
 /// `pneuservo log export` both write exactly this, so their files can be compared byte for byte.
 pub fn to_csv<'a>(rows: impl IntoIterator<Item = &'a TraceRow>) -> String {
@@ -43,9 +65,9 @@ pub fn to_csv<'a>(rows: impl IntoIterator<Item = &'a TraceRow>) -> String {
 }
 
 impl TraceRow {
-    /// Appends the row and a newline; floats in Rust's shortest round-trip form.
-    pub fn write_csv(&self, out: &mut String) {
-        let cols = [
+    /// The row's values in the order of [`COLUMNS`].
+    pub fn values(&self) -> [f64; 17] {
+        [
             self.t_s,
             self.x_ref_m,
             self.x_m,
@@ -63,8 +85,12 @@ impl TraceRow {
             self.s1_m,
             self.s2_m_s,
             self.s3_n,
-        ];
-        for (i, v) in cols.iter().enumerate() {
+        ]
+    }
+
+    /// Appends the row and a newline; floats in Rust's shortest round-trip form.
+    pub fn write_csv(&self, out: &mut String) {
+        for (i, v) in self.values().iter().enumerate() {
             if i > 0 {
                 out.push(',');
             }
@@ -105,6 +131,7 @@ mod tests {
         row.write_csv(&mut s);
         let fields: Vec<&str> = s.trim_end().split(',').collect();
         assert_eq!(fields.len(), CSV_HEADER.split(',').count());
+        assert_eq!(COLUMNS.join(","), CSV_HEADER);
         assert_eq!(fields[1].parse::<f64>().expect("f64").to_bits(), (0.1f64 + 0.2).to_bits());
         assert_eq!(fields[2].parse::<f64>().expect("f64").to_bits(), (1.0f64 / 3.0).to_bits());
         assert_eq!(fields[3].parse::<f64>().expect("f64").to_bits(), (-1e-300f64).to_bits());

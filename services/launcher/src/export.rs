@@ -13,6 +13,8 @@ use pneuservo_log::{Log, LogEnd, Record, Topics};
 #[derive(Debug, Clone)]
 pub struct RunRows {
     pub rows: Vec<TraceRow>,
+    /// The cycle (`seq`) of each row.
+    pub seqs: Vec<u64>,
     pub metric_samples: Vec<MetricSample>,
     /// Cycles seen on some topic but left out because a chain sample was missing.
     pub incomplete_cycles: u64,
@@ -33,12 +35,14 @@ pub fn run_rows(log: &Log) -> anyhow::Result<RunRows> {
     let params = params_of(log)?;
     let cycles = log.cycles();
     let mut rows = Vec::with_capacity(cycles.len());
+    let mut seqs = Vec::with_capacity(cycles.len());
     let mut metric_samples = Vec::with_capacity(cycles.len());
     let (mut incomplete_cycles, mut incomplete_lacked) = (0, Topics::NONE);
     for cycle in cycles {
         match (cycle.trace_row(&params.period), cycle.metric_sample(&params.period)) {
             (Ok(row), Ok(sample)) => {
                 rows.push(row);
+                seqs.push(cycle.seq);
                 metric_samples.push(sample);
             }
             (Err(lacked), _) | (_, Err(lacked)) => {
@@ -49,7 +53,7 @@ pub fn run_rows(log: &Log) -> anyhow::Result<RunRows> {
     }
     let mut statuses: Vec<IoStatus> = log.records.iter().filter_map(|r| if let Record::Status(s) = r { Some(*s) } else { None }).collect();
     statuses.sort_by_key(|s| s.header.seq);
-    Ok(RunRows { rows, metric_samples, incomplete_cycles, incomplete_lacked, statuses, params })
+    Ok(RunRows { rows, seqs, metric_samples, incomplete_cycles, incomplete_lacked, statuses, params })
 }
 
 /// The CSV text of rows, exactly as `pneuservo sim --csv` writes it (DESIGN §6 byte-identity).

@@ -1,4 +1,4 @@
-//! pneuservo-launcher: the logic of `pneuservo up` and `pneuservo log export`.
+//! pneuservo-launcher: the logic of `pneuservo up`, `pneuservo log export` and `pneuservo log compare`.
 //!
 //! [`up`] finds the service binaries beside the current executable, starts the set in a domain,
 //! waits until every service has announced itself, publishes the trajectory, stops after the
@@ -7,11 +7,16 @@
 //! and reports the metrics of DESIGN §5, the latency figures and the logger's counts. If a child
 //! dies it names it and how, stops the rest and returns an error.
 
+pub mod compare;
+mod compare_table;
+pub mod events;
 pub mod export;
 pub mod ident_log;
 mod log_path;
 pub mod operator;
+pub mod parquet_export;
 mod report;
+pub mod same_file;
 mod supervisor;
 
 use std::path::{Path, PathBuf};
@@ -27,9 +32,13 @@ use pneuservo_runtime::signals as runtime;
 use pneuservo_interfaces::topics::{lifecycle, IO_STATUS, OPERATOR_TRAJECTORY};
 use pneuservo_interfaces::{OperatorTrajectory, Role};
 
+pub use compare::{compare_runs, Compared, Segment};
+pub use compare_table::{to_json as compare_json, to_text as compare_text};
 pub use ident_log::{ident_run, IdentRun};
 pub use export::{log_export, run_rows, trace_csv, ExportReport, RunRows};
 pub use operator::{set_trajectory, Retarget};
+pub use parquet_export::log_export_parquet;
+pub use same_file::same_file;
 pub use report::{report, LatencyUs, LogCounts, MissedFrom, UpReport};
 pub use supervisor::{restartable, Restart, RestartPolicy, MAX_RESTARTS};
 

@@ -10,7 +10,7 @@ use pneuservo_interfaces::topics::{IO_STATUS, MEASUREMENT};
 use pneuservo_log::{Log, LogEnd};
 use serde::Serialize;
 
-use crate::export::run_rows;
+use crate::export::{run_rows, RunRows};
 use crate::supervisor::Restart;
 
 #[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
@@ -140,6 +140,11 @@ fn percentile(sorted: &[u64], q: f64) -> u64 {
 pub fn report(log_path: &Path, trajectory: &Trajectory, wall_s: f64, interrupted: bool, lockstep: bool) -> anyhow::Result<UpReport> {
     let log = Log::read(log_path)?;
     let rr = run_rows(&log)?;
+    Ok(report_of(&log, &rr, log_path, trajectory, wall_s, interrupted, lockstep))
+}
+
+/// The report of the run in `log` (read from `log_path`, its rows `rr`), measured against `trajectory`.
+pub(crate) fn report_of(log: &Log, rr: &RunRows, log_path: &Path, trajectory: &Trajectory, wall_s: f64, interrupted: bool, lockstep: bool) -> UpReport {
     let shape = trajectory.metric_shape(rr.params.plant.initial.x_m);
     let metrics = metrics::compute(&rr.metric_samples, &shape, rr.params.period.s);
     let mut latencies: Vec<u64> = rr.statuses.iter().map(|s| s.command_latency_ns).filter(|l| *l != NO_LATENCY).collect();
@@ -163,7 +168,7 @@ pub fn report(log_path: &Path, trajectory: &Trajectory, wall_s: f64, interrupted
     if let Some(stats) = log.logger_stats() {
         lost = lost.max(stats.topics.iter().map(|t| t.lost).sum());
     }
-    Ok(UpReport {
+    UpReport {
         metrics,
         // The clock master's cycles (one io/status each); rows may be fewer in real time when
         // the controller skipped stale cycles.
@@ -177,7 +182,7 @@ pub fn report(log_path: &Path, trajectory: &Trajectory, wall_s: f64, interrupted
         interrupted,
         lockstep,
         restarts: Vec::new(),
-    })
+    }
 }
 
 #[cfg(test)]

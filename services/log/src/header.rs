@@ -24,9 +24,14 @@ impl LogHeader {
     /// The validated parameters of the config stored in the header: what the run ran with,
     /// through the same resolver as every binary's config.
     pub fn params(&self) -> Result<pneuservo_core::params::Params, StoredConfigError> {
+        Ok(self.resolved()?.params)
+    }
+
+    /// The config stored in the header resolved (every key) and validated, as the services read it.
+    pub fn resolved(&self) -> Result<pneuservo_core::resolve::Resolved, StoredConfigError> {
         use pneuservo_core::resolve::{resolve, ConfigOrigin};
         let origin = ConfigOrigin::File { name: "stored in the log", text: &self.config_toml };
-        Ok(resolve(origin, |_| {}, &[])?.params)
+        Ok(resolve(origin, |_| {}, &[])?)
     }
 }
 

@@ -1,12 +1,14 @@
 //! `pneuservo`: the user's front door. The binary's `main.rs` only parses and dispatches here.
 
 pub mod cli;
+pub mod compare_plot;
 pub mod design;
 pub mod experiment;
 pub mod figures;
 pub mod friction_section;
 pub mod identify;
 pub mod identify_plot;
+pub mod log_compare;
 pub mod model;
 pub mod plot;
 pub mod report;
@@ -48,11 +50,21 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Rig(RigCommand::Check(args)) => rig::check(&args, out),
         Command::Experiment(ExperimentCommand::Friction(args)) => experiment::run(&args, out),
         Command::Identify(IdentifyCommand::Friction(args)) => identify::run(&args, out),
-        Command::Log(LogCommand::Export { run, csv }) => {
-            let report = pneuservo_launcher::log_export(&run, &csv)?;
-            writeln!(out, "{}: {report}; wrote {}", run.display(), csv.display())?;
+        Command::Log(LogCommand::Export { run, csv, parquet }) => {
+            if csv.is_some() && csv == parquet {
+                anyhow::bail!("--csv and --parquet name the same file: give two files");
+            }
+            if let Some(csv) = csv {
+                let report = pneuservo_launcher::log_export(&run, &csv)?;
+                writeln!(out, "{}: {report}; wrote {}", run.display(), csv.display())?;
+            }
+            if let Some(parquet) = parquet {
+                let report = pneuservo_launcher::log_export_parquet(&run, &parquet)?;
+                writeln!(out, "{}: {report}; wrote {}", run.display(), parquet.display())?;
+            }
             Ok(())
         }
+        Command::Log(LogCommand::Compare(args)) => log_compare::run(&args, out),
         Command::Log(LogCommand::ToRrd { run, file, decimate }) => {
             let stats = pneuservo_viewer::log_to_rrd(&run, &file, decimate).with_context(|| format!("cannot turn {} into a recording", run.display()))?;
             writeln!(out, "{}: {} cycles into {}", run.display(), stats.kept, file.display())?;

@@ -1,19 +1,27 @@
-//! The commands on files: `log export`, `log to-rrd`, `config default`, `config check`.
+//! The commands on files: `log export`, `log compare`, `log to-rrd`, `config default`, `config check`.
 
 use std::path::PathBuf;
 
-use clap::Subcommand;
+use clap::{Args, Subcommand};
 
 #[derive(Debug, Subcommand)]
 pub enum LogCommand {
-    /// Write a logged run as the CSV of `pneuservo sim --csv`.
+    /// Write a logged run as the CSV of `pneuservo sim --csv`, as Parquet, or both.
     Export {
-        /// The run's log file (`runs/*.pslog`).
+        /// The run's log file (`runs/*.pnlog`).
         run: PathBuf,
         /// The CSV file to write.
+        #[arg(long, required_unless_present = "parquet")]
+        csv: Option<PathBuf>,
+        /// The Parquet file to write: a `seq` column and the CSV's columns, typed (UInt64,
+        /// Float64), zstd-compressed; the run's resolved config and its events (trajectory
+        /// changes) as file metadata (`pneuservo.config`, `pneuservo.events`, `pneuservo.run`).
         #[arg(long)]
-        csv: PathBuf,
+        parquet: Option<PathBuf>,
     },
+    /// Print the metrics of several logged runs side by side (and of the segments between the
+    /// trajectory changes of a run), and plot their position errors and valve commands.
+    Compare(CompareArgs),
     /// Turn a logged run into a Rerun recording (.rrd) with the live viewer's entities and layout.
     ToRrd {
         /// The run's log file (`runs/*.pnlog`).
@@ -38,4 +46,17 @@ pub enum ConfigCommand {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+}
+
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The runs' log files (`runs/*.pnlog`), each once.
+    #[arg(required = true)]
+    pub runs: Vec<PathBuf>,
+    /// Write an overlay plot (PNG): position error and valve command against time, one colour per run.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }

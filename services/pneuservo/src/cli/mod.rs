@@ -10,7 +10,7 @@ mod rig;
 
 use clap::{Parser, Subcommand};
 
-pub use self::files::{ConfigCommand, LogCommand};
+pub use self::files::{CompareArgs, ConfigCommand, LogCommand};
 pub use self::identification::{ExperimentCommand, ExperimentFrictionArgs, IdentifyCommand, IdentifyFrictionArgs};
 pub use self::model_flags::{ControllerArg, EstimatorArg, ModelArgs, ProfileArg, SensorsArg, SetupArgs};
 pub use self::offline::{DesignArgs, ReproduceArgs, SimArgs, TuneArgs};

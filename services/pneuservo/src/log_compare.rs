@@ -1,0 +1,32 @@
+//! `pneuservo log compare RUN... [--plot FILE.png] [--json]`: the metrics of logged runs side by
+//! side (`pneuservo_launcher::compare`), and their overlay plot (`compare_plot`).
+
+use std::io::Write;
+
+use anyhow::{bail, Context, Result};
+
+use crate::cli::CompareArgs;
+
+pub fn run(args: &CompareArgs, out: &mut dyn Write) -> Result<()> {
+    if let Some(plot) = &args.plot {
+        if !plot.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+            bail!("--plot {}: the plot is a PNG file; give a name ending in .png", plot.display());
+        }
+        if let Some(run) = args.runs.iter().find(|r| pneuservo_launcher::same_file(r, plot)) {
+            bail!("--plot {} is the run {} itself: give another file", plot.display(), run.display());
+        }
+    }
+    let runs = pneuservo_launcher::compare_runs(&args.runs)?;
+    if let Some(plot) = &args.plot {
+        crate::compare_plot::draw(&runs, plot).with_context(|| format!("cannot draw {}", plot.display()))?;
+    }
+    if args.json {
+        writeln!(out, "{}", pneuservo_launcher::compare_json(&runs)).context("cannot write to stdout")?;
+    } else {
+        write!(out, "{}", pneuservo_launcher::compare_text(&runs)).context("cannot write to stdout")?;
+        if let Some(plot) = &args.plot {
+            writeln!(out, "wrote {}", plot.display()).context("cannot write to stdout")?;
+        }
+    }
+    Ok(())
+}
