@@ -40,7 +40,7 @@ pub struct Segment {
     pub generation: u64,
     pub spec: String,
     pub start_seq: u64,
-    /// Run time of its first cycle and after its last, s.
+    /// Run time of its first cycle, and of the next trajectory's first (or after the run's last), s.
     pub from_s: f64,
     pub to_s: f64,
     /// Measured against its own trajectory, times from its start (a step from the position at
@@ -115,7 +115,7 @@ fn segments(path: &Path, trajectories: &[TrajectoryRecord], rr: &RunRows) -> any
             spec: t.spec.clone(),
             start_seq: t.start_seq,
             from_s,
-            to_s: from_s + last.t_s + period.s,
+            to_s: trajectories.get(i + 1).map_or(from_s + last.t_s + period.s, |next| period.cycle_time_s(next.start_seq)),
             metrics: metrics::compute(&samples, &shape, period.s),
         });
     }
