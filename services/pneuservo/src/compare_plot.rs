@@ -8,7 +8,7 @@ use plotters::style::RGBColor;
 use pneuservo_launcher::compare::controller_name;
 use pneuservo_launcher::Compared;
 
-use crate::plot::{decimate, draw as draw_panels, Panel, Series};
+use crate::plot::{decimate, draw_lines, Panel, Series};
 
 /// One colour per run (matplotlib's tab10), repeating after ten.
 const PALETTE: [RGBColor; 10] = [
@@ -51,5 +51,6 @@ pub fn draw(runs: &[Compared], path: &Path) -> Result<()> {
         },
         Panel { title: "valve command u".into(), x_label: "t [s]".into(), y_label: "u [V]".into(), series: command },
     ];
-    draw_panels(path, 1400, 900, 1, &panels)
+    // 1-pixel lines: a chattering command reverses every sample (see `draw_lines`).
+    draw_lines(path, 1400, 900, 1, &panels, 1)
 }

@@ -57,6 +57,13 @@ fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
 
 /// Draws `panels` stacked in a grid of `cols` columns into a PNG of `width` x `height` pixels.
 pub fn draw(path: &Path, width: u32, height: u32, cols: usize, panels: &[Panel]) -> Result<()> {
+    draw_lines(path, width, height, cols, panels, 2)
+}
+
+/// [`draw`] with lines `stroke` pixels wide. Lines wider than 1 pixel are polygons in plotters,
+/// and a trace that reverses within a sample (a chattering command) draws a long spike at the
+/// turn; 1-pixel lines have none.
+pub fn draw_lines(path: &Path, width: u32, height: u32, cols: usize, panels: &[Panel], stroke: u32) -> Result<()> {
     fonts();
     let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{}: {e}", path.display()))?;
@@ -81,7 +88,7 @@ pub fn draw(path: &Path, width: u32, height: u32, cols: usize, panels: &[Panel])
         for s in &panel.series {
             let color = s.color;
             chart
-                .draw_series(LineSeries::new(s.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()), color.stroke_width(2)))
+                .draw_series(LineSeries::new(s.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()), color.stroke_width(stroke)))
                 .map_err(|e| anyhow!("{}: {e}", path.display()))?
                 .label(s.name.as_str())
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
