@@ -1,6 +1,6 @@
 //! `pneuservo log compare` and `pneuservo log export --parquet` as a user runs them, on real
-//! lockstep runs of the process set (each in its own iceoryx2 domain), and on a real-time run
-//! whose trajectory is changed while it runs.
+//! lockstep runs of the process set (each in its own iceoryx2 domain), one of them with its
+//! trajectory changed while it runs.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -177,15 +177,17 @@ fn compare_measures_each_trajectory_of_a_run_that_changed_it_on_its_own() {
         let dir = temp_dir("compare-segments");
         let d = domain("cmpseg");
         let up = Command::new(bin_dir().join("pneuservo"))
-            .args(["up", "--controller", "lugre", "--trajectory", "step:0.05", "--duration", "6", "--log", s(&dir), "--domain", &d, "--json"])
+            .args(["up", "--lockstep", "--controller", "lugre", "--trajectory", "step:0.05", "--duration", "60", "--log", s(&dir), "--domain", &d, "--json"])
             .stdout(std::process::Stdio::piped())
             .stderr(std::process::Stdio::piped())
             .spawn()
             .expect("up starts");
-        // Retry until the set is up and answers; a generous lead for a loaded machine.
+        // Retry until the set is up and answers. Lockstep runs at several thousand cycles/s, so
+        // the new step starts 3 s of run time (2586 cycles) after the cycle the set reported,
+        // well before the 60 s run ends.
         let started = Instant::now();
         loop {
-            let o = pneuservo(&["trajectory", "--domain", &d, "--lead-ms", "1000", "step:0.2"]);
+            let o = pneuservo(&["trajectory", "--domain", &d, "--lead-ms", "3000", "step:0.2"]);
             if o.status.success() {
                 break;
             }
@@ -204,10 +206,13 @@ fn compare_measures_each_trajectory_of_a_run_that_changed_it_on_its_own() {
         assert_eq!((segments[0]["trajectory"].as_str(), segments[1]["trajectory"].as_str()), (Some("step:0.05"), Some("step:0.2")));
         assert_eq!(segments[0]["to_s"], segments[1]["from_s"]);
         assert!(segments[1]["start_seq"].as_u64() > Some(0));
-        // Each trajectory against itself: the new step is reached and held.
-        let second = &segments[1];
-        assert!(second["rise_time_s"].as_f64().is_some_and(|r| r > 0.0 && r < 1.0), "{second}");
-        assert!(second["ss_peak_error_mm"].as_f64().is_some_and(|e| e < 5.0), "{second}");
+        // Each trajectory against itself: each step is reached and held (MSS + LuGre holds a
+        // step to well under a millimetre with ideal sensors).
+        for segment in segments {
+            assert!(segment["rise_time_s"].as_f64().is_some_and(|r| r > 0.0 && r < 1.0), "{segment}");
+            assert!(segment["ss_peak_error_mm"].as_f64().is_some_and(|e| e < 1.0), "{segment}");
+        }
+        assert_eq!(segments[0]["cycles"].as_u64().zip(segments[1]["cycles"].as_u64()).map(|(a, b)| a + b), up["cycles"].as_u64());
         assert!(run["ss_peak_error_mm"].as_f64().is_some_and(|e| e > 100.0), "{run}");
         let table = ok(&pneuservo(&["log", "compare", &log]));
         assert!(table.contains("step:0.2") && table.contains(" #2"), "{table}");
