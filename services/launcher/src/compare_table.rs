@@ -41,7 +41,7 @@ fn columns(runs: &[Compared]) -> Vec<Column> {
     let mut out = Vec::new();
     for c in runs {
         let r = &c.report;
-        let mut cells = vec![c.name.clone(), controller_name(c.controller).to_string(), c.trajectory.clone(), format!("0-{:.3}", c.duration_s)];
+        let mut cells = vec![c.name.clone(), controller_name(c.controller).to_string(), c.trajectory.clone(), format!("{:.3}-{:.3}", 0.0, c.duration_s)];
         let mut m = metric_cells(&r.metrics);
         // The clock master's cycles, as `up` counts them.
         m[6] = r.cycles.to_string();

@@ -1,5 +1,6 @@
 //! `log compare --plot`: the runs overlaid in two panels, position error (mm) and valve command
-//! u (V) against time, one colour per run, the legend naming each run and its controller.
+//! u (V) against time, one colour per run, the legend naming each run and its controller; a
+//! vertical line in the run's colour where its trajectory changed.
 
 use std::path::Path;
 
@@ -25,10 +26,15 @@ const PALETTE: [RGBColor; 10] = [
 ];
 const MAX_POINTS: usize = 4000;
 
-/// The error axis, ±mm: 1.5 × the largest steady-state peak error of the runs and their
-/// segments, so the steady state fills the panel and the start transient leaves it.
+/// The error axis, ±mm: 1.5 × the largest steady-state peak error of the runs (of its segments
+/// for a run that changed its trajectory: measured against its first, its own figure is the
+/// distance to a reference it left), so the steady state fills the panel and the start
+/// transient leaves it.
 pub fn error_axis_mm(runs: &[Compared]) -> f64 {
-    let peaks = runs.iter().flat_map(|c| std::iter::once(&c.report.metrics).chain(c.segments.iter().map(|s| &s.metrics)));
+    let peaks = runs.iter().flat_map(|c| {
+        let own = if c.segments.is_empty() { Some(&c.report.metrics) } else { None };
+        own.into_iter().chain(c.segments.iter().map(|s| &s.metrics))
+    });
     (1.5 * peaks.map(|m| m.ss_peak_error_m * 1e3).fold(0.0, f64::max)).max(0.05)
 }
 
@@ -40,6 +46,11 @@ pub fn draw(runs: &[Compared], path: &Path) -> Result<()> {
         let e = c.samples.iter().map(|s| (s.t_s, ((s.x_m - s.x_ref_m) * 1e3).clamp(-limit, limit))).collect();
         let u = c.samples.iter().map(|s| (s.t_s, s.u_v)).collect();
         error.push(Series { name: name.clone(), color: *color, points: decimate(e, MAX_POINTS) });
+        // Where the run's trajectory changed: a vertical line across the error panel.
+        for seg in c.segments.iter().skip(1) {
+            let points = vec![(seg.from_s, -limit), (seg.from_s, limit)];
+            error.push(Series { name: format!("{} #{}: {} from {:.3} s", c.name, seg.generation, seg.spec, seg.from_s), color: *color, points });
+        }
         command.push(Series { name, color: *color, points: decimate(u, MAX_POINTS) });
     }
     let panels = [
