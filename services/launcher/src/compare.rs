@@ -121,3 +121,47 @@ fn segments(path: &Path, trajectories: &[TrajectoryRecord], rr: &RunRows) -> any
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pneuservo_core::config::Config;
+    use pneuservo_core::params::Params;
+    use pneuservo_log::Topics;
+
+    /// 4 s at 1 ms: step:0.1 until cycle 1000, then step:0.2; the position follows each step at
+    /// once but is 1 mm off from 1.5 s to 3 s of run time.
+    fn rows() -> RunRows {
+        let mut config = Config::default();
+        config.timing.period_us = 1000;
+        let params = Params::new(&config).expect("params");
+        let seqs: Vec<u64> = (0..4000).collect();
+        let metric_samples = seqs
+            .iter()
+            .map(|&k| {
+                let t_s = params.period.cycle_time_s(k);
+                let x_ref_m = if k < 1000 { 0.1 } else { 0.2 };
+                let off = if (1500..3000).contains(&k) { 0.001 } else { 0.0 };
+                MetricSample { t_s, x_ref_m, x_m: x_ref_m + off, u_v: 0.0, saturated: false }
+            })
+            .collect();
+        RunRows { rows: Vec::new(), seqs, metric_samples, incomplete_cycles: 0, incomplete_lacked: Topics::NONE, statuses: Vec::new(), params }
+    }
+
+    #[test]
+    fn each_segment_is_measured_over_its_own_last_second() {
+        let t = |generation, start_seq, spec: &str| TrajectoryRecord { generation, start_seq, spec: spec.into() };
+        let segs = segments(Path::new("run.pnlog"), &[t(1, 0, "step:0.1"), t(2, 1000, "step:0.2")], &rows()).expect("segments");
+        assert_eq!(segs.len(), 2);
+        assert_eq!((segs[0].from_s, segs[0].to_s, segs[1].from_s), (0.0, 1.0, 1.0));
+        assert_eq!((segs[0].metrics.cycles, segs[1].metrics.cycles), (1000, 3000));
+        // The second's steady state is its last second (3-4 s of run time), after the offset.
+        assert_eq!(segs[1].metrics.ss_peak_error_m, 0.0);
+        assert_eq!(segs[1].spec, "step:0.2");
+        // A trajectory replaced before its start has no cycles and no column.
+        let segs = segments(Path::new("run.pnlog"), &[t(1, 0, "step:0.1"), t(3, 2000, "step:0.2")], &rows()).expect("segments");
+        assert_eq!(segs.iter().map(|s| s.generation).collect::<Vec<_>>(), vec![1, 3]);
+        let segs = segments(Path::new("run.pnlog"), &[t(1, 0, "step:0.1"), t(2, 2000, "step:0.3"), t(3, 2000, "step:0.2")], &rows()).expect("segments");
+        assert_eq!(segs.iter().map(|s| s.generation).collect::<Vec<_>>(), vec![1, 3]);
+    }
+}

@@ -40,19 +40,22 @@ pub fn events(log: &Log, period: &Period) -> Vec<Event> {
         .collect()
 }
 
-/// The trajectories of a run, one per generation (a generation published again, as after a
-/// restart, counts once), in the order they start.
+/// The trajectories the run ran, in the order they start, by the services' rule
+/// (`pneuservo_runtime::trajectory`): a generation no newer than one already taken is ignored
+/// (one published again, as after a restart, counts once), and a new one replaces those that
+/// start at or after its start.
 pub fn trajectories(log: &Log) -> Vec<TrajectoryRecord> {
-    let mut out: Vec<TrajectoryRecord> = Vec::new();
+    let mut schedule: Vec<TrajectoryRecord> = Vec::new();
     for record in &log.records {
         if let Record::Trajectory(t) = record {
-            if !out.iter().any(|o| o.generation == t.generation) {
-                out.push(t.clone());
+            if schedule.iter().any(|a| a.generation >= t.generation) {
+                continue;
             }
+            schedule.retain(|a| a.start_seq < t.start_seq);
+            schedule.push(t.clone());
         }
     }
-    out.sort_by_key(|t| (t.start_seq, t.generation));
-    out
+    schedule
 }
 
 #[cfg(test)]
@@ -65,12 +68,16 @@ mod tests {
         let t = |generation, start_seq, spec: &str| Record::Trajectory(TrajectoryRecord { generation, start_seq, spec: spec.into() });
         let header = LogHeader { format_version: pneuservo_log::FORMAT_VERSION, created_unix_ms: 0, domain: "t".into(), config_toml: String::new(), writer: "t".into() };
         let records = vec![t(1, 0, "step:0.1"), t(2, 500, "step:0.2"), t(2, 500, "step:0.2")];
-        let log = Log { header, records, end: LogEnd::Clean };
+        let mut log = Log { header, records, end: LogEnd::Clean };
         let specs: Vec<(u64, String)> = trajectories(&log).into_iter().map(|t| (t.start_seq, t.spec)).collect();
         assert_eq!(specs, vec![(0, "step:0.1".to_string()), (500, "step:0.2".to_string())]);
+        // A newer one that starts earlier replaces the one that had not started yet.
+        log.records.push(t(3, 400, "step:0.3"));
+        let generations: Vec<u64> = trajectories(&log).into_iter().map(|t| t.generation).collect();
+        assert_eq!(generations, vec![1, 3]);
         let period = Period::from_us(1000);
         let e = events(&log, &period);
-        assert_eq!(e.len(), 3, "the events as logged");
+        assert_eq!(e.len(), 4, "the events as logged");
         assert_eq!(e[1], Event::Trajectory { generation: 2, start_seq: 500, start_s: period.cycle_time_s(500), spec: "step:0.2".into() });
         let json = serde_json::to_value(&e[1]).expect("json");
         assert_eq!(json["kind"], "trajectory");
