@@ -2,16 +2,17 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Subcommand};
+use clap::{ArgGroup, Args, Subcommand};
 
 #[derive(Debug, Subcommand)]
 pub enum LogCommand {
     /// Write a logged run as the CSV of `pneuservo sim --csv`, as Parquet, or both.
+    #[command(group(ArgGroup::new("output").required(true).multiple(true).args(["csv", "parquet"])))]
     Export {
         /// The run's log file (`runs/*.pnlog`).
         run: PathBuf,
         /// The CSV file to write.
-        #[arg(long, required_unless_present = "parquet")]
+        #[arg(long)]
         csv: Option<PathBuf>,
         /// The Parquet file to write: a `seq` column and the CSV's columns, typed (UInt64,
         /// Float64), zstd-compressed; the run's resolved config and its events (trajectory
