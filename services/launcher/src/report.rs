@@ -10,7 +10,7 @@ use pneuservo_interfaces::topics::{IO_STATUS, MEASUREMENT};
 use pneuservo_log::{Log, LogEnd, Record, TrajectoryRecord};
 use serde::Serialize;
 
-use crate::export::run_rows;
+use crate::export::{run_rows, RunRows};
 use crate::supervisor::Restart;
 
 #[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
@@ -195,6 +195,12 @@ fn percentile(sorted: &[u64], q: f64) -> u64 {
 pub fn report(log_path: &Path, trajectory: &Trajectory, wall_s: f64, interrupted: bool, lockstep: bool) -> anyhow::Result<UpReport> {
     let log = Log::read(log_path)?;
     let rr = run_rows(&log)?;
+    report_of(&log, &rr, log_path, trajectory, wall_s, interrupted, lockstep)
+}
+
+/// The report of the run in `log` (read from `log_path`, its rows `rr`), measured against the
+/// trajectory in force at its end (`trajectory` if no change replaced it).
+pub(crate) fn report_of(log: &Log, rr: &RunRows, log_path: &Path, trajectory: &Trajectory, wall_s: f64, interrupted: bool, lockstep: bool) -> anyhow::Result<UpReport> {
     let ts = rr.params.period.s;
     let records: Vec<TrajectoryRecord> = log.records.iter().filter_map(|r| if let Record::Trajectory(t) = r { Some(t.clone()) } else { None }).collect();
     let last_seq = rr.metric_samples.last().map_or(0, |s| (s.t_s / ts).round() as u64);
