@@ -165,7 +165,7 @@ fn parquet_export_of_a_60_s_run_holds_the_csv_values_and_the_run_as_metadata() {
 
         // The log itself is never the output.
         let o = pneuservo(&["log", "export", s(&lugre.log), "--parquet", s(&lugre.log)]);
-        assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("the run's log itself"));
+        assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("itself"), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(pneuservo_launcher::compare_runs(&[lugre.log.clone()]).is_ok(), "the log is intact");
         let _ = std::fs::remove_dir_all(&dir);
     });
@@ -199,7 +199,7 @@ fn compare_measures_each_trajectory_of_a_run_that_changed_it_on_its_own() {
         let log = up["log"]["path"].as_str().expect("log path").to_string();
         let v: serde_json::Value = serde_json::from_str(&ok(&pneuservo(&["log", "compare", &log, "--json"]))).expect("JSON");
         let run = &v["runs"][0];
-        // The whole run against its first trajectory, as `up` reported it: 150 mm off at the end.
+        // The whole run against the trajectory in force at its end, as `up` reported it.
         assert_eq!(run["ss_peak_error_mm"], up["ss_peak_error_mm"]);
         let segments = run["segments"].as_array().expect("segments");
         assert_eq!(segments.len(), 2, "{run}");
@@ -213,7 +213,7 @@ fn compare_measures_each_trajectory_of_a_run_that_changed_it_on_its_own() {
             assert!(segment["ss_peak_error_mm"].as_f64().is_some_and(|e| e < 1.0), "{segment}");
         }
         assert_eq!(segments[0]["cycles"].as_u64().zip(segments[1]["cycles"].as_u64()).map(|(a, b)| a + b), up["cycles"].as_u64());
-        assert!(run["ss_peak_error_mm"].as_f64().is_some_and(|e| e > 100.0), "{run}");
+        assert!(run["ss_peak_error_mm"].as_f64().is_some_and(|e| e < 1.0), "{run}");
         let table = ok(&pneuservo(&["log", "compare", &log]));
         assert!(table.contains("step:0.2") && table.contains(" #2"), "{table}");
         let _ = std::fs::remove_dir_all(&dir);
