@@ -57,7 +57,9 @@ fn refused_key(key: &str, value: &str) -> Option<String> {
     base.controller.profile = pneuservo_core::config::GainProfile::Tuned;
     match base.with_override(&arg) {
         Err(_) => Some(key.to_string()), // a type error names the argument
-        Ok(config) => Params::new(&config).err().map(|e| e.key),
+        // Two signals on one board channel are refused whatever the range says: that is not
+        // the range this test checks.
+        Ok(config) => Params::new(&config).err().filter(|e| !e.allowed.contains("is already")).map(|e| e.key),
     }
 }
 

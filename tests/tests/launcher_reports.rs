@@ -13,6 +13,15 @@ use pneuservo_process_tests::{bin_dir, domain, pid_of, temp_dir, with_watchdog};
 
 const WATCHDOG: Duration = Duration::from_secs(240);
 
+/// The tests of this file run one at a time: each starts a whole process set, and a lockstep
+/// set beside real-time ones on 2 cores starves the logger (not part of the lockstep loop) until
+/// its buffers overflow, which the lockstep tests would report as lost samples.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 fn options(test: &str, spec: &str, duration_s: f64) -> (UpOptions, Params, std::path::PathBuf) {
     let toml = "[controller]\nkind = \"lugre\"\n".to_string();
     let config = Config::from_toml_str(&toml).expect("config");
@@ -28,6 +37,7 @@ fn options(test: &str, spec: &str, duration_s: f64) -> (UpOptions, Params, std::
 
 #[test]
 fn metrics_are_against_the_trajectory_in_force_at_the_end() {
+    let _serial = serial();
     with_watchdog(WATCHDOG, || {
         let (mut opts, params, dir) = options("in-force", "step:0.1", 8.0);
         // With a viewer bridge the trajectory topic has all its subscribers: the change must
@@ -54,6 +64,7 @@ fn metrics_are_against_the_trajectory_in_force_at_the_end() {
 
 #[test]
 fn a_viewer_bridge_that_does_not_stop_is_killed_and_the_run_still_reported() {
+    let _serial = serial();
     with_watchdog(WATCHDOG, || {
         let (mut opts, _, dir) = options("slow-viewer", "sine:0.15,0.05,0.5", 4.0);
         opts.viewer = format!("save={}", dir.join("live.rrd").display());
@@ -100,6 +111,7 @@ fn lockstep_run(test: &str, dir: &std::path::Path, controller: &str) -> (serde_j
 
 #[test]
 fn lockstep_runs_lose_no_input_and_repeat_their_record_counts() {
+    let _serial = serial();
     with_watchdog(WATCHDOG, || {
         let dir = temp_dir("lockstep-repeat");
         for controller in ["mss", "lugre"] {
@@ -138,6 +150,7 @@ fn friction_experiment(test: &str, dir: &std::path::Path) -> (String, pneuservo_
 
 #[test]
 fn the_lockstep_friction_experiment_loses_no_input_and_repeats_its_records() {
+    let _serial = serial();
     with_watchdog(WATCHDOG, || {
         let dir = temp_dir("lockstep-friction");
         // Before the fix the chain outran the observer here: 122 and 41 warnings (12 131 and
@@ -157,6 +170,7 @@ fn the_lockstep_friction_experiment_loses_no_input_and_repeats_its_records() {
 
 #[test]
 fn a_service_logging_to_a_pipe_writes_no_colour_codes() {
+    let _serial = serial();
     with_watchdog(WATCHDOG, || {
         let child = Command::new(bin_dir().join(Role::Estimator.binary()))
             .arg("--domain")
