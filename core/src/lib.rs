@@ -34,3 +34,4 @@ pub mod trace;
 pub mod trajectory;
 pub mod validate;
 pub mod trapezoid;
+pub mod uncertainty;

@@ -133,14 +133,15 @@ pub struct Plant {
 
 impl Plant {
     pub fn new(params: &Params) -> Plant {
-        let delay = params.sensors.valve_dead_time_cycles as usize;
+        // The plant is the truth ([rig], [friction] and [sensors] with [truth] on top), not the model.
+        let sensors = &params.truth.sensors;
+        let delay = sensors.valve_dead_time_cycles as usize;
         Plant {
-            // The plant is the truth ([rig] and [friction] with [truth] on top), not the model.
             model: CylinderModel::new(params.truth.rig.clone(), params.truth.friction),
-            sensors: Sensors::new(params.sensors.clone(), params.truth.rig.atmosphere_pa),
+            sensors: Sensors::new(sensors.clone(), params.truth.rig.atmosphere_pa),
             substeps: params.plant.substeps,
             state: params.plant.initial,
-            valve_time_constant_s: params.sensors.valve_time_constant_s,
+            valve_time_constant_s: sensors.valve_time_constant_s,
             valve_v: [VALVE_NEUTRAL_V; 2],
             dead_time: std::iter::repeat_n([VALVE_NEUTRAL_V; 2], delay).collect(),
         }

@@ -11,6 +11,7 @@
 //! (`profiles`); the paths stay `pneuservo_core::config::*`.
 
 mod controller;
+mod design;
 mod plant;
 mod profiles;
 mod sensors;
@@ -22,11 +23,12 @@ use serde::{Deserialize, Serialize};
 pub use self::controller::{
     ControllerConfig, ControllerKind, EstimatorChoice, EstimatorConfig, GainDesign, GainProfile, InputGainChoice, ObserverConfig,
 };
+pub use self::design::{DesignConfig, UncertaintyConfig, DEFAULT_SUPPLY_RANGE_PA};
 pub use self::profiles::{doc_number, rows as profile_rows, GainDefaults, ProfileRow, SensorDefaults};
 pub use self::plant::{FrictionConfig, DEFAULT_SUBSTEPS, LugreSetConfig, PlantConfig, RigConfig, TimingConfig};
 pub use self::sensors::{SensorConfig, SensorProfile};
 pub use self::services::{LoggerConfig, SafeState, SafetyConfig, ViewerConfig};
-pub use self::truth::{TruthConfig, TruthFrictionConfig, TruthLugreSetConfig, TruthRigConfig};
+pub use self::truth::{TruthConfig, TruthFrictionConfig, TruthLugreSetConfig, TruthRigConfig, TruthSensorConfig};
 
 /// The complete default configuration, commented, as `pneuservo config default` prints it.
 /// A unit test checks that it parses to exactly [`Config::default`].
@@ -44,6 +46,8 @@ pub struct Config {
     pub estimator: EstimatorConfig,
     pub observer: ObserverConfig,
     pub controller: ControllerConfig,
+    /// What the auto design must hold besides the model (`[design.uncertainty]`).
+    pub design: DesignConfig,
     pub safety: SafetyConfig,
     pub logger: LoggerConfig,
     /// The Rerun viewer bridge.
@@ -52,7 +56,7 @@ pub struct Config {
     pub daq: crate::daq::DaqConfig,
     /// Real-time treatment of the clock master.
     pub realtime: crate::realtime::RealtimeConfig,
-    /// The simulated plant's own `[rig]` and `[friction]` keys (absent: the model's).
+    /// The simulated plant's own `[rig]`, `[friction]` and `[sensors]` keys (absent: the model's).
     #[serde(skip_serializing_if = "TruthConfig::is_empty")]
     pub truth: TruthConfig,
 }

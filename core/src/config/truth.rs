@@ -1,16 +1,17 @@
-//! The `[truth]` section: the simulated plant's own rig and friction.
+//! The `[truth]` section: the simulated plant's own rig, friction and sensors.
 //!
 //! Every key mirrors one of `[rig]` and `[friction]` (with `[friction.extend]` and
-//! `[friction.retract]`) and is optional: an absent key is the model's value. Only the simulated
+//! `[friction.retract]`) or a realism key of `[sensors]`, and is optional: an absent key is the
+//! model's value. Only the simulated
 //! plant ([`crate::plant::Plant`]) uses the result; the estimator, the observer, the controller and
 //! the gain design keep the model, as they would on a real rig whose parameters are not known
 //! exactly.
 
 use serde::{Deserialize, Serialize};
 
-use super::{FrictionConfig, LugreSetConfig, RigConfig};
+use super::{FrictionConfig, LugreSetConfig, RigConfig, SensorConfig};
 
-/// `[truth]`: overrides of `[rig]` and `[friction]` for the simulated plant only.
+/// `[truth]`: overrides of `[rig]`, `[friction]` and `[sensors]` for the simulated plant only.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct TruthConfig {
@@ -18,6 +19,26 @@ pub struct TruthConfig {
     pub rig: TruthRigConfig,
     #[serde(skip_serializing_if = "TruthFrictionConfig::is_empty")]
     pub friction: TruthFrictionConfig,
+    #[serde(skip_serializing_if = "TruthSensorConfig::is_empty")]
+    pub sensors: TruthSensorConfig,
+}
+
+/// `[truth.sensors]`: the realism keys of `[sensors]` (valves and converters), so a plant's valve
+/// lag, dead time, noise or offset may differ from what the controller was designed for. Not here:
+/// `profile` (it only chooses the defaults), `velocity_measured` (the estimator's choice follows
+/// it, so plant and controller must agree), the converters' spans (the board's, known to both)
+/// and `seed` (one noise seed per run, `sensors.seed`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct TruthSensorConfig {
+    pub valve_time_constant_s: Option<f64>,
+    pub valve_dead_time_s: Option<f64>,
+    pub adc_bits: Option<u32>,
+    pub dac_bits: Option<u32>,
+    pub position_noise_m: Option<f64>,
+    pub pressure_noise_pa: Option<f64>,
+    pub position_offset_m: Option<f64>,
+    pub pressure_offset_pa: Option<f64>,
 }
 
 /// `[truth.rig]`: any key of `[rig]`.
@@ -90,6 +111,23 @@ impl TruthConfig {
         }
     }
 
+    /// The plant's `[sensors]`: the model's with the truth's keys on top (an unset key of both
+    /// takes the sensor profile's default, as for the model).
+    pub fn sensors(&self, model: &SensorConfig) -> SensorConfig {
+        let t = &self.sensors;
+        SensorConfig {
+            valve_time_constant_s: t.valve_time_constant_s.or(model.valve_time_constant_s),
+            valve_dead_time_s: t.valve_dead_time_s.or(model.valve_dead_time_s),
+            adc_bits: t.adc_bits.or(model.adc_bits),
+            dac_bits: t.dac_bits.or(model.dac_bits),
+            position_noise_m: t.position_noise_m.or(model.position_noise_m),
+            pressure_noise_pa: t.pressure_noise_pa.or(model.pressure_noise_pa),
+            position_offset_m: t.position_offset_m.or(model.position_offset_m),
+            pressure_offset_pa: t.pressure_offset_pa.or(model.pressure_offset_pa),
+            ..model.clone()
+        }
+    }
+
     /// The plant's `[friction]`: the model's with the truth's keys on top.
     pub fn friction(&self, model: &FrictionConfig) -> FrictionConfig {
         let t = &self.friction;
@@ -99,6 +137,12 @@ impl TruthConfig {
             extend: t.extend.resolve(&model.extend),
             retract: t.retract.resolve(&model.retract),
         }
+    }
+}
+
+impl TruthSensorConfig {
+    pub fn is_empty(&self) -> bool {
+        *self == TruthSensorConfig::default()
     }
 }
 
@@ -148,7 +192,9 @@ mod tests {
         assert_eq!(p.truth.rig, p.rig);
         assert_eq!(p.truth.friction, p.friction);
         let p = params("[truth]\n[truth.rig]\n[truth.friction.extend]\n").expect("valid");
-        assert_eq!(p.truth, PlantModel { rig: p.rig.clone(), friction: p.friction });
+        assert_eq!(p.truth, PlantModel { rig: p.rig.clone(), friction: p.friction, sensors: p.sensors.clone() });
+        let p = params("[sensors]\nprofile = \"rig\"\n[truth.sensors]\n").expect("valid");
+        assert_eq!(p.truth.sensors, p.sensors, "an empty [truth.sensors] is the model's, profile defaults included");
     }
 
     #[test]
@@ -178,6 +224,9 @@ mod tests {
             ("[truth.friction]\nsigma0_n_per_m = 0\n", "truth.friction.sigma0_n_per_m", "must be > 0"),
             ("[truth.friction.extend]\nstatic_force_n = 1\n", "truth.friction.extend.static_force_n", "must be >= truth.friction.extend.coulomb_force_n (5.6)"),
             ("[truth.friction.retract]\nviscous_n_s_per_m = -1\n", "truth.friction.retract.viscous_n_s_per_m", "must be >= 0"),
+            ("[truth.sensors]\nvalve_time_constant_s = -0.1\n", "truth.sensors.valve_time_constant_s", "must be within"),
+            ("[truth.sensors]\nadc_bits = 30\n", "truth.sensors.adc_bits", "must be 0 (ideal) or 1 to 24"),
+            ("[truth.sensors]\npressure_noise_pa = -1\n", "truth.sensors.pressure_noise_pa", "must be >= 0"),
         ];
         for (toml, key, message) in cases {
             let e = params(toml).expect_err(toml);
@@ -192,7 +241,10 @@ mod tests {
             ("[truth.rig]\nmass_kgg = 1.0\n", "mass_kgg"),
             ("[truth.friction.extend]\nstatic_force = 1.0\n", "static_force"),
             ("[truth.rigg]\n", "rigg"),
-            ("[truth.sensors]\n", "sensors"),
+            ("[truth.sensorz]\n", "sensorz"),
+            ("[truth.sensors]\nvalve_lag_s = 0.1\n", "valve_lag_s"),
+            ("[truth.sensors]\nvelocity_measured = false\n", "velocity_measured"),
+            ("[truth.sensors]\nseed = 2\n", "seed"),
         ] {
             let err = Config::from_toml_str(toml).expect_err(toml).to_string();
             assert!(err.contains(needle), "{toml}: {err}");
@@ -239,6 +291,24 @@ mod tests {
             }
             assert!(truth_keys.iter().all(|k| t.get(k).is_some()), "unknown keys documented under [truth.{section}]: {truth_keys:?}");
         }
+        // [truth.sensors] has a subset of [sensors]'s keys: every one of them documented, no other.
+        let all = super::TruthSensorConfig {
+            valve_time_constant_s: Some(0.0),
+            valve_dead_time_s: Some(0.0),
+            adc_bits: Some(0),
+            dac_bits: Some(0),
+            position_noise_m: Some(0.0),
+            pressure_noise_pa: Some(0.0),
+            position_offset_m: Some(0.0),
+            pressure_offset_pa: Some(0.0),
+        };
+        let fields: Vec<String> = toml::Value::try_from(&all).expect("serialises").as_table().expect("a table").keys().cloned().collect();
+        let mut documented_sensors = documented("truth.sensors");
+        documented_sensors.sort();
+        let mut fields_sorted = fields.clone();
+        fields_sorted.sort();
+        assert_eq!(documented_sensors, fields_sorted, "[truth.sensors] keys documented vs defined");
+        assert!(fields.iter().all(|k| documented("sensors").contains(k)), "every [truth.sensors] key is a [sensors] key");
         // And uncommenting them all gives a config that parses and is valid.
         let uncommented: String = DEFAULT_CONFIG_TOML
             .split_once("# [truth]")
@@ -269,5 +339,30 @@ mod tests {
         assert!(max_diff > 1e-4, "a plant twice as heavy moves differently: {max_diff}");
         // The estimate of the first cycle is the same (same sensors, same initial state).
         assert_eq!(heavy.records[0].estimate, model.records[0].estimate);
+    }
+
+    /// A slower valve in the plant: the design and the estimator keep the model's lag, the plant
+    /// lags more; a dead time or noise of its own likewise.
+    #[test]
+    fn truth_sensors_reach_the_plant_and_not_the_controller() {
+        let rig = "[sensors]\nprofile = \"rig\"\n";
+        let model = params(rig).expect("valid");
+        let slow = params(&format!("{rig}[truth.sensors]\nvalve_time_constant_s = 0.006\nvalve_dead_time_s = 0.00232\nposition_noise_m = 1e-4\n")).expect("valid");
+        assert_eq!((slow.truth.sensors.valve_time_constant_s, slow.sensors.valve_time_constant_s), (0.006, 0.003));
+        assert_eq!((slow.truth.sensors.valve_dead_time_cycles, slow.sensors.valve_dead_time_cycles), (2, 1));
+        assert_eq!((slow.truth.sensors.position_noise_m, slow.sensors.position_noise_m), (1e-4, 2e-5));
+        assert_eq!(slow.truth.sensors.adc_bits, 12, "unset keys are the model's (its profile's)");
+        assert_eq!(slow.sensors, model.sensors, "the controller's sensors are the model's");
+        assert_eq!(slow.controller, model.controller, "the design is the model's");
+        assert_eq!(slow.estimator, model.estimator);
+        assert_eq!(slow.tau_z_per_s, model.tau_z_per_s);
+        let trajectory = Trajectory::parse("step:0.1").expect("valid");
+        let a = simulate(&model, &trajectory, Some(0.5)).expect("runs");
+        let b = simulate(&slow, &trajectory, Some(0.5)).expect("runs");
+        assert_eq!(a.gains, b.gains);
+        // The first command is the same (same reading at rest), but the slower, later valve
+        // moves the piston differently.
+        let max_diff = a.records.iter().zip(&b.records).map(|(a, b)| (a.truth.state.x_m - b.truth.state.x_m).abs()).fold(0.0, f64::max);
+        assert!(max_diff > 1e-4, "a slower valve moves the piston differently: {max_diff}");
     }
 }

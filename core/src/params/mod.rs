@@ -62,8 +62,10 @@ pub struct Params {
     pub rig: Rig,
     /// The model's friction.
     pub friction: LugreModel,
-    /// The simulated plant's rig and friction: the model with `[truth]` on top.
+    /// The simulated plant's rig, friction and sensors: the model with `[truth]` on top.
     pub truth: PlantModel,
+    /// The model's sensors and valves: what the estimator and the design assume (the simulated
+    /// plant's are `truth.sensors`).
     pub sensors: SensorModel,
     pub plant: PlantSetup,
     pub period: Period,
@@ -80,20 +82,25 @@ pub struct Params {
     pub daq: crate::daq::DaqSetup,
     /// Real-time treatment of the clock master.
     pub realtime: crate::realtime::RealtimeSetup,
+    /// The plants the auto design keeps stable besides the model (`[design.uncertainty]`).
+    pub uncertainty: crate::uncertainty::UncertaintyBox,
 }
 
 impl Params {
     pub fn new(config: &Config) -> Result<Params, ParamError> {
         let rig = validate_rig("rig", &config.rig)?;
         let friction = validate_friction("friction", &config.friction)?;
-        let truth = PlantModel {
-            rig: validate_rig("truth.rig", &config.truth.rig(&config.rig))?,
-            friction: validate_friction("truth.friction", &config.truth.friction(&config.friction))?,
-        };
+        let truth_rig = validate_rig("truth.rig", &config.truth.rig(&config.rig))?;
+        let truth_friction = validate_friction("truth.friction", &config.truth.friction(&config.friction))?;
         let period = Period::from_us(within_u32("timing.period_us", config.timing.period_us, 100, 100_000)?);
         let daq = crate::daq::DaqSetup::new(&config.daq)?;
         // The simulated sensors add the plant's atmosphere back to their gauge readings.
-        let sensors = sensors(config, period, truth.rig.atmosphere_pa)?;
+        let atmosphere_pa = truth_rig.atmosphere_pa;
+        // The model's first: a bad [sensors] value the truth inherits is named as the model's key.
+        let model_sensors = sensors("sensors", &config.sensors, config, period, atmosphere_pa)?;
+        let truth_sensors = sensors("truth.sensors", &config.truth.sensors(&config.sensors), config, period, atmosphere_pa)?;
+        let sensors = model_sensors;
+        let truth = PlantModel { rig: truth_rig, friction: truth_friction, sensors: truth_sensors };
         // The initial state is the plant's: within its stroke, at its atmosphere.
         let plant = plant(config, &truth.rig)?;
         let observer = observer(config)?;
@@ -119,8 +126,25 @@ impl Params {
             });
         }
         let realtime = crate::realtime::RealtimeSetup::new(&config.realtime)?;
-        let mut params =
-            Params { rig, friction, truth, sensors, plant, period, estimator, tau_z_per_s, observer, controller, safety, flush_interval_ms, viewer_window_s, daq, realtime };
+        let uncertainty = crate::uncertainty::UncertaintyBox::new(&config.design.uncertainty, rig.supply_pressure_pa, rig.atmosphere_pa)?;
+        let mut params = Params {
+            rig,
+            friction,
+            truth,
+            sensors,
+            plant,
+            period,
+            estimator,
+            tau_z_per_s,
+            observer,
+            controller,
+            safety,
+            flush_interval_ms,
+            viewer_window_s,
+            daq,
+            realtime,
+            uncertainty,
+        };
         crate::design::resolve_auto(&mut params, config.observer.tau_z_per_s);
         Ok(params)
     }

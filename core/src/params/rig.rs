@@ -105,10 +105,12 @@ pub(super) fn plant(config: &Config, rig: &Rig) -> Result<PlantSetup, ParamError
     })
 }
 
-/// The simulated plant's cylinder and friction, validated: `[rig]` and `[friction]` with
-/// `[truth]` on top.
+/// The simulated plant's cylinder, friction and sensors, validated: `[rig]`, `[friction]` and
+/// `[sensors]` with `[truth]` on top.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantModel {
     pub rig: Rig,
     pub friction: LugreModel,
+    /// The plant's valves and converters (lag, dead time, noise, ...).
+    pub sensors: crate::sensor::SensorModel,
 }

@@ -2,7 +2,7 @@
 
 use crate::validate::{finite, non_negative, positive, within};
 use super::{ParamError, Period};
-use crate::config::{Config, SensorDefaults};
+use crate::config::{Config, SensorConfig, SensorDefaults};
 use crate::daq::{ChannelRole, DaqBackend};
 use crate::sensor::SensorModel;
 
@@ -21,9 +21,11 @@ fn adc_span(config: &Config, role: ChannelRole, full_scale: f64, reference: f64)
     [a.min(b), a.max(b)]
 }
 
-pub(super) fn sensors(config: &Config, period: Period, atmosphere_pa: f64) -> Result<SensorModel, ParamError> {
-    let s = &config.sensors;
+/// The sensors `s` describes (the model's `[sensors]`, or the plant's: `[sensors]` with
+/// `[truth.sensors]` on top), errors naming `section.KEY`; the converters' spans from `config`.
+pub(super) fn sensors(section: &str, s: &SensorConfig, config: &Config, period: Period, atmosphere_pa: f64) -> Result<SensorModel, ParamError> {
     let d = SensorDefaults::of(s.profile);
+    let key = |leaf: &str| format!("{section}.{leaf}");
     let bits = |key: &str, v: Option<u32>, default: u32| -> Result<u32, ParamError> {
         let b = v.unwrap_or(default);
         if b > 24 {
@@ -31,20 +33,20 @@ pub(super) fn sensors(config: &Config, period: Period, atmosphere_pa: f64) -> Re
         }
         Ok(b)
     };
-    let dead_time_s = within("sensors.valve_dead_time_s", s.valve_dead_time_s.unwrap_or(d.valve_dead_time_s), 0.0, 1.0)?;
+    let dead_time_s = within(&key("valve_dead_time_s"), s.valve_dead_time_s.unwrap_or(d.valve_dead_time_s), 0.0, 1.0)?;
     Ok(SensorModel {
         profile: s.profile,
         velocity_measured: s.velocity_measured.unwrap_or(d.velocity_measured),
-        valve_time_constant_s: within("sensors.valve_time_constant_s", s.valve_time_constant_s.unwrap_or(d.valve_time_constant_s), 0.0, 10.0)?,
+        valve_time_constant_s: within(&key("valve_time_constant_s"), s.valve_time_constant_s.unwrap_or(d.valve_time_constant_s), 0.0, 10.0)?,
         valve_dead_time_cycles: (dead_time_s / period.s).round() as u32,
-        adc_bits: bits("sensors.adc_bits", s.adc_bits, d.adc_bits)?,
-        dac_bits: bits("sensors.dac_bits", s.dac_bits, d.dac_bits)?,
+        adc_bits: bits(&key("adc_bits"), s.adc_bits, d.adc_bits)?,
+        dac_bits: bits(&key("dac_bits"), s.dac_bits, d.dac_bits)?,
         position_adc_m: adc_span(config, ChannelRole::Position, positive("sensors.position_range_m", s.position_range_m)?, 0.0),
         pressure_adc_gauge_pa: adc_span(config, ChannelRole::P1, positive("sensors.pressure_range_gauge_pa", s.pressure_range_gauge_pa)?, atmosphere_pa),
-        position_noise_m: non_negative("sensors.position_noise_m", s.position_noise_m.unwrap_or(d.position_noise_m))?,
-        pressure_noise_pa: non_negative("sensors.pressure_noise_pa", s.pressure_noise_pa.unwrap_or(d.pressure_noise_pa))?,
-        position_offset_m: finite("sensors.position_offset_m", s.position_offset_m.unwrap_or(d.position_offset_m))?,
-        pressure_offset_pa: finite("sensors.pressure_offset_pa", s.pressure_offset_pa.unwrap_or(d.pressure_offset_pa))?,
+        position_noise_m: non_negative(&key("position_noise_m"), s.position_noise_m.unwrap_or(d.position_noise_m))?,
+        pressure_noise_pa: non_negative(&key("pressure_noise_pa"), s.pressure_noise_pa.unwrap_or(d.pressure_noise_pa))?,
+        position_offset_m: finite(&key("position_offset_m"), s.position_offset_m.unwrap_or(d.position_offset_m))?,
+        pressure_offset_pa: finite(&key("pressure_offset_pa"), s.pressure_offset_pa.unwrap_or(d.pressure_offset_pa))?,
         seed: s.seed,
     })
 }

@@ -16,8 +16,8 @@ pub const REFERENCE: &str = "sine:0.15,0.1,0.1";
 pub const FAMILY: [(&str, &[&str]); 6] = [
     ("as designed", &[]),
     ("mass 1.0 kg", &["truth.rig.mass_kg=1.0"]),
-    ("valve time constant 5 ms", &["sensors.valve_time_constant_s=0.005"]),
-    ("dead time 2 periods", &["sensors.valve_dead_time_s=0.00232"]),
+    ("valve time constant 5 ms", &["truth.sensors.valve_time_constant_s=0.005"]),
+    ("dead time 2 periods", &["truth.sensors.valve_dead_time_s=0.00232"]),
     (
         "static friction +30 %",
         &["truth.friction.extend.static_force_n=39.0", "truth.friction.retract.static_force_n=32.5"],

@@ -69,10 +69,11 @@ impl SimRig {
         let mut params: Params = setup.params.clone();
         // The board quantizes and delays itself: the plant's own converters and dead-time queue
         // are per control period, and this plant runs on the clock.
-        let dead_time_ns = u64::from(params.sensors.valve_dead_time_cycles) * params.period.ns;
-        params.sensors.adc_bits = 0;
-        params.sensors.dac_bits = 0;
-        params.sensors.valve_dead_time_cycles = 0;
+        // The plant's own sensors: the model's with [truth.sensors] on top.
+        let dead_time_ns = u64::from(params.truth.sensors.valve_dead_time_cycles) * params.period.ns;
+        params.truth.sensors.adc_bits = 0;
+        params.truth.sensors.dac_bits = 0;
+        params.truth.sensors.valve_dead_time_cycles = 0;
         let now = monotonic_ns();
         SimRig {
             plant: Plant::new(&params),

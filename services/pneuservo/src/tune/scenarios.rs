@@ -79,8 +79,8 @@ pub fn family(config: &Config, params: &Params) -> Vec<Plant> {
         plant("mass +50 %", vec![format!("truth.rig.mass_kg={}", 1.5 * mass_kg)]),
     ];
     if lag_s > 0.0 {
-        plants.push(plant("valve lag x0.5", vec![format!("sensors.valve_time_constant_s={}", 0.5 * lag_s)]));
-        plants.push(plant("valve lag x2", vec![format!("sensors.valve_time_constant_s={}", 2.0 * lag_s)]));
+        plants.push(plant("valve lag x0.5", vec![format!("truth.sensors.valve_time_constant_s={}", 0.5 * lag_s)]));
+        plants.push(plant("valve lag x2", vec![format!("truth.sensors.valve_time_constant_s={}", 2.0 * lag_s)]));
     }
     plants.push(plant("friction -30 %", friction(0.7)));
     plants.push(plant("friction +30 %", friction(1.3)));
