@@ -34,6 +34,8 @@ pub const PRESLIDING_S: f64 = 6.0;
 pub fn experiment_controller(config: &mut crate::config::Config) {
     config.controller.kind = crate::config::ControllerKind::Mss;
     config.controller.auto_delay_margin_cycles = 0;
+    // The fastest loop the model allows, without a delay margin: no uncertainty box either.
+    config.design.uncertainty = crate::config::UncertaintyConfig::model_only(config.rig.supply_pressure_pa);
 }
 
 

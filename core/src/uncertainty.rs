@@ -112,16 +112,15 @@ impl UncertaintyBox {
         self.vertices().iter().all(|v| *v == self.model())
     }
 
-    /// Every vertex (2^5 at most; a range that is one value gives one), then a few interior
-    /// plants: each range's geometric middle with the others at the model, and the box's centre.
+    /// Every vertex (2^5 at most; a range that is one value gives one), then two interior
+    /// plants: the model and the box's centre (every range at its geometric middle, the most
+    /// dead time).
     pub fn plants(&self) -> Vec<PlantVariant> {
         let mut out = self.vertices();
         let mid = |[lo, hi]: [f64; 2]| (lo.max(1e-9) * hi).sqrt();
         let m = self.model();
         let interior = [
-            PlantVariant { supply_pa: mid(self.supply_pa), ..m },
-            PlantVariant { mass_scale: mid(self.mass_scale), ..m },
-            PlantVariant { friction_scale: mid(self.friction_scale), ..m },
+            m,
             PlantVariant {
                 supply_pa: mid(self.supply_pa),
                 mass_scale: mid(self.mass_scale),

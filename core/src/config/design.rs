@@ -51,5 +51,22 @@ impl Default for UncertaintyConfig {
     }
 }
 
+impl UncertaintyConfig {
+    /// A box that is the model alone (supply `supply_pa`): the design for the model only.
+    pub fn model_only(supply_pa: f64) -> UncertaintyConfig {
+        UncertaintyConfig {
+            supply_pressure_min_pa: Some(supply_pa),
+            supply_pressure_max_pa: Some(supply_pa),
+            mass_scale_min: 1.0,
+            mass_scale_max: 1.0,
+            friction_scale_min: 1.0,
+            friction_scale_max: 1.0,
+            valve_lag_scale_min: 1.0,
+            valve_lag_scale_max: 1.0,
+            extra_dead_time_periods: 0,
+        }
+    }
+}
+
 /// The default supply range, Pa absolute: a shop line of 3 to 8 bar.
 pub const DEFAULT_SUPPLY_RANGE_PA: [f64; 2] = [3.0e5, 8.0e5];

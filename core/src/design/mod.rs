@@ -13,6 +13,8 @@
 //! pressure, mass) tolerated without it. The loop's delays (period, valve lag, dead time,
 //! the estimator's own dynamics) are all in the matrix, so nothing is assumed about them.
 
+pub mod robust;
+
 use crate::params::Params;
 use crate::sampled_loop::{LoopRates, LoopSpec, OperatingPoint};
 
@@ -38,16 +40,23 @@ pub const POSITIONS: usize = 10;
 /// The operating points of the check: `POSITIONS` positions over [0, L], three pressure levels
 /// holding the piston (p1 A1 = p2 A2), both valve directions, presliding and sliding.
 pub fn operating_points(params: &Params) -> Vec<OperatingPoint> {
+    operating_points_at(params, params.rig.supply_pressure_pa, POSITIONS)
+}
+
+/// The operating points at `positions` positions for a plant whose supply is `supply_pa` (the
+/// model's friction: the bristle decay is the observer's, a plant's own friction scales it in the
+/// loop).
+pub fn operating_points_at(params: &Params, supply_pa: f64, positions: usize) -> Vec<OperatingPoint> {
     let rig = &params.rig;
-    let (ps, patm) = (rig.supply_pressure_pa, rig.atmosphere_pa);
+    let (ps, patm) = (supply_pa, rig.atmosphere_pa);
     let f = &params.friction;
     // The bristle decay a = σ0 |v| / q(v), presliding at 1 mm/s (a small decay: exact presliding, a = 0, has a neutral mode in the
     // bristle that only the break-away ends) and sliding at a tenth of the velocity bound.
     let decay = |v: f64| f.sigma0_n_per_m * v / f.stribeck_n(v);
     let (decay_stick, decay_slide) = (decay(1e-3), decay(0.1 * params.controller.alpha1_m_s));
     let mut points = Vec::new();
-    for i in 0..POSITIONS {
-        let x_m = rig.stroke_m * i as f64 / (POSITIONS - 1) as f64;
+    for i in 0..positions {
+        let x_m = rig.stroke_m * i as f64 / (positions.max(2) - 1) as f64;
         for level in [0.15, 0.5, 0.85] {
             let p2_pa = patm + level * (ps - patm);
             let p1_pa = (p2_pa * rig.area2_m2 / rig.area1_m2).clamp(patm, ps);
@@ -134,20 +143,42 @@ pub fn rates_for(omega_per_s: f64, shape: &AutoShape, mass_kg: f64, sigma0_n_per
 /// pinned to `fixed_tau_z_per_s` when the user set it. A delay margin no ω satisfies is given up
 /// a period at a time (a rig whose known dead time is already long is better served by the
 /// fastest design stable for the delays it has than by none), and the result says how many
-/// periods it kept. If not even ω = `OMEGA_MIN` is stable without a margin, that is what the
-/// caller gets, with `stable` false.
+/// periods it kept. If no ω is stable even without a margin, the caller gets the least-unstable
+/// one, with `stable` false. With a `[design.uncertainty]` box, the ω is the largest stable over
+/// the box too ([`robust`]).
 pub fn auto_design(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>) -> AutoDesign {
     // The loop and its operating points do not depend on the margin: built once for every trial.
     let spec = loop_spec(params);
+    let nominal = nominal_design(params, &spec, shape, fixed_tau_z_per_s);
+    if params.uncertainty.is_model_only() {
+        return nominal;
+    }
+    robust::design(params, &spec, shape, nominal, |w| rates_at(params, shape, fixed_tau_z_per_s, w))
+}
+
+/// The design for the model alone (the box apart).
+fn nominal_design(params: &Params, spec: &LoopSpec, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>) -> AutoDesign {
+    // The loop and its operating points do not depend on the margin: built once for every trial.
     let points = operating_points(params);
     for kept in (0..=shape.delay_margin_cycles).rev() {
         let trial = AutoShape { delay_margin_cycles: kept, ..*shape };
-        if let Some(design) = largest_stable(params, &spec, &points, &trial, fixed_tau_z_per_s) {
+        if let Some(design) = largest_stable(params, spec, &points, &trial, fixed_tau_z_per_s) {
             return design;
         }
     }
-    let rates = rates_at(params, shape, fixed_tau_z_per_s, OMEGA_MIN);
-    AutoDesign { rates, omega_per_s: OMEGA_MIN, stable: false, delay_margin_cycles: 0 }
+    // Not even ω = OMEGA_MIN: the least-unstable scale of the grid (without a delay margin),
+    // never a parked loop.
+    let worst = |omega: f64| {
+        let rates = rates_at(params, shape, fixed_tau_z_per_s, omega);
+        points.iter().map(|p| spec.pole_radius(&rates, p, 1.0)).fold(0.0, f64::max)
+    };
+    let omega = (0..=GRID)
+        .map(|i| OMEGA_MIN * (OMEGA_MAX / OMEGA_MIN).powf(i as f64 / GRID as f64))
+        .map(|w| (w, worst(w)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map_or(OMEGA_MIN, |(w, _)| w);
+    let rates = rates_at(params, shape, fixed_tau_z_per_s, omega);
+    AutoDesign { rates, omega_per_s: omega, stable: false, delay_margin_cycles: 0, box_held: None }
 }
 
 fn rates_at(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>, omega: f64) -> LoopRates {
@@ -182,6 +213,7 @@ fn largest_stable(
         omega_per_s: omega,
         stable: true,
         delay_margin_cycles: shape.delay_margin_cycles,
+        box_held: None,
     };
     // The stable set need not start at 0 (too little feedback leaves the pneumatic spring and the
     // observer's slow modes undamped), so scan a geometric grid for the largest stable ω, then
@@ -223,6 +255,10 @@ pub struct AutoDesign {
     /// The delay margin the design kept: the shape's, or fewer periods when no ω was stable
     /// with it.
     pub delay_margin_cycles: usize,
+    /// The part of `[design.uncertainty]` the design is stable over: the whole box, or a smaller
+    /// one around the model when no ω holds it all (None: the box was the model alone, or not
+    /// even the model is stable and this is the least-unstable ω).
+    pub box_held: Option<crate::uncertainty::UncertaintyBox>,
 }
 
 /// B̂ = sqrt(B_min B_max) (Eq. 20), or the configured one.

@@ -58,10 +58,11 @@ impl Builder {
     fn plant(&self, spec: &LoopSpec, point: &OperatingPoint, gain_scale: f64) -> (DMatrix<f64>, DVector<f64>) {
         let np = self.plant_len;
         let mut a = DMatrix::zeros(np + 1, np + 1);
-        let m = spec.mass_kg;
+        let m = spec.plant_mass_kg;
         let (s0, s1, s2) = (spec.sigma0_n_per_m, spec.sigma1_n_s_per_m, spec.sigma2_n_s_per_m);
-        let decay = point.bristle_decay_per_s;
-        let b = spec.b_at(point) * gain_scale;
+        // The plant's own friction: q(v) scaled, so its bristles decay that much slower.
+        let decay = point.bristle_decay_per_s / spec.plant_friction_scale;
+        let b = spec.b_plant_at(point) * gain_scale;
         let kp = spec.input_gain.pneumatic_stiffness_n_per_m(point.x_m, point.p1_pa, point.p2_pa);
         a[(X, V)] = 1.0;
         // M v̇ = F - σ0 w - σ1 ẇ - σ2 v with ẇ = v - a w; in presliding w is x itself.
@@ -161,7 +162,7 @@ impl Builder {
         let x3d = &x2d_dot * m + &friction_hat - &s2 * r2;
         let kp = spec.input_gain.pneumatic_stiffness_n_per_m(point.x_m, point.p1_pa, point.p2_pa);
         let p_term = &x2 * (-kp);
-        let b_model = spec.constant_b_hat.unwrap_or_else(|| spec.b_at(point));
+        let b_model = spec.constant_b_hat.unwrap_or_else(|| spec.b_model_at(point));
         let queue: Vec<usize> = self.queue.clone().collect();
         let x3_for_s3 = match &spec.force_prediction {
             Some(pred) => {

@@ -60,9 +60,18 @@ pub struct OperatingPoint {
 }
 
 /// Everything the loop matrix needs besides the rates.
+///
+/// The law, the estimator and the observer use the model; the plant's own mass, input gain
+/// (supply pressure) and friction may differ (`with_plant`), and `valve_time_constant_s` and
+/// `dead_time_cycles` are the plant's valve (the force predictor keeps the model's in its spec).
 #[derive(Debug, Clone)]
 pub struct LoopSpec {
+    /// The model's mass (the law's M).
     pub mass_kg: f64,
+    /// The plant's mass.
+    pub plant_mass_kg: f64,
+    /// The plant's F_st and F_cl over the model's: its bristles decay 1/this as fast.
+    pub plant_friction_scale: f64,
     pub period_s: f64,
     pub valve_time_constant_s: f64,
     pub dead_time_cycles: usize,
@@ -72,6 +81,8 @@ pub struct LoopSpec {
     /// The Kalman filter subtracts its own LuGre friction (`estimator.kalman_friction_model`).
     pub kalman_friction: bool,
     input_gain: InputGain,
+    /// The plant's B(x, p) (its own supply pressure).
+    plant_input_gain: InputGain,
     /// Some(B̂) when the law divides by the constant B̂.
     pub constant_b_hat: Option<f64>,
     pub lugre: bool,
@@ -92,6 +103,8 @@ impl LoopSpec {
         let f = &params.friction;
         LoopSpec {
             mass_kg: params.rig.mass_kg,
+            plant_mass_kg: params.rig.mass_kg,
+            plant_friction_scale: 1.0,
             period_s: ts,
             valve_time_constant_s: params.sensors.valve_time_constant_s,
             dead_time_cycles: params.sensors.valve_dead_time_cycles as usize,
@@ -100,6 +113,7 @@ impl LoopSpec {
             kalman: KalmanVelocity::new(&params.estimator.kalman, params.rig.mass_kg, ts),
             kalman_friction: params.estimator.kalman_friction.is_some(),
             input_gain: InputGain::new(&params.rig),
+            plant_input_gain: InputGain::new(&params.rig),
             constant_b_hat: (!params.controller.options.state_input_gain).then_some(b_hat_n_per_s_v),
             lugre: params.controller.kind == crate::config::ControllerKind::Lugre,
             friction_feedforward: params.controller.options.friction_feedforward,
@@ -111,20 +125,37 @@ impl LoopSpec {
         }
     }
 
+    /// This loop on a plant that differs from the model by `v` (`model_rig`: the model's rig).
+    pub fn with_plant(&self, model_rig: &crate::params::Rig, v: &crate::uncertainty::PlantVariant) -> LoopSpec {
+        let mut spec = self.clone();
+        spec.plant_mass_kg = self.mass_kg * v.mass_scale;
+        spec.plant_friction_scale = v.friction_scale;
+        spec.valve_time_constant_s = self.valve_time_constant_s * v.valve_lag_scale;
+        spec.dead_time_cycles = self.dead_time_cycles + v.extra_dead_time_periods;
+        let mut rig = model_rig.clone();
+        rig.supply_pressure_pa = v.supply_pa;
+        spec.plant_input_gain = InputGain::new(&rig);
+        spec
+    }
+
     pub fn input_gain(&self) -> &InputGain {
         &self.input_gain
     }
 
-    /// B_true / B_model at a point: 1 for the state-dependent law, B(x, p)/B̂ for the constant one.
+    /// B_plant / B_law at a point: 1 for the state-dependent law on the model, B(x, p)/B̂ for the
+    /// constant one.
     pub fn gain_ratio(&self, point: &OperatingPoint) -> f64 {
-        match self.constant_b_hat {
-            Some(b_hat) => self.b_at(point) / b_hat,
-            None => 1.0,
-        }
+        self.b_plant_at(point) / self.constant_b_hat.unwrap_or_else(|| self.b_model_at(point))
     }
 
-    fn b_at(&self, p: &OperatingPoint) -> f64 {
+    /// The law's B at a point (the model's).
+    fn b_model_at(&self, p: &OperatingPoint) -> f64 {
         self.input_gain.n_per_s_v(p.x_m, p.p1_pa, p.p2_pa, p.extending)
+    }
+
+    /// The plant's B at a point.
+    fn b_plant_at(&self, p: &OperatingPoint) -> f64 {
+        self.plant_input_gain.n_per_s_v(p.x_m, p.p1_pa, p.p2_pa, p.extending)
     }
 
     /// Per-sample gain of the force loop, (τ3/θ3 + τ1/θ1 + τ2/(θ2 M)) · B/B_model · Ts.
@@ -139,13 +170,24 @@ impl LoopSpec {
 
     /// Largest |z| of the loop's poles at `point`.
     pub fn pole_radius(&self, rates: &LoopRates, point: &OperatingPoint, gain_scale: f64) -> f64 {
+        self.pole_radii(rates, point, gain_scale, 0.0)[0]
+    }
+
+    /// [largest |z| of all poles, largest |z| of the poles faster than `fast_per_s`] at `point`:
+    /// a pole z is fast when |ln z| / Ts >= `fast_per_s` (a slow real pole near 1, such as the
+    /// observer's integral action, is not; an oscillating mode near the unit circle is).
+    pub fn pole_radii(&self, rates: &LoopRates, point: &OperatingPoint, gain_scale: f64, fast_per_s: f64) -> [f64; 2] {
         let m = self.matrix(rates, point, gain_scale);
-        let radius = m.complex_eigenvalues().iter().map(|z| z.norm()).fold(0.0, f64::max);
-        if radius.is_finite() {
-            radius
-        } else {
-            f64::INFINITY
+        let (mut all, mut fast) = (0.0f64, 0.0f64);
+        for z in m.complex_eigenvalues().iter() {
+            let r = z.norm();
+            all = all.max(r);
+            if z.ln().norm() >= fast_per_s * self.period_s {
+                fast = fast.max(r);
+            }
         }
+        let finite = |r: f64| if r.is_finite() { r } else { f64::INFINITY };
+        [finite(all), finite(fast)]
     }
 }
 

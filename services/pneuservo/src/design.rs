@@ -5,7 +5,9 @@ use std::io::Write;
 
 use anyhow::Result;
 use pneuservo_core::control::controller_for;
+use pneuservo_core::design::robust::{self, BoxCheck};
 use pneuservo_core::design::{check, loop_spec, operating_points, AutoShape, LoopCheck};
+use pneuservo_core::uncertainty::PlantVariant;
 use pneuservo_core::gains::MssGains;
 use pneuservo_core::params::Params;
 use pneuservo_core::sampled_loop::LoopRates;
@@ -81,7 +83,73 @@ struct DesignJson {
     /// more than `delay_margin_cycles` when no design was stable with it.
     delay_margin_cycles_asked: usize,
     stable: bool,
+    /// Largest |z| of the fast poles (|ln z| / Ts >= ω/2) for the model: the margin figure that
+    /// moves with the loop's speed (max_pole_radius is the slow integrator's, near 1 for any ω).
+    fast_pole_radius: f64,
+    /// Every plant of `[design.uncertainty]` (vertices and interior points) stable with these gains.
+    box_stable: bool,
+    box_max_pole_radius: f64,
+    box_fast_pole_radius: f64,
+    box_plants: usize,
+    /// The plant of the box with the largest |z|.
+    box_worst_vertex: VariantJson,
+    /// What the auto design gave up of the box (empty: it holds the whole box).
+    box_given_up: Vec<String>,
     positions: Vec<PositionJson>,
+}
+
+#[derive(Debug, Serialize)]
+struct VariantJson {
+    supply_pressure_pa: f64,
+    mass_scale: f64,
+    friction_scale: f64,
+    valve_lag_scale: f64,
+    extra_dead_time_periods: usize,
+    description: String,
+}
+
+impl VariantJson {
+    fn new(v: &PlantVariant) -> VariantJson {
+        VariantJson {
+            supply_pressure_pa: v.supply_pa,
+            mass_scale: v.mass_scale,
+            friction_scale: v.friction_scale,
+            valve_lag_scale: v.valve_lag_scale,
+            extra_dead_time_periods: v.extra_dead_time_periods,
+            description: v.to_string(),
+        }
+    }
+}
+
+/// The designed gains checked over the box: (for the model alone, over the whole box asked).
+pub fn box_checks(p: &Params, rates: &LoopRates) -> (BoxCheck, BoxCheck) {
+    let spec = loop_spec(p);
+    let model = robust::check_box(&robust::cases(p, &spec, &p.uncertainty.shrunk(0.0)), rates);
+    let whole = robust::check_box(&robust::cases(p, &spec, &p.uncertainty), rates);
+    (model, whole)
+}
+
+/// A warning for `sim` and `up` when the auto design is not stable for the model, or holds only
+/// part of the box (None: nothing to say).
+pub fn warning(p: &Params) -> Option<String> {
+    let auto = p.controller.auto?;
+    if !auto.stable {
+        return Some(format!(
+            "warning: no auto design is stable for this model; running the least-unstable one (tau1/theta1 = {:.1} /s), which will limit-cycle (see `pneuservo design`)",
+            auto.omega_per_s
+        ));
+    }
+    let gave_up = given_up(p);
+    (!gave_up.is_empty()).then(|| format!("note: the auto design does not hold the whole [design.uncertainty] box: gave up {}", gave_up.join("; ")))
+}
+
+/// What the auto design gave up of the box, one line per range.
+pub fn given_up(p: &Params) -> Vec<String> {
+    match p.controller.auto.and_then(|a| a.box_held) {
+        Some(held) => robust::given_up(&p.uncertainty, &held),
+        None if p.controller.auto.is_some_and(|a| !a.stable) => vec!["the whole box: not even the model is stable".to_string()],
+        None => Vec::new(),
+    }
 }
 
 /// The designed gains, their check, and the margins it was checked with, for a model.
@@ -104,6 +172,9 @@ pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
     let (gains, c, checked_with) = evaluate(model);
     let (margin, delay_margin) = (checked_with.gain_margin, checked_with.delay_margin_cycles);
     let asked = p.controller.auto_shape.delay_margin_cycles;
+    let rates = LoopRates::from_gains(controller_for(p, &model.trajectory).gains(), gains.tau_z_per_s);
+    let (nominal, whole) = box_checks(p, &rates);
+    let gave_up = given_up(p);
     if json {
         let j = DesignJson {
             profile: format!("{:?}", p.controller.profile).to_lowercase(),
@@ -121,6 +192,13 @@ pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
             delay_margin_cycles: delay_margin,
             delay_margin_cycles_asked: asked,
             stable: c.stable,
+            fast_pole_radius: nominal.fast_pole_radius,
+            box_stable: whole.stable,
+            box_max_pole_radius: whole.max_pole_radius,
+            box_fast_pole_radius: whole.fast_pole_radius,
+            box_plants: whole.plants,
+            box_worst_vertex: VariantJson::new(&whole.worst),
+            box_given_up: gave_up,
             positions: c.radius_by_position.iter().map(|&(x_m, r)| PositionJson { x_m, max_pole_radius: r }).collect(),
         };
         writeln!(out, "{}", serde_json::to_string(&j)?)?;
@@ -161,6 +239,18 @@ pub fn run(model: &Model, json: bool, out: &mut dyn Write) -> Result<()> {
         "  max |z| nominal {:.5}, with B x/÷ {margin}: {:.5}, with {delay_margin} more period(s) of dead time: {:.5}",
         c.max_pole_radius, c.max_pole_radius_at_margin, c.max_pole_radius_at_delay_margin
     )?;
+    writeln!(out, "  fast modes   largest |z| of the poles faster than tau1/theta1 / 2: {:.5} (the model)", nominal.fast_pole_radius)?;
+    writeln!(
+        out,
+        "  box          {} plants of [design.uncertainty]: max |z| {:.5}, fast modes {:.5}, {}",
+        whole.plants,
+        whole.max_pole_radius,
+        whole.fast_pole_radius,
+        if whole.stable { "stable at every one".to_string() } else { format!("UNSTABLE, worst: {}", whole.worst) }
+    )?;
+    for line in &gave_up {
+        writeln!(out, "  gave up      {line}")?;
+    }
     if delay_margin < asked {
         writeln!(
             out,

@@ -17,9 +17,22 @@ pub fn trace_csv(run: &Run) -> String {
     to_csv(&rows)
 }
 
+/// The first line of the text output: which controller, gains, sensors and estimator ran.
+pub fn write_header(p: &pneuservo_core::params::Params, out: &mut dyn Write) -> Result<()> {
+    writeln!(
+        out,
+        "pneuservo sim: {:?} controller, {:?} gains, {:?} sensors, {} estimator",
+        p.controller.kind, p.controller.profile, p.sensors.profile, p.estimator.kind
+    )?;
+    Ok(())
+}
+
 /// Simulates `model`, writes the CSV and shows the run in `viewer` if asked, then prints the
 /// metrics (one JSON object with `json`).
 pub fn run(model: &Model, csv: Option<&Path>, json: bool, viewer: Option<SimViewer<'_>>, out: &mut dyn Write) -> Result<()> {
+    if let Some(w) = crate::design::warning(&model.params) {
+        eprintln!("pneuservo sim: {w}");
+    }
     let started = Instant::now();
     let run = simulate(&model.params, &model.trajectory, Some(model.duration_s))?;
     let wall_s = started.elapsed().as_secs_f64();
@@ -42,11 +55,7 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, viewer: Option<SimView
     }
     let p = &model.params;
     let g = &run.gains;
-    writeln!(
-        out,
-        "pneuservo sim: {:?} controller, {:?} gains, {:?} sensors, {} estimator",
-        p.controller.kind, p.controller.profile, p.sensors.profile, p.estimator.kind
-    )?;
+    write_header(p, out)?;
     writeln!(out, "trajectory {} for {} s: {} cycles of {} µs", model.trajectory, model.duration_s, m.cycles, p.period.ns / 1000)?;
     match m.rise_time_s {
         Some(r) => writeln!(out, "  rise time        {r:.3} s")?,

@@ -12,6 +12,13 @@ use crate::model;
 
 pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
     let model = model::resolve(&args.model)?;
+    if let Some(w) = crate::design::warning(&model.params) {
+        let unstable = model.params.controller.auto.is_some_and(|a| !a.stable);
+        if unstable && args.process.plant == PlantArg::Daq && !args.allow_unstable_design {
+            anyhow::bail!("{w}; refusing to run it on the rig (--plant daq) without --allow-unstable-design");
+        }
+        eprintln!("pneuservo up: {w}");
+    }
     // The services read the resolved config (file plus flags), so they run what was asked for.
     let config_toml = model.config.to_toml_string();
     let mut opts = UpOptions::new(model.config.clone(), config_toml, model.trajectory.clone());

@@ -21,6 +21,9 @@ pub struct UpArgs {
     /// Live viewer: spawn | connect[=URL] | save=FILE | off (the viewer bridge's own parser).
     #[arg(long, default_value = "off")]
     pub viewer: ViewerMode,
+    /// Run on the rig (`--plant daq`) even when no auto design is stable for the model.
+    #[arg(long)]
+    pub allow_unstable_design: bool,
 }
 
 /// How and where the process set runs (`up`, `experiment`).

@@ -1,0 +1,81 @@
+//! The auto design over `[design.uncertainty]`: it holds what it says it holds, names what it gave
+//! up, and never parks the loop.
+
+use pneuservo_core::config::{Config, SensorProfile};
+use pneuservo_core::design::robust::{cases, check_box, given_up};
+use pneuservo_core::design::{loop_spec, OMEGA_MIN};
+use pneuservo_core::params::Params;
+use pneuservo_core::sampled_loop::LoopRates;
+
+fn rig(sets: &[&str]) -> Params {
+    let mut c = Config::default();
+    c.sensors.profile = SensorProfile::Rig;
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Params::new(&c.with_overrides(&sets).expect("valid")).expect("valid params")
+}
+
+fn rates_of(p: &Params) -> LoopRates {
+    LoopRates { tau_z_per_s: p.tau_z_per_s, ..p.controller.auto.expect("auto design").rates }
+}
+
+#[test]
+fn the_design_is_stable_over_the_part_of_the_box_it_says_it_holds_and_names_the_rest() {
+    let p = rig(&[]);
+    let auto = p.controller.auto.expect("auto design");
+    assert!(auto.stable, "{auto:?}");
+    let held = auto.box_held.expect("a box was asked for");
+    let spec = loop_spec(&p);
+    let on_held = check_box(&cases(&p, &spec, &held), &rates_of(&p));
+    assert!(on_held.stable, "{on_held:?}");
+    // What it gave up is unstable at these rates, and is what the design reports.
+    let on_asked = check_box(&cases(&p, &spec, &p.uncertainty), &rates_of(&p));
+    let lost = given_up(&p.uncertainty, &held);
+    assert_eq!(on_asked.stable, lost.is_empty(), "{on_asked:?} {lost:?}");
+    if !on_asked.stable {
+        assert!(on_asked.fast_pole_radius >= 1.0 && on_asked.worst != p.uncertainty.model(), "{on_asked:?}");
+    }
+}
+
+#[test]
+fn a_box_no_loop_of_this_kind_can_hold_is_given_up_by_name_with_its_worst_vertex() {
+    let p = rig(&["design.uncertainty.mass_scale_max=100"]);
+    let auto = p.controller.auto.expect("auto design");
+    assert!(auto.stable, "the model still holds: {auto:?}");
+    let held = auto.box_held.expect("a box");
+    let lost = given_up(&p.uncertainty, &held);
+    assert!(lost.iter().any(|l| l.starts_with("mass above") && l.contains("x100.000")), "{lost:?}");
+    let on_asked = check_box(&cases(&p, &loop_spec(&p), &p.uncertainty), &rates_of(&p));
+    assert!(!on_asked.stable, "{on_asked:?}");
+    assert!(on_asked.worst.mass_scale > 10.0, "the worst plant is a heavy one: {}", on_asked.worst);
+}
+
+#[test]
+fn a_box_that_is_the_model_alone_is_the_nominal_design() {
+    let model_only = [
+        "design.uncertainty.supply_pressure_min_pa=500000",
+        "design.uncertainty.supply_pressure_max_pa=500000",
+        "design.uncertainty.mass_scale_min=1",
+        "design.uncertainty.mass_scale_max=1",
+        "design.uncertainty.friction_scale_min=1",
+        "design.uncertainty.friction_scale_max=1",
+        "design.uncertainty.valve_lag_scale_min=1",
+        "design.uncertainty.valve_lag_scale_max=1",
+        "design.uncertainty.extra_dead_time_periods=0",
+    ];
+    let p = rig(&model_only);
+    assert!(p.uncertainty.is_model_only());
+    let auto = p.controller.auto.expect("auto design");
+    assert!(auto.stable && auto.box_held.is_none(), "{auto:?}");
+    // The box only ever lowers or keeps ω: the full box's design is no faster.
+    let boxed = rig(&[]).controller.auto.expect("auto design");
+    assert!(boxed.omega_per_s <= auto.omega_per_s * 1.0001, "box {} vs model {}", boxed.omega_per_s, auto.omega_per_s);
+}
+
+#[test]
+fn with_nothing_stable_the_design_is_the_least_unstable_never_a_parked_loop() {
+    // Ten periods of dead time and a 20 ms valve: no ω is stable, not even without a margin.
+    let p = rig(&["sensors.valve_dead_time_s=0.0116", "sensors.valve_time_constant_s=0.02"]);
+    let auto = p.controller.auto.expect("auto design");
+    assert!(!auto.stable, "{auto:?}");
+    assert!(auto.omega_per_s > OMEGA_MIN, "the least-unstable ω, not the slowest: {auto:?}");
+}
