@@ -14,6 +14,7 @@ pub mod reproduce;
 pub mod rig;
 pub mod rig_study;
 pub mod robustness;
+pub mod seeds;
 pub mod sim;
 pub mod sim_viewer;
 pub mod tune;
@@ -31,6 +32,9 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
     match cli.command {
         Command::Sim(args) => {
             let model = model::resolve(&args.model)?;
+            if let Some(n) = args.seeds {
+                return seeds::run(&model, n, args.json, out);
+            }
             let viewer = args.viewer.as_ref().map(|mode| sim_viewer::SimViewer { mode, window_s: args.viewer_window });
             sim::run(&model, args.csv.as_deref(), args.json, viewer, out)
         }

@@ -282,3 +282,38 @@ fn tune_writes_a_fragment_that_config_accepts_and_prints_both_worst_errors() {
     assert!(!o.status.success() && stderr(&o).contains("wave:1"), "{}", stderr(&o));
     assert!(!never.exists(), "a refused tune wrote its fragment");
 }
+
+#[test]
+fn sim_seeds_prints_mean_min_max_over_the_noise_seeds() {
+    let run = ["sim", "--sensors", "rig", "--trajectory", "step:0.1", "--duration", "1.5"];
+    let o = pneuservo(&[&run[..], &["--seeds", "3", "--json"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["seeds"], 3);
+    assert_eq!(v["first_seed"], 1);
+    for key in ["rise_time_s", "ss_peak_error_mm", "ss_rms_error_mm", "mean_abs_du_v", "saturated_fraction", "cycles", "wall_s"] {
+        for suffix in ["mean", "min", "max"] {
+            assert!(v[format!("{key}_{suffix}")].is_number(), "missing {key}_{suffix} in {v}");
+        }
+    }
+    // The runs are the single runs of seeds 1, 2 and 3: their peaks' mean, min and max.
+    let peaks: Vec<f64> = (1..=3)
+        .map(|seed| {
+            let o = pneuservo(&[&run[..], &["--json", "--set", &format!("sensors.seed={seed}")]].concat());
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+            v["ss_peak_error_mm"].as_f64().expect("a number")
+        })
+        .collect();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+    assert!(peaks.iter().any(|&p| p != peaks[0]), "the noise seeds give different runs: {peaks:?}");
+    assert!(close(v["ss_peak_error_mm_mean"].as_f64().expect("number"), peaks.iter().sum::<f64>() / 3.0), "{v} vs {peaks:?}");
+    assert!(close(v["ss_peak_error_mm_min"].as_f64().expect("number"), peaks.iter().copied().fold(f64::INFINITY, f64::min)));
+    assert!(close(v["ss_peak_error_mm_max"].as_f64().expect("number"), peaks.iter().copied().fold(0.0, f64::max)));
+
+    let o = pneuservo(&[&run[..], &["--seeds", "2"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("noise seeds 1 to 2") && text.contains("mean") && text.contains("ss peak error"), "{text}");
+    let o = pneuservo(&[&run[..], &["--seeds", "0"]].concat());
+    assert!(!o.status.success(), "zero seeds is refused");
+}

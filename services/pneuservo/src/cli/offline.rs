@@ -26,6 +26,10 @@ pub struct SimArgs {
     /// config's viewer.window_s in a viewer, the whole run in a file].
     #[arg(long, value_name = "SECONDS", requires = "viewer", allow_hyphen_values = true, value_parser = crate::sim_viewer::parse_window)]
     pub viewer_window: Option<f64>,
+    /// Run N noise seeds (sensors.seed, +1, ...) in parallel and print the mean / min / max of
+    /// every metric (`--json`: each key with `_mean`, `_min`, `_max`, plus `seeds`).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10_000), conflicts_with_all = ["csv", "viewer"])]
+    pub seeds: Option<u32>,
 }
 
 #[derive(Debug, Args)]
