@@ -9,8 +9,8 @@
 //! mismatch of friction or mass, which the nonlinear, bounded friction and the bounded F̂ stop,
 //! while a fast mode outside is a limit cycle at the loop's speed.
 //!
-//! Where no ω holds the whole box, each range that cannot be held even alone (the others at the
-//! model) is shrunk towards the model (in log scale) to the most some ω holds, then, if the
+//! Where no ω holds the whole box, each end of a range that cannot be held even alone (the rest
+//! at the model) is moved towards the model (in log scale) to the most some ω holds, then, if the
 //! ranges kept cannot be held together, all of them alike; the design says what it gave up.
 //! Where not even the model holds, the nominal design's least-unstable ω.
 
@@ -153,12 +153,22 @@ pub fn design(params: &Params, spec: &LoopSpec, shape: &AutoShape, nominal: Auto
     let model_box = asked.shrunk(0.0);
     let mut kept = asked;
     for r in Range::ALL {
-        let alone = |t: f64| model_box.with_range(r, asked.shrunk(t).range(r));
-        if asked.range(r) == model_box.range(r) || try_box(&alone(1.0)).is_some() {
-            continue;
+        // Each end of the range on its own (a low supply may hold where a high one cannot).
+        for end in [0, 1] {
+            let centre = model_box.range(r);
+            let alone = |t: f64| {
+                let mut range = centre;
+                range[end] = asked.shrunk(t).range(r)[end];
+                model_box.with_range(r, range)
+            };
+            if asked.range(r)[end] == centre[end] || try_box(&alone(1.0)).is_some() {
+                continue;
+            }
+            let t = largest_fraction(|t| try_box(&alone(t)).is_some());
+            let mut range = kept.range(r);
+            range[end] = asked.shrunk(t).range(r)[end];
+            kept = kept.with_range(r, range);
         }
-        let t = largest_fraction(|t| try_box(&alone(t)).is_some());
-        kept = kept.with_range(r, asked.shrunk(t).range(r));
     }
     if let Some(w) = try_box(&kept) {
         return held(w, kept);
