@@ -166,6 +166,16 @@ fn nominal_design(params: &Params, spec: &LoopSpec, shape: &AutoShape, fixed_tau
             return design;
         }
     }
+    // Nothing holds the whole stroke: the stroke ends (dead-volume chambers, the stiffest and
+    // most delay-sensitive points) given up, the interior positions kept, as a trajectory that
+    // stays a few centimetres from the stops sees it.
+    let interior: Vec<OperatingPoint> = points.iter().filter(|p| p.x_m > 0.0 && p.x_m < params.rig.stroke_m).copied().collect();
+    for kept in (0..=shape.delay_margin_cycles).rev() {
+        let trial = AutoShape { delay_margin_cycles: kept, ..*shape };
+        if let Some(design) = largest_stable(params, spec, &interior, &trial, fixed_tau_z_per_s) {
+            return AutoDesign { ends_given_up: true, ..design };
+        }
+    }
     // Not even ω = OMEGA_MIN: the least-unstable scale of the grid (without a delay margin),
     // never a parked loop.
     let worst = |omega: f64| {
@@ -178,7 +188,7 @@ fn nominal_design(params: &Params, spec: &LoopSpec, shape: &AutoShape, fixed_tau
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map_or(OMEGA_MIN, |(w, _)| w);
     let rates = rates_at(params, shape, fixed_tau_z_per_s, omega);
-    AutoDesign { rates, omega_per_s: omega, stable: false, delay_margin_cycles: 0, box_held: None }
+    AutoDesign { rates, omega_per_s: omega, stable: false, delay_margin_cycles: 0, box_held: None, ends_given_up: false }
 }
 
 fn rates_at(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>, omega: f64) -> LoopRates {
@@ -214,6 +224,7 @@ fn largest_stable(
         stable: true,
         delay_margin_cycles: shape.delay_margin_cycles,
         box_held: None,
+        ends_given_up: false,
     };
     // The stable set need not start at 0 (too little feedback leaves the pneumatic spring and the
     // observer's slow modes undamped), so scan a geometric grid for the largest stable ω, then
@@ -259,6 +270,9 @@ pub struct AutoDesign {
     /// one around the model when no ω holds it all (None: the box was the model alone, or not
     /// even the model is stable and this is the least-unstable ω).
     pub box_held: Option<crate::uncertainty::UncertaintyBox>,
+    /// No ω is stable at the stroke ends (x = 0 and x = L, a chamber at its dead volume): the
+    /// design is the fastest stable at the interior positions, and `stable` says so for those.
+    pub ends_given_up: bool,
 }
 
 /// B̂ = sqrt(B_min B_max) (Eq. 20), or the configured one.

@@ -126,8 +126,8 @@ fn largest(below: f64, mut stable: impl FnMut(f64) -> bool) -> Option<f64> {
 /// `rates_at` the rates of a scale.
 pub fn design(params: &Params, spec: &LoopSpec, shape: &AutoShape, nominal: AutoDesign, rates_at: impl Fn(f64) -> LoopRates) -> AutoDesign {
     let asked = params.uncertainty;
-    if !nominal.stable {
-        // Not even the model holds: the nominal design's least-unstable scale.
+    if !nominal.stable || nominal.ends_given_up {
+        // Not even the model holds (over the whole stroke): the nominal design, the box apart.
         return nominal;
     }
     // The model's criteria (its margins) and every plant of the box.

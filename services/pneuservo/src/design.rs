@@ -145,6 +145,9 @@ pub fn warning(p: &Params) -> Option<String> {
 
 /// What the auto design gave up of the box, one line per range.
 pub fn given_up(p: &Params) -> Vec<String> {
+    if p.controller.auto.is_some_and(|a| a.ends_given_up) {
+        return vec!["the stroke ends (x = 0 and x = L: no scale is stable there; the design holds the interior positions) and the whole box".to_string()];
+    }
     match p.controller.auto.and_then(|a| a.box_held) {
         Some(held) => robust::given_up(&p.uncertainty, &held),
         None if p.controller.auto.is_some_and(|a| !a.stable) => vec!["the whole box: not even the model is stable".to_string()],
