@@ -72,10 +72,13 @@ fn a_box_that_is_the_model_alone_is_the_nominal_design() {
 }
 
 #[test]
-fn with_nothing_stable_the_design_is_the_least_unstable_never_a_parked_loop() {
-    // Ten periods of dead time and a 20 ms valve: no ω is stable, not even without a margin.
+fn with_nothing_stable_at_the_stroke_ends_the_design_keeps_the_interior_never_a_parked_loop() {
+    // Ten periods of dead time and a 20 ms valve: no ω holds the dead-volume ends (the old design
+    // fell back to ω = 1 there); the interior positions hold a real loop, and it says what it gave up.
     let p = rig(&["sensors.valve_dead_time_s=0.0116", "sensors.valve_time_constant_s=0.02"]);
     let auto = p.controller.auto.expect("auto design");
-    assert!(!auto.stable, "{auto:?}");
-    assert!(auto.omega_per_s > OMEGA_MIN, "the least-unstable ω, not the slowest: {auto:?}");
+    assert!(auto.ends_given_up && auto.stable, "{auto:?}");
+    assert!(auto.omega_per_s > 5.0 * OMEGA_MIN, "a loop, not a parked piston: {auto:?}");
+    // The model's own default keeps the whole stroke.
+    assert!(!rig(&[]).controller.auto.expect("auto design").ends_given_up);
 }

@@ -103,6 +103,18 @@ fn design_says_yes_to_the_default_and_no_to_tuned_on_the_rig() {
     assert!(tuned["max_loop_gain"].as_f64().expect("number") > 2.0);
     let sim = json(&["sim", "--sensors", "rig", "--trajectory", "step:0.1", "--duration", "0.2", "--json"]);
     assert_eq!(sim["gains"]["tau1_m_s"], auto["gains"]["tau1_m_s"], "sim --json shows the designed gains");
+    // The box figures: the fast modes' margin moves with the loop's speed, the box is judged, and a
+    // box no loop of this kind can hold is named with its worst vertex.
+    let fast = auto["fast_pole_radius"].as_f64().expect("number");
+    assert!(fast < 1.0 && fast < auto["max_pole_radius"].as_f64().expect("number"), "{auto}");
+    for key in ["box_stable", "box_max_pole_radius", "box_fast_pole_radius", "box_plants", "box_worst_vertex", "box_given_up"] {
+        assert!(auto.get(key).is_some(), "missing {key}: {auto}");
+    }
+    let heavy = json(&["design", "--sensors", "rig", "--json", "--set", "design.uncertainty.mass_scale_max=100"]);
+    assert_eq!(heavy["box_stable"], false, "{heavy}");
+    assert_eq!(heavy["box_worst_vertex"]["mass_scale"], 100.0, "{heavy}");
+    let gave_up = heavy["box_given_up"].as_array().expect("list");
+    assert!(gave_up.iter().any(|l| l.as_str().is_some_and(|l| l.starts_with("mass above"))), "{heavy}");
 }
 
 #[test]
