@@ -24,10 +24,15 @@ fn config_toml(kind: ControllerKind) -> String {
 }
 
 fn lockstep_matches_offline(kind: ControllerKind, spec: &'static str, duration_s: f64, test: &'static str) {
+    lockstep_matches_offline_with(kind, spec, duration_s, test, "");
+}
+
+/// The same with `extra` TOML appended to the config (e.g. a `[truth.sensors]` section).
+fn lockstep_matches_offline_with(kind: ControllerKind, spec: &'static str, duration_s: f64, test: &'static str, extra: &'static str) {
     with_watchdog(WATCHDOG, move || {
         // The rig stand-in: noise, quantisation, valve lag and dead time, the Kalman estimator and
         // the auto design all take part, and must still give the same bits in both.
-        let toml = format!("{}[sensors]\nprofile = \"rig\"\n", config_toml(kind));
+        let toml = format!("{}[sensors]\nprofile = \"rig\"\n{extra}", config_toml(kind));
         let config = Config::from_toml_str(&toml).expect("config");
         let params = Params::new(&config).expect("params");
         let trajectory = Trajectory::parse(spec).expect("trajectory");
@@ -68,6 +73,14 @@ fn lockstep_is_byte_identical_to_the_offline_sim_mss() {
 #[test]
 fn lockstep_is_byte_identical_to_the_offline_sim_lugre() {
     lockstep_matches_offline(ControllerKind::Lugre, "sine:0.15,0.1,0.5", 1.0, "ls-lugre");
+}
+
+/// The plant service simulates `[truth.sensors]` (a slower, later valve than the model's) as the
+/// offline sim does.
+#[test]
+fn lockstep_is_byte_identical_with_a_plant_whose_valves_differ_from_the_model() {
+    let extra = "[truth.sensors]\nvalve_time_constant_s = 0.006\nvalve_dead_time_s = 0.00232\nposition_noise_m = 4e-5\n";
+    lockstep_matches_offline_with(ControllerKind::Lugre, "sine:0.15,0.1,0.5", 1.0, "ls-truth-sensors", extra);
 }
 
 #[test]
