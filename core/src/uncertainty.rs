@@ -234,7 +234,8 @@ mod tests {
 
     #[test]
     fn a_box_without_the_model_is_an_error_naming_the_key() {
-        let cases: [(&str, fn(&mut Config), &str); 6] = [
+        type Case = (&'static str, fn(&mut Config), &'static str);
+        let cases: [Case; 6] = [
             ("supply above the model", |c| c.design.uncertainty.supply_pressure_min_pa = Some(6e5), "design.uncertainty.supply_pressure_min_pa"),
             ("supply max below", |c| c.design.uncertainty.supply_pressure_max_pa = Some(4e5), "design.uncertainty.supply_pressure_max_pa"),
             ("mass min above 1", |c| c.design.uncertainty.mass_scale_min = 1.5, "design.uncertainty.mass_scale_min"),
