@@ -16,6 +16,7 @@ pub mod reproduce;
 pub mod rig;
 pub mod rig_study;
 pub mod robustness;
+pub mod seeds;
 pub mod sim;
 pub mod sim_viewer;
 pub mod tune;
@@ -76,6 +77,9 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             let verdict = design::Verdict::of_model(&model);
             if verdict.is_unstable() {
                 eprintln!("pneuservo: warning: simulating a design that is {verdict}");
+            }
+            if let Some(n) = args.seeds {
+                return seeds::run(&model, n, args.json, out);
             }
             let viewer = args.viewer.as_ref().map(|mode| sim_viewer::SimViewer { mode, window_s: args.viewer_window });
             sim::run(&model, args.csv.as_deref(), args.json, viewer, out)

@@ -20,6 +20,9 @@ pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
         check_writable(file).with_context(|| format!("--viewer save={}: cannot write the recording there", file.display()))?;
     }
     note_new_log_dir(&args.process.log);
+    if let Some(note) = crate::design::warning(&model.params) {
+        eprintln!("pneuservo up: {note}");
+    }
     // The services read the resolved config (file plus flags), so they run what was asked for.
     let config_toml = model.config.to_toml_string();
     let mut opts = UpOptions::new(model.config.clone(), config_toml, model.trajectory.clone());

@@ -36,11 +36,12 @@ fn the_shipped_rig_config_is_stable_and_tracks_a_small_sine() {
     let d = json(&o);
     assert_eq!(d["stable"], true, "{d}");
     assert!(d["max_pole_radius"].as_f64().expect("number") < 1.0, "{d}");
-    // The bring-up's first closed loop: 10 mm amplitude at 0.1 Hz on the rig stand-in.
-    let o = pneuservo(&["sim", "--config", &rig, "--sensors", "rig", "--trajectory", "sine:0.15,0.01,0.1", "--json"]);
+    // The bring-up's first closed loop: 10 mm amplitude at 0.1 Hz on the rig stand-in, as a mean
+    // over 6 noise seeds (one seed's peak varies by ±25 %).
+    let o = pneuservo(&["sim", "--config", &rig, "--sensors", "rig", "--trajectory", "sine:0.15,0.01,0.1", "--seeds", "6", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let m = json(&o);
-    let (peak, saturated) = (m["ss_peak_error_mm"].as_f64().expect("number"), m["saturated_fraction"].as_f64().expect("number"));
+    let (peak, saturated) = (m["ss_peak_error_mm_mean"].as_f64().expect("number"), m["saturated_fraction_max"].as_f64().expect("number"));
     assert!(peak <= 2.0 && saturated < 0.05, "peak {peak} mm, {:.1} % saturated", saturated * 100.0);
     let o = pneuservo(&["config", "check", &rig]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -106,6 +106,18 @@ fn design_says_yes_to_the_default_and_no_to_tuned_on_the_rig() {
     assert!(tuned["max_loop_gain"].as_f64().expect("number") > 2.0);
     let sim = json(&["sim", "--sensors", "rig", "--trajectory", "step:0.1", "--duration", "0.2", "--json"]);
     assert_eq!(sim["gains"]["tau1_m_s"], auto["gains"]["tau1_m_s"], "sim --json shows the designed gains");
+    // The box figures: the fast modes' margin moves with the loop's speed, the box is judged, and a
+    // box no loop of this kind can hold is named with its worst vertex.
+    let fast = auto["fast_pole_radius"].as_f64().expect("number");
+    assert!(fast < 1.0 && fast < auto["max_pole_radius"].as_f64().expect("number"), "{auto}");
+    for key in ["box_stable", "box_max_pole_radius", "box_fast_pole_radius", "box_plants", "box_worst_vertex", "box_given_up"] {
+        assert!(auto.get(key).is_some(), "missing {key}: {auto}");
+    }
+    let heavy = json(&["design", "--sensors", "rig", "--json", "--set", "design.uncertainty.mass_scale_max=100"]);
+    assert_eq!(heavy["box_stable"], false, "{heavy}");
+    assert_eq!(heavy["box_worst_vertex"]["mass_scale"], 100.0, "{heavy}");
+    let gave_up = heavy["box_given_up"].as_array().expect("list");
+    assert!(gave_up.iter().any(|l| l.as_str().is_some_and(|l| l.starts_with("mass above"))), "{heavy}");
 }
 
 #[test]
@@ -358,4 +370,38 @@ fn up_checks_the_recording_path_before_it_starts_and_notes_a_new_log_dir() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains(&format!("the log directory {} does not exist: creating it", logs.display())), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
+
+#[test]
+fn sim_seeds_prints_mean_min_max_over_the_noise_seeds() {
+    let run = ["sim", "--sensors", "rig", "--trajectory", "step:0.1", "--duration", "1.5"];
+    let o = pneuservo(&[&run[..], &["--seeds", "3", "--json"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["seeds"], 3);
+    assert_eq!(v["first_seed"], 1);
+    for key in ["rise_time_s", "ss_peak_error_mm", "ss_rms_error_mm", "mean_abs_du_v", "saturated_fraction", "cycles", "wall_s"] {
+        for suffix in ["mean", "min", "max"] {
+            assert!(v[format!("{key}_{suffix}")].is_number(), "missing {key}_{suffix} in {v}");
+        }
+    }
+    // The runs are the single runs of seeds 1, 2 and 3: their peaks' mean, min and max.
+    let peaks: Vec<f64> = (1..=3)
+        .map(|seed| {
+            let o = pneuservo(&[&run[..], &["--json", "--set", &format!("sensors.seed={seed}")]].concat());
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+            v["ss_peak_error_mm"].as_f64().expect("a number")
+        })
+        .collect();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+    assert!(peaks.iter().any(|&p| p != peaks[0]), "the noise seeds give different runs: {peaks:?}");
+    assert!(close(v["ss_peak_error_mm_mean"].as_f64().expect("number"), peaks.iter().sum::<f64>() / 3.0), "{v} vs {peaks:?}");
+    assert!(close(v["ss_peak_error_mm_min"].as_f64().expect("number"), peaks.iter().copied().fold(f64::INFINITY, f64::min)));
+    assert!(close(v["ss_peak_error_mm_max"].as_f64().expect("number"), peaks.iter().copied().fold(0.0, f64::max)));
+
+    let o = pneuservo(&[&run[..], &["--seeds", "2"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("noise seeds 1 to 2") && text.contains("mean") && text.contains("ss peak error"), "{text}");
+    let o = pneuservo(&[&run[..], &["--seeds", "0"]].concat());
+    assert!(!o.status.success(), "zero seeds is refused");
 }
