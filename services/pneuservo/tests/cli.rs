@@ -370,6 +370,7 @@ fn up_checks_the_recording_path_before_it_starts_and_notes_a_new_log_dir() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains(&format!("the log directory {} does not exist: creating it", logs.display())), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
+}
 
 #[test]
 fn sim_seeds_prints_mean_min_max_over_the_noise_seeds() {
