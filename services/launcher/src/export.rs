@@ -8,6 +8,7 @@ use pneuservo_core::params::Params;
 use pneuservo_core::trace::TraceRow;
 use pneuservo_interfaces::IoStatus;
 use pneuservo_log::{Log, LogEnd, Record, Topics};
+use pneuservo_runtime::same_file::refuse_output_over_input;
 
 /// The rows of a run, one per cycle that has a state estimate, a command and a controller trace.
 #[derive(Debug, Clone)]
@@ -90,6 +91,7 @@ impl std::fmt::Display for ExportReport {
 /// Reads the log `run` and writes the CSV of DESIGN §7 to `csv`. A truncated last record is
 /// tolerated and reported in the returned report.
 pub fn log_export(run: &Path, csv: &Path) -> anyhow::Result<ExportReport> {
+    refuse_output_over_input(csv, &[run], "CSV file")?;
     let log = Log::read(run)?;
     let rr = run_rows(&log)?;
     std::fs::write(csv, trace_csv(&rr.rows)).with_context(|| format!("cannot write {}", csv.display()))?;

@@ -37,7 +37,6 @@ pub use ident_log::{ident_run, IdentRun};
 pub use export::{log_export, run_rows, trace_csv, ExportReport, RunRows};
 pub use operator::{set_trajectory, Retarget};
 pub use parquet_export::log_export_parquet;
-pub use pneuservo_runtime::same_file::same_file;
 pub use report::{report, LatencyUs, LogCounts, MissedFrom, UpReport};
 pub use supervisor::{restartable, Restart, RestartPolicy, MAX_RESTARTS};
 

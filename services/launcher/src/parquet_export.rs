@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt64Array};
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::ArrowWriter;
@@ -18,7 +18,7 @@ use pneuservo_log::Log;
 
 use crate::events::events;
 use crate::export::{run_rows, ExportReport, RunRows};
-use pneuservo_runtime::same_file::same_file;
+use pneuservo_runtime::same_file::refuse_output_over_input;
 
 /// The integer column before the CSV's: the cycle index of the row.
 pub const SEQ_COLUMN: &str = "seq";
@@ -36,9 +36,7 @@ pub const BATCH_ROWS: usize = 65_536;
 /// Reads the log `run` and writes it to `parquet`. A truncated last record is tolerated and
 /// reported, as by the CSV export; `parquet` may not be the log itself.
 pub fn log_export_parquet(run: &Path, parquet: &Path) -> anyhow::Result<ExportReport> {
-    if same_file(run, parquet) {
-        bail!("--parquet {} is the run's log itself: give another file", parquet.display());
-    }
+    refuse_output_over_input(parquet, &[run], "Parquet file")?;
     let log = Log::read(run)?;
     let rr = run_rows(&log)?;
     write_parquet(&log, &rr, parquet)?;

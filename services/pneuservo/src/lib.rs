@@ -103,12 +103,10 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                 anyhow::bail!("--csv and --parquet name the same file: give two files");
             }
             if let Some(csv) = csv {
-                refuse_output_over_input(&csv, &[&run], "CSV file")?;
                 let report = pneuservo_launcher::log_export(&run, &csv)?;
                 writeln!(out, "{}: {report}; wrote {}", run.display(), csv.display())?;
             }
             if let Some(parquet) = parquet {
-                refuse_output_over_input(&parquet, &[&run], "Parquet file")?;
                 let report = pneuservo_launcher::log_export_parquet(&run, &parquet)?;
                 writeln!(out, "{}: {report}; wrote {}", run.display(), parquet.display())?;
             }

@@ -12,9 +12,8 @@ pub fn run(args: &CompareArgs, out: &mut dyn Write) -> Result<()> {
         if !plot.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
             bail!("--plot {}: the plot is a PNG file; give a name ending in .png", plot.display());
         }
-        if let Some(run) = args.runs.iter().find(|r| pneuservo_launcher::same_file(r, plot)) {
-            bail!("--plot {} is the run {} itself: give another file", plot.display(), run.display());
-        }
+        let runs: Vec<&std::path::Path> = args.runs.iter().map(|r| r.as_path()).collect();
+        pneuservo_runtime::same_file::refuse_output_over_input(plot, &runs, "plot file")?;
     }
     let runs = pneuservo_launcher::compare_runs(&args.runs)?;
     if let Some(plot) = &args.plot {
