@@ -3,9 +3,9 @@
 
 use std::time::Instant;
 
-use pneuservo_core::closed_loop::simulate;
+use pneuservo_core::simulation::closed_loop::simulate;
 use pneuservo_core::config::{Config, ControllerKind, SensorProfile};
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 
 fn main() {

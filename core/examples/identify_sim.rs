@@ -1,9 +1,9 @@
 //! Offline: the friction experiment on the rig stand-in with the truth, then the fit.
-use pneuservo_core::closed_loop::simulate;
+use pneuservo_core::simulation::closed_loop::simulate;
 use pneuservo_core::config::Config;
-use pneuservo_core::friction_experiment::default_speeds_m_s;
-use pneuservo_core::identify::{identify_friction, IdentSample, PistonForce};
-use pneuservo_core::params::Params;
+use pneuservo_core::identification::friction_experiment::default_speeds_m_s;
+use pneuservo_core::identification::{identify_friction, IdentSample, PistonForce};
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 
 fn main() {
@@ -18,11 +18,11 @@ fn main() {
     eprintln!("{} cycles in {:?}", run.records.len(), start.elapsed());
     let samples: Vec<IdentSample> = run.records.iter().map(IdentSample::from_record).collect();
     let piston = PistonForce::new(&params.rig);
-    for p in pneuservo_core::identify::segments::friction_points(&samples, &piston) {
+    for p in pneuservo_core::identification::segments::friction_points(&samples, &piston) {
         let truth = params.truth.friction.steady_force_n(p.velocity_m_s);
         println!("v {:+.5} F {:+8.3} ±{:.3} truth {:+8.3} a {:+.4} wob {:.1}um n {}", p.velocity_m_s, p.friction_n, p.friction_std_error_n, truth, p.acceleration_m_s2, p.position_wobble_m * 1e6, p.samples);
     }
-    let runs = pneuservo_core::identify::presliding::presliding_runs(&samples);
+    let runs = pneuservo_core::identification::presliding::presliding_runs(&samples);
     println!("presliding runs {runs:?}");
     for (a, b) in runs.iter().take(1) {
         for k in (*a..*b).step_by(50) { let s = &samples[k]; println!("P {:.3} x {:.6} xr {:.6} F {:.3}", s.t_s, s.x_m, s.x_ref_m, piston.net_force_n(s)); }

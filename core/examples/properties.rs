@@ -11,13 +11,13 @@
 use proptest::prelude::*;
 use proptest::test_runner::{Config as RunnerConfig, TestRunner};
 
-use pneuservo_core::compensator::Compensator;
+use pneuservo_core::control::compensator::Compensator;
 use pneuservo_core::control::controller_for;
 use pneuservo_core::config::Config;
-use pneuservo_core::estimator::{Estimator, StateEstimate};
-use pneuservo_core::friction::FrictionEstimate;
-use pneuservo_core::params::Params;
-use pneuservo_core::sensor::SensorReading;
+use pneuservo_core::estimation::estimator::{Estimator, StateEstimate};
+use pneuservo_core::model::friction::FrictionEstimate;
+use pneuservo_core::config::params::Params;
+use pneuservo_core::model::sensor::SensorReading;
 use pneuservo_core::trajectory::{ReferenceSample, Trajectory};
 
 /// Any f64 a broken sensor or a bug could produce: ordinary values, huge ones, and non-finite.

@@ -5,8 +5,8 @@ mod common;
 use common::{config, run};
 use pneuservo_core::config::{Config, ControllerKind, GainProfile, SensorProfile};
 use pneuservo_core::design::{check, loop_spec, operating_points};
-use pneuservo_core::params::Params;
-use pneuservo_core::sampled_loop::LoopRates;
+use pneuservo_core::config::params::Params;
+use pneuservo_core::design::sampled_loop::LoopRates;
 
 fn mm(m: f64) -> f64 {
     m * 1e3

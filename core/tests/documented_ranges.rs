@@ -4,7 +4,7 @@
 //! check.
 
 use pneuservo_core::config::{Config, DEFAULT_CONFIG_TOML};
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 
 /// What the docs allow, per key.
 #[derive(Debug)]

@@ -1,11 +1,11 @@
 //! Issue 11: the friction experiment on the rig stand-in (plain MSS, rig sensors) with a plant
 //! whose friction differs from the model, then the identification, offline.
 
-use pneuservo_core::closed_loop::simulate;
+use pneuservo_core::simulation::closed_loop::simulate;
 use pneuservo_core::config::{Config, SensorProfile};
-use pneuservo_core::friction_experiment::default_speeds_m_s;
-use pneuservo_core::identify::{identify_friction, Estimate, FrictionIdentification, IdentSample, IdentifyError, PistonForce};
-use pneuservo_core::params::Params;
+use pneuservo_core::identification::friction_experiment::default_speeds_m_s;
+use pneuservo_core::identification::{identify_friction, Estimate, FrictionIdentification, IdentSample, IdentifyError, PistonForce};
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 
 const TRUTH: &str = include_str!("../../deploy/friction-truth.toml");
@@ -13,7 +13,7 @@ const TRUTH: &str = include_str!("../../deploy/friction-truth.toml");
 fn experiment(spec: &str) -> (Params, Vec<IdentSample>) {
     let mut config = Config::from_toml_str(TRUTH).expect("truth config");
     config.sensors.profile = SensorProfile::Rig;
-    pneuservo_core::friction_experiment::experiment_controller(&mut config);
+    pneuservo_core::identification::friction_experiment::experiment_controller(&mut config);
     let params = Params::new(&config).expect("valid");
     let run = simulate(&params, &Trajectory::parse(spec).expect("spec"), None).expect("within the stroke");
     (params, run.records.iter().map(IdentSample::from_record).collect())
@@ -95,12 +95,12 @@ fn the_identified_friction_tracks_better_than_the_defaults() {
 fn a_slow_creep_is_a_soft_spring_and_dithers_below_the_static_curve() {
     let mut config = Config::from_toml_str(TRUTH).expect("truth config");
     config.sensors.profile = SensorProfile::Rig;
-    pneuservo_core::friction_experiment::experiment_controller(&mut config);
+    pneuservo_core::identification::friction_experiment::experiment_controller(&mut config);
     let params = Params::new(&config).expect("valid");
     let run = simulate(&params, &Trajectory::parse("trapezoid:0.05,0.15,0.003").expect("spec"), None).expect("within the stroke");
     let creep: Vec<_> = run.records.iter().filter(|r| (20.0..30.0).contains(&r.t_s)).collect();
     let n = creep.len() as f64;
-    let mean = |f: &dyn Fn(&pneuservo_core::closed_loop::CycleRecord) -> f64| creep.iter().map(|r| f(r)).sum::<f64>() / n;
+    let mean = |f: &dyn Fn(&pneuservo_core::simulation::closed_loop::CycleRecord) -> f64| creep.iter().map(|r| f(r)).sum::<f64>() / n;
     let r = params.controller.auto.expect("auto design").rates;
     let k_eff = r.r1_per_s * r.r2_n_s_per_m * r.r3_per_s / (r.r3_per_s + r.r1_per_s + r.r2_n_s_per_m / params.rig.mass_kg);
     let k_measured = mean(&|r| r.estimate.x3_n) / -mean(&|r| r.control.s1_m);

@@ -7,8 +7,8 @@ mod common;
 use common::{config, run};
 use pneuservo_core::control::controller_for;
 use pneuservo_core::config::{Config, ControllerKind, GainProfile, SensorProfile};
-use pneuservo_core::metrics::Metrics;
-use pneuservo_core::params::Params;
+use pneuservo_core::simulation::metrics::Metrics;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 
 fn mm(m: f64) -> f64 {

@@ -4,8 +4,8 @@
 use pneuservo_core::config::{Config, SensorProfile};
 use pneuservo_core::design::robust::{cases, check_box, given_up};
 use pneuservo_core::design::{loop_spec, OMEGA_MIN};
-use pneuservo_core::params::Params;
-use pneuservo_core::sampled_loop::LoopRates;
+use pneuservo_core::config::params::Params;
+use pneuservo_core::design::sampled_loop::LoopRates;
 
 fn rig(sets: &[&str]) -> Params {
     let mut c = Config::default();

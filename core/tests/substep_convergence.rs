@@ -7,7 +7,7 @@ mod common;
 
 use common::{config, run};
 use pneuservo_core::config::{ControllerKind, GainProfile, SensorProfile};
-use pneuservo_core::params::DEFAULT_SUBSTEPS;
+use pneuservo_core::config::params::DEFAULT_SUBSTEPS;
 
 fn close(a: f64, b: f64) -> bool {
     // 1 % relative, with a floor of 1 µm for errors that are essentially zero.

@@ -138,7 +138,7 @@ pub fn with_watchdog<T: Send + 'static>(limit: Duration, f: impl FnOnce() -> T +
 
 /// `pneuservo trajectory` from a test: publishes `trajectory` to the set of `domain` with `lead`,
 /// retrying until the set (started by `up` on another thread) is up and answers.
-pub fn retarget_when_up(domain: &str, trajectory: &pneuservo_core::trajectory::Trajectory, period: pneuservo_core::params::Period, lead: Duration) -> pneuservo_launcher::Retarget {
+pub fn retarget_when_up(domain: &str, trajectory: &pneuservo_core::trajectory::Trajectory, period: pneuservo_core::config::params::Period, lead: Duration) -> pneuservo_launcher::Retarget {
     let started = Instant::now();
     loop {
         match pneuservo_launcher::set_trajectory(domain, None, trajectory, period, lead, Duration::from_millis(500)) {

@@ -6,7 +6,7 @@ use std::os::unix::fs::MetadataExt;
 use std::time::{Duration, Instant};
 
 use pneuservo_core::config::Config;
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::topics::{IO_STATUS, OPERATOR_TRAJECTORY};
 use pneuservo_interfaces::{ports, OperatorTrajectory, Role};

@@ -6,7 +6,7 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use pneuservo_core::config::Config;
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_interfaces::topics::{CONTROLLER_TRACE, LOGGER_BUFFER, PLANT_TRUTH};
 use pneuservo_interfaces::Role;
 use pneuservo_process_tests::{bin_dir, domain, temp_dir, with_watchdog, Harness};

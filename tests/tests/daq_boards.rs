@@ -42,7 +42,7 @@ fn tracks(board: &'static str, name: &'static str) {
         opts.log_dir = dir.clone();
         opts.domain = domain(name);
         opts.bin_dir = Some(bin_dir());
-        let params = pneuservo_core::params::Params::new(&opts.config).expect("params");
+        let params = pneuservo_core::config::params::Params::new(&opts.config).expect("params");
         let report = pneuservo_launcher::up(&opts).expect("up --plant daq");
         eprintln!("{name}: {}", report.to_json());
         assert_eq!(report.log.lost, 0, "lost log samples");
@@ -50,7 +50,7 @@ fn tracks(board: &'static str, name: &'static str) {
         // The offline simulation of the same config: the same core functions, the board's converter
         // span (params), an ideal clock. RMS, not the peak: one burst of missed cycles on a loaded
         // machine makes one large excursion.
-        let sim = pneuservo_core::closed_loop::simulate(&params, &opts.trajectory, opts.duration_s).expect("sim");
+        let sim = pneuservo_core::simulation::closed_loop::simulate(&params, &opts.trajectory, opts.duration_s).expect("sim");
         let (rms_mm, sim_rms_mm) = (report.metrics.ss_rms_error_m * 1e3, sim.metrics.ss_rms_error_m * 1e3);
         let missed = report.missed_cycles as f64 / report.cycles.max(1) as f64;
         eprintln!("{name}: steady-state RMS {rms_mm:.3} mm, sim {sim_rms_mm:.3} mm, missed {:.2} % of cycles", missed * 100.0);

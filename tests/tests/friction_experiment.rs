@@ -4,8 +4,8 @@
 use std::time::{Duration, Instant};
 
 use pneuservo_core::config::{Config, SensorProfile};
-use pneuservo_core::friction_experiment::default_speeds_m_s;
-use pneuservo_core::identify::{identify_friction, Estimate, PistonForce};
+use pneuservo_core::identification::friction_experiment::default_speeds_m_s;
+use pneuservo_core::identification::{identify_friction, Estimate, PistonForce};
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_launcher::UpOptions;
 use pneuservo_process_tests::{bin_dir, domain, temp_dir, with_watchdog};
@@ -27,7 +27,7 @@ fn experiment_then_identify_recovers_the_plants_friction_in_lockstep() {
         let test = "friction_experiment";
         let mut config = Config::from_toml_str(TRUTH).expect("truth config");
         config.sensors.profile = SensorProfile::Rig;
-        pneuservo_core::friction_experiment::experiment_controller(&mut config);
+        pneuservo_core::identification::friction_experiment::experiment_controller(&mut config);
         let toml = config.to_toml_string();
         let speeds: Vec<String> = default_speeds_m_s().iter().map(|v| v.to_string()).collect();
         let trajectory = Trajectory::parse(&format!("friction:0.05,0.25,2@{}", speeds.join(","))).expect("spec");

@@ -2,9 +2,9 @@
 
 use std::time::Duration;
 
-use pneuservo_core::closed_loop::simulate;
+use pneuservo_core::simulation::closed_loop::simulate;
 use pneuservo_core::config::{Config, ControllerKind};
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::samples::watchdog;
 use pneuservo_interfaces::topics::lifecycle;

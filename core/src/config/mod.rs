@@ -1,6 +1,6 @@
 //! The one TOML file: a section per concern, every key with its unit in its name.
 //!
-//! These structs are what a user writes. They are checked once, by [`crate::params::Params::new`],
+//! These structs are what a user writes. They are checked once, by [`crate::config::params::Params::new`],
 //! which turns them into the validated parameters the step functions use, so a step cannot fail.
 //! Keys that are `Option`s default to a value chosen by a profile (`controller.profile`,
 //! `sensors.profile`); setting them explicitly overrides the profile.
@@ -9,6 +9,13 @@
 //! (`sensors`), estimation and control (`controller`), the processes' own sections
 //! (`services`), the simulated plant's own `[truth]` (`truth`) and the profiles' defaults
 //! (`profiles`); the paths stay `pneuservo_core::config::*`.
+
+pub mod daq;
+pub mod overrides;
+pub mod params;
+pub mod realtime;
+pub mod resolve;
+pub mod validate;
 
 mod controller;
 mod design;
@@ -53,9 +60,9 @@ pub struct Config {
     /// The Rerun viewer bridge.
     pub viewer: ViewerConfig,
     /// The DAQ bridge's board and channel map.
-    pub daq: crate::daq::DaqConfig,
+    pub daq: crate::config::daq::DaqConfig,
     /// Real-time treatment of the clock master.
-    pub realtime: crate::realtime::RealtimeConfig,
+    pub realtime: crate::config::realtime::RealtimeConfig,
     /// The simulated plant's own `[rig]`, `[friction]` and `[sensors]` keys (absent: the model's).
     #[serde(skip_serializing_if = "TruthConfig::is_empty")]
     pub truth: TruthConfig,

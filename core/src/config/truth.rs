@@ -3,7 +3,7 @@
 //! Every key mirrors one of `[rig]` and `[friction]` (with `[friction.extend]` and
 //! `[friction.retract]`) or a realism key of `[sensors]`, and is optional: an absent key is the
 //! model's value. Only the simulated
-//! plant ([`crate::plant::Plant`]) uses the result; the estimator, the observer, the controller and
+//! plant ([`crate::model::plant::Plant`]) uses the result; the estimator, the observer, the controller and
 //! the gain design keep the model, as they would on a real rig whose parameters are not known
 //! exactly.
 
@@ -176,13 +176,13 @@ impl TruthLugreSetConfig {
 
 #[cfg(test)]
 mod tests {
-    use crate::closed_loop::simulate;
-    use crate::params::PlantModel;
+    use crate::simulation::closed_loop::simulate;
+    use crate::config::params::PlantModel;
     use crate::config::{Config, DEFAULT_CONFIG_TOML};
-    use crate::params::Params;
+    use crate::config::params::Params;
     use crate::trajectory::Trajectory;
 
-    fn params(toml: &str) -> Result<Params, crate::params::ParamError> {
+    fn params(toml: &str) -> Result<Params, crate::config::params::ParamError> {
         Params::new(&Config::from_toml_str(toml).expect("parses"))
     }
 

@@ -3,7 +3,7 @@
 //!
 //! The three rates of the MSS law keep fixed ratios, r1 = ω, r2/M = ρ2 ω, r3 = ρ3 ω, and the
 //! observer's integral action is tied to the position loop, σ0 τz = κ r1² r2. The design takes the
-//! largest ω for which the linearised sampled loop ([`crate::sampled_loop`]) stays stable at every
+//! largest ω for which the linearised sampled loop ([`crate::design::sampled_loop`]) stays stable at every
 //! operating point of the stroke, also with the plant's B multiplied by the gain margin g (and
 //! divided by it) and with the delay margin's extra periods of dead time. The default keeps one
 //! period of delay margin and no gain margin: a B error over-compensates the law's cancellation
@@ -13,10 +13,13 @@
 //! pressure, mass) tolerated without it. The loop's delays (period, valve lag, dead time,
 //! the estimator's own dynamics) are all in the matrix, so nothing is assumed about them.
 
+pub mod sampled_loop;
+pub mod uncertainty;
+
 pub mod robust;
 
-use crate::params::Params;
-use crate::sampled_loop::{LoopRates, LoopSpec, OperatingPoint};
+use crate::config::params::Params;
+use crate::design::sampled_loop::{LoopRates, LoopSpec, OperatingPoint};
 
 /// Shape of the auto design, with its defaults.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -269,7 +272,7 @@ pub struct AutoDesign {
     /// The part of `[design.uncertainty]` the design is stable over: the whole box, or a smaller
     /// one around the model when no ω holds it all (None: the box was the model alone, or not
     /// even the model is stable and this is the least-unstable ω).
-    pub box_held: Option<crate::uncertainty::UncertaintyBox>,
+    pub box_held: Option<crate::design::uncertainty::UncertaintyBox>,
     /// No ω is stable at the stroke ends (x = 0 and x = L, a chamber at its dead volume): the
     /// design is the fastest stable at the interior positions, and `stable` says so for those.
     pub ends_given_up: bool,
@@ -277,7 +280,7 @@ pub struct AutoDesign {
 
 /// B̂ = sqrt(B_min B_max) (Eq. 20), or the configured one.
 pub fn b_hat_n_per_s_v(params: &Params) -> f64 {
-    params.controller.b_hat_n_per_s_v.unwrap_or_else(|| crate::input_gain::InputGain::new(&params.rig).geometric_mean_n_per_s_v())
+    params.controller.b_hat_n_per_s_v.unwrap_or_else(|| crate::control::input_gain::InputGain::new(&params.rig).geometric_mean_n_per_s_v())
 }
 
 /// The loop as `params` run it, for checks.

@@ -15,9 +15,9 @@
 //! Where not even the model holds, the nominal design's least-unstable ω.
 
 use super::{operating_points_at, AutoDesign, AutoShape, OMEGA_MAX, OMEGA_MIN};
-use crate::params::Params;
-use crate::sampled_loop::{LoopRates, LoopSpec, OperatingPoint};
-use crate::uncertainty::{PlantVariant, Range, UncertaintyBox};
+use crate::config::params::Params;
+use crate::design::sampled_loop::{LoopRates, LoopSpec, OperatingPoint};
+use crate::design::uncertainty::{PlantVariant, Range, UncertaintyBox};
 
 /// Positions over the stroke at which each plant of the box is checked (both ends and between).
 pub const BOX_POSITIONS: usize = 5;

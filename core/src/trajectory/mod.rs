@@ -1,15 +1,18 @@
 //! Reference trajectories with analytic derivatives up to the third: what a trajectory is and
 //! its reference at any instant ([`spec`]: reading and writing its text form).
 
+pub mod reference;
+pub mod trapezoid;
+
 mod spec;
 
 use std::f64::consts::TAU;
 
-use crate::friction_experiment::FrictionExperiment;
-use crate::trapezoid::Trapezoid;
+use crate::identification::friction_experiment::FrictionExperiment;
+use crate::trajectory::trapezoid::Trapezoid;
 
 pub use self::spec::{TrajectoryError, DEFAULT_DWELL_S, MAX_FREQUENCY_HZ, MIN_RAMP_S};
-pub use crate::reference::{ReferenceSample, TrajectoryBounds};
+pub use crate::trajectory::reference::{ReferenceSample, TrajectoryBounds};
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Trajectory {

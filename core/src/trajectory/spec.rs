@@ -7,8 +7,8 @@ use std::fmt;
 use thiserror::Error;
 
 use super::Trajectory;
-use crate::friction_experiment::FrictionExperiment;
-use crate::trapezoid::{Trapezoid, DEFAULT_TRAPEZOID_DWELL_S};
+use crate::identification::friction_experiment::FrictionExperiment;
+use crate::trajectory::trapezoid::{Trapezoid, DEFAULT_TRAPEZOID_DWELL_S};
 
 /// Shortest step ramp, s.
 pub const MIN_RAMP_S: f64 = 1e-3;
@@ -119,7 +119,7 @@ impl Trajectory {
             }
             Trajectory::Trapezoid(t) => check("X0", t.from_m).and_then(|()| check("X1", t.to_m)),
             Trajectory::Friction(e) => {
-                let a = crate::friction_experiment::PRESLIDING_AMPLITUDE_M;
+                let a = crate::identification::friction_experiment::PRESLIDING_AMPLITUDE_M;
                 check("X1", e.to_m)?;
                 check("X0 - presliding amplitude", e.from_m - a)?;
                 check("X0 + presliding amplitude", e.from_m + a)
@@ -153,7 +153,7 @@ impl fmt::Display for Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trapezoid::Trapezoid;
+    use crate::trajectory::trapezoid::Trapezoid;
 
     #[test]
     fn references_outside_the_stroke_are_errors() {

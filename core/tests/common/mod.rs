@@ -1,9 +1,9 @@
 //! Helpers shared by the scenario tests.
 #![allow(dead_code)] // each test binary uses its own subset
 
-use pneuservo_core::closed_loop::{simulate, Run};
+use pneuservo_core::simulation::closed_loop::{simulate, Run};
 use pneuservo_core::config::{Config, ControllerKind, GainProfile, SensorProfile};
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 
 /// The trajectories of DESIGN §8: step, steps, sines, amplitude and frequency sweeps.

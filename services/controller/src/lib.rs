@@ -9,7 +9,7 @@ pub mod stage;
 
 use std::time::Duration;
 
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_runtime::stage::run_stage;
 
 #[derive(Debug, Clone)]

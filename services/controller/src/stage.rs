@@ -8,8 +8,8 @@
 use pneuservo_core::control::controller_for;
 use pneuservo_core::config::ControllerKind;
 use pneuservo_core::control::MssController;
-use pneuservo_core::friction::FrictionEstimate;
-use pneuservo_core::params::Params;
+use pneuservo_core::model::friction::FrictionEstimate;
+use pneuservo_core::config::params::Params;
 use pneuservo_interfaces::samples::{command_flags, command_mode};
 use pneuservo_interfaces::topics::{CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, OBSERVER_FRICTION};
 use pneuservo_interfaces::{ControllerTrace, EstimatorState, ObserverFriction, Role, Topic, ValveCommand};

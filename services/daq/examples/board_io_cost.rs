@@ -5,8 +5,8 @@
 //! `comedi_do_insnlist` (`daq.comedi_insnlist`).
 //! `cargo run --release -p pneuservo-daq --example board_io_cost -- [CONFIG] [SECONDS]`
 //! (from the repository root; default deploy/examples/sim-comedi.toml, 10 s).
-use pneuservo_core::daq::{DaqBackend, DaqSetup};
-use pneuservo_core::gas::VALVE_NEUTRAL_V;
+use pneuservo_core::config::daq::{DaqBackend, DaqSetup};
+use pneuservo_core::model::gas::VALVE_NEUTRAL_V;
 use pneuservo_runtime::signals::{monotonic_ns, sleep_until_ns, tighten_timer_slack};
 
 fn main() -> anyhow::Result<()> {

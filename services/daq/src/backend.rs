@@ -1,8 +1,8 @@
 //! A board as a clock backend: reads each cycle, writes each command, and turns board and sensor
 //! failures into a [`BackendFault`] so the clock master puts the valves into the safe state.
 
-use pneuservo_core::plant::PlantTruth;
-use pneuservo_core::sensor::SensorReading;
+use pneuservo_core::model::plant::PlantTruth;
+use pneuservo_core::model::sensor::SensorReading;
 use pneuservo_runtime::clock::{BackendFault, ClockBackend};
 
 use crate::board::{BoardError, BoardReading, DaqBoard};

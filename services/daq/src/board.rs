@@ -2,9 +2,9 @@
 //! channels ([`AnalogIo`]); [`DaqBoard`] applies the `[daq]` calibration on top, so every backend
 //! reports in m and Pa and takes valve volts.
 
-use pneuservo_core::daq::{Channel, DaqSetup};
-use pneuservo_core::safe_command::CommandLimit;
-use pneuservo_core::sensor::SensorReading;
+use pneuservo_core::config::daq::{Channel, DaqSetup};
+use pneuservo_core::control::safe_command::CommandLimit;
+use pneuservo_core::model::sensor::SensorReading;
 
 /// One analog input sample: volts, and the converter code it came from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -56,7 +56,7 @@ pub enum BoardError {
 
 impl BoardError {
     /// A library that did not load, named with its backend and the package that provides it.
-    pub fn from_load(backend: pneuservo_core::daq::DaqBackend, library: &str, e: LoadError) -> BoardError {
+    pub fn from_load(backend: pneuservo_core::config::daq::DaqBackend, library: &str, e: LoadError) -> BoardError {
         let (name, library) = (backend.name(), library.to_string());
         match e {
             LoadError::Library(detail) => BoardError::LibraryMissing { backend: name, library, package: backend.default_library().1, detail },
@@ -102,7 +102,7 @@ impl std::fmt::Debug for DaqBoard {
 }
 
 /// The valve command when none is usable, V: both ports closed.
-pub use pneuservo_core::gas::VALVE_NEUTRAL_V;
+pub use pneuservo_core::model::gas::VALVE_NEUTRAL_V;
 
 impl DaqBoard {
     pub fn new(io: Box<dyn AnalogIo>, setup: &DaqSetup) -> DaqBoard {

@@ -21,7 +21,7 @@ pub use backend::{BoardBackend, Failure};
 pub use board::{AnalogIo, BoardError, BoardReading, DaqBoard, RawSample};
 pub use open::open_board;
 
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_interfaces::{Ports, Role};
 use pneuservo_runtime::clock::{run_clock_master, safe_voltages, ClockOptions, ClockReport};
 

@@ -1,6 +1,6 @@
 //! Opening the board `[daq]` names.
 
-use pneuservo_core::daq::{DaqBackend, DaqSetup};
+use pneuservo_core::config::daq::{DaqBackend, DaqSetup};
 
 use crate::board::{BoardError, DaqBoard};
 
@@ -26,7 +26,7 @@ pub fn open_board(setup: &DaqSetup) -> Result<DaqBoard, BoardError> {
 
 #[cfg(test)]
 mod tests {
-    use pneuservo_core::daq::{DaqBackend, DaqConfig, DaqSetup};
+    use pneuservo_core::config::daq::{DaqBackend, DaqConfig, DaqSetup};
 
     fn setup(edit: impl FnOnce(&mut DaqConfig)) -> DaqSetup {
         let mut c = DaqConfig::default();

@@ -21,8 +21,8 @@
 //! swapped), `inconsistent` otherwise, `no motion` if fewer than two pulses moved (no supply, a
 //! valve not wired, the piston blocked).
 
-use pneuservo_core::gas::VALVE_NEUTRAL_V;
-use pneuservo_core::params::Params;
+use pneuservo_core::model::gas::VALVE_NEUTRAL_V;
+use pneuservo_core::config::params::Params;
 use pneuservo_runtime::clock::safe_voltages;
 use pneuservo_runtime::signals::{monotonic_ns, shutdown_requested, sleep_until_ns};
 use serde::Serialize;

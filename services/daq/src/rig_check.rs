@@ -5,8 +5,8 @@
 //! bounded valve pulses each way to check the valve polarity ([`crate::polarity`]). The wiring
 //! (channel flags, polarity) decides the verdict; the timer is reported apart, as a warning.
 
-use pneuservo_core::daq::ChannelRole;
-use pneuservo_core::params::Params;
+use pneuservo_core::config::daq::ChannelRole;
+use pneuservo_core::config::params::Params;
 use pneuservo_runtime::clock::safe_voltages;
 use pneuservo_runtime::signals::{monotonic_ns, sleep_until_ns, tighten_timer_slack};
 use serde::Serialize;

@@ -6,7 +6,7 @@
 
 pub mod stage;
 
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_runtime::stage::{run_stage, StageStats};
 
 /// Runs until SIGTERM/SIGINT.

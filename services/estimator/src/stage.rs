@@ -1,8 +1,8 @@
 //! The estimator as a [`Stage`]: every measurement, in seq order (the differentiator has state,
 //! so none may be skipped), becomes the state estimate of the same cycle.
 
-use pneuservo_core::estimator::Estimator;
-use pneuservo_core::params::Params;
+use pneuservo_core::estimation::estimator::Estimator;
+use pneuservo_core::config::params::Params;
 use pneuservo_interfaces::topics::{ESTIMATOR_STATE, MEASUREMENT};
 use pneuservo_interfaces::{EstimatorState, Measurement, Role, Topic};
 use pneuservo_runtime::convert::{FromCore, MeasurementExt};

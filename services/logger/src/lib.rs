@@ -1,5 +1,5 @@
 //! The logger process: every sample of every topic, appended to one file per run (the format
-//! of [`pneuservo_log`]), flushed every `logger.flush_interval_ms` and on shutdown.
+//! of [`pneuservo_runlog`]), flushed every `logger.flush_interval_ms` and on shutdown.
 //!
 //! It needs no per-cycle wake-up: its subscribers have [`LOGGER_BUFFER`]-sample buffers, which it
 //! drains every [`DRAIN_INTERVAL`]. Sequence gaps are counted per topic, logged and written into
@@ -17,8 +17,8 @@ use pneuservo_interfaces::topics::{
 use pneuservo_interfaces::{Role, ZeroCopySend};
 
 // Readers that predate the log crate name these through the logger.
-pub use pneuservo_log::{Log, LogEnd, LogHeader, LogWriter, Record};
-use pneuservo_log::{LoggerStats, TopicLoss, TrajectoryRecord, FORMAT_VERSION};
+pub use pneuservo_runlog::{Log, LogEnd, LogHeader, LogWriter, Record};
+use pneuservo_runlog::{LoggerStats, TopicLoss, TrajectoryRecord, FORMAT_VERSION};
 
 /// How often the buffers are drained. At 30 k cycles/s a 4096-sample buffer lasts 140 ms.
 pub const DRAIN_INTERVAL: Duration = Duration::from_millis(2);
@@ -77,7 +77,7 @@ impl<T: std::fmt::Debug + Copy + ZeroCopySend + 'static> Tracked<T> {
 
 /// A failed write of the log, saying so plainly when the disk (or the file size limit) is full:
 /// the service then exits with [`pneuservo_runtime::cli::EXIT_NO_SPACE`], which the launcher names.
-fn write_failed(e: pneuservo_log::LogError) -> anyhow::Error {
+fn write_failed(e: pneuservo_runlog::LogError) -> anyhow::Error {
     let e = anyhow::Error::new(e);
     if pneuservo_runtime::cli::is_no_space(&e) {
         e.context("cannot write the log: no space left (disk full, quota or file size limit); the log is readable up to its last whole record")

@@ -3,8 +3,8 @@
 //! becomes the friction estimate of that cycle. Before the first trajectory there is nothing to
 //! observe against: the cycle is skipped.
 
-use pneuservo_core::compensator::Compensator;
-use pneuservo_core::params::Params;
+use pneuservo_core::control::compensator::Compensator;
+use pneuservo_core::config::params::Params;
 use pneuservo_interfaces::topics::{ESTIMATOR_STATE, OBSERVER_FRICTION};
 use pneuservo_interfaces::{EstimatorState, ObserverFriction, Role, Topic};
 use pneuservo_runtime::convert::{EstimatorStateExt, FromCore};

@@ -17,9 +17,9 @@
 
 pub use pneuservo_runtime::clock::{run_clock_master, ClockBackend, ClockOptions, ClockReport};
 
-use pneuservo_core::params::Params;
-use pneuservo_core::plant::{Plant, PlantTruth};
-use pneuservo_core::sensor::SensorReading;
+use pneuservo_core::config::params::Params;
+use pneuservo_core::model::plant::{Plant, PlantTruth};
+use pneuservo_core::model::sensor::SensorReading;
 use pneuservo_interfaces::{Ports, Role};
 
 /// The simulated cylinder as a clock backend.

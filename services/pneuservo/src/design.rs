@@ -7,10 +7,10 @@ use anyhow::Result;
 use pneuservo_core::control::controller_for;
 use pneuservo_core::design::robust::{self, BoxCheck};
 use pneuservo_core::design::{check, loop_spec, operating_points, AutoShape, LoopCheck};
-use pneuservo_core::uncertainty::PlantVariant;
-use pneuservo_core::gains::MssGains;
-use pneuservo_core::params::Params;
-use pneuservo_core::sampled_loop::LoopRates;
+use pneuservo_core::design::uncertainty::PlantVariant;
+use pneuservo_core::control::gains::MssGains;
+use pneuservo_core::config::params::Params;
+use pneuservo_core::design::sampled_loop::LoopRates;
 use serde::Serialize;
 
 use crate::model::Model;

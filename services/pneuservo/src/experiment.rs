@@ -9,8 +9,8 @@ use std::time::Instant;
 
 use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use pneuservo_core::friction_experiment::default_speeds_m_s;
-use pneuservo_core::params::Params;
+use pneuservo_core::identification::friction_experiment::default_speeds_m_s;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_launcher::{Progress, UpOptions};
 
@@ -30,12 +30,12 @@ pub fn spec(args: &ExperimentFrictionArgs) -> Result<String> {
 pub fn run(args: &ExperimentFrictionArgs, out: &mut dyn Write) -> Result<()> {
     let mut config = model::resolve_config(&args.setup, Some(ControllerArg::Mss))?.config;
     // After `--set`, as always: the experiment's own controller settings are not the user's.
-    pneuservo_core::friction_experiment::experiment_controller(&mut config);
+    pneuservo_core::identification::friction_experiment::experiment_controller(&mut config);
     let params = Params::new(&config)?;
     let trajectory = Trajectory::parse(&spec(args)?)?;
     trajectory.check_stroke(params.rig.stroke_m)?;
     let duration_s = trajectory.default_duration_s();
-    let cycles = pneuservo_core::closed_loop::cycles_in(duration_s, params.period.s);
+    let cycles = pneuservo_core::simulation::closed_loop::cycles_in(duration_s, params.period.s);
     let mut opts = UpOptions::new(config.clone(), config.to_toml_string(), trajectory);
     opts.duration_s = Some(duration_s);
     crate::up::set_options(&args.process, &mut opts);

@@ -1,25 +1,15 @@
 //! `pneuservo`: the user's front door. The binary's `main.rs` only parses and dispatches here.
 
 pub mod cli;
-pub mod compare_plot;
 pub mod design;
 pub mod experiment;
-pub mod figures;
-pub mod friction_section;
 pub mod identify;
-pub mod identify_plot;
 pub mod log_compare;
 pub mod model;
-pub mod plot;
-pub mod report;
-pub mod reproduce;
 pub mod rig;
-pub mod rig_study;
-pub mod robustness;
 pub mod seeds;
 pub mod sim;
 pub mod sim_viewer;
-pub mod tune;
 pub mod tune_cmd;
 pub mod up;
 
@@ -93,7 +83,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Trajectory(args) => up::set_trajectory(&args, out),
         Command::Reproduce(args) => {
             let base = pneuservo_runtime::config_file::load_layers(&args.config, |_| {}, &args.set)?.config;
-            reproduce::run(&args.out, &base)
+            pneuservo_study::reproduce::run(&args.out, &base)
         }
         Command::Rig(RigCommand::Check(args)) => rig::check(&args, out),
         Command::Experiment(ExperimentCommand::Friction(args)) => experiment::run(&args, out),

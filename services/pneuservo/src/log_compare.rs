@@ -17,7 +17,7 @@ pub fn run(args: &CompareArgs, out: &mut dyn Write) -> Result<()> {
     }
     let runs = pneuservo_launcher::compare_runs(&args.runs)?;
     if let Some(plot) = &args.plot {
-        crate::compare_plot::draw(&runs, plot).with_context(|| format!("cannot draw {}", plot.display()))?;
+        pneuservo_study::compare_plot::draw(&runs, plot).with_context(|| format!("cannot draw {}", plot.display()))?;
     }
     if args.json {
         writeln!(out, "{}", pneuservo_launcher::compare_json(&runs)).context("cannot write to stdout")?;

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use anyhow::{bail, Result};
 use pneuservo_core::config::{Config, ControllerKind, EstimatorChoice, GainProfile, SensorProfile};
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_runtime::config_file::{self, LoadedConfig};
 
@@ -21,7 +21,7 @@ pub struct Model {
 
 /// Prints a warning on stderr for each valid but implausible value (a slip of unit, swapped areas).
 pub fn warn_implausible(config: &Config) -> usize {
-    let found = pneuservo_core::params::implausible(config);
+    let found = pneuservo_core::config::params::implausible(config);
     for i in &found {
         eprintln!("pneuservo: warning: {i}");
     }

@@ -6,7 +6,7 @@ use std::io::Write;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use pneuservo_core::closed_loop::simulate;
+use pneuservo_core::simulation::closed_loop::simulate;
 use rayon::prelude::*;
 use serde_json::{Map, Value};
 

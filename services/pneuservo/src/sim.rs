@@ -5,8 +5,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use pneuservo_core::closed_loop::{simulate, Run};
-use pneuservo_core::trace::to_csv;
+use pneuservo_core::simulation::closed_loop::{simulate, Run};
+use pneuservo_core::simulation::trace::to_csv;
 
 use crate::model::Model;
 use crate::sim_viewer::SimViewer;
@@ -18,7 +18,7 @@ pub fn trace_csv(run: &Run) -> String {
 }
 
 /// The first line of the text output: which controller, gains, sensors and estimator ran.
-pub fn write_header(p: &pneuservo_core::params::Params, out: &mut dyn Write) -> Result<()> {
+pub fn write_header(p: &pneuservo_core::config::params::Params, out: &mut dyn Write) -> Result<()> {
     writeln!(
         out,
         "pneuservo sim: {:?} controller, {:?} gains, {:?} sensors, {} estimator",

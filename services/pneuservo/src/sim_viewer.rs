@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use pneuservo_core::closed_loop::Run;
+use pneuservo_core::simulation::closed_loop::Run;
 use pneuservo_viewer::{new_recording_id, record_run, Destination, Recorder, RecorderOptions, RecorderStats, ViewerMode};
 
 use crate::model::Model;

@@ -7,7 +7,7 @@ use pneuservo_core::config::{Config, ControllerKind, GainProfile, SensorProfile}
 use pneuservo_runtime::config_file::{self, LoadedConfig};
 
 use crate::cli::{ControllerArg, SensorsArg, TuneArgs};
-use crate::tune::{family, fragment, parse_scenarios, progress_bar, search, Plant, Task};
+use pneuservo_study::tune::{family, fragment, parse_scenarios, progress_bar, search, Plant, Task};
 
 pub fn run(args: &TuneArgs, out: &mut dyn Write) -> Result<()> {
     let flags = |config: &mut Config| {
@@ -69,9 +69,9 @@ pub fn run(args: &TuneArgs, out: &mut dyn Write) -> Result<()> {
     writeln!(out, "  per scenario, worst over the plants: peak mm and saturated %, default -> tuned:")?;
     for scenario in &outcome.scenarios {
         let spec = &scenario.trajectory;
-        let cells = |s: &'_ crate::tune::Score| s.cells.iter().filter(|c| &c.scenario == spec).cloned().collect::<Vec<_>>();
-        let worst = |s: &crate::tune::Score| cells(s).iter().map(|c| c.peak_mm).fold(0.0, f64::max);
-        let sat = |s: &crate::tune::Score| cells(s).iter().map(|c| c.saturated_fraction).fold(0.0, f64::max);
+        let cells = |s: &'_ pneuservo_study::tune::Score| s.cells.iter().filter(|c| &c.scenario == spec).cloned().collect::<Vec<_>>();
+        let worst = |s: &pneuservo_study::tune::Score| cells(s).iter().map(|c| c.peak_mm).fold(0.0, f64::max);
+        let sat = |s: &pneuservo_study::tune::Score| cells(s).iter().map(|c| c.saturated_fraction).fold(0.0, f64::max);
         writeln!(
             out,
             "    {spec:20} (allow {:4.1} mm) {:7.3} -> {:7.3} mm   {:5.1} -> {:5.1} %",

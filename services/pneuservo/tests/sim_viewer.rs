@@ -4,7 +4,7 @@
 
 use clap::Parser as _;
 use pneuservo::cli::{Cli, Command};
-use pneuservo_core::closed_loop::simulate;
+use pneuservo_core::simulation::closed_loop::simulate;
 use pneuservo_viewer::rrd::read_rrd;
 use pneuservo_viewer::{ViewerCycle, SERIES};
 

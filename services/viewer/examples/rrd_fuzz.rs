@@ -23,9 +23,9 @@ use proptest::prelude::*;
 use proptest::strategy::ValueTree as _;
 use proptest::test_runner::TestRunner;
 
-use pneuservo_core::closed_loop::simulate;
+use pneuservo_core::simulation::closed_loop::simulate;
 use pneuservo_core::config::Config;
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_viewer::rrd::{read_rrd, RrdError};
 use pneuservo_viewer::{record_run, Recorder, RecorderOptions, ViewerMode};

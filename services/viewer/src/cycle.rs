@@ -1,13 +1,13 @@
 //! What the viewer shows of one control cycle.
 
-use pneuservo_core::closed_loop::CycleRecord;
+use pneuservo_core::simulation::closed_loop::CycleRecord;
 use pneuservo_interfaces::samples::NO_LATENCY;
-use pneuservo_log::JoinedCycle;
+use pneuservo_runlog::JoinedCycle;
 
 /// One control cycle as the viewer shows it, in the units of DESIGN §6 (SI, pressures absolute).
 ///
 /// A projection of the samples of one `seq` (measurement, truth, estimator, observer, controller
-/// command/trace, io status) as joined by [`pneuservo_log`]: live, from a log, or from an offline
+/// command/trace, io status) as joined by [`pneuservo_runlog`]: live, from a log, or from an offline
 /// run alike, so all their recordings hold the same values. A value that is not available is
 /// `NaN` (e.g. the truth on the rig, the latency in an offline run); that series then simply gets
 /// no sample for this cycle.
@@ -110,7 +110,7 @@ impl ViewerCycle {
         v
     }
 
-    /// One cycle of an offline run (`pneuservo_core::closed_loop::simulate`), through the same
+    /// One cycle of an offline run (`pneuservo_core::simulation::closed_loop::simulate`), through the same
     /// projection: the measurement is the sensor reading, the truth is the simulator's; an
     /// offline run has no loop latency (NaN) and never misses a cycle.
     pub fn from_record(record: &CycleRecord, period_ns: u64) -> ViewerCycle {

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use pneuservo_log::{Log, Record};
+use pneuservo_runlog::{Log, Record};
 
 use crate::{Recorder, RecorderOptions, RecorderStats, ViewerCycle, ViewerError, ViewerMode};
 

@@ -20,7 +20,7 @@ use pneuservo_interfaces::topics::{
 };
 use pneuservo_interfaces::samples::io_status_flags;
 use pneuservo_interfaces::{ports, Role, ZeroCopySend};
-use pneuservo_log::CycleJoin;
+use pneuservo_runlog::CycleJoin;
 use pneuservo_runtime::cli::{CommonArgs, LoadedConfig};
 use pneuservo_runtime::signals::shutdown_requested;
 

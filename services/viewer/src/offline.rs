@@ -1,7 +1,7 @@
 //! An offline run of the loop (`pneuservo sim --viewer ...`) into a [`Recorder`]: the same
 //! [`ViewerCycle`]s the live bridge assembles from the topics, here from core's cycle records.
 
-use pneuservo_core::closed_loop::Run;
+use pneuservo_core::simulation::closed_loop::Run;
 use pneuservo_core::trajectory::Trajectory;
 
 use crate::cycle::ViewerCycle;

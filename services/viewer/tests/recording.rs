@@ -6,9 +6,9 @@ use std::time::Duration;
 mod common;
 
 use common::{synthetic, temp_path};
-use pneuservo_core::closed_loop::{simulate, CycleRecord};
+use pneuservo_core::simulation::closed_loop::{simulate, CycleRecord};
 use pneuservo_core::config::Config;
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_viewer::rrd::{read_rrd, RrdContents};
 use pneuservo_viewer::{

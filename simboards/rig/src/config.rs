@@ -25,8 +25,8 @@
 use std::path::PathBuf;
 
 use pneuservo_core::config::{Config, SensorProfile};
-use pneuservo_core::params::Params;
-use pneuservo_core::resolve::{self, ConfigOrigin};
+use pneuservo_core::config::params::Params;
+use pneuservo_core::config::resolve::{self, ConfigOrigin};
 use serde::Deserialize;
 
 /// The environment variable naming the simulated board's config file.
@@ -115,7 +115,7 @@ impl SimBoardSetup {
             }
             _ => SimBoardConfig::default(),
         };
-        let power_on_v = board.power_on_v.unwrap_or([pneuservo_core::gas::VALVE_NEUTRAL_V; 2]);
+        let power_on_v = board.power_on_v.unwrap_or([pneuservo_core::model::gas::VALVE_NEUTRAL_V; 2]);
         Ok(SimBoardSetup { params: plant_params(board.config.as_ref())?, device: board.device, power_on_v, io_log: board.io_log, fault: board.fault })
     }
 }

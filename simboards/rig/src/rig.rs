@@ -8,8 +8,8 @@
 
 use std::collections::VecDeque;
 
-use pneuservo_core::params::Params;
-use pneuservo_core::plant::Plant;
+use pneuservo_core::config::params::Params;
+use pneuservo_core::model::plant::Plant;
 
 use crate::config::{FaultConfig, FaultKind, SimBoardSetup};
 

@@ -2,8 +2,8 @@ use std::time::Duration;
 
 use pneuservo_core::control::controller_for;
 use pneuservo_core::config::Config;
-use pneuservo_core::friction::FrictionEstimate;
-use pneuservo_core::params::Params;
+use pneuservo_core::model::friction::FrictionEstimate;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::samples::{command_flags, command_mode, CycleHeader, OperatorTrajectory};
 use pneuservo_interfaces::{ControllerTrace, EstimatorState, ObserverFriction, ValveCommand};

@@ -3,7 +3,7 @@
 
 mod ffi;
 
-use pneuservo_core::daq::{Channel, DaqBackend, DaqSetup};
+use pneuservo_core::config::daq::{Channel, DaqBackend, DaqSetup};
 
 use crate::board::{code_of, AnalogIo, BoardError, RawSample};
 

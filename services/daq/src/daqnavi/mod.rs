@@ -6,7 +6,7 @@ mod ffi;
 
 use std::rc::Rc;
 
-use pneuservo_core::daq::{Channel, DaqBackend, DaqSetup};
+use pneuservo_core::config::daq::{Channel, DaqBackend, DaqSetup};
 
 use crate::board::{code_of, AnalogIo, BoardError, RawSample};
 

@@ -1,6 +1,6 @@
 use pneuservo_core::config::Config;
-use pneuservo_core::estimator::Estimator;
-use pneuservo_core::params::Params;
+use pneuservo_core::estimation::estimator::Estimator;
+use pneuservo_core::config::params::Params;
 use pneuservo_interfaces::samples::CycleHeader;
 use pneuservo_interfaces::{EstimatorState, Measurement};
 use pneuservo_runtime::convert::{EstimatorStateExt, MeasurementExt};

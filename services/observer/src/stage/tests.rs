@@ -1,6 +1,6 @@
-use pneuservo_core::compensator::Compensator;
+use pneuservo_core::control::compensator::Compensator;
 use pneuservo_core::config::Config;
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::samples::{CycleHeader, OperatorTrajectory};
 use pneuservo_interfaces::{EstimatorState, ObserverFriction};

@@ -57,7 +57,7 @@ pub struct TuneArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// Scenarios, separated by `;`.
-    #[arg(long, default_value = crate::tune::DEFAULT_SCENARIOS)]
+    #[arg(long, default_value = pneuservo_study::tune::DEFAULT_SCENARIOS)]
     pub scenarios: String,
     /// Candidate shapes evaluated, the default shape included (each runs every scenario on every plant).
     #[arg(long, default_value_t = 80)]

@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use clap::Parser;
 use pneuservo_core::config::Config;
-use pneuservo_core::params::Params;
+use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_viewer::cpu::process_cpu_time;
 use pneuservo_viewer::{Recorder, RecorderOptions, ViewerCycle, ViewerMode};
@@ -36,7 +36,7 @@ struct Args {
 /// Cycles of a real offline run, repeated (with increasing seq/t) up to `n`.
 fn cycles(n: usize) -> anyhow::Result<Vec<ViewerCycle>> {
     let params = Params::new(&Config::default())?;
-    let run = pneuservo_core::closed_loop::simulate(&params, &Trajectory::parse("sine:0.15,0.1,0.5")?, None)?;
+    let run = pneuservo_core::simulation::closed_loop::simulate(&params, &Trajectory::parse("sine:0.15,0.1,0.5")?, None)?;
     let period = params.period.ns;
     let base: Vec<ViewerCycle> = run.records.iter().map(|r| ViewerCycle::from_record(r, period)).collect();
     anyhow::ensure!(!base.is_empty(), "empty run");

@@ -1,0 +1,113 @@
+//! The velocity estimator (`auto` resolved, the Kalman tuning defaulted from the sensors) and the
+//! friction observer's bound, which the Kalman filter's friction model shares.
+
+use crate::config::validate::positive;
+use super::{ParamError, Period, SensorModel};
+use crate::config::{Config, EstimatorChoice, GainDefaults};
+use crate::model::friction::LugreModel;
+
+
+/// Which estimator runs, resolved from `auto`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EstimatorKind {
+    Measured,
+    Differentiator,
+    Kalman,
+}
+
+impl std::fmt::Display for EstimatorKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            EstimatorKind::Measured => "measured",
+            EstimatorKind::Differentiator => "differentiator",
+            EstimatorKind::Kalman => "kalman",
+        })
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorSetup {
+    pub kind: EstimatorKind,
+    pub cutoff_hz: f64,
+    pub kalman: crate::estimation::kalman::KalmanTuning,
+    /// Some: the Kalman filter takes this LuGre model's friction (on its own velocity estimate,
+    /// bounded like the observer's F̂) as a known force, so its d only carries the model error.
+    pub kalman_friction: Option<KalmanFriction>,
+}
+
+/// The friction model inside the Kalman filter (`estimator.kalman_friction_model`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KalmanFriction {
+    pub model: LugreModel,
+    /// |F| bound, N: the observer's `friction_bound_n`.
+    pub bound_n: f64,
+}
+
+/// The friction observer's settings besides τz.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObserverSetup {
+    /// |F̂| is clamped here and ŵ stops integrating outward beyond it, N (infinite: no bound).
+    pub friction_bound_n: f64,
+}
+
+pub(super) fn observer(config: &Config) -> Result<ObserverSetup, ParamError> {
+    let o = &config.observer;
+    let f = &config.friction;
+    let physical = f.extend.static_force_n.max(f.retract.static_force_n)
+        + f.extend.viscous_n_s_per_m.max(f.retract.viscous_n_s_per_m) * config.controller.alpha1_m_s;
+    let friction_bound_n = match o.friction_bound_n {
+        Some(v) => positive("observer.friction_bound_n", v)?,
+        // The paper's and our first profile keep the unbounded observer, to show what it does.
+        None => GainDefaults::of(config.controller.profile).friction_bound_factor.map_or(f64::INFINITY, |k| k * physical),
+    };
+    Ok(ObserverSetup { friction_bound_n })
+}
+
+pub(super) fn estimator(
+    config: &Config,
+    sensors: &SensorModel,
+    period: Period,
+    friction: &LugreModel,
+    observer: &ObserverSetup,
+) -> Result<EstimatorSetup, ParamError> {
+    let e = &config.estimator;
+    let nyquist_margin = 0.45 / period.s;
+    let cutoff_hz = positive("estimator.cutoff_hz", e.cutoff_hz)?;
+    if cutoff_hz >= nyquist_margin {
+        return Err(ParamError::new("estimator.cutoff_hz", cutoff_hz, format!("must be < 0.45 / Ts = {nyquist_margin:.1} Hz")));
+    }
+    let kind = match e.kind {
+        EstimatorChoice::Auto if sensors.velocity_measured => EstimatorKind::Measured,
+        EstimatorChoice::Auto if GainDefaults::of(config.controller.profile).kalman_estimator => EstimatorKind::Kalman,
+        EstimatorChoice::Auto | EstimatorChoice::Differentiator => EstimatorKind::Differentiator,
+        EstimatorChoice::Measured if sensors.velocity_measured => EstimatorKind::Measured,
+        EstimatorChoice::Kalman => EstimatorKind::Kalman,
+        EstimatorChoice::Measured => {
+            return Err(ParamError::new(
+                "estimator.kind",
+                "\"measured\"",
+                "needs a velocity measurement, and sensors.velocity_measured is false (the rig profile has none): use \"differentiator\"",
+            ))
+        }
+    };
+    let [adc_min_m, adc_max_m] = sensors.position_adc_m;
+    let adc_step_m = if sensors.adc_bits == 0 { 0.0 } else { (adc_max_m - adc_min_m) / ((1u64 << sensors.adc_bits) - 1) as f64 };
+    let sensor_noise_m = (sensors.position_noise_m.powi(2) + adc_step_m.powi(2) / 12.0).sqrt().max(1e-6);
+    let with_friction = e.kalman_friction_model.unwrap_or(GainDefaults::of(config.controller.profile).kalman_friction_model);
+    let kalman_friction = with_friction.then_some(KalmanFriction { model: *friction, bound_n: observer.friction_bound_n });
+    // With the friction model d is only the model error and the force is known to the pressure
+    // noise; without, d is all the friction and must move as fast as it does at a reversal.
+    let (accel_default, disturbance_default) = if with_friction { (0.03, 3.0) } else { (1.0, 300.0) };
+    let kalman = crate::estimation::kalman::KalmanTuning {
+        position_noise_m: match e.kalman_position_noise_m {
+            Some(v) => positive("estimator.kalman_position_noise_m", v)?,
+            None => sensor_noise_m,
+        },
+        accel_noise_m_s2: positive("estimator.kalman_accel_noise_m_s2", e.kalman_accel_noise_m_s2.unwrap_or(accel_default))?,
+        disturbance_rate_n_per_s: positive(
+            "estimator.kalman_disturbance_rate_n_per_s",
+            e.kalman_disturbance_rate_n_per_s.unwrap_or(disturbance_default),
+        )?,
+    };
+    Ok(EstimatorSetup { kind, cutoff_hz, kalman, kalman_friction })
+}

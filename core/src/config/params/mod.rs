@@ -1,0 +1,236 @@
+//! Validated parameters. [`Params::new`] is the only way to build them, so every step function
+//! downstream works on values that are finite and within range and can never fail.
+//!
+//! One file per part of the result (the validation helpers and [`ParamError`] are
+//! `crate::config::validate`): the rig, friction, the simulated plant's model and initial state (`rig`), the simulated sensors (`sensors`), the
+//! estimator and friction observer (`estimator`) and the controller (`controller`); this file
+//! puts them together.
+
+mod controller;
+mod estimator;
+mod plausibility;
+mod rig;
+mod sensors;
+
+use crate::config::{Config, GainDefaults, SafeState};
+use crate::model::friction::LugreModel;
+
+use self::controller::controller;
+use self::estimator::{estimator, observer};
+use self::rig::{plant, validate_friction, validate_rig};
+use self::sensors::sensors;
+use crate::config::validate::{non_negative, within, within_u32};
+
+pub use self::controller::{ControlOptions, ControllerSetup};
+pub use self::plausibility::{implausible, Implausible};
+pub use self::estimator::{EstimatorKind, EstimatorSetup, KalmanFriction, ObserverSetup};
+pub use self::rig::{PlantModel, PlantSetup, Rig};
+pub use crate::model::sensor::SensorModel;
+pub use crate::config::validate::ParamError;
+
+pub use crate::config::DEFAULT_SUBSTEPS;
+/// The control period, exact in nanoseconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Period {
+    pub ns: u64,
+    pub s: f64,
+}
+
+impl Period {
+    pub fn from_us(us: u32) -> Period {
+        Period { ns: u64::from(us) * 1000, s: f64::from(us) * 1e-6 }
+    }
+
+    /// Cycle time of cycle `k` in seconds: the one definition used by every process.
+    pub fn cycle_time_s(&self, k: u64) -> f64 {
+        k as f64 * self.s
+    }
+
+    pub fn cycle_time_ns(&self, k: u64) -> u64 {
+        k * self.ns
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetySetup {
+    pub max_missed_cycles: u32,
+    pub safe_state: SafeState,
+}
+
+/// Everything validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    /// The model's rig: what the estimator, observer, controller and gain design assume.
+    pub rig: Rig,
+    /// The model's friction.
+    pub friction: LugreModel,
+    /// The simulated plant's rig, friction and sensors: the model with `[truth]` on top.
+    pub truth: PlantModel,
+    /// The model's sensors and valves: what the estimator and the design assume (the simulated
+    /// plant's are `truth.sensors`).
+    pub sensors: SensorModel,
+    pub plant: PlantSetup,
+    pub period: Period,
+    pub estimator: EstimatorSetup,
+    /// Observer gain τz, 1/s.
+    pub tau_z_per_s: f64,
+    pub observer: ObserverSetup,
+    pub controller: ControllerSetup,
+    pub safety: SafetySetup,
+    pub flush_interval_ms: u32,
+    /// `viewer.window_s`: the live views' scrolling window, s (0: the whole run).
+    pub viewer_window_s: f64,
+    /// The DAQ bridge's board and channel map.
+    pub daq: crate::config::daq::DaqSetup,
+    /// Real-time treatment of the clock master.
+    pub realtime: crate::config::realtime::RealtimeSetup,
+    /// The plants the auto design keeps stable besides the model (`[design.uncertainty]`).
+    pub uncertainty: crate::design::uncertainty::UncertaintyBox,
+}
+
+impl Params {
+    pub fn new(config: &Config) -> Result<Params, ParamError> {
+        let rig = validate_rig("rig", &config.rig)?;
+        let friction = validate_friction("friction", &config.friction)?;
+        let truth_rig = validate_rig("truth.rig", &config.truth.rig(&config.rig))?;
+        let truth_friction = validate_friction("truth.friction", &config.truth.friction(&config.friction))?;
+        let period = Period::from_us(within_u32("timing.period_us", config.timing.period_us, 100, 100_000)?);
+        let daq = crate::config::daq::DaqSetup::new(&config.daq)?;
+        // The simulated sensors add the plant's atmosphere back to their gauge readings.
+        let atmosphere_pa = truth_rig.atmosphere_pa;
+        // The model's first: a bad [sensors] value the truth inherits is named as the model's key.
+        let model_sensors = sensors("sensors", &config.sensors, config, period, atmosphere_pa)?;
+        let truth_sensors = sensors("truth.sensors", &config.truth.sensors(&config.sensors), config, period, atmosphere_pa)?;
+        let sensors = model_sensors;
+        let truth = PlantModel { rig: truth_rig, friction: truth_friction, sensors: truth_sensors };
+        // The initial state is the plant's: within its stroke, at its atmosphere.
+        let plant = plant(config, &truth.rig)?;
+        let observer = observer(config)?;
+        let estimator = estimator(config, &sensors, period, &friction, &observer)?;
+        let controller = controller(&config.controller, &config.observer, &rig)?;
+        let tau_z_per_s = match config.observer.tau_z_per_s {
+            Some(v) => non_negative("observer.tau_z_per_s", v)?,
+            // auto: replaced by the designed value below.
+            None => GainDefaults::of(controller.profile).tau_z_per_s,
+        };
+        let safety = SafetySetup {
+            max_missed_cycles: within_u32("safety.max_missed_cycles", config.safety.max_missed_cycles, 1, 10_000)?,
+            safe_state: config.safety.safe_state,
+        };
+        let flush_interval_ms = within_u32("logger.flush_interval_ms", config.logger.flush_interval_ms, 1, 10_000)?;
+        let viewer_window_s = within("viewer.window_s", config.viewer.window_s, 0.0, 3600.0)?;
+        let mut controller = controller;
+        if config.controller.force_prediction {
+            controller.options.force_prediction = Some(crate::control::prediction::PredictionSpec {
+                dead_time_cycles: sensors.valve_dead_time_cycles as usize,
+                valve_time_constant_s: sensors.valve_time_constant_s,
+                period_s: period.s,
+            });
+        }
+        let realtime = crate::config::realtime::RealtimeSetup::new(&config.realtime)?;
+        let uncertainty = crate::design::uncertainty::UncertaintyBox::new(&config.design.uncertainty, rig.supply_pressure_pa, rig.atmosphere_pa)?;
+        let mut params = Params {
+            rig,
+            friction,
+            truth,
+            sensors,
+            plant,
+            period,
+            estimator,
+            tau_z_per_s,
+            observer,
+            controller,
+            safety,
+            flush_interval_ms,
+            viewer_window_s,
+            daq,
+            realtime,
+            uncertainty,
+        };
+        crate::design::resolve_auto(&mut params, config.observer.tau_z_per_s);
+        Ok(params)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{EstimatorChoice, GainDesign, GainProfile, SensorProfile};
+
+    fn err_of(edit: impl FnOnce(&mut Config)) -> ParamError {
+        let mut c = Config::default();
+        edit(&mut c);
+        Params::new(&c).expect_err("config should be rejected")
+    }
+
+    #[test]
+    fn defaults_are_valid() {
+        let p = Params::new(&Config::default()).expect("defaults valid");
+        assert_eq!(p.estimator.kind, EstimatorKind::Measured);
+        // The auto profile designs τz with the position loop: σ0 τz = κ r1² r2.
+        let auto = p.controller.auto.expect("auto design");
+        let r = auto.rates;
+        let expected = p.controller.auto_shape.integral_ratio * r.r1_per_s * r.r1_per_s * r.r2_n_s_per_m / p.friction.sigma0_n_per_m;
+        assert!((p.tau_z_per_s - expected).abs() <= 1e-12 * expected, "{} vs {expected}", p.tau_z_per_s);
+        assert!(auto.stable);
+        assert!(p.controller.options.state_input_gain && p.controller.options.friction_feedforward);
+        assert!(p.observer.friction_bound_n.is_finite());
+        assert_eq!(p.period.ns, 1_160_000);
+        let mut c = Config::default();
+        c.controller.profile = GainProfile::Tuned;
+        let tuned = Params::new(&c).expect("tuned valid");
+        assert_eq!(tuned.tau_z_per_s, 50.0);
+        assert!(tuned.controller.auto.is_none() && !tuned.controller.options.state_input_gain);
+        assert_eq!(tuned.observer.friction_bound_n, f64::INFINITY);
+    }
+
+    #[test]
+    fn bad_values_name_their_key() {
+        type Edit = Box<dyn FnOnce(&mut Config)>;
+        let cases: Vec<(Edit, &str)> = vec![
+            (Box::new(|c| c.rig.mass_kg = -0.5), "rig.mass_kg"),
+            (Box::new(|c| c.rig.area1_m2 = 0.0), "rig.area1_m2"),
+            (Box::new(|c| c.rig.temperature_k = f64::NAN), "rig.temperature_k"),
+            (Box::new(|c| c.rig.dead_volume1_m3 = 0.0), "rig.dead_volume1_m3"),
+            (Box::new(|c| c.rig.supply_pressure_pa = 0.9e5), "rig.supply_pressure_pa"),
+            (Box::new(|c| c.timing.period_us = 0), "timing.period_us"),
+            (Box::new(|c| c.controller.u_limit_v = 6.0), "controller.u_limit_v"),
+            (Box::new(|c| c.controller.theta1_m = f64::INFINITY), "controller.theta1_m"),
+            (Box::new(|c| c.friction.extend.static_force_n = 1.0), "friction.extend.static_force_n"),
+            (Box::new(|c| c.plant.initial_position_m = 0.5), "plant.initial_position_m"),
+            (Box::new(|c| c.plant.substeps = 0), "plant.substeps"),
+            (Box::new(|c| c.sensors.adc_bits = Some(40)), "sensors.adc_bits"),
+            (Box::new(|c| c.viewer.window_s = -1.0), "viewer.window_s"),
+            (Box::new(|c| c.viewer.window_s = f64::NAN), "viewer.window_s"),
+            (Box::new(|c| c.estimator.cutoff_hz = 1000.0), "estimator.cutoff_hz"),
+            (Box::new(|c| c.controller.gain_design = GainDesign::Explicit), "controller.tau1_m_s"),
+            (
+                Box::new(|c| {
+                    c.sensors.profile = SensorProfile::Rig;
+                    c.estimator.kind = EstimatorChoice::Measured;
+                }),
+                "estimator.kind",
+            ),
+        ];
+        for (edit, key) in cases {
+            let e = err_of(edit);
+            assert_eq!(e.key, key, "{e}");
+            assert!(e.to_string().contains(key));
+        }
+    }
+
+    #[test]
+    fn rig_profile_resolves_realism() {
+        let mut c = Config::default();
+        c.sensors.profile = SensorProfile::Rig;
+        let p = Params::new(&c).expect("valid");
+        assert!(!p.sensors.velocity_measured);
+        assert_eq!(p.sensors.adc_bits, 12);
+        assert_eq!(p.sensors.valve_dead_time_cycles, 1);
+        // Without a velocity sensor: the Kalman filter for the auto profile, the paper's
+        // differentiator for the others.
+        assert_eq!(p.estimator.kind, EstimatorKind::Kalman);
+        c.controller.profile = GainProfile::Tuned;
+        assert_eq!(Params::new(&c).expect("valid").estimator.kind, EstimatorKind::Differentiator);
+    }
+}

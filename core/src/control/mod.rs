@@ -1,0 +1,211 @@
+//! The control side: the multiple-surface sliding law (Eqs. 22-24, 28, 37), with or without F̂,
+//! here; its gains, input gain, friction compensator, force prediction and the command rule in
+//! the submodules.
+
+pub mod compensator;
+pub mod gains;
+pub mod input_gain;
+pub mod prediction;
+pub mod safe_command;
+
+use crate::estimation::estimator::StateEstimate;
+use crate::model::friction::{FrictionEstimate, LugreModel};
+use self::gains::MssGains;
+use crate::model::gas::VALVE_NEUTRAL_V;
+use crate::control::input_gain::InputGain;
+use crate::config::params::{ControlOptions, Params, Rig};
+use crate::control::prediction::ForcePredictor;
+use self::safe_command::CommandLimit;
+use crate::trajectory::{ReferenceSample, Trajectory};
+
+/// Every term of one control step, for the logger and the viewer.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlOutput {
+    /// s1 = x1 - x1d, m.
+    pub s1_m: f64,
+    /// s2 = x2 - x2d, m/s.
+    pub s2_m_s: f64,
+    /// s3 = x3 - x3d, N.
+    pub s3_n: f64,
+    /// Desired velocity x2d, m/s.
+    pub x2d_m_s: f64,
+    /// ẋ2d, m/s².
+    pub x2d_dot_m_s2: f64,
+    /// Desired force x3d, N.
+    pub x3d_n: f64,
+    /// Known part of ẋ3d, N/s.
+    pub x3d1_dot_n_per_s: f64,
+    /// P(x, t), N/s.
+    pub p_term_n_per_s: f64,
+    /// The input gain the command was divided by (B̂, or B(x, p, sign u) of Eq. 15), N/(s V).
+    pub input_gain_n_per_s_v: f64,
+    /// u before saturation, V.
+    pub u_unsat_v: f64,
+    /// u after saturation, V.
+    pub u_v: f64,
+    /// Valve 1 command 2.5 + u, V.
+    pub u1_v: f64,
+    /// Valve 2 command 2.5 - u, V.
+    pub u2_v: f64,
+    /// The command was saturated.
+    pub saturated: bool,
+    /// An input or intermediate was not finite: the command was replaced by neutral (u = 0).
+    pub non_finite: bool,
+}
+
+/// s1 = x1 - x1d: the one definition shared by the observer and the controller.
+pub fn position_surface_m(x1_m: f64, reference: &ReferenceSample) -> f64 {
+    x1_m - reference.x_m
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct MssController {
+    gains: MssGains,
+    mass_kg: f64,
+    u_limit_v: f64,
+    /// The chambers' geometry: P(x, t), and B(x, p, sign u) when `state_input_gain`.
+    input_gain: InputGain,
+    /// Divide by B(x, p1, p2, sign u) from the measured state instead of the constant B̂.
+    state_input_gain: bool,
+    /// Some: the friction estimate's known effect on ẋ3d is fed forward (see [`ControlOptions`]).
+    friction_feedforward: Option<LugreModel>,
+    /// Add the estimate's d̂ to F̂ (see [`ControlOptions`]).
+    disturbance_compensation: bool,
+    /// Some: s3 compares x3d with the force predicted over the dead time.
+    predictor: Option<ForcePredictor>,
+}
+
+
+impl MssController {
+    pub fn new(gains: MssGains, rig: &Rig, friction: &LugreModel, u_limit_v: f64, options: ControlOptions) -> MssController {
+        MssController {
+            gains,
+            mass_kg: rig.mass_kg,
+            u_limit_v,
+            input_gain: InputGain::new(rig),
+            state_input_gain: options.state_input_gain,
+            friction_feedforward: options.friction_feedforward.then_some(*friction),
+            disturbance_compensation: options.disturbance_compensation,
+            predictor: options.force_prediction.map(ForcePredictor::new),
+        }
+    }
+
+    pub fn gains(&self) -> &MssGains {
+        &self.gains
+    }
+
+    /// One step on this cycle's reference, state estimate and friction estimate (all zero for
+    /// plain MSS).
+    pub fn step(&mut self, r: &ReferenceSample, x: &StateEstimate, friction: &FrictionEstimate) -> ControlOutput {
+        // The Kalman filter's d̂ is what its copy of the friction model misses: the model's error.
+        let disturbance_n = if self.disturbance_compensation { x.disturbance_hat_n } else { 0.0 };
+        let friction_hat_n = friction.friction_hat_n + disturbance_n;
+        let g = &self.gains;
+        let m = self.mass_kg;
+        let r1 = g.tau1_m_s / g.theta1_m;
+        let r2 = g.tau2_n / g.theta2_m_s;
+        let r3 = g.tau3_n_per_s / g.theta3_n;
+
+        let s1 = position_surface_m(x.x1_m, r);
+        let x2d = r.v_m_s - r1 * s1;
+        let s2 = x.x2_m_s - x2d;
+        let x2d_dot = r.a_m_s2 - r1 * (x.x2_m_s - r.v_m_s);
+        let x3d = m * x2d_dot + friction_hat_n - r2 * s2;
+        let p_term = self.input_gain.pneumatic_term_n_per_s(x.x1_m, x.p1_pa, x.p2_pa, x.x2_m_s);
+        let x3_n = match &self.predictor {
+            Some(p) => p.predict_n(x.x3_n, p_term, |up| self.input_gain.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, up)),
+            None => x.x3_n,
+        };
+        let s3 = x3_n - x3d;
+        let mut x3d1_dot = m * r.j_m_s3 + m * r1 * r.a_m_s2 + r2 * x2d_dot - (m * r1 + r2) * x.x3_n / m;
+        if let Some(model) = &self.friction_feedforward {
+            // ẍ1 = (x3 - F)/M, and dF̂/dt ≈ σ0 dŵ/dt + σ2 ẋ2d (σ1 d²ŵ/dt² left out: it is noise).
+            let friction_rate = model.sigma0_n_per_m * friction.bristle_rate_hat_m_s + model.set(x.x2_m_s).viscous_n_s_per_m * x2d_dot;
+            x3d1_dot += (m * r1 + r2) * friction_hat_n / m + friction_rate;
+        }
+        let numerator = x3d1_dot - p_term - r3 * s3;
+        // sign u = sign of the numerator, since B > 0: the direction is known before B is.
+        let input_gain = if self.state_input_gain {
+            self.input_gain.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, numerator > 0.0)
+        } else {
+            g.b_hat_n_per_s_v
+        };
+        let u_unsat = numerator / input_gain;
+
+        let non_finite = !safe_command::is_finite(u_unsat);
+        let u = CommandLimit::symmetric(self.u_limit_v).apply(u_unsat);
+        if let Some(p) = self.predictor.as_mut() {
+            p.record(u);
+        }
+        ControlOutput {
+            s1_m: s1,
+            s2_m_s: s2,
+            s3_n: s3,
+            x2d_m_s: x2d,
+            x2d_dot_m_s2: x2d_dot,
+            x3d_n: x3d,
+            x3d1_dot_n_per_s: x3d1_dot,
+            p_term_n_per_s: p_term,
+            input_gain_n_per_s_v: input_gain,
+            u_unsat_v: u_unsat,
+            u_v: u,
+            u1_v: VALVE_NEUTRAL_V + u,
+            u2_v: VALVE_NEUTRAL_V - u,
+            saturated: !non_finite && u_unsat.abs() > self.u_limit_v,
+            non_finite,
+        }
+    }
+}
+
+/// Builds the controller for a trajectory (gains depend on its derivative bounds).
+pub fn controller_for(params: &Params, trajectory: &Trajectory) -> MssController {
+    let gains: MssGains = gains::design(&params.controller, &params.rig, &params.friction, &trajectory.bounds());
+    MssController::new(gains, &params.rig, &params.friction, params.controller.u_limit_v, params.controller.options)
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::control::gains::design;
+    use crate::config::params::Params;
+    use crate::trajectory::Trajectory;
+
+    fn controller() -> MssController {
+        let p = Params::new(&Config::default()).expect("defaults");
+        let t = Trajectory::parse("step:0.1").expect("ok");
+        MssController::new(design(&p.controller, &p.rig, &p.friction, &t.bounds()), &p.rig, &p.friction, 2.5, ControlOptions::default())
+    }
+
+    #[test]
+    fn behind_the_reference_it_charges_chamber_1() {
+        let mut c = controller();
+        let r = ReferenceSample { x_m: 0.1, ..Default::default() };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
+        let out = c.step(&r, &x, &FrictionEstimate::default());
+        assert!(out.u_v > 0.0 && out.u1_v > 2.5 && out.u2_v < 2.5);
+        assert!((out.u1_v + out.u2_v - 5.0).abs() < 1e-12);
+        let ahead = c.step(&r, &StateEstimate { x1_m: 0.15, ..x }, &FrictionEstimate::default());
+        assert!(ahead.u_v < 0.0);
+    }
+
+    #[test]
+    fn non_finite_inputs_give_a_neutral_command() {
+        let mut c = controller();
+        let r = ReferenceSample { x_m: 0.1, ..Default::default() };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
+        let out = c.step(&r, &x, &FrictionEstimate::default());
+        assert!(out.non_finite);
+        assert_eq!((out.u_v, out.u1_v, out.u2_v), (0.0, 2.5, 2.5));
+    }
+
+    #[test]
+    fn saturation_is_reported_with_the_unsaturated_value() {
+        let mut c = controller();
+        let r = ReferenceSample { x_m: 0.3, ..Default::default() };
+        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
+        let out = c.step(&r, &x, &FrictionEstimate::default());
+        assert!(out.saturated && out.u_unsat_v > 2.5 && out.u_v == 2.5);
+    }
+}

@@ -1,0 +1,172 @@
+//! State estimators: measured position and pressures → x1, x2, x3 = p1 A1 - p2 A2.
+
+use crate::model::friction::LugreObserver;
+use crate::estimation::kalman::KalmanVelocity;
+use crate::config::params::{EstimatorKind, EstimatorSetup, Rig};
+use crate::model::sensor::SensorReading;
+
+/// The controller's view of the state.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StateEstimate {
+    /// x1: position, m.
+    pub x1_m: f64,
+    /// x2: velocity, m/s.
+    pub x2_m_s: f64,
+    /// x3 = p1 A1 - p2 A2: pneumatic force, N.
+    pub x3_n: f64,
+    pub p1_pa: f64,
+    pub p2_pa: f64,
+    /// The Kalman filter's disturbance d̂ (M v̇ = x3 - F_model - d: friction, or with the filter's
+    /// friction model only that model's error), N; 0 from the other estimators.
+    pub disturbance_hat_n: f64,
+}
+
+/// A causal 2nd-order Butterworth low-pass, bilinear transform with the cut-off prewarped.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Butterworth2 {
+    b0: f64,
+    b1: f64,
+    b2: f64,
+    a1: f64,
+    a2: f64,
+    x_prev: [f64; 2],
+    y_prev: [f64; 2],
+}
+
+impl Butterworth2 {
+    pub fn new(cutoff_hz: f64, ts_s: f64) -> Butterworth2 {
+        let k = (std::f64::consts::PI * cutoff_hz * ts_s).tan();
+        let sqrt2 = std::f64::consts::SQRT_2;
+        let norm = 1.0 / (1.0 + sqrt2 * k + k * k);
+        let b0 = k * k * norm;
+        Butterworth2 {
+            b0,
+            b1: 2.0 * b0,
+            b2: b0,
+            a1: 2.0 * (k * k - 1.0) * norm,
+            a2: (1.0 - sqrt2 * k + k * k) * norm,
+            x_prev: [0.0; 2],
+            y_prev: [0.0; 2],
+        }
+    }
+
+    /// ([b0, b1, b2], [a1, a2]) of y_k = b0 x_k + b1 x_k-1 + b2 x_k-2 - a1 y_k-1 - a2 y_k-2.
+    pub fn coefficients(&self) -> ([f64; 3], [f64; 2]) {
+        ([self.b0, self.b1, self.b2], [self.a1, self.a2])
+    }
+
+    pub fn filter(&mut self, x: f64) -> f64 {
+        let y = self.b0 * x + self.b1 * self.x_prev[0] + self.b2 * self.x_prev[1]
+            - self.a1 * self.y_prev[0]
+            - self.a2 * self.y_prev[1];
+        self.x_prev = [x, self.x_prev[0]];
+        self.y_prev = [y, self.y_prev[0]];
+        y
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimator {
+    kind: EstimatorKind,
+    area1_m2: f64,
+    area2_m2: f64,
+    low_pass: Butterworth2,
+    kalman: KalmanVelocity,
+    /// The Kalman filter's friction model: a LuGre observer with τz = 0 on the filter's velocity.
+    kalman_friction: Option<LugreObserver>,
+    last_position_m: Option<f64>,
+}
+
+impl Estimator {
+    pub fn new(setup: &EstimatorSetup, rig: &Rig, ts_s: f64) -> Estimator {
+        Estimator {
+            kind: setup.kind,
+            area1_m2: rig.area1_m2,
+            area2_m2: rig.area2_m2,
+            low_pass: Butterworth2::new(setup.cutoff_hz, ts_s),
+            kalman: KalmanVelocity::new(&setup.kalman, rig.mass_kg, ts_s),
+            kalman_friction: setup.kalman_friction.map(|f| LugreObserver::new(f.model, 0.0).with_bound(f.bound_n)),
+            last_position_m: None,
+        }
+    }
+
+    pub fn kind(&self) -> EstimatorKind {
+        self.kind
+    }
+
+    /// One cycle on that cycle's reading.
+    pub fn step(&mut self, reading: &SensorReading, ts_s: f64) -> StateEstimate {
+        let x3_n = reading.p1_pa * self.area1_m2 - reading.p2_pa * self.area2_m2;
+        let mut disturbance_hat_n = 0.0;
+        let velocity = match self.kind {
+            EstimatorKind::Measured => reading.velocity_m_s,
+            EstimatorKind::Differentiator => {
+                // The first cycle has no previous sample: call it at rest.
+                let raw = self.last_position_m.map_or(0.0, |last| (reading.position_m - last) / ts_s);
+                self.low_pass.filter(raw)
+            }
+            EstimatorKind::Kalman => {
+                // The friction of the last velocity estimate: the filter's prediction needs the
+                // force over the coming period before it has this cycle's velocity.
+                let friction_n = match self.kalman_friction.as_mut() {
+                    Some(model) => model.step(self.kalman.velocity_m_s(), 0.0, ts_s).friction_hat_n,
+                    None => 0.0,
+                };
+                let kalman = self.kalman.step(reading.position_m, x3_n - friction_n);
+                disturbance_hat_n = kalman.disturbance_n;
+                kalman.velocity_m_s
+            }
+        };
+        self.last_position_m = Some(reading.position_m);
+        StateEstimate {
+            x1_m: reading.position_m,
+            x2_m_s: velocity,
+            x3_n,
+            p1_pa: reading.p1_pa,
+            p2_pa: reading.p2_pa,
+            disturbance_hat_n,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn butterworth_has_unit_dc_gain_and_minus_3_db_at_cutoff() {
+        let ts = 1.16e-3;
+        let mut f = Butterworth2::new(30.0, ts);
+        let mut y = 0.0;
+        for _ in 0..2000 {
+            y = f.filter(1.0);
+        }
+        assert!((y - 1.0).abs() < 1e-12);
+        // Steady-state amplitude of a 30 Hz sine.
+        let mut f = Butterworth2::new(30.0, ts);
+        let mut peak = 0.0f64;
+        for k in 0..20_000 {
+            let t = f64::from(k) * ts;
+            let y = f.filter((std::f64::consts::TAU * 30.0 * t).sin());
+            if k > 10_000 {
+                peak = peak.max(y.abs());
+            }
+        }
+        assert!((peak - std::f64::consts::FRAC_1_SQRT_2).abs() < 0.01, "gain at cut-off {peak}");
+    }
+
+    #[test]
+    fn differentiator_tracks_a_ramp() {
+        let rig = crate::config::params::Params::new(&crate::config::Config::default()).expect("defaults").rig;
+        let mut setup = crate::config::params::Params::new(&crate::config::Config::default()).expect("defaults").estimator;
+        setup.kind = EstimatorKind::Differentiator;
+        let ts = 1.16e-3;
+        let mut e = Estimator::new(&setup, &rig, ts);
+        let mut v = 0.0;
+        for k in 0..1000 {
+            let r = SensorReading { position_m: 0.2 * f64::from(k) * ts, p1_pa: 2e5, p2_pa: 1e5, velocity_m_s: f64::NAN };
+            v = e.step(&r, ts).x2_m_s;
+        }
+        assert!((v - 0.2).abs() < 1e-9, "{v}");
+    }
+}

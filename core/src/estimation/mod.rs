@@ -1,0 +1,5 @@
+//! From measurements to the controller's state: the estimators of x1, x2, x3 and the Kalman
+//! velocity filter.
+
+pub mod estimator;
+pub mod kalman;

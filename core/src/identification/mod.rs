@@ -1,0 +1,135 @@
+//! Friction identification from a run: the static map (per constant-velocity segment), a
+//! Levenberg-Marquardt fit of each direction's Stribeck curve, σ0 from the presliding phase.
+//! Pure functions of the samples: the log reading, the experiment and the output file are the
+//! services' business.
+//!
+//! Only steady slides count for the static map: on the rig stand-in under plain MSS the piston
+//! sticks and slips below ≈ 0.1 m/s, so F_st, v_s and n are then not determined and keep their
+//! configured values, flagged as such. Its loop is a spring of K_eff = r1 r2 r3 / (r3 + r1 +
+//! r2/M) ≈ 0.9 kN/m in a creep (the law takes the friction-balancing force for acceleration),
+//! while sliding steadily against the falling Stribeck curve needs K > (|F'(v)| - D) σ0 v / F(v),
+//! 4-12 kN/m between 10 and 30 mm/s; below 5 mm/s the sensors' noise and steps keep the piston
+//! dithering faster than it creeps, which relaxes the bristles (a 3 mm/s creep's mean friction
+//! is less than half the static curve's) by a motion below the position ADC's step, so even a
+//! slow segment that looks steady is not a point of the curve (README, "Identifying your
+//! cylinder's friction"; `core/tests/friction_identification.rs`).
+//!
+//! σ1 (the bristle damping) is not identified: on the rig stand-in its force in presliding is
+//! σ1 ẇ ≈ 0.3 N s/m · 1 mm/s ≈ 0.4 mN, far below the pressure sensors' resolution (≈ 0.1 N), so
+//! the result keeps the configured value and says so.
+
+pub mod friction_experiment;
+
+pub mod presliding;
+pub mod segments;
+pub mod stribeck_fit;
+
+use thiserror::Error;
+
+use crate::simulation::closed_loop::CycleRecord;
+use crate::config::{FrictionConfig, LugreSetConfig};
+use crate::model::friction::LugreModel;
+use crate::config::params::Rig;
+pub use segments::FrictionPoint;
+pub use stribeck_fit::{Estimate, StribeckFit};
+
+/// What identification needs of one cycle: the measurements and the reference.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdentSample {
+    pub t_s: f64,
+    /// Measured position, m.
+    pub x_m: f64,
+    /// Measured absolute chamber pressures, Pa.
+    pub p1_pa: f64,
+    pub p2_pa: f64,
+    pub x_ref_m: f64,
+    pub v_ref_m_s: f64,
+    pub a_ref_m_s2: f64,
+}
+
+impl IdentSample {
+    /// From a cycle of the offline simulation: what the sensors read, and the reference.
+    pub fn from_record(r: &CycleRecord) -> IdentSample {
+        IdentSample {
+            t_s: r.t_s,
+            x_m: r.reading.position_m,
+            p1_pa: r.reading.p1_pa,
+            p2_pa: r.reading.p2_pa,
+            x_ref_m: r.reference.x_m,
+            v_ref_m_s: r.reference.v_m_s,
+            a_ref_m_s2: r.reference.a_m_s2,
+        }
+    }
+}
+
+/// The piston's force balance, from the model's rig.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PistonForce {
+    pub area1_m2: f64,
+    pub area2_m2: f64,
+    /// The atmosphere on the rod annulus, N (0 unless `rig.rod_atmosphere_force`).
+    pub rod_force_n: f64,
+    pub mass_kg: f64,
+}
+
+impl PistonForce {
+    pub fn new(rig: &Rig) -> PistonForce {
+        PistonForce { area1_m2: rig.area1_m2, area2_m2: rig.area2_m2, rod_force_n: rig.rod_atmosphere_force_n, mass_kg: rig.mass_kg }
+    }
+
+    /// p1 A1 - p2 A2 + F_rod, N.
+    pub fn net_force_n(&self, s: &IdentSample) -> f64 {
+        s.p1_pa * self.area1_m2 - s.p2_pa * self.area2_m2 + self.rod_force_n
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum IdentifyError {
+    #[error("cannot fit the {direction} direction: {why}")]
+    Direction { direction: &'static str, why: String },
+    #[error("no presliding phase (a continuous reference motion of at most ±5 mm for at least 2 s), so σ0 cannot be identified")]
+    NoPresliding,
+}
+
+/// The result: both directions' static parameters, σ0, and the points they came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrictionIdentification {
+    pub extend: StribeckFit,
+    pub retract: StribeckFit,
+    pub sigma0_n_per_m: Estimate,
+    pub points: Vec<FrictionPoint>,
+}
+
+/// Identifies the friction from the samples of one or more runs; what the data do not
+/// determine keeps `current`'s value (flagged) (concatenated; each run's
+/// segments are found on their own as long as the reference changes between runs).
+pub fn identify_friction(samples: &[IdentSample], piston: &PistonForce, current: &LugreModel) -> Result<FrictionIdentification, IdentifyError> {
+    let points = segments::friction_points(samples, piston);
+    let side = |direction: &'static str, extend: bool| {
+        let mine: Vec<FrictionPoint> = points.iter().filter(|p| p.is_steady() && (p.velocity_m_s > 0.0) == extend).copied().collect();
+        stribeck_fit::fit_stribeck(&mine, if extend { &current.extend } else { &current.retract }).map_err(|why| IdentifyError::Direction { direction, why })
+    };
+    let extend = side("extend", true)?;
+    let retract = side("retract", false)?;
+    let sigma0_n_per_m = presliding::bristle_stiffness(samples, piston).ok_or(IdentifyError::NoPresliding)?;
+    Ok(FrictionIdentification { extend, retract, sigma0_n_per_m, points })
+}
+
+impl FrictionIdentification {
+    /// The `[friction]` section: the identified values, σ1 kept from `current`.
+    pub fn to_config(&self, current: &FrictionConfig) -> FrictionConfig {
+        let set = |f: &StribeckFit| LugreSetConfig {
+            static_force_n: f.static_force_n.value,
+            coulomb_force_n: f.coulomb_force_n.value,
+            stribeck_velocity_m_s: f.stribeck_velocity_m_s.value,
+            stribeck_exponent: f.stribeck_exponent.value,
+            viscous_n_s_per_m: f.viscous_n_s_per_m.value,
+        };
+        FrictionConfig {
+            sigma0_n_per_m: self.sigma0_n_per_m.value,
+            sigma1_n_s_per_m: current.sigma1_n_s_per_m,
+            extend: set(&self.extend),
+            retract: set(&self.retract),
+        }
+    }
+}

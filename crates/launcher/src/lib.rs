@@ -1,0 +1,357 @@
+//! pneuservo-launcher: the logic of `pneuservo up`, `pneuservo log export` and `pneuservo log compare`.
+//!
+//! [`up`] finds the service binaries beside the current executable, starts the set in a domain,
+//! waits until every service has announced itself, publishes the trajectory, stops after the
+//! duration (the clock master runs exactly `cycles_in(duration, Ts)` cycles) or on Ctrl-C
+//! (SIGTERM to each child, clock master first and logger last, wait, reap), then reads the log
+//! and reports the metrics of DESIGN §5, the latency figures and the logger's counts. If a child
+//! dies it names it and how, stops the rest and returns an error.
+
+pub mod compare;
+mod compare_table;
+pub mod events;
+pub mod export;
+pub mod ident_log;
+mod log_path;
+pub mod operator;
+pub mod parquet_export;
+mod report;
+mod supervisor;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use pneuservo_core::simulation::closed_loop::cycles_in;
+use pneuservo_core::config::Config;
+use pneuservo_core::config::params::Params;
+use pneuservo_core::trajectory::Trajectory;
+use pneuservo_interfaces::ports::{self, Ports};
+use pneuservo_runtime::signals as runtime;
+use pneuservo_interfaces::topics::{lifecycle, IO_STATUS, OPERATOR_TRAJECTORY};
+use pneuservo_interfaces::{OperatorTrajectory, Role};
+
+pub use compare::{compare_runs, Compared, Segment};
+pub use compare_table::{to_json as compare_json, to_text as compare_text};
+pub use ident_log::{ident_run, IdentRun};
+pub use export::{log_export, run_rows, trace_csv, ExportReport, RunRows};
+pub use operator::{set_trajectory, Retarget};
+pub use parquet_export::log_export_parquet;
+pub use report::{report, LatencyUs, LogCounts, MissedFrom, UpReport};
+pub use supervisor::{restartable, Restart, RestartPolicy, MAX_RESTARTS};
+
+use log_path::unique_log_path;
+use supervisor::{Launch, Problems, ProcessSet, STOP_ORDER};
+
+/// Which clock master runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlantKind {
+    /// The plant simulator.
+    Sim,
+    /// The DAQ bridge on the rig.
+    Daq,
+}
+
+/// Everything `pneuservo up` needs; the config is already parsed and validated.
+#[derive(Debug, Clone)]
+pub struct UpOptions {
+    pub config: Config,
+    /// The config text as the user wrote it (stored in the log; the services read it).
+    pub config_toml: String,
+    pub trajectory: Trajectory,
+    /// Run length, s (None: the trajectory's default).
+    pub duration_s: Option<f64>,
+    pub lockstep: bool,
+    pub plant: PlantKind,
+    /// Where the run's log file goes (created if missing).
+    pub log_dir: PathBuf,
+    pub domain: String,
+    /// `spawn`, `connect[=URL]`, `save=FILE` or `off`: anything but `off` starts `pneuservo-viewer --mode MODE`.
+    pub viewer: String,
+    /// Print the report as one JSON object (else as text).
+    pub json: bool,
+    /// Where the service binaries are (None: beside the current executable).
+    pub bin_dir: Option<PathBuf>,
+    /// deploy/iceoryx2.toml, passed to every service.
+    pub iceoryx2_config: Option<PathBuf>,
+    /// How long the services get to come up.
+    pub startup_timeout: Duration,
+    /// Called every few milliseconds while the set runs with the last cycle the clock master reported.
+    pub progress: Option<Progress>,
+    /// What to do when a stage dies mid-run.
+    pub restart: RestartPolicy,
+}
+
+/// A progress callback (the cycle the clock master last reported).
+#[derive(Clone)]
+pub struct Progress(pub std::sync::Arc<dyn Fn(u64) + Send + Sync>);
+
+impl std::fmt::Debug for Progress {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Progress(..)")
+    }
+}
+
+impl UpOptions {
+    /// Options with the defaults of DESIGN §7 (`--log` defaults to `./runs`).
+    pub fn new(config: Config, config_toml: String, trajectory: Trajectory) -> UpOptions {
+        UpOptions {
+            config,
+            config_toml,
+            trajectory,
+            duration_s: None,
+            lockstep: false,
+            plant: PlantKind::Sim,
+            log_dir: PathBuf::from("runs"),
+            domain: pneuservo_interfaces::domain::DEFAULT_DOMAIN.to_string(),
+            viewer: "off".to_string(),
+            json: false,
+            bin_dir: None,
+            iceoryx2_config: None,
+            startup_timeout: Duration::from_secs(20),
+            progress: None,
+            restart: RestartPolicy::Never,
+        }
+    }
+}
+
+/// Reads, parses and validates a config file (for callers that have a path, and for tests):
+/// errors name the offending key.
+pub fn load_config_file(path: &Path) -> anyhow::Result<(Config, String)> {
+    let loaded = pneuservo_runtime::cli::load_config(Some(path))?;
+    Ok((loaded.config, loaded.toml))
+}
+
+/// Where the service binaries are: `bin_dir`, else the directory of the current executable.
+pub fn binary_dir(bin_dir: Option<&Path>) -> anyhow::Result<PathBuf> {
+    match bin_dir {
+        Some(d) => Ok(d.to_path_buf()),
+        None => {
+            let exe = std::env::current_exe().context("cannot find the current executable")?;
+            Ok(exe.parent().map(Path::to_path_buf).unwrap_or_default())
+        }
+    }
+}
+
+/// Starts the process set, runs the trajectory, stops the set and reports. Installs the
+/// SIGINT/SIGTERM handler of [`pneuservo_runtime::signals`] (the caller must not install
+/// another): Ctrl-C stops the run early and still reports.
+pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
+    let params = Params::new(&opts.config)?;
+    opts.trajectory.check_stroke(params.rig.stroke_m)?;
+    pneuservo_interfaces::domain::check_domain(&opts.domain)?;
+    if opts.lockstep && opts.plant == PlantKind::Daq {
+        bail!("--lockstep needs --plant sim: a rig cannot wait for its controller");
+    }
+    if opts.plant == PlantKind::Daq && params.daq.backend == pneuservo_core::config::daq::DaqBackend::None {
+        bail!(
+            "--plant daq needs a board: daq.backend is \"none\" (allowed: {}); e.g. --config deploy/examples/sim-comedi.toml",
+            pneuservo_core::config::daq::DaqBackend::ALLOWED
+        );
+    }
+    runtime::install_signal_handlers().map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))?;
+    let spec = opts.trajectory.to_string();
+    let duration_s = opts.duration_s.unwrap_or_else(|| opts.trajectory.default_duration_s());
+    if !(duration_s.is_finite() && duration_s > 0.0) {
+        bail!("invalid --duration {duration_s}: must be > 0 s");
+    }
+    let cycles = cycles_in(duration_s, params.period.s);
+
+    let bin_dir = binary_dir(opts.bin_dir.as_deref())?;
+    let clock_role = match opts.plant {
+        PlantKind::Sim => Role::Plant,
+        PlantKind::Daq => Role::Daq,
+    };
+    let mut roles = vec![Role::Logger, Role::Estimator, Role::Observer, Role::Controller, clock_role];
+    if opts.viewer != "off" {
+        roles.push(Role::Viewer);
+    }
+    for role in &roles {
+        let bin = bin_dir.join(role.binary());
+        if !bin.is_file() {
+            bail!("{} not found in {} (build the workspace: cargo build --release)", role.binary(), bin_dir.display());
+        }
+    }
+
+    std::fs::create_dir_all(&opts.log_dir).with_context(|| format!("cannot create the log directory {}", opts.log_dir.display()))?;
+    let log_path = unique_log_path(&opts.log_dir, &opts.domain);
+    let config_path = std::env::temp_dir().join(format!("pneuservo-{}-{}.toml", opts.domain, std::process::id()));
+    std::fs::write(&config_path, &opts.config_toml).with_context(|| format!("cannot write {}", config_path.display()))?;
+    struct RemoveOnDrop(PathBuf);
+    impl Drop for RemoveOnDrop {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_file(&self.0);
+        }
+    }
+    let _config_file = RemoveOnDrop(config_path.clone());
+
+    let ports = Ports::new(&opts.domain, "launcher", opts.iceoryx2_config.as_deref())?;
+    let lifecycle_in = ports.lifecycle_listener()?;
+    let trajectory_out = ports.publisher(&OPERATOR_TRAJECTORY)?;
+    // The trajectories of the run, ours and any `pneuservo set` sent: a restarted stage takes the
+    // newest from our publisher's history.
+    let trajectory_in = ports.subscriber(&OPERATOR_TRAJECTORY, 4)?;
+    let trajectory_wake = ports.wake_notifier(&OPERATOR_TRAJECTORY)?;
+
+    let launch = Launch {
+        bin_dir: bin_dir.clone(),
+        config_path: config_path.clone(),
+        domain: opts.domain.clone(),
+        iceoryx2_config: opts.iceoryx2_config.clone(),
+        log_path: log_path.clone(),
+        viewer: opts.viewer.clone(),
+        cycles,
+        lockstep: opts.lockstep,
+    };
+    let mut set = ProcessSet::new(launch);
+    for role in &roles {
+        set.spawn(*role)?;
+    }
+
+    // Wait until every service has all its ports.
+    let mut ready: Vec<Role> = Vec::new();
+    let mut events = Vec::new();
+    let started = Instant::now();
+    while ready.len() < roles.len() {
+        if let Some((role, pid, how)) = set.dead() {
+            let problems = set.stop(&STOP_ORDER, Duration::from_secs(2));
+            bail!("{} (pid {pid}) {how} while starting{}", role.name(), extra(&problems));
+        }
+        if runtime::shutdown_requested() {
+            set.stop(&STOP_ORDER, Duration::from_secs(2));
+            bail!("interrupted while starting the set");
+        }
+        if started.elapsed() > opts.startup_timeout {
+            let missing: Vec<&str> = roles.iter().filter(|r| !ready.contains(r)).map(|r| r.name()).collect();
+            set.stop(&STOP_ORDER, Duration::from_secs(2));
+            bail!("the set did not come up within {:?}: no word from {}", opts.startup_timeout, missing.join(", "));
+        }
+        lifecycle_events(&lifecycle_in, &mut events)?;
+        for id in &events {
+            if let Some(role) = Role::from_id(*id) {
+                if roles.contains(&role) && !ready.contains(&role) {
+                    ready.push(role);
+                }
+            }
+        }
+    }
+    tracing::info!(domain = %opts.domain, log = %log_path.display(), cycles, lockstep = opts.lockstep, "set up: starting {spec}");
+
+    // Go.
+    let sample = OperatorTrajectory::new(&spec, 1, 0, params.period.ns)?;
+    let t_start = Instant::now();
+    trajectory_out.send_copy(sample).map_err(|e| anyhow::anyhow!("publish the trajectory: {e:?}"))?;
+    ports::wake(&trajectory_wake);
+    let mut history = TrajectoryHistory { newest: sample, ours: sample.generation };
+
+    let mut interrupted = false;
+    let mut finished = false;
+    let mut restarts = Vec::new();
+    let status_in = match &opts.progress {
+        Some(_) => Some(ports.subscriber(&IO_STATUS, 64)?),
+        None => None,
+    };
+    while !finished {
+        if let (Some(progress), Some(status_in)) = (&opts.progress, &status_in) {
+            let mut last = None;
+            while let Ok(Some(sample)) = status_in.receive() {
+                last = Some(sample.payload().header.seq);
+            }
+            if let Some(seq) = last {
+                (progress.0)(seq);
+            }
+        }
+        if let Some((role, pid, how)) = set.dead() {
+            if set.restart(role, opts.restart)? {
+                history.keep_newest(&trajectory_out)?;
+                let at_s = t_start.elapsed().as_secs_f64();
+                tracing::warn!(service = role.name(), pid, at_s, "{} {how}: restarted", role.name());
+                restarts.push(Restart { service: role.name().to_string(), at_s, how });
+                continue;
+            }
+            let problems = set.stop(&STOP_ORDER, Duration::from_secs(5));
+            bail!("{} (pid {pid}) {how}; the set was stopped{}; log: {}", role.name(), extra(&problems), log_path.display());
+        }
+        if runtime::shutdown_requested() {
+            interrupted = true;
+            break;
+        }
+        history.take(&trajectory_in);
+        // History reaches a subscriber that connected since (a restarted stage) only when the
+        // publisher updates its connections.
+        ports::update_connections(&trajectory_out);
+        lifecycle_events(&lifecycle_in, &mut events)?;
+        for id in &events {
+            match *id {
+                lifecycle::CLOCK_FINISHED => finished = true,
+                lifecycle::SAFE_STATE => tracing::warn!("the clock master put the valves into the safe state"),
+                _ => {}
+            }
+        }
+    }
+    let wall_s = t_start.elapsed().as_secs_f64();
+    let problems = set.stop(&STOP_ORDER, Duration::from_secs(5));
+    drop(set);
+    // The viewer bridge only shows the run (the logger is its record): one that had to be killed
+    // is named in the report, the run is still reported.
+    let (viewer_problems, problems): (Problems, Problems) = problems.into_iter().partition(|(role, _)| *role == Role::Viewer);
+    if !problems.is_empty() {
+        bail!("the set did not stop cleanly: {}; log: {}", texts(&problems).join("; "), log_path.display());
+    }
+    for (_, problem) in &viewer_problems {
+        tracing::warn!("{problem}: the run is reported all the same (its log is the record)");
+    }
+
+    let mut report = report(&log_path, &opts.trajectory, wall_s, interrupted, opts.lockstep)?;
+    report.restarts = restarts;
+    report.unclean = texts(&viewer_problems);
+    Ok(report)
+}
+
+/// The lifecycle events of the last few milliseconds. The launcher needs no low latency here, so
+/// it polls and sleeps rather than spin in iceoryx2's timed wait.
+fn lifecycle_events(listener: &ports::Listener, events: &mut Vec<usize>) -> anyhow::Result<()> {
+    std::thread::sleep(LIFECYCLE_POLL);
+    ports::poll_events(listener, events).map_err(|e| anyhow::anyhow!("lifecycle listener: {e}"))
+}
+
+const LIFECYCLE_POLL: Duration = Duration::from_millis(10);
+
+fn extra(problems: &[(Role, String)]) -> String {
+    if problems.is_empty() {
+        String::new()
+    } else {
+        format!(" (also: {})", texts(problems).join("; "))
+    }
+}
+
+fn texts(problems: &[(Role, String)]) -> Vec<String> {
+    problems.iter().map(|(_, text)| text.clone()).collect()
+}
+
+/// The newest trajectory of the run, and the newest of our own publisher's history.
+struct TrajectoryHistory {
+    newest: OperatorTrajectory,
+    ours: u64,
+}
+
+impl TrajectoryHistory {
+    fn take(&mut self, subscriber: &ports::Subscriber<OperatorTrajectory>) {
+        while let Ok(Some(sample)) = subscriber.receive() {
+            if sample.payload().generation > self.newest.generation {
+                self.newest = *sample.payload();
+            }
+        }
+    }
+
+    /// Before a restarted stage connects: if a `pneuservo set` changed the reference (its
+    /// publisher is gone with its history), our history must hold that trajectory instead of
+    /// the first. The others ignore a generation they have.
+    fn keep_newest(&mut self, publisher: &ports::Publisher<OperatorTrajectory>) -> anyhow::Result<()> {
+        if self.newest.generation > self.ours {
+            publisher.send_copy(self.newest).map_err(|e| anyhow::anyhow!("publish the trajectory: {e:?}"))?;
+            self.ours = self.newest.generation;
+        }
+        Ok(())
+    }
+}

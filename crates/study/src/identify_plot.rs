@@ -1,0 +1,76 @@
+//! The identification plot: the static-map points with ±2σ error bars (steady slides filled,
+//! stick-slip segments hollow) and the fitted curves of both directions, friction magnitude
+//! over speed on a log axis.
+
+use std::path::Path;
+
+use anyhow::{anyhow, Result};
+use plotters::prelude::*;
+
+use crate::identification::Identified;
+use crate::plot::{fonts, LUGRE, MSS};
+use pneuservo_core::identification::stribeck_fit::fitted_force_n;
+
+pub fn draw(id: &Identified, path: &Path) -> Result<()> {
+    fonts();
+    let err = |e: &dyn std::fmt::Display| anyhow!("{}: {e}", path.display());
+    let pts = &id.identification.points;
+    let v_min = pts.iter().map(|p| p.velocity_m_s.abs()).filter(|v| *v > 0.0).fold(f64::MAX, f64::min).clamp(1e-4, 1e-2);
+    let v_max = pts.iter().map(|p| p.velocity_m_s.abs()).fold(0.0, f64::max).max(v_min * 10.0);
+    let curve_max = [&id.identification.extend, &id.identification.retract].iter().map(|f| f.static_force_n.value.max(fitted_force_n(f, v_max))).fold(0.0, f64::max);
+    let f_max = pts.iter().map(|p| p.friction_n.abs() + 2.0 * p.friction_std_error_n).fold(curve_max, f64::max).max(1.0) * 1.1;
+    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("Identified friction: static map and fitted Stribeck curves", ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((v_min * 0.8..v_max * 1.2).log_scale(), 0.0..f_max)
+        .map_err(|e| err(&e))?;
+    chart.configure_mesh().x_desc("|v| (m/s)").y_desc("|F| (N)").label_style(("sans-serif", 14)).draw().map_err(|e| err(&e))?;
+    for (name, fit, extend, color) in [("extend", &id.identification.extend, true, LUGRE), ("retract", &id.identification.retract, false, MSS)] {
+        let mine: Vec<_> = pts.iter().filter(|p| (p.velocity_m_s > 0.0) == extend).collect();
+        chart
+            .draw_series(mine.iter().map(|p| {
+                let (v, f, s) = (p.velocity_m_s.abs(), p.friction_n.abs(), 2.0 * p.friction_std_error_n);
+                ErrorBar::new_vertical(v, f - s, f, f + s, color.stroke_width(1), 6)
+            }))
+            .map_err(|e| err(&e))?;
+        chart
+            .draw_series(mine.iter().map(|p| {
+                let style = if p.is_steady() { color.filled() } else { color.stroke_width(1) };
+                Circle::new((p.velocity_m_s.abs(), p.friction_n.abs()), 4, style)
+            }))
+            .map_err(|e| err(&e))?;
+        let curve: Vec<(f64, f64)> = (0..=200).map(|i| v_min * 0.8 * (v_max * 1.5 / (v_min * 0.8)).powf(f64::from(i) / 200.0)).map(|v| (v, fitted_force_n(fit, v))).collect();
+        // Where F_st, v_s and n were kept from the config, only the part of the curve above the
+        // slowest steady slide rests on data (F_cl, σ2); below it is the configured Stribeck
+        // curve, drawn dashed so it is not read as fitted.
+        let fitted_from = if fit.static_force_n.determined {
+            0.0
+        } else {
+            mine.iter().filter(|p| p.is_steady()).map(|p| p.velocity_m_s.abs()).fold(f64::INFINITY, f64::min)
+        };
+        let (configured, fitted): (Vec<(f64, f64)>, Vec<(f64, f64)>) = curve.into_iter().partition(|&(v, _)| v < fitted_from);
+        let label = if fit.static_force_n.determined { format!("{name}: fit") } else { format!("{name}: fit of F_cl, σ2 (steady slides)") };
+        chart
+            .draw_series(LineSeries::new(fitted, color.stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        if !configured.is_empty() {
+            chart
+                .draw_series(DashedLineSeries::new(configured, 6, 5, color.stroke_width(1)))
+                .map_err(|e| err(&e))?
+                .label(format!("{name}: F_st, v_s, n as configured (not fitted)"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 8, y)], color.stroke_width(1)));
+        }
+    }
+    chart
+        .draw_series(std::iter::once(Text::new("filled: steady slide (fitted); hollow: stick-slip or stuck (not used); bars ±2σ", (v_min, f_max * 0.97), ("sans-serif", 14))))
+        .map_err(|e| err(&e))?;
+    chart.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).draw().map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

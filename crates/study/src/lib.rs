@@ -1,0 +1,16 @@
+//! pneuservo-study: the paper study, offline on the core's step functions. `pneuservo reproduce`
+//! (the paper's scenarios, the report and its figures, the robustness and rig sections, the
+//! friction identification's section), `pneuservo tune` (the gain search) and the plots of
+//! `identify friction` and `log compare` call it; none of it runs in the process set.
+
+pub mod compare_plot;
+pub mod figures;
+pub mod friction_section;
+pub mod identification;
+pub mod identify_plot;
+pub mod plot;
+pub mod report;
+pub mod reproduce;
+pub mod rig_study;
+pub mod robustness;
+pub mod tune;
