@@ -35,7 +35,7 @@ FRICTION_X16 = [
     "truth.friction.extend.static_force_n=48.0", "truth.friction.extend.coulomb_force_n=8.96",
     "truth.friction.retract.static_force_n=40.0", "truth.friction.retract.coulomb_force_n=9.28",
 ]
-# (label, trajectory, extra arguments, --set keys): the rig stand-in's scenarios with both controllers.
+# (label, trajectory): the rig stand-in's scenarios with both controllers.
 RIG_SCENARIOS = [
     ("step 0.25 m", "step:0.25"),
     ("sine 0.1 m, 0.1 Hz", SINE_01),
@@ -59,8 +59,8 @@ RIG_PLANTS = [
 # (label, config files, trajectory): the shipped configurations, run by the simulator.
 SHIPPED = [
     ("deploy/pneuservo.toml, 10 mm 0.1 Hz sine", ["deploy/pneuservo.toml"], "sine:0.15,0.01,0.1"),
-    ("deploy/examples/sim-comedi.toml (11-bit channels)", ["deploy/examples/sim-comedi.toml"], SINE_01),
-    ("deploy/examples/sim-usb4711a.toml", ["deploy/examples/sim-usb4711a.toml"], SINE_01),
+    # sim-usb4711a.toml has the same plant and channel spans, so the simulator gives the same run.
+    ("deploy/examples/sim-comedi.toml (or sim-usb4711a.toml): 11-bit channels", ["deploy/examples/sim-comedi.toml"], SINE_01),
 ]
 
 
