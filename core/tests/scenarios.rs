@@ -1,4 +1,4 @@
-//! The claims of the reproduction, checked on the paper's scenarios (DESIGN §8).
+//! The claims of the reproduction, checked on the paper's scenarios (docs/design.md §8).
 
 mod common;
 

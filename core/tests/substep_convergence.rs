@@ -1,5 +1,5 @@
 //! The default RK4 substep: halving it, or refining it 16x, moves no steady-state metric by
-//! more than 1 % (DESIGN §3). Checked on the scenarios whose steady state is a smooth motion;
+//! more than 1 % (docs/design.md §3). Checked on the scenarios whose steady state is a smooth motion;
 //! where the loop settles into a saturated relay limit cycle (the 0.01 m step, the rig
 //! stand-in) the metrics are those of a chaotic orbit and move by a few per cent with any change.
 

@@ -1,5 +1,5 @@
 //! Domains: all services of one run share an iceoryx2 prefix, so tests and a live rig never see
-//! each other (DESIGN §6).
+//! each other (docs/design.md §6).
 
 use iceoryx2::config::Config;
 use iceoryx2::prelude::{FileName, FilePath, SemanticString};

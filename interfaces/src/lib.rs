@@ -1,4 +1,4 @@
-//! pneuservo-interfaces: the contract between the processes of the set (DESIGN §6).
+//! pneuservo-interfaces: the contract between the processes of the set (docs/design.md §6).
 //! It knows nothing of `core`: the service glue that joins the two is `pneuservo-runtime`.
 //!
 //! * [`samples`]: every sample as a `#[repr(C)]`, `ZeroCopySend` type with a stable `type_name`,

@@ -1,4 +1,4 @@
-//! The samples of DESIGN §6: one `#[repr(C)]`, `ZeroCopySend` type per topic, each starting with
+//! The samples of docs/design.md §6: one `#[repr(C)]`, `ZeroCopySend` type per topic, each starting with
 //! the [`CycleHeader`] of the cycle it belongs to. Units are in the field names.
 //!
 //! The `type_name`s are stable strings (`pneuservo.<Type>.v1`): iceoryx2 compares them when a

@@ -2,7 +2,7 @@
 //!
 //! Everything as in `ipc::Service` except the event concept: iceoryx2-cal's
 //! `SemaphoreShmCountingBitSet` (a POSIX semaphore in shared memory) instead of Unix-datagram
-//! sockets. Measured on the 2-core rig VM (DESIGN §6) it cuts the per-cycle wake-up latency of a
+//! sockets. Measured on the 2-core rig VM (docs/design.md §6) it cuts the per-cycle wake-up latency of a
 //! 4-process chain from p99 257 µs to 36 µs. Semaphore triggers have no file descriptor, so they
 //! cannot go into a WaitSet: every stage blocks on exactly one listener with a timeout.
 //!

@@ -2,7 +2,7 @@
 //!
 //! A section of its own rather than more `[controller]` keys: it describes the plant the user may
 //! really have (a range around `[rig]`, `[friction]` and `[sensors]`), not the law, and the
-//! contract (DESIGN §7) names it `[design.uncertainty]`.
+//! contract (docs/design.md §7) names it `[design.uncertainty]`.
 
 use serde::{Deserialize, Serialize};
 

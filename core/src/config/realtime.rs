@@ -1,6 +1,6 @@
 //! The `[realtime]` section: how the clock master (plant simulator or DAQ bridge) asks the
 //! kernel for real-time treatment. All off by default: on the reference 2-core VM SCHED_FIFO made
-//! the loop slower (DESIGN §6); on a rig PC with an isolated core they can help.
+//! the loop slower (docs/design.md §6); on a rig PC with an isolated core they can help.
 
 use serde::{Deserialize, Serialize};
 

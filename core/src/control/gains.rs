@@ -1,5 +1,5 @@
 //! Gain design of the MSS controller (Eqs. 16-21, 31-32, 36; the paper's typos corrected as in
-//! DESIGN §4).
+//! docs/design.md §4).
 
 use crate::config::{GainDesign, GainProfile};
 use crate::model::friction::LugreModel;

@@ -39,7 +39,7 @@ impl InputGain {
         let (ps, patm) = (rig.supply_pressure_pa, rig.atmosphere_pa);
         let scale = k * gas.sqrt_krt;
         let choked = gas.choked_beta;
-        // Written as DESIGN §4 orders the factors, so the bounds are the same bits as before.
+        // Written as docs/design.md §4 orders the factors, so the bounds are the same bits as before.
         let max_n_per_s_v = choked * k * gas.sqrt_krt * ps * (h1 * a1 / v10 + h2 * a2 / v20);
         let min_n_per_s_v = choked * k * gas.sqrt_krt * patm * gas.critical_ratio * (h1 * a1 / (v10 + a1 * l) + h2 * a2 / (v20 + a2 * l));
         InputGain {
@@ -164,7 +164,7 @@ mod tests {
                 }
             }
         }
-        // The bounds of Eq. (19) as DESIGN §4 writes them.
+        // The bounds of Eq. (19) as docs/design.md §4 writes them.
         assert!((g.max_n_per_s_v / 76_685.0 - 1.0).abs() < 1e-3, "{}", g.max_n_per_s_v);
         assert!((g.min_n_per_s_v / 53.66 - 1.0).abs() < 1e-3, "{}", g.min_n_per_s_v);
         assert_eq!(g.n_per_s_v(0.1, f64::NAN, 2e5, true), g.min_n_per_s_v);

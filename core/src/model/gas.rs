@@ -1,4 +1,4 @@
-//! Compressible flow through a valve orifice (DESIGN §3, Eqs. 2-3).
+//! Compressible flow through a valve orifice (docs/design.md §3, Eqs. 2-3).
 
 /// Air as an ideal gas, with the constants the flow equations need precomputed.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,4 +1,4 @@
-//! The figures of DESIGN §5: one definition for tests, benchmarks and the report.
+//! The figures of docs/design.md §5: one definition for tests, benchmarks and the report.
 
 use serde::Serialize;
 
@@ -58,7 +58,7 @@ impl std::fmt::Display for ShortRun {
     }
 }
 
-/// The metrics as `--json` prints them (DESIGN §7): errors in mm, plus cycles and wall time.
+/// The metrics as `--json` prints them (docs/design.md §7): errors in mm, plus cycles and wall time.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MetricsSummary {
     pub rise_time_s: Option<f64>,

@@ -6,7 +6,7 @@ use pneuservo_core::config::{Config, ControllerKind, GainProfile, SensorProfile}
 use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 
-/// The trajectories of DESIGN §8: step, steps, sines, amplitude and frequency sweeps.
+/// The trajectories of docs/design.md §8: step, steps, sines, amplitude and frequency sweeps.
 pub fn paper_scenarios() -> Vec<String> {
     let mut specs = vec!["step:0.25".to_string()];
     specs.extend([0.01, 0.05, 0.1, 0.2].iter().map(|x| format!("step:{x}")));

@@ -81,7 +81,7 @@ pub fn to_text(runs: &[Compared]) -> String {
     out
 }
 
-/// The metrics as `--json` prints them (DESIGN §7), without `wall_s`, which a log does not keep.
+/// The metrics as `--json` prints them (docs/design.md §7), without `wall_s`, which a log does not keep.
 fn metrics_json(m: &Metrics, cycles: u64) -> Map<String, Value> {
     let mut o = match serde_json::to_value(m.summary(cycles, 0.0)) {
         Ok(Value::Object(o)) => o,

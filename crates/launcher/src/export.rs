@@ -57,7 +57,7 @@ pub fn run_rows(log: &Log) -> anyhow::Result<RunRows> {
     Ok(RunRows { rows, seqs, metric_samples, incomplete_cycles, incomplete_lacked, statuses, params })
 }
 
-/// The CSV text of rows, exactly as `pneuservo sim --csv` writes it (DESIGN §6 byte-identity).
+/// The CSV text of rows, exactly as `pneuservo sim --csv` writes it (docs/design.md §6 byte-identity).
 pub fn trace_csv(rows: &[TraceRow]) -> String {
     pneuservo_core::simulation::trace::to_csv(rows)
 }
@@ -88,7 +88,7 @@ impl std::fmt::Display for ExportReport {
     }
 }
 
-/// Reads the log `run` and writes the CSV of DESIGN §7 to `csv`. A truncated last record is
+/// Reads the log `run` and writes the CSV of docs/design.md §7 to `csv`. A truncated last record is
 /// tolerated and reported in the returned report.
 pub fn log_export(run: &Path, csv: &Path) -> anyhow::Result<ExportReport> {
     refuse_output_over_input(csv, &[run], "CSV file")?;

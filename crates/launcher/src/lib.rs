@@ -4,7 +4,7 @@
 //! waits until every service has announced itself, publishes the trajectory, stops after the
 //! duration (the clock master runs exactly `cycles_in(duration, Ts)` cycles) or on Ctrl-C
 //! (SIGTERM to each child, clock master first and logger last, wait, reap), then reads the log
-//! and reports the metrics of DESIGN §5, the latency figures and the logger's counts. If a child
+//! and reports the metrics of docs/design.md §5, the latency figures and the logger's counts. If a child
 //! dies it names it and how, stops the rest and returns an error.
 
 pub mod compare;
@@ -93,7 +93,7 @@ impl std::fmt::Debug for Progress {
 }
 
 impl UpOptions {
-    /// Options with the defaults of DESIGN §7 (`--log` defaults to `./runs`).
+    /// Options with the defaults of docs/design.md §7 (`--log` defaults to `./runs`).
     pub fn new(config: Config, config_toml: String, trajectory: Trajectory) -> UpOptions {
         UpOptions {
             config,

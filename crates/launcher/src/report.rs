@@ -1,4 +1,4 @@
-//! The report of a run, from its log: the metrics of DESIGN §5, the command latency, where the
+//! The report of a run, from its log: the metrics of docs/design.md §5, the command latency, where the
 //! missed cycles came from, the logger's counts and the restarts.
 
 use std::path::{Path, PathBuf};
@@ -121,7 +121,7 @@ pub fn in_force(records: &[TrajectoryRecord], last_seq: u64, launch: &Trajectory
 }
 
 impl UpReport {
-    /// The one object of DESIGN §7.
+    /// The one object of docs/design.md §7.
     pub fn to_json(&self) -> serde_json::Value {
         let mut object = serde_json::to_value(self.metrics.summary(self.cycles, self.wall_s)).unwrap_or_default();
         if let Some(map) = object.as_object_mut() {

@@ -8,7 +8,7 @@ use pneuservo_core::config::params::DEFAULT_SUBSTEPS;
 use crate::figures::Figure;
 use crate::reproduce::{Outcome, Reproduction, Scenario, Variant};
 
-/// The paper's simulation figures (DESIGN §8): (rise new, rise MSS, peak new mm, peak MSS mm).
+/// The paper's simulation figures (docs/design.md §8): (rise new, rise MSS, peak new mm, peak MSS mm).
 fn paper_simulation(scenario: Scenario, value: f64) -> Option<(Option<f64>, Option<f64>, f64, f64)> {
     match scenario {
         Scenario::Step => Some((Some(0.26), Some(0.5), 0.5, 1.0)),

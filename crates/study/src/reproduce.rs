@@ -1,4 +1,4 @@
-//! `pneuservo reproduce`: every scenario of DESIGN §8, both controllers, both gain profiles and
+//! `pneuservo reproduce`: every scenario of docs/design.md §8, both controllers, both gain profiles and
 //! both sensor profiles, run in parallel.
 
 use std::path::Path;
@@ -13,7 +13,7 @@ use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use rayon::prelude::*;
 
-/// Which scenario group of DESIGN §8 a case belongs to.
+/// Which scenario group of docs/design.md §8 a case belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scenario {
     Step,

@@ -2,7 +2,7 @@
 //! shares with the DAQ bridge ([`pneuservo_runtime::clock`]).
 //!
 //! The clock master publishes one `Measurement` per period and applies that cycle's
-//! `ValveCommand` (DESIGN §6):
+//! `ValveCommand` (docs/design.md §6):
 //! * **lockstep** (simulator only): after measurement k it waits for the command of cycle k, then
 //!   integrates to k + 1; no wall-clock pacing, so the run is deterministic and bit-identical to
 //!   the offline simulation (the very same `Plant::truth`, `Plant::measure`, `Plant::advance`

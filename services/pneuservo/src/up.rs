@@ -33,7 +33,7 @@ pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
     let report = pneuservo_launcher::up(&opts)?;
     if args.json {
         let mut object = report.to_json();
-        // The gains the controller designed for the trajectory in force at the end (DESIGN §7).
+        // The gains the controller designed for the trajectory in force at the end (docs/design.md §7).
         let law = pneuservo_core::control::controller_for(&model.params, &report.trajectory.trajectory);
         object["gains"] = serde_json::to_value(crate::design::GainsJson::new(&model.params, law.gains()))?;
         writeln!(out, "{object}")?;

@@ -4,7 +4,7 @@ use pneuservo_core::simulation::closed_loop::CycleRecord;
 use pneuservo_interfaces::samples::NO_LATENCY;
 use pneuservo_runlog::JoinedCycle;
 
-/// One control cycle as the viewer shows it, in the units of DESIGN §6 (SI, pressures absolute).
+/// One control cycle as the viewer shows it, in the units of docs/design.md §6 (SI, pressures absolute).
 ///
 /// A projection of the samples of one `seq` (measurement, truth, estimator, observer, controller
 /// command/trace, io status) as joined by [`pneuservo_runlog`]: live, from a log, or from an offline

@@ -1,6 +1,6 @@
 //! pneuservo viewer bridge: the loop's traces in a Rerun viewer.
 //!
-//! The bridge process subscribes to the topics of DESIGN §6, joins their samples by `seq`
+//! The bridge process subscribes to the topics of docs/design.md §6, joins their samples by `seq`
 //! ([`pneuservo_runlog::CycleJoin`]), makes one [`ViewerCycle`] of each cycle and hands it to a [`Recorder`], which batches cycles and sends them column-wise
 //! (`send_columns`) on a cycle-time and a `seq` timeline, with optional decimation, styled series
 //! and a default blueprint. Where the data goes is a [`ViewerMode`]:

@@ -1,5 +1,5 @@
 //! One shape for the per-cycle stages (estimator, observer, controller), after copper-rs's split
-//! of a pure task from its runtime (DESIGN §6): a [`Stage`] declares its topics and implements a
+//! of a pure task from its runtime (docs/design.md §6): a [`Stage`] declares its topics and implements a
 //! pure [`Stage::step`] with no IPC; [`run_stage`] owns the ports, the waiting, seq tracking and
 //! gap counting, the side input, publish counts, wake-ups, the lifecycle announcement and the
 //! shutdown. A stage is tested by calling `step` with a hand-made [`Cycle`].

@@ -1,4 +1,4 @@
-//! The command line of `pneuservo` (DESIGN §7): the commands here, their flags in one file per
+//! The command line of `pneuservo` (docs/design.md §7): the commands here, their flags in one file per
 //! group of commands.
 
 mod files;
