@@ -80,13 +80,18 @@ def without_issue_numbers(text: str) -> str:
     return re.sub(r"\s*\(issue \d+[^)]*\)", "", text)
 
 
+def without_wall_times(text: str) -> str:
+    """Wall times change from run to run; the docs keep only what the code decides."""
+    return re.sub(r"; [0-9.]+ s wall for the whole section", "", text)
+
+
 def report_sections(report: str) -> tuple[str, str]:
     """(the result tables, the friction identification section), headings one level down."""
     tables = report[report.index("## Auto design"):report.index("## Figures")]
     ident_at = report.find("## Friction identification")
     ident = report[ident_at:] if ident_at >= 0 else "The report has no friction identification section."
     ident = re.sub(r"!\[([^\]]*)\]\(([^)/]+\.png)\)", r"![\1](figures/\2)", ident)
-    demote = lambda s: re.sub(r"^## ", "### ", without_issue_numbers(s), flags=re.M)
+    demote = lambda s: re.sub(r"^## ", "### ", without_wall_times(without_issue_numbers(s)), flags=re.M)
     return demote(tables), demote(ident)
 
 
