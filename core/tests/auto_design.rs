@@ -14,7 +14,7 @@ fn mm(m: f64) -> f64 {
 
 #[test]
 fn ideal_sensors_track_no_worse_than_the_tuned_profile_and_the_small_step_is_no_relay() {
-    // Today's tuned figures (README): 0.1 Hz 0.257 mm, 0.5 Hz 0.555 mm, 1 Hz 4.708 mm.
+    // Today's tuned figures (docs/results.md): 0.1 Hz 0.257 mm, 0.5 Hz 0.555 mm, 1 Hz 4.708 mm.
     for (spec, tuned_mm) in [("sine:0.15,0.1,0.1", 0.257), ("sine:0.15,0.1,0.5", 0.555), ("sine:0.15,0.1,1", 4.708)] {
         let m = run(&config(ControllerKind::Lugre, GainProfile::Auto, SensorProfile::Paper), spec).metrics;
         assert!(mm(m.ss_peak_error_m) <= 1.1 * tuned_mm, "{spec}: {} mm vs tuned {tuned_mm} mm", mm(m.ss_peak_error_m));

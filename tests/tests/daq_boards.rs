@@ -63,7 +63,7 @@ fn tracks(board: &'static str, name: &'static str) {
         if missed < 0.01 {
             // Wide enough for one burst of late wake-ups in these 6 s (25 missed cycles made a
             // 5 mm excursion, RMS 0.74 mm against 0.19 mm); a wrong channel map or converter model
-            // is off by far more. The 30 s runs of the README measure the 20 % figure.
+            // is off by far more. The 30 s runs of docs/boards.md measure the 20 % figure.
             assert!(rms_mm < 3.0 * sim_rms_mm + 0.5, "steady-state RMS {rms_mm} mm against the simulation's {sim_rms_mm} mm");
         }
         let _ = std::fs::remove_dir_all(&dir);

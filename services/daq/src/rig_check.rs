@@ -167,7 +167,7 @@ fn measure(board: &mut DaqBoard, params: &Params, seconds: f64, move_valves: boo
     let mut warnings = Vec::new();
     if !timer_ok {
         warnings.push(format!(
-            "timer {}: {} of {} wake-ups later than half the {:.0} µs period (max {:.0} µs); the loop would miss cycles: see the README's timing notes (isolated CPU, SCHED_FIFO)",
+            "timer {}: {} of {} wake-ups later than half the {:.0} µs period (max {:.0} µs); the loop would miss cycles: see docs/timing.md (isolated CPU, SCHED_FIFO)",
             timer.verdict, timer.late_over_half_period, timer.wakeups, timer.period_us, timer.late_max_us
         ));
     }
