@@ -15,7 +15,7 @@ fn main() {
             let mut config = Config::default();
             config.controller.kind = kind;
             config.sensors.profile = sensors;
-            let params = Params::new(&config).expect("valid");
+            let params = Params::designed(&config).expect("valid");
             let mut walls: Vec<f64> = (0..9)
                 .map(|_| {
                     let t = Instant::now();

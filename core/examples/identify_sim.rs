@@ -9,7 +9,7 @@ use pneuservo_core::trajectory::Trajectory;
 fn main() {
     let toml = std::fs::read_to_string(std::env::args().nth(1).expect("config")).expect("read");
     let config = Config::from_toml_str(&toml).expect("config");
-    let params = Params::new(&config).expect("params");
+    let params = Params::designed(&config).expect("params");
     let speeds: Vec<String> = default_speeds_m_s().iter().map(|v| v.to_string()).collect();
     let spec = std::env::args().nth(2).unwrap_or(format!("friction:0.05,0.25,2@{}", speeds.join(",")));
     let t = Trajectory::parse(&spec).expect("spec");

@@ -34,7 +34,7 @@ pub fn any_number() -> impl Strategy<Value = f64> {
 /// The rig stand-in's default parameters, designed once.
 fn params() -> Params {
     let config = Config::default().with_overrides(&["sensors.profile=rig".to_string()]).unwrap_or_else(|e| panic!("built-in overrides: {e}"));
-    Params::new(&config).unwrap_or_else(|e| panic!("built-in config: {e}"))
+    Params::designed(&config).unwrap_or_else(|e| panic!("built-in config: {e}"))
 }
 
 /// The default config with its design pinned (explicit rates), so validating a generated config
@@ -156,11 +156,11 @@ fn config_text_and_overrides_never_panic(runner: &mut TestRunner) -> Result<(), 
     let strategy = (".{0,200}", proptest::sample::select(&KEYS[..]), value);
     report(runner.run(&strategy, |(text, key, value)| {
         if let Ok(config) = Config::from_toml_str(&text) {
-            let _ = Params::new(&pinned(&config, &designed));
+            let _ = Params::designed(&pinned(&config, &designed));
         }
         match base.with_overrides(&[format!("{key}={value}")]) {
             Ok(config) => {
-                if let Err(e) = Params::new(&config) {
+                if let Err(e) = Params::designed(&config) {
                     prop_assert!(!e.to_string().is_empty());
                 }
             }

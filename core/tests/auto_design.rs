@@ -59,14 +59,14 @@ fn rates_of(p: &Params) -> LoopRates {
 fn the_design_check_says_yes_to_the_auto_design_and_no_to_tuned_on_the_rig() {
     let mut c = Config::default();
     c.sensors.profile = SensorProfile::Rig;
-    let p = Params::new(&c).expect("valid");
+    let p = Params::designed(&c).expect("valid");
     let auto = p.controller.auto.expect("auto design");
     assert!(auto.stable, "{auto:?}");
     let checked = check(&loop_spec(&p), &rates_of(&p), &operating_points(&p), &p.controller.auto_shape);
     assert!(checked.stable && checked.max_pole_radius < 1.0, "{checked:?}");
 
     c.controller.profile = GainProfile::Tuned;
-    let tuned = Params::new(&c).expect("valid");
+    let tuned = Params::designed(&c).expect("valid");
     let g = pneuservo_core::control::controller_for(&tuned, &pneuservo_core::trajectory::Trajectory::parse("step:0.25").expect("ok"));
     let rates = LoopRates::from_gains(g.gains(), tuned.tau_z_per_s);
     let checked = check(&loop_spec(&tuned), &rates, &operating_points(&tuned), &p.controller.auto_shape);
@@ -81,7 +81,7 @@ fn the_design_slows_down_as_the_delays_grow() {
         c.sensors.profile = SensorProfile::Rig;
         c.sensors.valve_time_constant_s = Some(lag_s);
         c.sensors.valve_dead_time_s = Some(dead_s);
-        Params::new(&c).expect("valid").controller.auto.expect("auto").omega_per_s
+        Params::designed(&c).expect("valid").controller.auto.expect("auto").omega_per_s
     };
     let (none, lag, both) = (omega(0.0, 0.0), omega(0.003, 0.0), omega(0.003, 0.00232));
     assert!(none > lag && lag > both, "ω without delays {none}, with 3 ms lag {lag}, and 2 periods dead time {both}");
@@ -93,7 +93,7 @@ fn a_dead_time_too_long_for_the_delay_margin_keeps_the_fastest_design_stable_for
     // the margin up rather than fall back to the slowest, unstable, scale.
     let mut c = config(ControllerKind::Lugre, GainProfile::Auto, SensorProfile::Rig);
     c.sensors.valve_dead_time_s = Some(0.00232);
-    let p = Params::new(&c).expect("valid");
+    let p = Params::designed(&c).expect("valid");
     let auto = p.controller.auto.expect("auto design");
     assert!(auto.stable && auto.delay_margin_cycles == 0, "{auto:?}");
     assert!(auto.omega_per_s > 5.0, "{auto:?}");

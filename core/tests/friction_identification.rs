@@ -14,7 +14,7 @@ fn experiment(spec: &str) -> (Params, Vec<IdentSample>) {
     let mut config = Config::from_toml_str(TRUTH).expect("truth config");
     config.sensors.profile = SensorProfile::Rig;
     pneuservo_core::identification::friction_experiment::experiment_controller(&mut config);
-    let params = Params::new(&config).expect("valid");
+    let params = Params::designed(&config).expect("valid");
     let run = simulate(&params, &Trajectory::parse(spec).expect("spec"), None).expect("within the stroke");
     (params, run.records.iter().map(IdentSample::from_record).collect())
 }
@@ -73,7 +73,7 @@ fn the_identified_friction_tracks_better_than_the_defaults() {
     let peak = |friction: pneuservo_core::config::FrictionConfig| {
         let mut c = base.clone();
         c.friction = friction;
-        let p = Params::new(&c).expect("valid");
+        let p = Params::designed(&c).expect("valid");
         simulate(&p, &Trajectory::parse("sine:0.15,0.1,0.1").expect("spec"), None).expect("runs").metrics.ss_peak_error_m
     };
     let true_peak = peak(base.truth.friction(&base.friction));
@@ -96,7 +96,7 @@ fn a_slow_creep_is_a_soft_spring_and_dithers_below_the_static_curve() {
     let mut config = Config::from_toml_str(TRUTH).expect("truth config");
     config.sensors.profile = SensorProfile::Rig;
     pneuservo_core::identification::friction_experiment::experiment_controller(&mut config);
-    let params = Params::new(&config).expect("valid");
+    let params = Params::designed(&config).expect("valid");
     let run = simulate(&params, &Trajectory::parse("trapezoid:0.05,0.15,0.003").expect("spec"), None).expect("within the stroke");
     let creep: Vec<_> = run.records.iter().filter(|r| (20.0..30.0).contains(&r.t_s)).collect();
     let n = creep.len() as f64;

@@ -38,7 +38,7 @@ fn the_default_design_meets_the_rig_targets_without_a_limit_cycle() {
 fn on_changed_plant(kind: ControllerKind, spec: &str, overrides: &[&str]) -> Metrics {
     let model = rig(kind);
     let trajectory = Trajectory::parse(spec).expect("valid");
-    let designed = Params::new(&model).expect("valid");
+    let designed = Params::designed(&model).expect("valid");
     let g = *controller_for(&designed, &trajectory).gains();
     let mut pinned = model;
     pinned.controller.tau1_m_s = Some(g.tau1_m_s);
@@ -80,7 +80,7 @@ fn the_kalman_friction_model_and_its_disturbance_each_lower_the_slow_sine_error(
     // the margin up, where the default keeps it.
     let margin_kept = |sets: &[&str]| {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-        let p = Params::new(&rig(ControllerKind::Lugre).with_overrides(&sets).expect("valid")).expect("params");
+        let p = Params::designed(&rig(ControllerKind::Lugre).with_overrides(&sets).expect("valid")).expect("params");
         p.controller.auto.expect("auto design").delay_margin_cycles
     };
     assert_eq!((margin_kept(&no_model), margin_kept(&[])), (0, 1));

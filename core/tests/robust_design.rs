@@ -11,7 +11,7 @@ fn rig(sets: &[&str]) -> Params {
     let mut c = Config::default();
     c.sensors.profile = SensorProfile::Rig;
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    Params::new(&c.with_overrides(&sets).expect("valid")).expect("valid params")
+    Params::designed(&c.with_overrides(&sets).expect("valid")).expect("valid params")
 }
 
 fn rates_of(p: &Params) -> LoopRates {

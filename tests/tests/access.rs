@@ -71,7 +71,7 @@ fn a_set_in_another_domain_can_neither_see_nor_command_this_one() {
         let dir = temp_dir("access-domains");
         let toml = String::new();
         let config = Config::from_toml_str(&toml).expect("config");
-        let params = Params::new(&config).expect("params");
+        let params = Params::designed(&config).expect("params");
         let spec = "sine:0.15,0.05,0.5";
         let mut opts = UpOptions::new(config, toml, Trajectory::parse(spec).expect("trajectory"));
         opts.duration_s = Some(6.0);

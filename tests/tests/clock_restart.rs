@@ -29,7 +29,7 @@ fn number_after(text: &str, word: &str) -> u64 {
 fn after_a_clock_master_restart_every_stage_follows_a_new_trajectory() {
     with_watchdog(WATCHDOG, || {
         let toml = "[controller]\nkind = \"lugre\"\n";
-        let params = Params::new(&Config::from_toml_str(toml).expect("config")).expect("params");
+        let params = Params::designed(&Config::from_toml_str(toml).expect("config")).expect("params");
         let dir = temp_dir("clock-restart");
         let d = domain("clock-restart");
         let mut h = Harness::new(&d, &dir, toml);

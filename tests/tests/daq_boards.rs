@@ -42,7 +42,7 @@ fn tracks(board: &'static str, name: &'static str) {
         opts.log_dir = dir.clone();
         opts.domain = domain(name);
         opts.bin_dir = Some(bin_dir());
-        let params = pneuservo_core::config::params::Params::new(&opts.config).expect("params");
+        let params = pneuservo_core::config::params::Params::designed(&opts.config).expect("params");
         let report = pneuservo_launcher::up(&opts).expect("up --plant daq");
         eprintln!("{name}: {}", report.to_json());
         assert_eq!(report.log.lost, 0, "lost log samples");

@@ -9,7 +9,7 @@ fn deploy(file: &str) -> std::path::PathBuf {
 #[test]
 fn the_rig_config_parses_and_validates() {
     let (config, _) = pneuservo_launcher::load_config_file(&deploy("pneuservo.toml")).expect("deploy/pneuservo.toml");
-    let params = pneuservo_core::config::params::Params::new(&config).expect("valid");
+    let params = pneuservo_core::config::params::Params::designed(&config).expect("valid");
     assert_eq!(params.period.ns, 1_000_000);
     assert!(!params.sensors.velocity_measured, "the rig has no velocity sensor");
 }

@@ -25,7 +25,7 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
 fn options(test: &str, spec: &str, duration_s: f64) -> (UpOptions, Params, std::path::PathBuf) {
     let toml = "[controller]\nkind = \"lugre\"\n".to_string();
     let config = Config::from_toml_str(&toml).expect("config");
-    let params = Params::new(&config).expect("params");
+    let params = Params::designed(&config).expect("params");
     let dir = temp_dir(test);
     let mut opts = UpOptions::new(config, toml, Trajectory::parse(spec).expect("trajectory"));
     opts.duration_s = Some(duration_s);

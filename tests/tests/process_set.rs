@@ -34,7 +34,7 @@ fn lockstep_matches_offline_with(kind: ControllerKind, spec: &'static str, durat
         // the auto design all take part, and must still give the same bits in both.
         let toml = format!("{}[sensors]\nprofile = \"rig\"\n{extra}", config_toml(kind));
         let config = Config::from_toml_str(&toml).expect("config");
-        let params = Params::new(&config).expect("params");
+        let params = Params::designed(&config).expect("params");
         let trajectory = Trajectory::parse(spec).expect("trajectory");
         let offline = simulate(&params, &trajectory, Some(duration_s)).expect("offline run");
         let expected = trace_csv(&offline.records.iter().map(|r| r.trace_row()).collect::<Vec<_>>());
@@ -219,7 +219,7 @@ fn a_second_command_changes_the_reference_of_a_running_set() {
     with_watchdog(WATCHDOG, || {
         let toml = "[controller]\nkind = \"lugre\"\n".to_string();
         let config = Config::from_toml_str(&toml).expect("config");
-        let params = Params::new(&config).expect("params");
+        let params = Params::designed(&config).expect("params");
         let dir = temp_dir("retarget");
         let mut opts = UpOptions::new(config, toml, Trajectory::parse("step:0.05").expect("trajectory"));
         opts.duration_s = Some(4.0);

@@ -130,7 +130,7 @@ mod tests {
         let c = set(&["sensors.valve_time_constant_s=0.005", "observer.tau_z_per_s=20"]).expect("valid");
         assert_eq!(c.sensors.valve_time_constant_s, Some(0.005));
         assert_eq!(c.observer.tau_z_per_s, Some(20.0));
-        assert_eq!(Params::new(&c).expect("valid").tau_z_per_s, 20.0);
+        assert_eq!(Params::designed(&c).expect("valid").tau_z_per_s, 20.0);
         assert_eq!(set(&["sensors.adc_bits=10"]).expect("valid").sensors.adc_bits, Some(10));
     }
 
@@ -139,7 +139,7 @@ mod tests {
         let c = set(&["truth.rig.mass_kg=1.0", "truth.friction.extend.static_force_n=39"]).expect("valid");
         assert_eq!(c.truth.rig.mass_kg, Some(1.0));
         assert_eq!(c.truth.friction.extend.static_force_n, Some(39.0));
-        let p = Params::new(&c).expect("valid");
+        let p = Params::designed(&c).expect("valid");
         assert_eq!((p.truth.rig.mass_kg, p.rig.mass_kg), (1.0, 0.5));
         assert_eq!((p.truth.friction.extend.static_force_n, p.friction.extend.static_force_n), (39.0, 30.0));
     }

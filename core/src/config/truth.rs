@@ -183,7 +183,7 @@ mod tests {
     use crate::trajectory::Trajectory;
 
     fn params(toml: &str) -> Result<Params, crate::config::params::ParamError> {
-        Params::new(&Config::from_toml_str(toml).expect("parses"))
+        Params::designed(&Config::from_toml_str(toml).expect("parses"))
     }
 
     #[test]
@@ -320,7 +320,7 @@ mod tests {
             .join("\n");
         let c = Config::from_toml_str(&uncommented).unwrap_or_else(|e| panic!("{e}\n{uncommented}"));
         assert!(!c.truth.is_empty());
-        Params::new(&c).expect("the documented truth values are valid");
+        Params::designed(&c).expect("the documented truth values are valid");
     }
 
     /// A heavier plant: the controller designs the same gains from the model, the plant moves differently.

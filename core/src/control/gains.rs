@@ -99,7 +99,7 @@ mod tests {
     fn paper_gains_match_hand_computation() {
         let mut c = Config::default();
         c.controller.profile = GainProfile::Paper;
-        let p = Params::new(&c).expect("valid");
+        let p = Params::designed(&c).expect("valid");
         let t = Trajectory::parse("step:0.25").expect("ok");
         let g = design(&p.controller, &p.rig, &p.friction, &t.bounds());
         assert!((g.tau1_m_s - 0.11).abs() < 1e-12);
@@ -112,7 +112,7 @@ mod tests {
         assert!((1300.0..1700.0).contains(&ratio), "{ratio}");
         let mut tuned_config = Config::default();
         tuned_config.controller.profile = GainProfile::Tuned;
-        let tuned = design(&Params::new(&tuned_config).expect("ok").controller, &p.rig, &p.friction, &t.bounds());
+        let tuned = design(&Params::designed(&tuned_config).expect("ok").controller, &p.rig, &p.friction, &t.bounds());
         assert_eq!(tuned.tau3_n_per_s, 500.0);
     }
 }

@@ -114,7 +114,7 @@ mod tests {
     use crate::config::params::Params;
 
     fn rig() -> Rig {
-        Params::new(&Config::default()).expect("defaults").rig
+        Params::designed(&Config::default()).expect("defaults").rig
     }
 
     /// B from Eq. (15) written out: the change of A1 ṗ1 - A2 ṗ2 per volt at v = 0, from the

@@ -173,7 +173,7 @@ mod tests {
     use crate::trajectory::Trajectory;
 
     fn controller() -> MssController {
-        let p = Params::new(&Config::default()).expect("defaults");
+        let p = Params::designed(&Config::default()).expect("defaults");
         let t = Trajectory::parse("step:0.1").expect("ok");
         MssController::new(design(&p.controller, &p.rig, &p.friction, &t.bounds()), &p.rig, &p.friction, 2.5, ControlOptions::default())
     }

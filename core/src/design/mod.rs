@@ -13,29 +13,15 @@
 //! pressure, mass) tolerated without it. The loop's delays (period, valve lag, dead time,
 //! the estimator's own dynamics) are all in the matrix, so nothing is assumed about them.
 
-pub mod sampled_loop;
-pub mod uncertainty;
-
 pub mod robust;
+pub mod sampled_loop;
+
+/// The box is validated with the parameters; its path here is where the design reads it.
+pub use crate::config::params::uncertainty;
+pub use crate::config::params::design::{AutoDesign, AutoShape, ResolvedDesign};
 
 use crate::config::params::Params;
 use crate::design::sampled_loop::{LoopRates, LoopSpec, OperatingPoint};
-
-/// Shape of the auto design, with its defaults.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AutoShape {
-    /// r2 / (M r1), dimensionless.
-    pub velocity_ratio: f64,
-    /// r3 / r1, dimensionless.
-    pub force_ratio: f64,
-    /// κ in σ0 τz = κ r1² r2, dimensionless (0: no integral action).
-    pub integral_ratio: f64,
-    /// Gain margin g the design keeps (B × g and B / g still stable), >= 1 (1: none).
-    pub gain_margin: f64,
-    /// Delay margin: the loop stays stable with this many more periods of dead time than the
-    /// model has (a USB board, a busy PC or a slower valve than the data sheet all add delay).
-    pub delay_margin_cycles: usize,
-}
 
 /// Number of positions over the stroke at which the loop is checked.
 pub const POSITIONS: usize = 10;
@@ -257,27 +243,6 @@ const GRID: usize = 40;
 pub const OMEGA_MIN: f64 = 1.0;
 pub const OMEGA_MAX: f64 = 1000.0;
 
-/// What the auto design chose.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AutoDesign {
-    pub rates: LoopRates,
-    /// The scale ω = τ1/θ1, 1/s.
-    pub omega_per_s: f64,
-    /// Whether the result is stable with `delay_margin_cycles` (false: no ω in the searched
-    /// range is, even without a delay margin).
-    pub stable: bool,
-    /// The delay margin the design kept: the shape's, or fewer periods when no ω was stable
-    /// with it.
-    pub delay_margin_cycles: usize,
-    /// The part of `[design.uncertainty]` the design is stable over: the whole box, or a smaller
-    /// one around the model when no ω holds it all (None: the box was the model alone, or not
-    /// even the model is stable and this is the least-unstable ω).
-    pub box_held: Option<crate::design::uncertainty::UncertaintyBox>,
-    /// No ω is stable at the stroke ends (x = 0 and x = L, a chamber at its dead volume): the
-    /// design is the fastest stable at the interior positions, and `stable` says so for those.
-    pub ends_given_up: bool,
-}
-
 /// B̂ = sqrt(B_min B_max) (Eq. 20), or the configured one.
 pub fn b_hat_n_per_s_v(params: &Params) -> f64 {
     params.controller.b_hat_n_per_s_v.unwrap_or_else(|| crate::control::input_gain::InputGain::new(&params.rig).geometric_mean_n_per_s_v())
@@ -288,20 +253,32 @@ pub fn loop_spec(params: &Params) -> LoopSpec {
     LoopSpec::new(params, b_hat_n_per_s_v(params))
 }
 
-/// Fills in the auto design (profile `auto`): the rates, and τz unless it was set explicitly.
-pub fn resolve_auto(params: &mut Params, explicit_tau_z_per_s: Option<f64>) {
-    if params.controller.profile != crate::config::GainProfile::Auto {
-        return;
+/// The design step: what the stages run besides the validated parameters (profile `auto`: the
+/// rates, and τz unless it was set explicitly; the other profiles: nothing designed). A pure
+/// function of `params`, so a launcher can run it once and hand the result to every process.
+pub fn resolve(params: &Params) -> ResolvedDesign {
+    let undesigned = ResolvedDesign { auto: None, tau_z_per_s: params.tau_z_per_s };
+    let c = &params.controller;
+    if c.profile != crate::config::GainProfile::Auto {
+        return undesigned;
     }
     // Every rate given explicitly (a pinned design): nothing is left to design.
-    let c = &params.controller;
-    let observer_pinned = explicit_tau_z_per_s.is_some() || c.kind == crate::config::ControllerKind::Mss;
-    if c.tau1_m_s.is_some() && c.tau2_n.is_some() && c.tau3_n_per_s.is_some() && observer_pinned {
-        return;
+    let explicit_tau_z_per_s = params.observer.explicit_tau_z_per_s;
+    let lugre = c.kind == crate::config::ControllerKind::Lugre;
+    if c.tau1_m_s.is_some() && c.tau2_n.is_some() && c.tau3_n_per_s.is_some() && (explicit_tau_z_per_s.is_some() || !lugre) {
+        return undesigned;
     }
-    let auto = auto_design(params, &params.controller.auto_shape, explicit_tau_z_per_s);
-    params.controller.auto = Some(auto);
-    if explicit_tau_z_per_s.is_none() && params.controller.kind == crate::config::ControllerKind::Lugre {
-        params.tau_z_per_s = auto.rates.tau_z_per_s;
+    let auto = auto_design(params, &c.auto_shape, explicit_tau_z_per_s);
+    let tau_z_per_s = if explicit_tau_z_per_s.is_none() && lugre { auto.rates.tau_z_per_s } else { params.tau_z_per_s };
+    ResolvedDesign { auto: Some(auto), tau_z_per_s }
+}
+
+impl Params {
+    /// `config` validated ([`Params::new`]) and designed ([`resolve`]): the parameters a process
+    /// runs when nobody resolved the design for it.
+    pub fn designed(config: &crate::config::Config) -> Result<Params, crate::config::params::ParamError> {
+        let params = Params::new(config)?;
+        let design = resolve(&params);
+        Ok(params.with_design(&design))
     }
 }

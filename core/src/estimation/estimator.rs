@@ -157,8 +157,8 @@ mod tests {
 
     #[test]
     fn differentiator_tracks_a_ramp() {
-        let rig = crate::config::params::Params::new(&crate::config::Config::default()).expect("defaults").rig;
-        let mut setup = crate::config::params::Params::new(&crate::config::Config::default()).expect("defaults").estimator;
+        let rig = crate::config::params::Params::designed(&crate::config::Config::default()).expect("defaults").rig;
+        let mut setup = crate::config::params::Params::designed(&crate::config::Config::default()).expect("defaults").estimator;
         setup.kind = EstimatorKind::Differentiator;
         let ts = 1.16e-3;
         let mut e = Estimator::new(&setup, &rig, ts);

@@ -154,7 +154,7 @@ mod tests {
     use crate::config::params::Params;
 
     fn model() -> LugreModel {
-        Params::new(&Config::default()).expect("defaults").friction
+        Params::designed(&Config::default()).expect("defaults").friction
     }
 
     /// Integrates the plant's bristle state at constant v with small Euler steps for 30 time

@@ -222,7 +222,7 @@ mod tests {
     }
 
     fn params() -> Params {
-        Params::new(&Config::default()).expect("defaults")
+        Params::designed(&Config::default()).expect("defaults")
     }
 
     fn model() -> CylinderModel {
@@ -301,7 +301,7 @@ mod tests {
     fn dead_time_delays_the_command_by_whole_periods() {
         let mut c = Config::default();
         c.sensors.valve_dead_time_s = Some(2.0 * 1.16e-3);
-        let mut p = Plant::new(&Params::new(&c).expect("valid"));
+        let mut p = Plant::new(&Params::designed(&c).expect("valid"));
         let mut neutral = p.clone();
         for _ in 0..2 {
             p.advance(5.0, 2.5, 1.16e-3);

@@ -25,7 +25,7 @@ pub fn config(kind: ControllerKind, profile: GainProfile, sensors: SensorProfile
 }
 
 pub fn run(config: &Config, spec: &str) -> Run {
-    let params = Params::new(config).expect("valid config");
+    let params = Params::designed(config).expect("valid config");
     let trajectory = Trajectory::parse(spec).expect("valid trajectory");
     simulate(&params, &trajectory, None).expect("trajectory within the stroke")
 }

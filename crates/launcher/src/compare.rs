@@ -134,7 +134,7 @@ mod tests {
     fn rows() -> RunRows {
         let mut config = Config::default();
         config.timing.period_us = 1000;
-        let params = Params::new(&config).expect("params");
+        let params = Params::designed(&config).expect("params");
         let seqs: Vec<u64> = (0..4000).collect();
         let metric_samples = seqs
             .iter()

@@ -66,7 +66,7 @@ mod tests {
     #[test]
     fn a_generation_logged_twice_is_one_trajectory_and_each_keeps_its_start() {
         let t = |generation, start_seq, spec: &str| Record::Trajectory(TrajectoryRecord { generation, start_seq, spec: spec.into() });
-        let header = LogHeader { format_version: pneuservo_runlog::FORMAT_VERSION, created_unix_ms: 0, domain: "t".into(), config_toml: String::new(), writer: "t".into() };
+        let header = LogHeader { format_version: pneuservo_runlog::FORMAT_VERSION, created_unix_ms: 0, domain: "t".into(), config_toml: String::new(), writer: "t".into(), design: None };
         let records = vec![t(1, 0, "step:0.1"), t(2, 500, "step:0.2"), t(2, 500, "step:0.2")];
         let mut log = Log { header, records, end: LogEnd::Clean };
         let specs: Vec<(u64, String)> = trajectories(&log).into_iter().map(|t| (t.start_seq, t.spec)).collect();

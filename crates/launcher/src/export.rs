@@ -114,7 +114,7 @@ mod tests {
             Record::State(EstimatorState { header: h(1), ..Default::default() }),
             Record::Trace(ControllerTrace { header: h(1), ..Default::default() }),
         ];
-        let header = LogHeader { format_version: pneuservo_runlog::FORMAT_VERSION, created_unix_ms: 0, domain: "t".into(), config_toml: String::new(), writer: "t".into() };
+        let header = LogHeader { format_version: pneuservo_runlog::FORMAT_VERSION, created_unix_ms: 0, domain: "t".into(), config_toml: String::new(), writer: "t".into(), design: None };
         let rr = run_rows(&Log { header, records, end: LogEnd::Clean }).expect("rows");
         assert_eq!((rr.rows.len(), rr.incomplete_cycles), (1, 1));
         assert_eq!(rr.incomplete_lacked.to_string(), "controller/command");

@@ -137,7 +137,9 @@ pub fn binary_dir(bin_dir: Option<&Path>) -> anyhow::Result<PathBuf> {
 /// SIGINT/SIGTERM handler of [`pneuservo_runtime::signals`] (the caller must not install
 /// another): Ctrl-C stops the run early and still reports.
 pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
-    let params = Params::new(&opts.config)?;
+    // The run's configuration and design, resolved once here: every service gets this design
+    // (`--resolved`), so none re-runs the search and no two can disagree on a gain.
+    let params = Params::designed(&opts.config)?;
     opts.trajectory.check_stroke(params.rig.stroke_m)?;
     pneuservo_interfaces::domain::check_domain(&opts.domain)?;
     if opts.lockstep && opts.plant == PlantKind::Daq {
@@ -184,6 +186,9 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
         }
     }
     let _config_file = RemoveOnDrop(config_path.clone());
+    let resolved_path = config_path.with_extension("resolved.toml");
+    pneuservo_runtime::resolved_file::ResolvedFile::of(&opts.config, &params).write(&resolved_path)?;
+    let _resolved_file = RemoveOnDrop(resolved_path.clone());
 
     let ports = Ports::new(&opts.domain, "launcher", opts.iceoryx2_config.as_deref())?;
     let lifecycle_in = ports.lifecycle_listener()?;
@@ -196,6 +201,7 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
     let launch = Launch {
         bin_dir: bin_dir.clone(),
         config_path: config_path.clone(),
+        resolved_path,
         domain: opts.domain.clone(),
         iceoryx2_config: opts.iceoryx2_config.clone(),
         log_path: log_path.clone(),

@@ -59,6 +59,8 @@ pub struct Restart {
 pub(crate) struct Launch {
     pub bin_dir: PathBuf,
     pub config_path: PathBuf,
+    /// The run's design, resolved once by the launcher.
+    pub resolved_path: PathBuf,
     pub domain: String,
     pub iceoryx2_config: Option<PathBuf>,
     pub log_path: PathBuf,
@@ -88,7 +90,7 @@ impl Launch {
                 });
             }
         }
-        cmd.arg("--config").arg(&self.config_path).arg("--domain").arg(&self.domain);
+        cmd.arg("--config").arg(&self.config_path).arg("--resolved").arg(&self.resolved_path).arg("--domain").arg(&self.domain);
         if let Some(c) = &self.iceoryx2_config {
             cmd.arg("--iceoryx2-config").arg(c);
         }

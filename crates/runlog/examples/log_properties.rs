@@ -59,7 +59,7 @@ pub fn write_log(header: &LogHeader, records: &[Record]) -> Vec<u8> {
 pub fn real_log() -> &'static RealLog {
     static LOG: OnceLock<RealLog> = OnceLock::new();
     LOG.get_or_init(|| {
-        let params = Params::new(&Config::default()).unwrap_or_else(|e| panic!("built-in config: {e}"));
+        let params = Params::designed(&Config::default()).unwrap_or_else(|e| panic!("built-in config: {e}"));
         let spec = "sine:0.15,0.1,0.5";
         let trajectory = Trajectory::parse(spec).unwrap_or_else(|e| panic!("{spec}: {e}"));
         let run = pneuservo_core::simulation::closed_loop::simulate(&params, &trajectory, Some(0.02)).unwrap_or_else(|e| panic!("offline run: {e}"));
@@ -76,7 +76,7 @@ pub fn real_log() -> &'static RealLog {
             records.push(Record::Status(IoStatus { header, command_latency_ns: 40_000 + r.seq, ..IoStatus::default() }));
         }
         records.push(Record::Stats(pneuservo_runlog::LoggerStats { records: records.len() as u64, topics: Vec::new() }));
-        let header = LogHeader { format_version: FORMAT_VERSION, created_unix_ms: 1, domain: "properties".into(), config_toml: String::new(), writer: "properties".into() };
+        let header = LogHeader { format_version: FORMAT_VERSION, created_unix_ms: 1, domain: "properties".into(), config_toml: String::new(), writer: "properties".into(), design: None };
         let bytes = write_log(&header, &records);
         let u32_at = |i: usize| u32::from_le_bytes([bytes[i], bytes[i + 1], bytes[i + 2], bytes[i + 3]]) as usize;
         let header_end = PREAMBLE_LEN + 8 + u32_at(PREAMBLE_LEN);
@@ -234,7 +234,7 @@ fn truncations(runner: &mut TestRunner) -> Result<(), String> {
 fn records_round_trip(runner: &mut TestRunner) -> Result<(), String> {
     let strategy = (proptest::collection::vec(records::any_record(), 0..16), ".{0,40}", ".{0,200}");
     report(runner.run(&strategy, |(records, domain, config_toml)| {
-        let header = LogHeader { format_version: FORMAT_VERSION, created_unix_ms: 7, domain, config_toml, writer: "properties".into() };
+        let header = LogHeader { format_version: FORMAT_VERSION, created_unix_ms: 7, domain, config_toml, writer: "properties".into(), design: None };
         let bytes = write_log(&header, &records);
         let log = check_parse(&bytes)?.ok_or_else(|| TestCaseError::fail("a written log was refused"))?;
         prop_assert_eq!(&log.header, &header);

@@ -3,8 +3,11 @@
 use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"PNEULOG\0";
-/// Bumped whenever a byte of the layout or of a logged type changes.
-pub const FORMAT_VERSION: u32 = 2;
+/// Bumped whenever a byte of the layout or of a logged type changes (3: the header carries the
+/// run's design; version 2 logs, the same but for that, are still read).
+pub const FORMAT_VERSION: u32 = 3;
+/// The version before the design was in the header: read as a header without one.
+pub const FORMAT_VERSION_WITHOUT_DESIGN: u32 = 2;
 /// Magic and version, before the header frame.
 pub const PREAMBLE_LEN: usize = 12;
 
@@ -18,16 +21,37 @@ pub struct LogHeader {
     pub config_toml: String,
     /// `pneuservo-logger <version>`.
     pub writer: String,
+    /// The design the run's services ran (None: a version 2 log, designed again on reading).
+    pub design: Option<pneuservo_core::config::params::ResolvedDesign>,
+}
+
+/// A version 2 header: the same fields but the design.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub(crate) struct LogHeaderWithoutDesign {
+    pub format_version: u32,
+    pub created_unix_ms: u64,
+    pub domain: String,
+    pub config_toml: String,
+    pub writer: String,
+}
+
+impl From<LogHeaderWithoutDesign> for LogHeader {
+    fn from(h: LogHeaderWithoutDesign) -> LogHeader {
+        LogHeader { format_version: h.format_version, created_unix_ms: h.created_unix_ms, domain: h.domain, config_toml: h.config_toml, writer: h.writer, design: None }
+    }
 }
 
 impl LogHeader {
-    /// The validated parameters of the config stored in the header: what the run ran with,
-    /// through the same resolver as every binary's config.
+    /// The parameters the run ran with: the stored config through the same resolver as every
+    /// binary's, with the stored design (a version 2 log: designed again, as its services did).
     pub fn params(&self) -> Result<pneuservo_core::config::params::Params, StoredConfigError> {
-        Ok(self.resolved()?.params)
+        let validated = self.resolved()?.params;
+        let design = self.design.unwrap_or_else(|| pneuservo_core::design::resolve(&validated));
+        Ok(validated.with_design(&design))
     }
 
-    /// The config stored in the header resolved (every key) and validated, as the services read it.
+    /// The config stored in the header resolved (every key) and validated (not designed: see
+    /// [`LogHeader::params`]), as the services read it.
     pub fn resolved(&self) -> Result<pneuservo_core::config::resolve::Resolved, StoredConfigError> {
         use pneuservo_core::config::resolve::{resolve, ConfigOrigin};
         let origin = ConfigOrigin::File { name: "stored in the log", text: &self.config_toml };
@@ -63,7 +87,7 @@ pub(crate) mod tests {
 
     /// A header for tests: the built-in config.
     pub(crate) fn header() -> LogHeader {
-        LogHeader { format_version: FORMAT_VERSION, created_unix_ms: 1, domain: "test".into(), config_toml: String::new(), writer: "test".into() }
+        LogHeader { format_version: FORMAT_VERSION, created_unix_ms: 1, domain: "test".into(), config_toml: String::new(), writer: "test".into(), design: None }
     }
 
     #[test]

@@ -37,7 +37,7 @@ mod tests {
     /// the CSV of `log export` and of `sim --csv` are one projection.
     #[test]
     fn an_offline_cycle_projects_to_the_row_core_writes() {
-        let params = Params::new(&Config::default()).expect("params");
+        let params = Params::designed(&Config::default()).expect("params");
         let trajectory = Trajectory::parse("sine:0.15,0.1,0.5").expect("trajectory");
         let run = pneuservo_core::simulation::closed_loop::simulate(&params, &trajectory, Some(0.2)).expect("run");
         for record in &run.records {

@@ -6,7 +6,7 @@ use serde::de::DeserializeOwned;
 
 use crate::error::{HeaderDamage, LogError};
 use crate::frame::{read_frame, FrameError, FRAME_HEAD_LEN, MAX_RECORD_LEN};
-use crate::header::{preamble_version, LogHeader, PreambleError, FORMAT_VERSION, PREAMBLE_LEN};
+use crate::header::{preamble_version, LogHeader, LogHeaderWithoutDesign, PreambleError, FORMAT_VERSION, FORMAT_VERSION_WITHOUT_DESIGN, PREAMBLE_LEN};
 use crate::record::Record;
 
 /// How the readable part of a log ended. `record` is the index of the first record not read
@@ -57,12 +57,17 @@ impl Log {
             PreambleError::Magic => LogError::Magic { path: path.to_string() },
             PreambleError::Short { len } => LogError::Short { path: path.to_string(), len },
         })?;
-        if version != FORMAT_VERSION {
+        if version != FORMAT_VERSION && version != FORMAT_VERSION_WITHOUT_DESIGN {
             return Err(LogError::Version { path: path.to_string(), found: version });
         }
         let header_err = |why| LogError::Header { path: path.to_string(), why };
         let header_bytes = read_frame(bytes, PREAMBLE_LEN, u32::MAX as usize).map_err(|e| header_err(HeaderDamage::Frame(e)))?;
-        let header: LogHeader = decode_exact(header_bytes).map_err(|e| header_err(HeaderDamage::Decode(e)))?;
+        let header: LogHeader = if version == FORMAT_VERSION_WITHOUT_DESIGN {
+            decode_exact::<LogHeaderWithoutDesign>(header_bytes).map(LogHeader::from)
+        } else {
+            decode_exact(header_bytes)
+        }
+        .map_err(|e| header_err(HeaderDamage::Decode(e)))?;
         let mut records = Vec::new();
         let mut at = PREAMBLE_LEN + FRAME_HEAD_LEN + header_bytes.len();
         let end = loop {
@@ -105,7 +110,7 @@ mod tests {
     fn sample_log(dir: &Path) -> std::path::PathBuf {
         let path = dir.join("t.pnlog");
         let _ = std::fs::remove_file(&path);
-        let header = LogHeader { format_version: FORMAT_VERSION, created_unix_ms: 1, domain: "d".into(), config_toml: "[rig]\n".into(), writer: "test".into() };
+        let header = LogHeader { format_version: FORMAT_VERSION, created_unix_ms: 1, domain: "d".into(), config_toml: "[rig]\n".into(), writer: "test".into(), design: None };
         let mut w = LogWriter::create(&path, &header).expect("create");
         for seq in [0u64, 1, 2, 4] {
             let m = Measurement { header: CycleHeader { seq, t_ns: seq * 10 }, position_m: 0.1 + 0.2, velocity_m_s: f64::NAN, ..Default::default() };
@@ -113,6 +118,27 @@ mod tests {
         }
         w.sync().expect("sync");
         path
+    }
+
+    #[test]
+    fn a_version_2_log_reads_without_a_design_and_a_designed_one_keeps_its_own() {
+        #[derive(serde::Serialize)]
+        struct V2<'a>(u32, u64, &'a str, &'a str, &'a str);
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend_from_slice(&FORMAT_VERSION_WITHOUT_DESIGN.to_le_bytes());
+        let header = postcard::to_stdvec(&V2(FORMAT_VERSION_WITHOUT_DESIGN, 1, "d", "", "old")).expect("encode");
+        crate::frame::write_frame(&mut bytes, &header).expect("frame");
+        let log = Log::parse(&bytes, "old.pnlog").expect("a version 2 log still reads");
+        assert_eq!((log.header.writer.as_str(), log.header.design, log.end), ("old", None, LogEnd::Clean));
+        let designed = pneuservo_core::config::params::Params::designed(&pneuservo_core::config::Config::default()).expect("valid");
+        assert_eq!(log.header.params().expect("designed on reading"), designed);
+        // A stored design is what the run ran, whatever the design step would say today.
+        let mut pinned = designed.design();
+        pinned.tau_z_per_s *= 2.0;
+        let header = LogHeader { design: Some(pinned), ..log.header };
+        assert_eq!(header.params().expect("stored design").tau_z_per_s, pinned.tau_z_per_s);
+        bytes[MAGIC.len()..PREAMBLE_LEN].copy_from_slice(&1u32.to_le_bytes());
+        assert!(matches!(Log::parse(&bytes, "older.pnlog"), Err(LogError::Version { found: 1, .. })));
     }
 
     #[test]

@@ -20,6 +20,9 @@ pub struct CommonArgs {
     /// Overrides any config key, e.g. `--set rig.mass_kg=0.6` (repeatable, after the file).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// The run's design as the launcher resolved it once (absent: resolved here, from the config).
+    #[arg(long, value_name = "FILE")]
+    pub resolved: Option<PathBuf>,
 }
 
 pub use crate::config_file::LoadedConfig;
@@ -30,9 +33,12 @@ pub fn load_config(path: Option<&Path>) -> anyhow::Result<LoadedConfig> {
 }
 
 impl CommonArgs {
-    /// The config of `--config` with `--set` on top, validated.
+    /// The config of `--config` with `--set` on top, validated, with the design of `--resolved`
+    /// (or, without it, resolved here).
     pub fn load(&self) -> anyhow::Result<LoadedConfig> {
-        Ok(crate::config_file::load(self.config.as_deref(), &self.set)?)
+        use crate::config_file::DesignSource;
+        let design = self.resolved.as_deref().map_or(DesignSource::Resolve, DesignSource::Pinned);
+        Ok(crate::config_file::load_designed(self.config.as_deref(), |_| {}, &self.set, design)?)
     }
 }
 

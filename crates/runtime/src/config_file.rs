@@ -1,6 +1,8 @@
 //! Reading a config file for [`pneuservo_core::config::resolve`], the one resolver every binary uses
-//! (file, then the binary's flags, then `--set`, then validation): `core` does no I/O, so the
-//! reading is here, where every binary can reach it.
+//! (file, then the binary's flags, then `--set`, then validation), then the design step: `core`
+//! does no I/O, so the reading is here, where every binary can reach it. The design is the one a
+//! launcher resolved for the run (`--resolved FILE`, [`crate::resolved_file`]) or, for a process
+//! started alone, resolved here.
 
 use std::path::Path;
 
@@ -20,6 +22,29 @@ pub enum ConfigFileError {
     },
     #[error(transparent)]
     Config(#[from] ConfigError),
+    #[error(transparent)]
+    Resolved(#[from] crate::resolved_file::ResolvedFileError),
+}
+
+/// Where the design of a loaded config comes from.
+#[derive(Debug, Clone, Copy)]
+pub enum DesignSource<'a> {
+    /// Run the design step here.
+    Resolve,
+    /// The design a launcher resolved for the run (`--resolved FILE`).
+    Pinned(&'a Path),
+}
+
+impl DesignSource<'_> {
+    fn apply(self, config: &Config, validated: Params) -> Result<Params, ConfigFileError> {
+        match self {
+            DesignSource::Resolve => {
+                let design = pneuservo_core::design::resolve(&validated);
+                Ok(validated.with_design(&design))
+            }
+            DesignSource::Pinned(path) => Ok(crate::resolved_file::ResolvedFile::read(path)?.apply(path, config, validated)?),
+        }
+    }
 }
 
 /// A config as read, resolved and validated.
@@ -29,6 +54,7 @@ pub struct LoadedConfig {
     /// What ran, as TOML: the file's text as written if nothing was applied on top of it, else
     /// the resolved config (empty for the plain defaults).
     pub toml: String,
+    /// Validated and designed.
     pub params: Params,
 }
 
@@ -48,11 +74,17 @@ pub fn load_layers(paths: &[std::path::PathBuf], flags: impl FnOnce(&mut Config)
         .map(|p| Ok((p.display().to_string(), read_text(Some(p))?.unwrap_or_default())))
         .collect::<Result<Vec<(String, String)>, ConfigFileError>>()?;
     let resolved = resolve::resolve(ConfigOrigin::Layers(&files), flags, overrides)?;
-    Ok(LoadedConfig { toml: resolved.config.to_toml_string(), config: resolved.config, params: resolved.params })
+    let params = DesignSource::Resolve.apply(&resolved.config, resolved.params)?;
+    Ok(LoadedConfig { toml: resolved.config.to_toml_string(), config: resolved.config, params })
 }
 
-/// Reads `path` (none: the defaults), applies `flags` then the `--set` overrides, validates.
+/// Reads `path` (none: the defaults), applies `flags` then the `--set` overrides, validates and designs.
 pub fn load_with(path: Option<&Path>, flags: impl FnOnce(&mut Config), overrides: &[String]) -> Result<LoadedConfig, ConfigFileError> {
+    load_designed(path, flags, overrides, DesignSource::Resolve)
+}
+
+/// As [`load_with`], the design taken from `design`.
+pub fn load_designed(path: Option<&Path>, flags: impl FnOnce(&mut Config), overrides: &[String], design: DesignSource<'_>) -> Result<LoadedConfig, ConfigFileError> {
     let text = read_text(path)?;
     let name = path.map(|p| p.display().to_string()).unwrap_or_default();
     let origin = match &text {
@@ -61,10 +93,11 @@ pub fn load_with(path: Option<&Path>, flags: impl FnOnce(&mut Config), overrides
     };
     let resolved = resolve::resolve(origin, flags, overrides)?;
     let toml = if resolved.changed { resolved.config.to_toml_string() } else { text.unwrap_or_default() };
-    Ok(LoadedConfig { config: resolved.config, toml, params: resolved.params })
+    let params = design.apply(&resolved.config, resolved.params)?;
+    Ok(LoadedConfig { config: resolved.config, toml, params })
 }
 
-/// Reads `path` (none: the defaults), applies the `--set` overrides, validates.
+/// Reads `path` (none: the defaults), applies the `--set` overrides, validates and designs.
 pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<LoadedConfig, ConfigFileError> {
     load_with(path, |_| {}, overrides)
 }

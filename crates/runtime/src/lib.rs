@@ -4,7 +4,7 @@
 //! * [`trajectory`]: following the operator/trajectory topic;
 //! * [`clock`]: the clock-master loop of the plant simulator and the DAQ bridge ([`latency`]: its statistics);
 //! * [`cli`]: the arguments every service takes (`--config`, `--set`, `--domain`, ...);
-//! * [`config_file`]: reading a config file for core's one resolver;
+//! * [`config_file`]: reading a config file for core's one resolver, then the design step ([`resolved_file`]: the design a launcher resolved once);
 //! * [`file_access`]: the mode and group of the files a service writes (the logs);
 //! * [`signals`]: SIGTERM/SIGINT handling and the monotonic clock shared by the services;
 //! * [`wait`]: waiting for a stage's periodic input;
@@ -17,6 +17,7 @@ pub mod convert;
 pub mod file_access;
 pub mod latency;
 pub mod realtime;
+pub mod resolved_file;
 pub mod same_file;
 pub mod signals;
 pub mod stage;

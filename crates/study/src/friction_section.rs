@@ -59,7 +59,7 @@ pub fn run(base: &Config, out: &Path) -> Result<FrictionSection> {
     let started = Instant::now();
     let mut config = plant_config(base, ControllerKind::Mss)?;
     pneuservo_core::identification::friction_experiment::experiment_controller(&mut config);
-    let params = Params::new(&config)?;
+    let params = Params::designed(&config)?;
     let speeds: Vec<String> = default_speeds_m_s().iter().map(|v| v.to_string()).collect();
     let experiment = Trajectory::parse(&format!("friction:0.05,0.25,2@{}", speeds.join(",")))?;
     let run = simulate(&params, &experiment, None)?;
@@ -78,7 +78,7 @@ pub fn run(base: &Config, out: &Path) -> Result<FrictionSection> {
         .map(|(name, friction)| {
             let mut c = plant_config(base, ControllerKind::Lugre)?;
             c.friction = friction.clone();
-            let metrics = simulate(&Params::new(&c)?, &reference, None)?.metrics;
+            let metrics = simulate(&Params::designed(&c)?, &reference, None)?.metrics;
             Ok(TrackingRow { name, friction, metrics })
         })
         .collect::<Result<Vec<_>>>()?;

@@ -121,7 +121,7 @@ fn run_one(base: &Config, cases: &[Case], case: usize, variant: Variant, control
     config.controller.profile = variant.profile;
     config.sensors.profile = variant.sensors;
     config.estimator.kind = variant.estimator;
-    let params = Params::new(&config)?;
+    let params = Params::designed(&config)?;
     let c = &cases[case];
     let run = simulate(&params, &c.trajectory, None)?;
     let max_abs_friction_hat_n = run.records.iter().map(|r| r.friction.friction_hat_n.abs()).fold(0.0, f64::max);

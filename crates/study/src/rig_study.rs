@@ -53,7 +53,7 @@ pub fn rig(base: &Config, kind: ControllerKind) -> Config {
 }
 
 fn run_scenarios(config: &Config) -> Result<Vec<Metrics>> {
-    let params = Params::new(config)?;
+    let params = Params::designed(config)?;
     SCENARIOS
         .par_iter()
         .map(|spec| -> Result<Metrics> { Ok(simulate(&params, &Trajectory::parse(spec)?, None)?.metrics) })
@@ -67,7 +67,7 @@ pub fn estimator_steps(base: &Config) -> Result<Vec<StudyRow>> {
         .map(|(name, sets)| {
             let overrides: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
             let config = rig(base, ControllerKind::Lugre).with_overrides(&overrides)?;
-            let params = Params::new(&config)?;
+            let params = Params::designed(&config)?;
             let asked = params.controller.auto_shape.delay_margin_cycles;
             let design = params.controller.auto.filter(|a| a.stable);
             Ok(StudyRow {
@@ -84,7 +84,7 @@ pub fn estimator_steps(base: &Config) -> Result<Vec<StudyRow>> {
 /// The keys of a tuned fragment on top of `base` (every key it sets wins).
 pub fn with_fragment(base: &Config, fragment: &str) -> Result<Config> {
     let tuned = Config::from_toml_str(fragment).context("a tuned fragment does not parse")?;
-    Ok(crate::tune::with_candidate(base, &crate::tune::Candidate::of(&Params::new(&tuned)?)))
+    Ok(crate::tune::with_candidate(base, &crate::tune::Candidate::of(&Params::designed(&tuned)?)))
 }
 
 /// The fair comparison: each controller with the default shape and with its own tuned shape.
@@ -175,7 +175,7 @@ mod tests {
     fn the_committed_tuned_fragments_load_and_differ_from_the_defaults() {
         for fragment in [TUNED_LUGRE_TOML, TUNED_MSS_TOML] {
             let config = with_fragment(&Config::default(), fragment).expect("loads");
-            Params::new(&config).expect("valid");
+            Params::designed(&config).expect("valid");
             assert_ne!(config, Config::default(), "the fragment changes nothing");
         }
     }

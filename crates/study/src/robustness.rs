@@ -28,7 +28,7 @@ pub const FAMILY: [(&str, &[&str]); 6] = [
 /// `config` with the gains designed for its model written in explicit: a changed sensor key
 /// (valve lag, dead time) then changes the plant, not the controller, as on a real rig.
 pub fn pinned(config: &Config, trajectory: &Trajectory) -> Result<Config> {
-    let designed = Params::new(config)?;
+    let designed = Params::designed(config)?;
     let law = pneuservo_core::control::controller_for(&designed, trajectory);
     let g = law.gains();
     let mut config = config.clone();
@@ -56,7 +56,7 @@ pub fn run(base: &Config) -> Result<Vec<RobustRow>> {
             let overrides: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
             let metrics = |kind: ControllerKind| -> Result<Metrics> {
                 let config = pinned(&crate::rig_study::rig(base, kind), &trajectory)?.with_overrides(&overrides)?;
-                Ok(simulate(&Params::new(&config)?, &trajectory, None)?.metrics)
+                Ok(simulate(&Params::designed(&config)?, &trajectory, None)?.metrics)
             };
             Ok(RobustRow { plant, overrides: overrides.join(" "), lugre: metrics(ControllerKind::Lugre)?, mss: metrics(ControllerKind::Mss)? })
         })

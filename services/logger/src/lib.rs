@@ -28,6 +28,8 @@ pub struct LoggerOptions {
     pub flush_interval: Duration,
     /// The config text to store in the header.
     pub config_toml: String,
+    /// The design the run's services run, to store in the header.
+    pub design: pneuservo_core::config::params::ResolvedDesign,
     /// The log file's mode (e.g. 0o640) and group (None: this process's group).
     pub file_mode: u32,
     pub group: Option<String>,
@@ -105,6 +107,7 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
         domain: domain.to_string(),
         config_toml: opts.config_toml.clone(),
         writer: format!("pneuservo-logger {}", env!("CARGO_PKG_VERSION")),
+        design: Some(opts.design),
     };
     let mut log = LogWriter::create(out, &header)?;
     pneuservo_runtime::file_access::restrict(out, opts.file_mode, opts.group.as_deref())?;

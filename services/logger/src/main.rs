@@ -28,6 +28,7 @@ fn main() -> std::process::ExitCode {
         let opts = pneuservo_logger::LoggerOptions {
             flush_interval: std::time::Duration::from_millis(u64::from(loaded.params.flush_interval_ms)),
             config_toml: loaded.toml.clone(),
+            design: loaded.params.design(),
             file_mode: args.log_mode,
             group: args.log_group.clone(),
         };

@@ -31,7 +31,7 @@ pub fn run(args: &ExperimentFrictionArgs, out: &mut dyn Write) -> Result<()> {
     let mut config = model::resolve_config(&args.setup, Some(ControllerArg::Mss))?.config;
     // After `--set`, as always: the experiment's own controller settings are not the user's.
     pneuservo_core::identification::friction_experiment::experiment_controller(&mut config);
-    let params = Params::new(&config)?;
+    let params = Params::designed(&config)?;
     let trajectory = Trajectory::parse(&spec(args)?)?;
     trajectory.check_stroke(params.rig.stroke_m)?;
     let duration_s = trajectory.default_duration_s();

@@ -97,7 +97,7 @@ pub fn check(bytes: &[u8], path: &Path, cut: bool) -> Outcome {
 /// reference event, the default blueprint), as the recorder saves it.
 pub fn small_recording(dir: &Path) -> Vec<u8> {
     let built = || -> Result<Vec<u8>, Box<dyn std::error::Error>> {
-        let params = Params::new(&Config::default())?;
+        let params = Params::designed(&Config::default())?;
         let trajectory = Trajectory::parse("step:0.1")?;
         let run = simulate(&params, &trajectory, Some(0.05))?;
         let path = dir.join("small.rrd");

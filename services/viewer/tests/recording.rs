@@ -16,7 +16,7 @@ use pneuservo_viewer::{
 };
 
 fn sine_run() -> (Vec<CycleRecord>, u64) {
-    let params = Params::new(&Config::default()).expect("default params");
+    let params = Params::designed(&Config::default()).expect("default params");
     let trajectory = Trajectory::parse("sine:0.15,0.1,0.5").expect("trajectory");
     let run = simulate(&params, &trajectory, None).expect("simulate");
     (run.records, params.period.ns)

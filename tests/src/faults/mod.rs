@@ -99,7 +99,7 @@ fn signal(pid: u32, sig: i32) {
 pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> Run {
     let toml = format!("[controller]\nkind = \"{kind}\"\n[safety]\nmax_missed_cycles = {MAX_MISSED}\n");
     let config = Config::from_toml_str(&toml).expect("config");
-    let params = Params::new(&config).expect("params");
+    let params = Params::designed(&config).expect("params");
     let trajectory = Trajectory::parse(TRAJECTORY).expect("trajectory");
     let mut opts = UpOptions::new(config, toml, trajectory.clone());
     opts.duration_s = Some(DURATION_S);

@@ -48,9 +48,10 @@ pub struct ControllerSetup {
     /// Departures of the law from the printed form, resolved from the profile.
     pub options: ControlOptions,
     /// Shape of the auto design (ratios of the rates, gain margin).
-    pub auto_shape: crate::design::AutoShape,
-    /// The auto design's result (profile `auto` only), filled in by [`crate::design::resolve_auto`].
-    pub auto: Option<crate::design::AutoDesign>,
+    pub auto_shape: super::AutoShape,
+    /// The auto design's result (profile `auto` only): None from [`super::Params::new`], put in
+    /// by the design step ([`super::Params::with_design`]).
+    pub auto: Option<super::AutoDesign>,
 }
 
 pub(super) fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &Rig) -> Result<ControllerSetup, ParamError> {
@@ -97,7 +98,7 @@ pub(super) fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &
             // Filled in by Params::new, which knows the sensors' delays.
             force_prediction: None,
         },
-        auto_shape: crate::design::AutoShape {
+        auto_shape: super::AutoShape {
             velocity_ratio: positive("controller.auto_velocity_ratio", c.auto_velocity_ratio)?,
             force_ratio: positive("controller.auto_force_ratio", c.auto_force_ratio)?,
             integral_ratio: non_negative("observer.auto_integral_ratio", observer.auto_integral_ratio)?,

@@ -1,7 +1,7 @@
 //! The velocity estimator (`auto` resolved, the Kalman tuning defaulted from the sensors) and the
 //! friction observer's bound, which the Kalman filter's friction model shares.
 
-use crate::config::validate::positive;
+use crate::config::validate::{non_negative, positive};
 use super::{ParamError, Period, SensorModel};
 use crate::config::{Config, EstimatorChoice, GainDefaults};
 use crate::model::friction::LugreModel;
@@ -48,6 +48,8 @@ pub struct KalmanFriction {
 pub struct ObserverSetup {
     /// |F̂| is clamped here and ŵ stops integrating outward beyond it, N (infinite: no bound).
     pub friction_bound_n: f64,
+    /// `observer.tau_z_per_s` when set, 1/s (None: designed, or the profile's).
+    pub explicit_tau_z_per_s: Option<f64>,
 }
 
 pub(super) fn observer(config: &Config) -> Result<ObserverSetup, ParamError> {
@@ -60,7 +62,8 @@ pub(super) fn observer(config: &Config) -> Result<ObserverSetup, ParamError> {
         // The paper's and our first profile keep the unbounded observer, to show what it does.
         None => GainDefaults::of(config.controller.profile).friction_bound_factor.map_or(f64::INFINITY, |k| k * physical),
     };
-    Ok(ObserverSetup { friction_bound_n })
+    let explicit_tau_z_per_s = o.tau_z_per_s.map(|v| non_negative("observer.tau_z_per_s", v)).transpose()?;
+    Ok(ObserverSetup { friction_bound_n, explicit_tau_z_per_s })
 }
 
 pub(super) fn estimator(

@@ -7,10 +7,12 @@
 //! puts them together.
 
 mod controller;
+pub mod design;
 mod estimator;
 mod plausibility;
 mod rig;
 mod sensors;
+pub mod uncertainty;
 
 use crate::config::{Config, GainDefaults, SafeState};
 use crate::model::friction::LugreModel;
@@ -19,9 +21,10 @@ use self::controller::controller;
 use self::estimator::{estimator, observer};
 use self::rig::{plant, validate_friction, validate_rig};
 use self::sensors::sensors;
-use crate::config::validate::{non_negative, within, within_u32};
+use crate::config::validate::{within, within_u32};
 
 pub use self::controller::{ControlOptions, ControllerSetup};
+pub use self::design::{AutoDesign, AutoShape, LoopRates, ResolvedDesign};
 pub use self::plausibility::{implausible, Implausible};
 pub use self::estimator::{EstimatorKind, EstimatorSetup, KalmanFriction, ObserverSetup};
 pub use self::rig::{PlantModel, PlantSetup, Rig};
@@ -72,7 +75,8 @@ pub struct Params {
     pub plant: PlantSetup,
     pub period: Period,
     pub estimator: EstimatorSetup,
-    /// Observer gain τz, 1/s.
+    /// Observer gain τz, 1/s: `observer.tau_z_per_s`, or the profile's until the design step
+    /// ([`Params::with_design`]) puts in the designed one.
     pub tau_z_per_s: f64,
     pub observer: ObserverSetup,
     pub controller: ControllerSetup,
@@ -85,10 +89,13 @@ pub struct Params {
     /// Real-time treatment of the clock master.
     pub realtime: crate::config::realtime::RealtimeSetup,
     /// The plants the auto design keeps stable besides the model (`[design.uncertainty]`).
-    pub uncertainty: crate::design::uncertainty::UncertaintyBox,
+    pub uncertainty: self::uncertainty::UncertaintyBox,
 }
 
 impl Params {
+    /// Validates `config`; nothing is designed here. The auto design is its own step
+    /// (`crate::design::resolve`, or `Params::designed` for both at once), whose result
+    /// [`Params::with_design`] puts in.
     pub fn new(config: &Config) -> Result<Params, ParamError> {
         let rig = validate_rig("rig", &config.rig)?;
         let friction = validate_friction("friction", &config.friction)?;
@@ -108,11 +115,8 @@ impl Params {
         let observer = observer(config)?;
         let estimator = estimator(config, &sensors, period, &friction, &observer)?;
         let controller = controller(&config.controller, &config.observer, &rig)?;
-        let tau_z_per_s = match config.observer.tau_z_per_s {
-            Some(v) => non_negative("observer.tau_z_per_s", v)?,
-            // auto: replaced by the designed value below.
-            None => GainDefaults::of(controller.profile).tau_z_per_s,
-        };
+        // auto: the profile's until the design step replaces it.
+        let tau_z_per_s = observer.explicit_tau_z_per_s.unwrap_or(GainDefaults::of(controller.profile).tau_z_per_s);
         let safety = SafetySetup {
             max_missed_cycles: within_u32("safety.max_missed_cycles", config.safety.max_missed_cycles, 1, 10_000)?,
             safe_state: config.safety.safe_state,
@@ -128,8 +132,8 @@ impl Params {
             });
         }
         let realtime = crate::config::realtime::RealtimeSetup::new(&config.realtime)?;
-        let uncertainty = crate::design::uncertainty::UncertaintyBox::new(&config.design.uncertainty, rig.supply_pressure_pa, rig.atmosphere_pa)?;
-        let mut params = Params {
+        let uncertainty = self::uncertainty::UncertaintyBox::new(&config.design.uncertainty, rig.supply_pressure_pa, rig.atmosphere_pa)?;
+        Ok(Params {
             rig,
             friction,
             truth,
@@ -146,9 +150,19 @@ impl Params {
             daq,
             realtime,
             uncertainty,
-        };
-        crate::design::resolve_auto(&mut params, config.observer.tau_z_per_s);
-        Ok(params)
+        })
+    }
+
+    /// These parameters with the design step's result in: what the stages run.
+    pub fn with_design(mut self, design: &ResolvedDesign) -> Params {
+        self.controller.auto = design.auto;
+        self.tau_z_per_s = design.tau_z_per_s;
+        self
+    }
+
+    /// The designed part of these parameters, as [`Params::with_design`] takes it.
+    pub fn design(&self) -> ResolvedDesign {
+        ResolvedDesign { auto: self.controller.auto, tau_z_per_s: self.tau_z_per_s }
     }
 }
 
@@ -165,7 +179,7 @@ mod tests {
 
     #[test]
     fn defaults_are_valid() {
-        let p = Params::new(&Config::default()).expect("defaults valid");
+        let p = Params::designed(&Config::default()).expect("defaults valid");
         assert_eq!(p.estimator.kind, EstimatorKind::Measured);
         // The auto profile designs τz with the position loop: σ0 τz = κ r1² r2.
         let auto = p.controller.auto.expect("auto design");
@@ -178,7 +192,7 @@ mod tests {
         assert_eq!(p.period.ns, 1_160_000);
         let mut c = Config::default();
         c.controller.profile = GainProfile::Tuned;
-        let tuned = Params::new(&c).expect("tuned valid");
+        let tuned = Params::designed(&c).expect("tuned valid");
         assert_eq!(tuned.tau_z_per_s, 50.0);
         assert!(tuned.controller.auto.is_none() && !tuned.controller.options.state_input_gain);
         assert_eq!(tuned.observer.friction_bound_n, f64::INFINITY);
@@ -223,7 +237,7 @@ mod tests {
     fn rig_profile_resolves_realism() {
         let mut c = Config::default();
         c.sensors.profile = SensorProfile::Rig;
-        let p = Params::new(&c).expect("valid");
+        let p = Params::designed(&c).expect("valid");
         assert!(!p.sensors.velocity_measured);
         assert_eq!(p.sensors.adc_bits, 12);
         assert_eq!(p.sensors.valve_dead_time_cycles, 1);
@@ -231,6 +245,6 @@ mod tests {
         // differentiator for the others.
         assert_eq!(p.estimator.kind, EstimatorKind::Kalman);
         c.controller.profile = GainProfile::Tuned;
-        assert_eq!(Params::new(&c).expect("valid").estimator.kind, EstimatorKind::Differentiator);
+        assert_eq!(Params::designed(&c).expect("valid").estimator.kind, EstimatorKind::Differentiator);
     }
 }

@@ -60,15 +60,15 @@ mod tests {
     fn a_configured_board_sets_the_simulated_converters_span() {
         let mut c = Config::default();
         c.sensors.profile = SensorProfile::Rig;
-        assert_eq!(Params::new(&c).expect("valid").sensors.position_adc_m, [0.0, 0.3]);
+        assert_eq!(Params::designed(&c).expect("valid").sensors.position_adc_m, [0.0, 0.3]);
         // The default channel map: ±10 V inputs, position 0.03 m/V, pressure 1 bar/V + 1 bar.
         c.daq.backend = crate::config::daq::DaqBackend::Comedi;
-        let p = Params::new(&c).expect("valid");
+        let p = Params::designed(&c).expect("valid");
         assert_eq!(p.sensors.position_adc_m, [-0.3, 0.3]);
         let atm = p.truth.rig.atmosphere_pa;
         assert_eq!(p.sensors.pressure_adc_gauge_pa, [-9.0e5 - atm, 11.0e5 - atm]);
         // A negative calibration gain still gives [min, max].
         c.daq.position.gain = -0.03;
-        assert_eq!(Params::new(&c).expect("valid").sensors.position_adc_m, [-0.3, 0.3]);
+        assert_eq!(Params::designed(&c).expect("valid").sensors.position_adc_m, [-0.3, 0.3]);
     }
 }

@@ -22,18 +22,7 @@ use crate::control::input_gain::InputGain;
 use crate::estimation::kalman::KalmanVelocity;
 use crate::config::params::{EstimatorKind, Params};
 
-/// The rates of the law, 1/s or N/m per unit: what the design chooses.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LoopRates {
-    /// τ1/θ1, 1/s.
-    pub r1_per_s: f64,
-    /// τ2/θ2, N s/m.
-    pub r2_n_s_per_m: f64,
-    /// τ3/θ3, 1/s.
-    pub r3_per_s: f64,
-    /// Observer gain τz, 1/s (0 for plain MSS).
-    pub tau_z_per_s: f64,
-}
+pub use crate::config::params::design::LoopRates;
 
 impl LoopRates {
     /// The rates of designed gains, with the observer gain `tau_z_per_s` (0 for plain MSS).
@@ -200,7 +189,7 @@ mod tests {
     fn spec_of(edit: impl FnOnce(&mut Config)) -> LoopSpec {
         let mut c = Config::default();
         edit(&mut c);
-        let p = Params::new(&c).expect("valid");
+        let p = Params::designed(&c).expect("valid");
         LoopSpec::new(&p, 2028.6)
     }
 

@@ -92,6 +92,6 @@ mod tests {
         assert_eq!(config.controller.auto_force_ratio, 5.123);
         assert_eq!(config.observer.auto_integral_ratio, 0.02);
         assert_eq!(config.estimator.kalman_disturbance_rate_n_per_s, Some(12.0));
-        Params::new(&config).expect("valid");
+        Params::designed(&config).expect("valid");
     }
 }

@@ -124,7 +124,7 @@ pub fn with_candidate(config: &Config, c: &Candidate) -> Config {
 /// Runs every scenario on every plant with the design of `candidate`.
 pub fn evaluate(task: &Task, candidate: &Candidate) -> Result<Score> {
     let config = with_candidate(&task.config, candidate);
-    let params = Params::new(&config)?;
+    let params = Params::designed(&config)?;
     // A shape whose design had to give up part of the delay margin counts as having none.
     let asked = params.controller.auto_shape.delay_margin_cycles;
     let omega_per_s = params.controller.auto.filter(|a| a.stable && a.delay_margin_cycles == asked).map_or(0.0, |a| a.omega_per_s);
@@ -144,7 +144,7 @@ pub fn evaluate(task: &Task, candidate: &Candidate) -> Result<Score> {
         .par_iter()
         .map(|((scenario, trajectory, pinned_config), plant)| -> Result<Cell> {
             let run_config = pinned_config.with_overrides(&plant.overrides)?;
-            let run = simulate(&Params::new(&run_config)?, trajectory, None)?;
+            let run = simulate(&Params::designed(&run_config)?, trajectory, None)?;
             let peak_mm = run.metrics.ss_peak_error_m * 1e3;
             Ok(Cell {
                 scenario: scenario.trajectory.clone(),

@@ -70,7 +70,7 @@ pub struct Outcome {
 /// with a halving step.
 pub fn search(task: &Task, progress: &ProgressBar) -> Result<Outcome> {
     let started = Instant::now();
-    let params = Params::new(&task.config)?;
+    let params = Params::designed(&task.config)?;
     let base = Candidate::of(&params);
     let lugre = params.controller.kind == ControllerKind::Lugre;
     let dims: Vec<usize> = (0..DIMS).filter(|&d| lugre || d != INTEGRAL).collect();

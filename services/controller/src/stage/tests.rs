@@ -16,7 +16,7 @@ use crate::ControllerOptions;
 
 fn params(kind: &str) -> Params {
     let config = Config::from_toml_str(&format!("[controller]\nkind = \"{kind}\"\n")).expect("config");
-    Params::new(&config).expect("params")
+    Params::designed(&config).expect("params")
 }
 
 fn real_time(p: &Params) -> ControllerOptions {

@@ -12,7 +12,7 @@ use super::EstimatorStage;
 /// The rig stand-in's sensors: the Kalman filter, whose state a seq restart must clear.
 fn params() -> Params {
     let config = Config::from_toml_str("[sensors]\nprofile = \"rig\"\n").expect("config");
-    Params::new(&config).expect("params")
+    Params::designed(&config).expect("params")
 }
 
 fn measurement(seq: u64, position_m: f64) -> Measurement {

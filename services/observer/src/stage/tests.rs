@@ -12,7 +12,7 @@ use super::ObserverStage;
 
 fn params() -> Params {
     let config = Config::from_toml_str("[controller]\nkind = \"lugre\"\n").expect("config");
-    Params::new(&config).expect("params")
+    Params::designed(&config).expect("params")
 }
 
 fn schedule(p: &Params, trajectories: &[(&str, u64, u64)]) -> TrajectorySchedule {

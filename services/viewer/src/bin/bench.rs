@@ -35,7 +35,7 @@ struct Args {
 
 /// Cycles of a real offline run, repeated (with increasing seq/t) up to `n`.
 fn cycles(n: usize) -> anyhow::Result<Vec<ViewerCycle>> {
-    let params = Params::new(&Config::default())?;
+    let params = Params::designed(&Config::default())?;
     let run = pneuservo_core::simulation::closed_loop::simulate(&params, &Trajectory::parse("sine:0.15,0.1,0.5")?, None)?;
     let period = params.period.ns;
     let base: Vec<ViewerCycle> = run.records.iter().map(|r| ViewerCycle::from_record(r, period)).collect();

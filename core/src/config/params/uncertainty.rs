@@ -35,7 +35,7 @@ impl std::fmt::Display for PlantVariant {
 }
 
 /// The box, validated: every range contains the model.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct UncertaintyBox {
     /// The model's supply pressure, Pa absolute (the box's centre for the supply).
     pub model_supply_pa: f64,
