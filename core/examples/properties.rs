@@ -86,12 +86,12 @@ fn estimator_recovers_from_any_reading(runner: &mut TestRunner) -> Result<(), St
     report(runner.run(&strategy, |readings| {
         let mut e = fresh.clone();
         for r in &readings {
-            let _ = e.step(&SensorReading { position_m: r[0], p1_pa: r[1], p2_pa: r[2], velocity_m_s: r[3] }, p.period.s);
+            let _ = e.step(&SensorReading { position_m: r[0], p1_pa: r[1], p2_pa: r[2], velocity_m_s: r[3] });
         }
         let sane = SensorReading { position_m: 0.1, p1_pa: 2e5, p2_pa: 2e5, velocity_m_s: f64::NAN };
-        let mut last = e.step(&sane, p.period.s);
+        let mut last = e.step(&sane);
         for _ in 0..3 {
-            last = e.step(&sane, p.period.s);
+            last = e.step(&sane);
         }
         prop_assert!(last.x1_m.is_finite() && last.x2_m_s.is_finite() && last.x3_n.is_finite() && last.disturbance_hat_n.is_finite(), "{last:?}");
         Ok(())

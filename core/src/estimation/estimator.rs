@@ -75,9 +75,12 @@ pub struct Estimator {
     /// The Kalman filter's friction model: a LuGre observer with τz = 0 on the filter's velocity.
     kalman_friction: Option<LugreObserver>,
     last_position_m: Option<f64>,
+    /// The period the filters were discretised for, s: every step is one of these.
+    ts_s: f64,
 }
 
 impl Estimator {
+    /// An estimator stepped every `ts_s` seconds (its filters are discretised for that period).
     pub fn new(setup: &EstimatorSetup, rig: &Rig, ts_s: f64) -> Estimator {
         Estimator {
             kind: setup.kind,
@@ -87,6 +90,7 @@ impl Estimator {
             kalman: KalmanVelocity::new(&setup.kalman, rig.mass_kg, ts_s),
             kalman_friction: setup.kalman_friction.map(|f| LugreObserver::new(f.model, 0.0).with_bound(f.bound_n)),
             last_position_m: None,
+            ts_s,
         }
     }
 
@@ -94,8 +98,9 @@ impl Estimator {
         self.kind
     }
 
-    /// One cycle on that cycle's reading.
-    pub fn step(&mut self, reading: &SensorReading, ts_s: f64) -> StateEstimate {
+    /// One cycle (one period after the last) on that cycle's reading.
+    pub fn step(&mut self, reading: &SensorReading) -> StateEstimate {
+        let ts_s = self.ts_s;
         let x3_n = reading.p1_pa * self.area1_m2 - reading.p2_pa * self.area2_m2;
         let mut disturbance_hat_n = 0.0;
         let velocity = match self.kind {
@@ -165,7 +170,7 @@ mod tests {
         let mut v = 0.0;
         for k in 0..1000 {
             let r = SensorReading { position_m: 0.2 * f64::from(k) * ts, p1_pa: 2e5, p2_pa: 1e5, velocity_m_s: f64::NAN };
-            v = e.step(&r, ts).x2_m_s;
+            v = e.step(&r).x2_m_s;
         }
         assert!((v - 0.2).abs() < 1e-9, "{v}");
     }

@@ -99,7 +99,7 @@ impl ClosedLoop {
         let reference = self.trajectory.sample(t_s);
         let truth = self.plant.truth();
         let reading = self.plant.measure();
-        let estimate = self.estimator.step(&reading, ts);
+        let estimate = self.estimator.step(&reading);
         let friction = self.compensator.step(&estimate, &reference, ts);
         let control = self.controller.step(&reference, &estimate, &friction);
         self.plant.advance(control.u1_v, control.u2_v, ts);

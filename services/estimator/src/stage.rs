@@ -34,7 +34,7 @@ impl Stage for EstimatorStage {
     const OUTPUT: Topic<EstimatorState> = ESTIMATOR_STATE;
 
     fn step(&mut self, cycle: &Cycle<'_>, m: &Measurement, _: Option<&Never>) -> StepOutput<EstimatorState, Never> {
-        let estimate = self.estimator.step(&m.reading(), self.params.period.s);
+        let estimate = self.estimator.step(&m.reading());
         StepOutput::Publish { output: EstimatorState::from_core(cycle.header, &estimate), trace: None }
     }
 
