@@ -3,7 +3,7 @@
 //! Every key mirrors one of `[rig]` and `[friction]` (with `[friction.extend]` and
 //! `[friction.retract]`) or a realism key of `[sensors]`, and is optional: an absent key is the
 //! model's value. Only the simulated
-//! plant ([`crate::model::plant::Plant`]) uses the result; the estimator, the observer, the controller and
+//! plant ([`crate::simulation::plant::Plant`]) uses the result; the estimator, the observer, the controller and
 //! the gain design keep the model, as they would on a real rig whose parameters are not known
 //! exactly.
 

@@ -7,15 +7,8 @@ use std::collections::VecDeque;
 
 use crate::control::safe_command;
 
-/// What the predictor knows of the valves.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PredictionSpec {
-    /// Whole periods between a command and its effect on the valves.
-    pub dead_time_cycles: usize,
-    /// Valve first-order lag, s (0: none).
-    pub valve_time_constant_s: f64,
-    pub period_s: f64,
-}
+/// Validated with the controller's parameters; the predictor's own type.
+pub use crate::config::params::PredictionSpec;
 
 impl PredictionSpec {
     /// e^(-Ts/τ): how much of the valve's lag is left after a period (0 without lag).

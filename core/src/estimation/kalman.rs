@@ -7,16 +7,8 @@
 
 use nalgebra::{Matrix3, RowVector3, Vector3};
 
-/// Tuning of the filter, with units.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct KalmanTuning {
-    /// Standard deviation of the position measurement, m.
-    pub position_noise_m: f64,
-    /// Spectral density of unmodelled acceleration, m/s² per sqrt(Hz).
-    pub accel_noise_m_s2: f64,
-    /// Spectral density of the disturbance's rate of change, N/s per sqrt(Hz).
-    pub disturbance_rate_n_per_s: f64,
-}
+/// Validated with the estimator's parameters; the filter's own type.
+pub use crate::config::params::KalmanTuning;
 
 /// Steady-state Kalman filter (the gain is solved once, at construction, so a step is a few
 /// multiply-adds and cannot fail).

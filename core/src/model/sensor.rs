@@ -1,15 +1,12 @@
 //! Simulated sensors and converters: ADC quantization, noise and offset on the way in,
 //! DAC quantization on the way out.
 
-use crate::config::SensorProfile;
 use crate::model::noise::GaussianNoise;
 use crate::model::plant_state::PlantState;
-
 
 /// Realism of simulated sensors and valves, with the profile resolved.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorModel {
-    pub profile: SensorProfile,
     pub velocity_measured: bool,
     pub valve_time_constant_s: f64,
     /// Dead time in whole control periods.

@@ -8,7 +8,7 @@ use crate::model::friction::FrictionEstimate;
 use crate::control::gains::MssGains;
 use crate::simulation::metrics::{self, MetricSample, Metrics};
 use crate::config::params::Params;
-use crate::model::plant::{Plant, PlantTruth};
+use crate::simulation::plant::{Plant, PlantTruth};
 use crate::model::sensor::SensorReading;
 use crate::simulation::trace::TraceRow;
 use crate::trajectory::{ReferenceSample, Trajectory, TrajectoryError};

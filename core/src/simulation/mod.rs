@@ -2,5 +2,6 @@
 //! benchmarks and the report run.
 
 pub mod closed_loop;
+pub mod plant;
 pub mod metrics;
 pub mod trace;

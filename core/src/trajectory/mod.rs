@@ -1,6 +1,7 @@
 //! Reference trajectories with analytic derivatives up to the third: what a trajectory is and
 //! its reference at any instant ([`spec`]: reading and writing its text form).
 
+pub mod friction_experiment;
 pub mod reference;
 pub mod trapezoid;
 
@@ -8,7 +9,7 @@ mod spec;
 
 use std::f64::consts::TAU;
 
-use crate::identification::friction_experiment::FrictionExperiment;
+use crate::trajectory::friction_experiment::FrictionExperiment;
 use crate::trajectory::trapezoid::Trapezoid;
 
 pub use self::spec::{TrajectoryError, DEFAULT_DWELL_S, MAX_FREQUENCY_HZ, MIN_RAMP_S};

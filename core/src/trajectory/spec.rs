@@ -7,7 +7,7 @@ use std::fmt;
 use thiserror::Error;
 
 use super::Trajectory;
-use crate::identification::friction_experiment::FrictionExperiment;
+use crate::trajectory::friction_experiment::FrictionExperiment;
 use crate::trajectory::trapezoid::{Trapezoid, DEFAULT_TRAPEZOID_DWELL_S};
 
 /// Shortest step ramp, s.
@@ -119,7 +119,7 @@ impl Trajectory {
             }
             Trajectory::Trapezoid(t) => check("X0", t.from_m).and_then(|()| check("X1", t.to_m)),
             Trajectory::Friction(e) => {
-                let a = crate::identification::friction_experiment::PRESLIDING_AMPLITUDE_M;
+                let a = crate::trajectory::friction_experiment::PRESLIDING_AMPLITUDE_M;
                 check("X1", e.to_m)?;
                 check("X0 - presliding amplitude", e.from_m - a)?;
                 check("X0 + presliding amplitude", e.from_m + a)

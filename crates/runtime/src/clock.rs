@@ -11,7 +11,7 @@
 use pneuservo_core::config::SafeState;
 use pneuservo_core::model::gas::VALVE_NEUTRAL_V;
 use pneuservo_core::config::params::Params;
-use pneuservo_core::model::plant::PlantTruth;
+use pneuservo_core::simulation::plant::PlantTruth;
 use pneuservo_core::model::sensor::SensorReading;
 use crate::convert::{FromCore, MeasurementExt, ValveCommandExt};
 use pneuservo_interfaces::ports::{self, Ports};

@@ -5,7 +5,7 @@
 use pneuservo_core::control::ControlOutput;
 use pneuservo_core::estimation::estimator::StateEstimate;
 use pneuservo_core::model::friction::FrictionEstimate;
-use pneuservo_core::model::plant::PlantTruth as CoreTruth;
+use pneuservo_core::simulation::plant::PlantTruth as CoreTruth;
 use pneuservo_core::control::safe_command::{self, CommandLimit};
 use pneuservo_core::model::sensor::SensorReading;
 use pneuservo_core::trajectory::ReferenceSample;

@@ -1,7 +1,7 @@
 //! A board as a clock backend: reads each cycle, writes each command, and turns board and sensor
 //! failures into a [`BackendFault`] so the clock master puts the valves into the safe state.
 
-use pneuservo_core::model::plant::PlantTruth;
+use pneuservo_core::simulation::plant::PlantTruth;
 use pneuservo_core::model::sensor::SensorReading;
 use pneuservo_runtime::clock::{BackendFault, ClockBackend};
 

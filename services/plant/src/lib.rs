@@ -18,7 +18,7 @@
 pub use pneuservo_runtime::clock::{run_clock_master, ClockBackend, ClockOptions, ClockReport};
 
 use pneuservo_core::config::params::Params;
-use pneuservo_core::model::plant::{Plant, PlantTruth};
+use pneuservo_core::simulation::plant::{Plant, PlantTruth};
 use pneuservo_core::model::sensor::SensorReading;
 use pneuservo_interfaces::{Ports, Role};
 

@@ -9,7 +9,7 @@
 use std::collections::VecDeque;
 
 use pneuservo_core::config::params::Params;
-use pneuservo_core::model::plant::Plant;
+use pneuservo_core::simulation::plant::Plant;
 
 use crate::config::{FaultConfig, FaultKind, SimBoardSetup};
 

@@ -3,8 +3,17 @@
 use crate::config::validate::{finite, non_negative, positive, within, within_u32};
 use super::{ParamError, Rig};
 use crate::config::{ControllerConfig, ControllerKind, GainDefaults, GainDesign, GainProfile, ObserverConfig};
-use crate::control::prediction::PredictionSpec;
 
+
+/// What the predictor knows of the valves (`crate::control::prediction`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PredictionSpec {
+    /// Whole periods between a command and its effect on the valves.
+    pub dead_time_cycles: usize,
+    /// Valve first-order lag, s (0: none).
+    pub valve_time_constant_s: f64,
+    pub period_s: f64,
+}
 
 /// Where the law departs from the paper's printed form (both off in the `paper` and `tuned`
 /// profiles, on in `auto`).

@@ -7,6 +7,17 @@ use crate::config::{Config, EstimatorChoice, GainDefaults};
 use crate::model::friction::LugreModel;
 
 
+/// Tuning of the Kalman filter (`crate::estimation::kalman`), with units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KalmanTuning {
+    /// Standard deviation of the position measurement, m.
+    pub position_noise_m: f64,
+    /// Spectral density of unmodelled acceleration, m/s² per sqrt(Hz).
+    pub accel_noise_m_s2: f64,
+    /// Spectral density of the disturbance's rate of change, N/s per sqrt(Hz).
+    pub disturbance_rate_n_per_s: f64,
+}
+
 /// Which estimator runs, resolved from `auto`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum EstimatorKind {
@@ -29,7 +40,7 @@ impl std::fmt::Display for EstimatorKind {
 pub struct EstimatorSetup {
     pub kind: EstimatorKind,
     pub cutoff_hz: f64,
-    pub kalman: crate::estimation::kalman::KalmanTuning,
+    pub kalman: KalmanTuning,
     /// Some: the Kalman filter takes this LuGre model's friction (on its own velocity estimate,
     /// bounded like the observer's F̂) as a known force, so its d only carries the model error.
     pub kalman_friction: Option<KalmanFriction>,
@@ -101,7 +112,7 @@ pub(super) fn estimator(
     // With the friction model d is only the model error and the force is known to the pressure
     // noise; without, d is all the friction and must move as fast as it does at a reversal.
     let (accel_default, disturbance_default) = if with_friction { (0.03, 3.0) } else { (1.0, 300.0) };
-    let kalman = crate::estimation::kalman::KalmanTuning {
+    let kalman = KalmanTuning {
         position_noise_m: match e.kalman_position_noise_m {
             Some(v) => positive("estimator.kalman_position_noise_m", v)?,
             None => sensor_noise_m,

@@ -9,6 +9,7 @@
 mod controller;
 pub mod design;
 mod estimator;
+mod period;
 mod plausibility;
 mod rig;
 mod sensors;
@@ -23,37 +24,16 @@ use self::rig::{plant, validate_friction, validate_rig};
 use self::sensors::sensors;
 use crate::config::validate::{within, within_u32};
 
-pub use self::controller::{ControlOptions, ControllerSetup};
+pub use self::controller::{ControlOptions, ControllerSetup, PredictionSpec};
 pub use self::design::{AutoDesign, AutoShape, LoopRates, ResolvedDesign};
 pub use self::plausibility::{implausible, Implausible};
-pub use self::estimator::{EstimatorKind, EstimatorSetup, KalmanFriction, ObserverSetup};
+pub use self::period::Period;
+pub use self::estimator::{EstimatorKind, EstimatorSetup, KalmanFriction, KalmanTuning, ObserverSetup};
 pub use self::rig::{PlantModel, PlantSetup, Rig};
 pub use crate::model::sensor::SensorModel;
 pub use crate::config::validate::ParamError;
 
 pub use crate::config::DEFAULT_SUBSTEPS;
-/// The control period, exact in nanoseconds.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Period {
-    pub ns: u64,
-    pub s: f64,
-}
-
-impl Period {
-    pub fn from_us(us: u32) -> Period {
-        Period { ns: u64::from(us) * 1000, s: f64::from(us) * 1e-6 }
-    }
-
-    /// Cycle time of cycle `k` in seconds: the one definition used by every process.
-    pub fn cycle_time_s(&self, k: u64) -> f64 {
-        k as f64 * self.s
-    }
-
-    pub fn cycle_time_ns(&self, k: u64) -> u64 {
-        k * self.ns
-    }
-}
-
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SafetySetup {
     pub max_missed_cycles: u32,
@@ -125,7 +105,7 @@ impl Params {
         let viewer_window_s = within("viewer.window_s", config.viewer.window_s, 0.0, 3600.0)?;
         let mut controller = controller;
         if config.controller.force_prediction {
-            controller.options.force_prediction = Some(crate::control::prediction::PredictionSpec {
+            controller.options.force_prediction = Some(PredictionSpec {
                 dead_time_cycles: sensors.valve_dead_time_cycles as usize,
                 valve_time_constant_s: sensors.valve_time_constant_s,
                 period_s: period.s,

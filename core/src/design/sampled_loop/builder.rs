@@ -2,7 +2,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use super::{LoopRates, LoopSpec, OperatingPoint};
+use super::spec::{LoopSpec, OperatingPoint};
+use crate::config::params::LoopRates;
 use crate::config::params::EstimatorKind;
 
 /// Indices of the closed-loop state.
