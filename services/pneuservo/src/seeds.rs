@@ -81,7 +81,7 @@ pub fn run(model: &Model, seeds: u32, json: bool, out: &mut dyn Write) -> Result
         writeln!(out, "{object}")?;
         return Ok(());
     }
-    crate::sim::write_header(&model.params, out)?;
+    crate::sim::write_header(model, out)?;
     let last = first_seed.wrapping_add(u64::from(seeds) - 1);
     writeln!(out, "trajectory {} for {} s, noise seeds {first_seed} to {last} ({seeds} runs, {total_s:.2} s wall)", model.trajectory, model.duration_s)?;
     writeln!(out, "  {:<16} {:>10} {:>10} {:>10}", "", "mean", "min", "max")?;

@@ -18,11 +18,12 @@ pub fn trace_csv(run: &Run) -> String {
 }
 
 /// The first line of the text output: which controller, gains, sensors and estimator ran.
-pub fn write_header(p: &pneuservo_core::config::params::Params, out: &mut dyn Write) -> Result<()> {
+pub fn write_header(model: &Model, out: &mut dyn Write) -> Result<()> {
+    let p = &model.params;
     writeln!(
         out,
         "pneuservo sim: {:?} controller, {:?} gains, {:?} sensors, {} estimator",
-        p.controller.kind, p.controller.profile, p.sensors.profile, p.estimator.kind
+        p.controller.kind, p.controller.profile, model.config.sensors.profile, p.estimator.kind
     )?;
     Ok(())
 }
@@ -55,7 +56,7 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, viewer: Option<SimView
     }
     let p = &model.params;
     let g = &run.gains;
-    write_header(p, out)?;
+    write_header(model, out)?;
     writeln!(out, "trajectory {} for {} s: {} cycles of {} µs", model.trajectory, model.duration_s, m.cycles, p.period.ns / 1000)?;
     match m.rise_time_s {
         Some(r) => writeln!(out, "  rise time        {r:.3} s")?,
