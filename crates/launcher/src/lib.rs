@@ -16,6 +16,7 @@ mod log_path;
 pub mod operator;
 pub mod parquet_export;
 mod report;
+mod run_files;
 mod supervisor;
 
 use std::path::{Path, PathBuf};
@@ -41,6 +42,9 @@ pub use report::{report, LatencyUs, LogCounts, MissedFrom, UpReport};
 pub use supervisor::{restartable, Restart, RestartPolicy, MAX_RESTARTS};
 
 use log_path::unique_log_path;
+use pneuservo_runtime::resolved_file::ResolvedFile;
+pub use run_files::binary_dir;
+use run_files::RunFiles;
 use supervisor::{Launch, Problems, ProcessSet, STOP_ORDER};
 
 /// Which clock master runs.
@@ -122,17 +126,6 @@ pub fn load_config_file(path: &Path) -> anyhow::Result<(Config, String)> {
     Ok((loaded.config, loaded.toml))
 }
 
-/// Where the service binaries are: `bin_dir`, else the directory of the current executable.
-pub fn binary_dir(bin_dir: Option<&Path>) -> anyhow::Result<PathBuf> {
-    match bin_dir {
-        Some(d) => Ok(d.to_path_buf()),
-        None => {
-            let exe = std::env::current_exe().context("cannot find the current executable")?;
-            Ok(exe.parent().map(Path::to_path_buf).unwrap_or_default())
-        }
-    }
-}
-
 /// Starts the process set, runs the trajectory, stops the set and reports. Installs the
 /// SIGINT/SIGTERM handler of [`pneuservo_runtime::signals`] (the caller must not install
 /// another): Ctrl-C stops the run early and still reports.
@@ -177,18 +170,7 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
 
     std::fs::create_dir_all(&opts.log_dir).with_context(|| format!("cannot create the log directory {}", opts.log_dir.display()))?;
     let log_path = unique_log_path(&opts.log_dir, &opts.domain);
-    let config_path = std::env::temp_dir().join(format!("pneuservo-{}-{}.toml", opts.domain, std::process::id()));
-    std::fs::write(&config_path, &opts.config_toml).with_context(|| format!("cannot write {}", config_path.display()))?;
-    struct RemoveOnDrop(PathBuf);
-    impl Drop for RemoveOnDrop {
-        fn drop(&mut self) {
-            let _ = std::fs::remove_file(&self.0);
-        }
-    }
-    let _config_file = RemoveOnDrop(config_path.clone());
-    let resolved_path = config_path.with_extension("resolved.toml");
-    pneuservo_runtime::resolved_file::ResolvedFile::of(&opts.config, &params).write(&resolved_path)?;
-    let _resolved_file = RemoveOnDrop(resolved_path.clone());
+    let run_files = RunFiles::write(&opts.domain, &opts.config_toml, &ResolvedFile::of(&opts.config, &params))?;
 
     let ports = Ports::new(&opts.domain, "launcher", opts.iceoryx2_config.as_deref())?;
     let lifecycle_in = ports.lifecycle_listener()?;
@@ -200,8 +182,8 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
 
     let launch = Launch {
         bin_dir: bin_dir.clone(),
-        config_path: config_path.clone(),
-        resolved_path,
+        config_path: run_files.config.clone(),
+        resolved_path: run_files.resolved.clone(),
         domain: opts.domain.clone(),
         iceoryx2_config: opts.iceoryx2_config.clone(),
         log_path: log_path.clone(),
