@@ -58,6 +58,10 @@ fn lockstep_matches_offline_with(kind: ControllerKind, spec: &'static str, durat
             panic!("lockstep CSV differs from the offline one (first differing line {line:?}, {} vs {} lines)", got.lines().count(), expected.lines().count());
         }
         assert_eq!(report.metrics, offline.metrics);
+        // The services ran the design the launcher resolved once, and the log says which.
+        let log = Log::read(&report.log_path).expect("log");
+        assert_eq!(log.header.design, Some(params.design()));
+        assert_eq!(log.header.params().expect("stored params"), params);
         let left = pneuservo_process_tests::leftovers(&opts.domain);
         assert!(left.is_empty(), "the set left iceoryx2 resources behind: {left:?}");
         eprintln!("{test}: {} cycles in {:.3} s = {:.0} cycles/s", report.cycles, report.wall_s, report.cycles as f64 / report.wall_s);
