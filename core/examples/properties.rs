@@ -34,7 +34,7 @@ pub fn any_number() -> impl Strategy<Value = f64> {
 /// The rig stand-in's default parameters, designed once.
 fn params() -> Params {
     let config = Config::default().with_overrides(&["sensors.profile=rig".to_string()]).unwrap_or_else(|e| panic!("built-in overrides: {e}"));
-    Params::new(&config).unwrap_or_else(|e| panic!("built-in config: {e}"))
+    Params::designed(&config).unwrap_or_else(|e| panic!("built-in config: {e}"))
 }
 
 /// The default config with its design pinned (explicit rates), so validating a generated config
@@ -86,12 +86,12 @@ fn estimator_recovers_from_any_reading(runner: &mut TestRunner) -> Result<(), St
     report(runner.run(&strategy, |readings| {
         let mut e = fresh.clone();
         for r in &readings {
-            let _ = e.step(&SensorReading { position_m: r[0], p1_pa: r[1], p2_pa: r[2], velocity_m_s: r[3] }, p.period.s);
+            let _ = e.step(&SensorReading { position_m: r[0], p1_pa: r[1], p2_pa: r[2], velocity_m_s: r[3] });
         }
         let sane = SensorReading { position_m: 0.1, p1_pa: 2e5, p2_pa: 2e5, velocity_m_s: f64::NAN };
-        let mut last = e.step(&sane, p.period.s);
+        let mut last = e.step(&sane);
         for _ in 0..3 {
-            last = e.step(&sane, p.period.s);
+            last = e.step(&sane);
         }
         prop_assert!(last.x1_m.is_finite() && last.x2_m_s.is_finite() && last.x3_n.is_finite() && last.disturbance_hat_n.is_finite(), "{last:?}");
         Ok(())
@@ -156,11 +156,11 @@ fn config_text_and_overrides_never_panic(runner: &mut TestRunner) -> Result<(), 
     let strategy = (".{0,200}", proptest::sample::select(&KEYS[..]), value);
     report(runner.run(&strategy, |(text, key, value)| {
         if let Ok(config) = Config::from_toml_str(&text) {
-            let _ = Params::new(&pinned(&config, &designed));
+            let _ = Params::designed(&pinned(&config, &designed));
         }
         match base.with_overrides(&[format!("{key}={value}")]) {
             Ok(config) => {
-                if let Err(e) = Params::new(&config) {
+                if let Err(e) = Params::designed(&config) {
                     prop_assert!(!e.to_string().is_empty());
                 }
             }

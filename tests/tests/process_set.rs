@@ -34,7 +34,7 @@ fn lockstep_matches_offline_with(kind: ControllerKind, spec: &'static str, durat
         // the auto design all take part, and must still give the same bits in both.
         let toml = format!("{}[sensors]\nprofile = \"rig\"\n{extra}", config_toml(kind));
         let config = Config::from_toml_str(&toml).expect("config");
-        let params = Params::new(&config).expect("params");
+        let params = Params::designed(&config).expect("params");
         let trajectory = Trajectory::parse(spec).expect("trajectory");
         let offline = simulate(&params, &trajectory, Some(duration_s)).expect("offline run");
         let expected = trace_csv(&offline.records.iter().map(|r| r.trace_row()).collect::<Vec<_>>());
@@ -58,6 +58,10 @@ fn lockstep_matches_offline_with(kind: ControllerKind, spec: &'static str, durat
             panic!("lockstep CSV differs from the offline one (first differing line {line:?}, {} vs {} lines)", got.lines().count(), expected.lines().count());
         }
         assert_eq!(report.metrics, offline.metrics);
+        // The services ran the design the launcher resolved once, and the log says which.
+        let log = Log::read(&report.log_path).expect("log");
+        assert_eq!(log.header.design, Some(params.design()));
+        assert_eq!(log.header.params().expect("stored params"), params);
         let left = pneuservo_process_tests::leftovers(&opts.domain);
         assert!(left.is_empty(), "the set left iceoryx2 resources behind: {left:?}");
         eprintln!("{test}: {} cycles in {:.3} s = {:.0} cycles/s", report.cycles, report.wall_s, report.cycles as f64 / report.wall_s);
@@ -219,7 +223,7 @@ fn a_second_command_changes_the_reference_of_a_running_set() {
     with_watchdog(WATCHDOG, || {
         let toml = "[controller]\nkind = \"lugre\"\n".to_string();
         let config = Config::from_toml_str(&toml).expect("config");
-        let params = Params::new(&config).expect("params");
+        let params = Params::designed(&config).expect("params");
         let dir = temp_dir("retarget");
         let mut opts = UpOptions::new(config, toml, Trajectory::parse("step:0.05").expect("trajectory"));
         opts.duration_s = Some(4.0);

@@ -3,7 +3,7 @@
 //! Every key mirrors one of `[rig]` and `[friction]` (with `[friction.extend]` and
 //! `[friction.retract]`) or a realism key of `[sensors]`, and is optional: an absent key is the
 //! model's value. Only the simulated
-//! plant ([`crate::model::plant::Plant`]) uses the result; the estimator, the observer, the controller and
+//! plant ([`crate::simulation::plant::Plant`]) uses the result; the estimator, the observer, the controller and
 //! the gain design keep the model, as they would on a real rig whose parameters are not known
 //! exactly.
 
@@ -183,7 +183,7 @@ mod tests {
     use crate::trajectory::Trajectory;
 
     fn params(toml: &str) -> Result<Params, crate::config::params::ParamError> {
-        Params::new(&Config::from_toml_str(toml).expect("parses"))
+        Params::designed(&Config::from_toml_str(toml).expect("parses"))
     }
 
     #[test]
@@ -320,7 +320,7 @@ mod tests {
             .join("\n");
         let c = Config::from_toml_str(&uncommented).unwrap_or_else(|e| panic!("{e}\n{uncommented}"));
         assert!(!c.truth.is_empty());
-        Params::new(&c).expect("the documented truth values are valid");
+        Params::designed(&c).expect("the documented truth values are valid");
     }
 
     /// A heavier plant: the controller designs the same gains from the model, the plant moves differently.

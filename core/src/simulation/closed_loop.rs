@@ -8,7 +8,7 @@ use crate::model::friction::FrictionEstimate;
 use crate::control::gains::MssGains;
 use crate::simulation::metrics::{self, MetricSample, Metrics};
 use crate::config::params::Params;
-use crate::model::plant::{Plant, PlantTruth};
+use crate::simulation::plant::{Plant, PlantTruth};
 use crate::model::sensor::SensorReading;
 use crate::simulation::trace::TraceRow;
 use crate::trajectory::{ReferenceSample, Trajectory, TrajectoryError};
@@ -99,7 +99,7 @@ impl ClosedLoop {
         let reference = self.trajectory.sample(t_s);
         let truth = self.plant.truth();
         let reading = self.plant.measure();
-        let estimate = self.estimator.step(&reading, ts);
+        let estimate = self.estimator.step(&reading);
         let friction = self.compensator.step(&estimate, &reference, ts);
         let control = self.controller.step(&reference, &estimate, &friction);
         self.plant.advance(control.u1_v, control.u2_v, ts);

@@ -3,8 +3,17 @@
 use crate::config::validate::{finite, non_negative, positive, within, within_u32};
 use super::{ParamError, Rig};
 use crate::config::{ControllerConfig, ControllerKind, GainDefaults, GainDesign, GainProfile, ObserverConfig};
-use crate::control::prediction::PredictionSpec;
 
+
+/// What the predictor knows of the valves (`crate::control::prediction`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PredictionSpec {
+    /// Whole periods between a command and its effect on the valves.
+    pub dead_time_cycles: usize,
+    /// Valve first-order lag, s (0: none).
+    pub valve_time_constant_s: f64,
+    pub period_s: f64,
+}
 
 /// Where the law departs from the paper's printed form (both off in the `paper` and `tuned`
 /// profiles, on in `auto`).
@@ -48,9 +57,10 @@ pub struct ControllerSetup {
     /// Departures of the law from the printed form, resolved from the profile.
     pub options: ControlOptions,
     /// Shape of the auto design (ratios of the rates, gain margin).
-    pub auto_shape: crate::design::AutoShape,
-    /// The auto design's result (profile `auto` only), filled in by [`crate::design::resolve_auto`].
-    pub auto: Option<crate::design::AutoDesign>,
+    pub auto_shape: super::AutoShape,
+    /// The auto design's result (profile `auto` only): None from [`super::Params::new`], put in
+    /// by the design step ([`super::Params::with_design`]).
+    pub auto: Option<super::AutoDesign>,
 }
 
 pub(super) fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &Rig) -> Result<ControllerSetup, ParamError> {
@@ -97,7 +107,7 @@ pub(super) fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &
             // Filled in by Params::new, which knows the sensors' delays.
             force_prediction: None,
         },
-        auto_shape: crate::design::AutoShape {
+        auto_shape: super::AutoShape {
             velocity_ratio: positive("controller.auto_velocity_ratio", c.auto_velocity_ratio)?,
             force_ratio: positive("controller.auto_force_ratio", c.auto_force_ratio)?,
             integral_ratio: non_negative("observer.auto_integral_ratio", observer.auto_integral_ratio)?,

@@ -1,11 +1,22 @@
 //! The velocity estimator (`auto` resolved, the Kalman tuning defaulted from the sensors) and the
 //! friction observer's bound, which the Kalman filter's friction model shares.
 
-use crate::config::validate::positive;
+use crate::config::validate::{non_negative, positive};
 use super::{ParamError, Period, SensorModel};
 use crate::config::{Config, EstimatorChoice, GainDefaults};
 use crate::model::friction::LugreModel;
 
+
+/// Tuning of the Kalman filter (`crate::estimation::kalman`), with units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KalmanTuning {
+    /// Standard deviation of the position measurement, m.
+    pub position_noise_m: f64,
+    /// Spectral density of unmodelled acceleration, m/s² per sqrt(Hz).
+    pub accel_noise_m_s2: f64,
+    /// Spectral density of the disturbance's rate of change, N/s per sqrt(Hz).
+    pub disturbance_rate_n_per_s: f64,
+}
 
 /// Which estimator runs, resolved from `auto`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -29,7 +40,7 @@ impl std::fmt::Display for EstimatorKind {
 pub struct EstimatorSetup {
     pub kind: EstimatorKind,
     pub cutoff_hz: f64,
-    pub kalman: crate::estimation::kalman::KalmanTuning,
+    pub kalman: KalmanTuning,
     /// Some: the Kalman filter takes this LuGre model's friction (on its own velocity estimate,
     /// bounded like the observer's F̂) as a known force, so its d only carries the model error.
     pub kalman_friction: Option<KalmanFriction>,
@@ -48,6 +59,8 @@ pub struct KalmanFriction {
 pub struct ObserverSetup {
     /// |F̂| is clamped here and ŵ stops integrating outward beyond it, N (infinite: no bound).
     pub friction_bound_n: f64,
+    /// `observer.tau_z_per_s` when set, 1/s (None: designed, or the profile's).
+    pub explicit_tau_z_per_s: Option<f64>,
 }
 
 pub(super) fn observer(config: &Config) -> Result<ObserverSetup, ParamError> {
@@ -60,7 +73,8 @@ pub(super) fn observer(config: &Config) -> Result<ObserverSetup, ParamError> {
         // The paper's and our first profile keep the unbounded observer, to show what it does.
         None => GainDefaults::of(config.controller.profile).friction_bound_factor.map_or(f64::INFINITY, |k| k * physical),
     };
-    Ok(ObserverSetup { friction_bound_n })
+    let explicit_tau_z_per_s = o.tau_z_per_s.map(|v| non_negative("observer.tau_z_per_s", v)).transpose()?;
+    Ok(ObserverSetup { friction_bound_n, explicit_tau_z_per_s })
 }
 
 pub(super) fn estimator(
@@ -98,7 +112,7 @@ pub(super) fn estimator(
     // With the friction model d is only the model error and the force is known to the pressure
     // noise; without, d is all the friction and must move as fast as it does at a reversal.
     let (accel_default, disturbance_default) = if with_friction { (0.03, 3.0) } else { (1.0, 300.0) };
-    let kalman = crate::estimation::kalman::KalmanTuning {
+    let kalman = KalmanTuning {
         position_noise_m: match e.kalman_position_noise_m {
             Some(v) => positive("estimator.kalman_position_noise_m", v)?,
             None => sensor_noise_m,
