@@ -11,9 +11,11 @@ fn main() {
     let cycles = seconds * 1_000_000_000 / period_ns;
     let t0 = monotonic_ns() + period_ns;
     let mut late: Vec<u64> = Vec::with_capacity(cycles as usize);
+    // No handler is installed: nothing stops the sleeps but their deadlines.
+    let never = pneuservo_runtime::stop::Stop::new();
     for k in 0..cycles {
         let deadline = t0 + k * period_ns;
-        sleep_until_ns(deadline);
+        sleep_until_ns(deadline, &never);
         late.push(monotonic_ns().saturating_sub(deadline));
     }
     late.sort_unstable();

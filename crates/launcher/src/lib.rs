@@ -27,7 +27,7 @@ use pneuservo_core::config::Config;
 use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::ports::{self, Ports};
-use pneuservo_runtime::signals as runtime;
+use pneuservo_runtime::stop::Stop;
 use pneuservo_interfaces::topics::{lifecycle, IO_STATUS, OPERATOR_TRAJECTORY};
 use pneuservo_interfaces::{OperatorTrajectory, Role};
 
@@ -80,6 +80,8 @@ pub struct UpOptions {
     pub progress: Option<Progress>,
     /// What to do when a stage dies mid-run.
     pub restart: RestartPolicy,
+    /// Set it to stop the run early (it still reports); nobody sets a fresh token.
+    pub stop: Stop,
 }
 
 /// A progress callback (the cycle the clock master last reported).
@@ -111,6 +113,7 @@ impl UpOptions {
             startup_timeout: Duration::from_secs(20),
             progress: None,
             restart: RestartPolicy::Never,
+            stop: Stop::new(),
         }
     }
 }
@@ -133,9 +136,9 @@ pub fn binary_dir(bin_dir: Option<&Path>) -> anyhow::Result<PathBuf> {
     }
 }
 
-/// Starts the process set, runs the trajectory, stops the set and reports. Installs the
-/// SIGINT/SIGTERM handler of [`pneuservo_runtime::signals`] (the caller must not install
-/// another): Ctrl-C stops the run early and still reports.
+/// Starts the process set, runs the trajectory, stops the set and reports. Setting `opts.stop`
+/// (the CLI hands in the token of [`pneuservo_runtime::signals::stop_on_signals`]: Ctrl-C) stops
+/// the run early and still reports.
 pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
     let params = Params::new(&opts.config)?;
     opts.trajectory.check_stroke(params.rig.stroke_m)?;
@@ -149,7 +152,6 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
             pneuservo_core::config::daq::DaqBackend::ALLOWED
         );
     }
-    runtime::install_signal_handlers().map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))?;
     let spec = opts.trajectory.to_string();
     let duration_s = opts.duration_s.unwrap_or_else(|| opts.trajectory.default_duration_s());
     if !(duration_s.is_finite() && duration_s > 0.0) {
@@ -217,7 +219,7 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
             let problems = set.stop(&STOP_ORDER, Duration::from_secs(2));
             bail!("{} (pid {pid}) {how} while starting{}", role.name(), extra(&problems));
         }
-        if runtime::shutdown_requested() {
+        if opts.stop.requested() {
             set.stop(&STOP_ORDER, Duration::from_secs(2));
             bail!("interrupted while starting the set");
         }
@@ -272,7 +274,7 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
             let problems = set.stop(&STOP_ORDER, Duration::from_secs(5));
             bail!("{} (pid {pid}) {how}; the set was stopped{}; log: {}", role.name(), extra(&problems), log_path.display());
         }
-        if runtime::shutdown_requested() {
+        if opts.stop.requested() {
             interrupted = true;
             break;
         }

@@ -65,17 +65,21 @@ pub fn is_no_space(e: &anyhow::Error) -> bool {
     })
 }
 
-/// Runs a service's `main`: tracing, signal handlers, then `body`; an error is printed to stderr
-/// with its causes and the process exits with code 1 ([`EXIT_NO_SPACE`] for a full disk).
-pub fn service_main(role: &str, body: impl FnOnce() -> anyhow::Result<()>) -> std::process::ExitCode {
+/// Runs a service's `main`: tracing, signal handlers, then `body` with the token SIGTERM/SIGINT
+/// set, for it to pass to its loop; an error is printed to stderr with its causes and the process
+/// exits with code 1 ([`EXIT_NO_SPACE`] for a full disk).
+pub fn service_main(role: &str, body: impl FnOnce(crate::stop::Stop) -> anyhow::Result<()>) -> std::process::ExitCode {
     init_tracing();
-    if let Err(e) = crate::signals::install_signal_handlers() {
-        eprintln!("pneuservo-{role}: cannot install signal handlers: {e}");
-        return std::process::ExitCode::from(1);
-    }
+    let stop = match crate::signals::stop_on_signals() {
+        Ok(stop) => stop,
+        Err(e) => {
+            eprintln!("pneuservo-{role}: cannot install signal handlers: {e}");
+            return std::process::ExitCode::from(1);
+        }
+    };
     crate::signals::tighten_timer_slack();
     crate::signals::fail_writes_past_the_file_size_limit();
-    match body() {
+    match body(stop) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("pneuservo-{role}: error: {e:#}");

@@ -15,7 +15,8 @@ use pneuservo_core::model::plant::PlantTruth;
 use pneuservo_core::model::sensor::SensorReading;
 use crate::convert::{FromCore, MeasurementExt, ValveCommandExt};
 use pneuservo_interfaces::ports::{self, Ports};
-use crate::signals::{monotonic_ns, shutdown_requested, sleep_until_ns, POLL_SHUTDOWN};
+use crate::signals::{monotonic_ns, sleep_until_ns, POLL_SHUTDOWN};
+use crate::stop::Stop;
 use pneuservo_interfaces::samples::{io_status_flags, status_bits, watchdog, NO_LATENCY};
 use pneuservo_interfaces::topics::{lifecycle, CONTROLLER_COMMAND, IO_STATUS, MEASUREMENT, OPERATOR_TRAJECTORY, PLANT_TRUTH, STAGE_BUFFER};
 use crate::trajectory::TrajectoryFollower;
@@ -77,7 +78,7 @@ pub fn safe_voltages(state: SafeState) -> (f64, f64) {
 
 /// Runs the clock master until SIGTERM/SIGINT (or, with `opts.cycles`, until the cycles are done
 /// and then idles until SIGTERM so that the launcher can stop the set in order).
-pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts: &ClockOptions, ports: &Ports, role: Role) -> anyhow::Result<ClockReport> {
+pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts: &ClockOptions, ports: &Ports, role: Role, stop: &Stop) -> anyhow::Result<ClockReport> {
     if opts.lockstep && !backend.simulated() {
         anyhow::bail!("lockstep needs the plant simulator: a rig cannot wait for its controller");
     }
@@ -98,7 +99,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
     let mut events = Vec::new();
     let err = |what: &str, e: &dyn std::fmt::Debug| anyhow::anyhow!("{what}: {e:?}");
     while !follower.has_trajectory() {
-        if shutdown_requested() {
+        if stop.requested() {
             return Ok(ClockReport::default());
         }
         ports::wait_events_blocking(&wake_trajectory, &mut events).map_err(|e| anyhow::anyhow!("trajectory listener: {e}"))?;
@@ -134,10 +135,10 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         let mut wake_late_ns = 0;
         if !opts.lockstep {
             let start = t0 + k * period_ns;
-            sleep_until_ns(start);
+            sleep_until_ns(start, stop);
             wake_late_ns = monotonic_ns().saturating_sub(start);
         }
-        if shutdown_requested() {
+        if stop.requested() {
             break;
         }
         let header = CycleHeader::new(k, period_ns);
@@ -180,7 +181,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
             if command.is_some() || fault == Some(BackendFault::Fatal) {
                 break;
             }
-            if shutdown_requested() {
+            if stop.requested() {
                 break 'cycles;
             }
             let wait = if opts.lockstep {
@@ -290,7 +291,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         // The valves stay where the safety config puts them, and the set is told we are done.
         backend.apply(safe.0, safe.1, ts);
         ports::notify(&lifecycle_out, lifecycle::CLOCK_FINISHED);
-        while !shutdown_requested() {
+        while !stop.requested() {
             ports::wait_events_blocking(&wake_trajectory, &mut events).map_err(|e| anyhow::anyhow!("trajectory listener: {e}"))?;
             follower.poll();
         }

@@ -6,7 +6,7 @@
 //! * [`cli`]: the arguments every service takes (`--config`, `--set`, `--domain`, ...);
 //! * [`config_file`]: reading a config file for core's one resolver;
 //! * [`file_access`]: the mode and group of the files a service writes (the logs);
-//! * [`signals`]: SIGTERM/SIGINT handling and the monotonic clock shared by the services;
+//! * [`stop`]: the token that stops a loop; [`signals`]: SIGTERM/SIGINT setting it, and the monotonic clock;
 //! * [`wait`]: waiting for a stage's periodic input;
 //! * [`stage`]: the [`stage::Stage`] trait of the per-cycle stages and [`stage::run_stage`], their loop.
 
@@ -20,5 +20,6 @@ pub mod realtime;
 pub mod same_file;
 pub mod signals;
 pub mod stage;
+pub mod stop;
 pub mod trajectory;
 pub mod wait;

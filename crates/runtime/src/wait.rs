@@ -9,7 +9,8 @@
 
 use pneuservo_interfaces::ports::{self, Listener, PortError};
 
-use crate::signals::{monotonic_ns, shutdown_requested, sleep_until_ns};
+use crate::signals::{monotonic_ns, sleep_until_ns};
+use crate::stop::Stop;
 
 #[derive(Debug, Clone)]
 pub struct InputWaiter {
@@ -30,25 +31,25 @@ impl InputWaiter {
         InputWaiter { period_ns, early_ns: DEFAULT_EARLY_NS.min(period_ns / 2), last_arrival_ns: None, last_gap_ns: period_ns }
     }
 
-    /// Returns the ids of the events that arrived; empty when a signal interrupted the wait (the
-    /// caller then looks at its shutdown flag).
-    pub fn wait(&mut self, listener: &Listener, ids: &mut Vec<usize>) -> Result<(), PortError> {
+    /// Returns the ids of the events that arrived; empty when a signal interrupted the wait or
+    /// `stop` was set (the caller then looks at its token).
+    pub fn wait(&mut self, listener: &Listener, ids: &mut Vec<usize>, stop: &Stop) -> Result<(), PortError> {
         ports::poll_events(listener, ids)?;
         if !ids.is_empty() {
             return self.arrived();
         }
         if let Some(last) = self.last_arrival_ns {
             let poll_from = (last + self.last_gap_ns.min(self.period_ns)).saturating_sub(self.early_ns);
-            sleep_until_ns(poll_from);
+            sleep_until_ns(poll_from, stop);
             let give_up = monotonic_ns().max(poll_from) + 2 * self.period_ns;
-            while !shutdown_requested() && monotonic_ns() < give_up {
+            while !stop.requested() && monotonic_ns() < give_up {
                 ports::poll_events(listener, ids)?;
                 if !ids.is_empty() {
                     return self.arrived();
                 }
                 std::thread::yield_now();
             }
-            if shutdown_requested() {
+            if stop.requested() {
                 return Ok(());
             }
         }

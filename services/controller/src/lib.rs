@@ -11,6 +11,7 @@ use std::time::Duration;
 
 use pneuservo_core::config::params::Params;
 use pneuservo_runtime::stage::run_stage;
+use pneuservo_runtime::stop::Stop;
 
 #[derive(Debug, Clone)]
 pub struct ControllerOptions {
@@ -40,10 +41,10 @@ pub struct ControllerStats {
     pub resets: u64,
 }
 
-/// Runs until SIGTERM/SIGINT.
-pub fn run(params: &Params, opts: &ControllerOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>) -> anyhow::Result<ControllerStats> {
+/// Runs until `stop` is set (by SIGTERM/SIGINT in the service).
+pub fn run(params: &Params, opts: &ControllerOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<ControllerStats> {
     let mut stage = stage::ControllerStage::new(params, opts);
-    let run = run_stage(&mut stage, params, domain, iceoryx2_config)?;
+    let run = run_stage(&mut stage, params, domain, iceoryx2_config, stop)?;
     let own = stage.counters();
     let stats = ControllerStats {
         commands: run.published,

@@ -17,12 +17,12 @@ struct Args {
 
 fn main() -> std::process::ExitCode {
     let args = Args::parse();
-    service_main("controller", || {
+    service_main("controller", |stop| {
         let loaded = args.common.load()?;
         let mut opts = pneuservo_controller::ControllerOptions::new(&loaded.params, args.lockstep);
         if let Some(us) = args.friction_wait_us {
             opts.friction_wait = std::time::Duration::from_micros(us);
         }
-        pneuservo_controller::run(&loaded.params, &opts, &args.common.domain, args.common.iceoryx2_config.as_deref()).map(|_| ())
+        pneuservo_controller::run(&loaded.params, &opts, &args.common.domain, args.common.iceoryx2_config.as_deref(), &stop).map(|_| ())
     })
 }

@@ -31,8 +31,10 @@ fn measure(setup: &DaqSetup, period_ns: u64, seconds: f64) -> anyhow::Result<()>
     let cycles = (seconds * 1e9) as u64 / period_ns;
     let (mut read_ns, mut write_ns, mut total_ns) = (Vec::new(), Vec::new(), Vec::new());
     let t0 = monotonic_ns() + period_ns;
+    // No handler is installed: nothing stops the sleeps but their deadlines.
+    let never = pneuservo_runtime::stop::Stop::new();
     for k in 0..cycles {
-        sleep_until_ns(t0 + k * period_ns);
+        sleep_until_ns(t0 + k * period_ns, &never);
         let a = monotonic_ns();
         let r = board.read()?;
         let b = monotonic_ns();

@@ -24,10 +24,11 @@ pub use open::open_board;
 use pneuservo_core::config::params::Params;
 use pneuservo_interfaces::{Ports, Role};
 use pneuservo_runtime::clock::{run_clock_master, safe_voltages, ClockOptions, ClockReport};
+use pneuservo_runtime::stop::Stop;
 
 /// Runs the DAQ bridge until SIGTERM/SIGINT (or its cycles are done), then leaves the valves in
 /// the safe state.
-pub fn run(params: &Params, opts: &ClockOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>) -> anyhow::Result<ClockReport> {
+pub fn run(params: &Params, opts: &ClockOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<ClockReport> {
     // The board first: a missing library or device fails at once, before any IPC.
     let mut board = open_board(&params.daq)?;
     // The outputs hold their power-on or last value until written: the safe state right away,
@@ -38,7 +39,7 @@ pub fn run(params: &Params, opts: &ClockOptions, domain: &str, iceoryx2_config: 
     pneuservo_runtime::realtime::apply(&params.realtime)?;
     let ports = Ports::new(domain, Role::Daq.name(), iceoryx2_config)?;
     let mut backend = BoardBackend::new(board, params.safety.max_missed_cycles);
-    let result = run_clock_master(&mut backend, params, opts, &ports, Role::Daq);
+    let result = run_clock_master(&mut backend, params, opts, &ports, Role::Daq, stop);
     let (u1, u2) = safe_voltages(params.safety.safe_state);
     let safe = backend.board.write(u1, u2);
     let report = result?;

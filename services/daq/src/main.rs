@@ -14,9 +14,9 @@ struct Args {
 
 fn main() -> std::process::ExitCode {
     let args = Args::parse();
-    service_main("daq", || {
+    service_main("daq", |stop| {
         let loaded = args.common.load()?;
         let opts = pneuservo_runtime::clock::ClockOptions { lockstep: false, cycles: args.cycles };
-        pneuservo_daq::run(&loaded.params, &opts, &args.common.domain, args.common.iceoryx2_config.as_deref()).map(|_| ())
+        pneuservo_daq::run(&loaded.params, &opts, &args.common.domain, args.common.iceoryx2_config.as_deref(), &stop).map(|_| ())
     })
 }

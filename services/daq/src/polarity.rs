@@ -24,7 +24,8 @@
 use pneuservo_core::model::gas::VALVE_NEUTRAL_V;
 use pneuservo_core::config::params::Params;
 use pneuservo_runtime::clock::safe_voltages;
-use pneuservo_runtime::signals::{monotonic_ns, shutdown_requested, sleep_until_ns};
+use pneuservo_runtime::signals::{monotonic_ns, sleep_until_ns};
+use pneuservo_runtime::stop::Stop;
 use serde::Serialize;
 
 use crate::board::{BoardError, DaqBoard};
@@ -76,17 +77,18 @@ pub struct Polarity {
 }
 
 /// Paces the reads at the loop period.
-struct Pacer {
+struct Pacer<'s> {
     next_ns: u64,
     period_ns: u64,
+    stop: &'s Stop,
 }
 
-impl Pacer {
+impl Pacer<'_> {
     fn tick(&mut self) -> Result<(), BoardError> {
-        if shutdown_requested() {
+        if self.stop.requested() {
             return Err(BoardError::Interrupted);
         }
-        sleep_until_ns(self.next_ns);
+        sleep_until_ns(self.next_ns, self.stop);
         // A late wake-up does not make the next reads come in a burst.
         self.next_ns = (self.next_ns + self.period_ns).max(monotonic_ns());
         Ok(())
@@ -116,7 +118,7 @@ pub fn verdict(pulses: &[Pulse]) -> &'static str {
 
 struct Check<'a> {
     board: &'a mut DaqBoard,
-    pacer: Pacer,
+    pacer: Pacer<'a>,
     safe: (f64, f64),
     threshold_m: f64,
     still_samples: usize,
@@ -186,13 +188,13 @@ pub fn noise_of(samples: &[f64]) -> f64 {
 }
 
 /// Runs the pulses on `board`. The valves are safe when it returns, as far as the board answers.
-pub fn check_polarity(board: &mut DaqBoard, params: &Params) -> Result<Polarity, BoardError> {
+pub fn check_polarity(board: &mut DaqBoard, params: &Params, stop: &Stop) -> Result<Polarity, BoardError> {
     let safe = safe_voltages(params.safety.safe_state);
     let period_ns = params.period.ns;
     let cycles = |s: f64| ((s / params.period.s).ceil() as usize).max(1);
     let mut check = Check {
         board,
-        pacer: Pacer { next_ns: monotonic_ns() + period_ns, period_ns },
+        pacer: Pacer { next_ns: monotonic_ns() + period_ns, period_ns, stop },
         safe,
         threshold_m: MOTION_M,
         still_samples: cycles(STILL_WINDOW_S).max(2),

@@ -9,6 +9,7 @@ use pneuservo_core::config::daq::ChannelRole;
 use pneuservo_core::config::params::Params;
 use pneuservo_runtime::clock::safe_voltages;
 use pneuservo_runtime::signals::{monotonic_ns, sleep_until_ns, tighten_timer_slack};
+use pneuservo_runtime::stop::Stop;
 use serde::Serialize;
 
 use crate::board::{BoardError, DaqBoard};
@@ -82,10 +83,10 @@ fn quantile_us(sorted_ns: &[u64], q: f64) -> f64 {
 }
 
 /// Runs the check on an open board; the valves end in the safe state whatever happens.
-pub fn rig_check(board: &mut DaqBoard, params: &Params, seconds: f64, move_valves: bool) -> Result<RigCheckReport, BoardError> {
+pub fn rig_check(board: &mut DaqBoard, params: &Params, seconds: f64, move_valves: bool, stop: &Stop) -> Result<RigCheckReport, BoardError> {
     let (s1, s2) = safe_voltages(params.safety.safe_state);
     board.write(s1, s2)?;
-    let result = measure(board, params, seconds, move_valves);
+    let result = measure(board, params, seconds, move_valves, stop);
     let safe = board.write(s1, s2);
     let mut report = result?;
     safe?;
@@ -93,7 +94,7 @@ pub fn rig_check(board: &mut DaqBoard, params: &Params, seconds: f64, move_valve
     Ok(report)
 }
 
-fn measure(board: &mut DaqBoard, params: &Params, seconds: f64, move_valves: bool) -> Result<RigCheckReport, BoardError> {
+fn measure(board: &mut DaqBoard, params: &Params, seconds: f64, move_valves: bool, stop: &Stop) -> Result<RigCheckReport, BoardError> {
     tighten_timer_slack();
     let period_ns = params.period.ns;
     let cycles = ((seconds * 1e9) as u64 / period_ns).max(2);
@@ -106,7 +107,7 @@ fn measure(board: &mut DaqBoard, params: &Params, seconds: f64, move_valves: boo
     let t0 = monotonic_ns() + period_ns;
     for k in 0..cycles {
         let deadline = t0 + k * period_ns;
-        sleep_until_ns(deadline);
+        sleep_until_ns(deadline, stop);
         late.push(monotonic_ns().saturating_sub(deadline));
         let r = board.read()?;
         let values = [r.sensors.position_m, r.sensors.p1_pa, r.sensors.p2_pa];
@@ -161,7 +162,7 @@ fn measure(board: &mut DaqBoard, params: &Params, seconds: f64, move_valves: boo
         late_over_period: over_period,
         verdict: if over_period > 0 { "too late" } else if over_half > 0 { "marginal" } else { "ok" }.to_string(),
     };
-    let polarity = if move_valves { Some(check_polarity(board, params)?) } else { None };
+    let polarity = if move_valves { Some(check_polarity(board, params, stop)?) } else { None };
     let wiring_ok = channels.iter().all(|c| c.flags.is_empty()) && polarity.as_ref().is_none_or(|p| p.verdict == "ok");
     let timer_ok = timer.verdict == "ok";
     let mut warnings = Vec::new();

@@ -11,8 +11,8 @@ struct Args {
 
 fn main() -> std::process::ExitCode {
     let args = Args::parse();
-    service_main("estimator", || {
+    service_main("estimator", |stop| {
         let loaded = args.common.load()?;
-        pneuservo_estimator::run(&loaded.params, &args.common.domain, args.common.iceoryx2_config.as_deref()).map(|_| ())
+        pneuservo_estimator::run(&loaded.params, &args.common.domain, args.common.iceoryx2_config.as_deref(), &stop).map(|_| ())
     })
 }

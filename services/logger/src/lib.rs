@@ -9,7 +9,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use pneuservo_interfaces::ports::{Ports, Subscriber};
-use pneuservo_runtime::signals::shutdown_requested;
+use pneuservo_runtime::stop::Stop;
 use pneuservo_interfaces::topics::{
     CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, OPERATOR_TRAJECTORY,
     PLANT_TRUTH,
@@ -86,8 +86,9 @@ fn write_failed(e: pneuservo_runlog::LogError) -> anyhow::Error {
     }
 }
 
-/// Logs into `out` (created; it must not exist) until SIGTERM/SIGINT.
-pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Option<&Path>) -> anyhow::Result<LoggerStats> {
+/// Logs into `out` (created; it must not exist) until `stop` is set (by SIGTERM/SIGINT in the
+/// service).
+pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Option<&Path>, stop: &Stop) -> anyhow::Result<LoggerStats> {
     let ports = Ports::new(domain, Role::Logger.name(), iceoryx2_config)?;
     let mut measurement = Tracked::new(&ports, &MEASUREMENT)?;
     let mut truth = Tracked::new(&ports, &PLANT_TRUTH)?;
@@ -114,8 +115,8 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
 
     let mut last_flush = Instant::now();
     loop {
-        // Read the flag first: after it is set, one more full drain catches everything sent.
-        let stopping = shutdown_requested();
+        // Read the token first: after it is set, one more full drain catches everything sent.
+        let stopping = stop.requested();
         let mut n = 0;
         n += trajectory.drain(&mut log, |_| None, |t| Record::Trajectory(TrajectoryRecord::from(t)))?;
         n += measurement.drain(&mut log, |s| Some(s.header.seq), |s| Record::Measurement(*s))?;

@@ -23,7 +23,7 @@ struct Args {
 
 fn main() -> std::process::ExitCode {
     let args = Args::parse();
-    service_main("logger", || {
+    service_main("logger", |stop| {
         let loaded = args.common.load()?;
         let opts = pneuservo_logger::LoggerOptions {
             flush_interval: std::time::Duration::from_millis(u64::from(loaded.params.flush_interval_ms)),
@@ -31,6 +31,6 @@ fn main() -> std::process::ExitCode {
             file_mode: args.log_mode,
             group: args.log_group.clone(),
         };
-        pneuservo_logger::run(&opts, &args.out, &args.common.domain, args.common.iceoryx2_config.as_deref()).map(|_| ())
+        pneuservo_logger::run(&opts, &args.out, &args.common.domain, args.common.iceoryx2_config.as_deref(), &stop).map(|_| ())
     })
 }

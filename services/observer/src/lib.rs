@@ -9,11 +9,12 @@ pub mod stage;
 
 use pneuservo_core::config::params::Params;
 use pneuservo_runtime::stage::{run_stage, StageStats};
+use pneuservo_runtime::stop::Stop;
 
-/// Runs until SIGTERM/SIGINT.
-pub fn run(params: &Params, domain: &str, iceoryx2_config: Option<&std::path::Path>) -> anyhow::Result<StageStats> {
+/// Runs until `stop` is set (by SIGTERM/SIGINT in the service).
+pub fn run(params: &Params, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<StageStats> {
     let mut stage = stage::ObserverStage::new(params);
-    let stats = run_stage(&mut stage, params, domain, iceoryx2_config)?;
+    let stats = run_stage(&mut stage, params, domain, iceoryx2_config, stop)?;
     tracing::info!(
         last_seq = stats.last_seq,
         lost_states = stats.gaps,

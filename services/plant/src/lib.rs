@@ -21,6 +21,7 @@ use pneuservo_core::config::params::Params;
 use pneuservo_core::model::plant::{Plant, PlantTruth};
 use pneuservo_core::model::sensor::SensorReading;
 use pneuservo_interfaces::{Ports, Role};
+use pneuservo_runtime::stop::Stop;
 
 /// The simulated cylinder as a clock backend.
 #[derive(Debug)]
@@ -51,10 +52,10 @@ impl ClockBackend for SimBackend {
     }
 }
 
-/// Runs the plant simulator until SIGTERM/SIGINT.
-pub fn run(params: &Params, opts: &ClockOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>) -> anyhow::Result<ClockReport> {
+/// Runs the plant simulator until `stop` is set (by SIGTERM/SIGINT in the service).
+pub fn run(params: &Params, opts: &ClockOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<ClockReport> {
     pneuservo_runtime::realtime::apply(&params.realtime)?;
     let ports = Ports::new(domain, Role::Plant.name(), iceoryx2_config)?;
     let mut backend = SimBackend::new(params);
-    run_clock_master(&mut backend, params, opts, &ports, Role::Plant)
+    run_clock_master(&mut backend, params, opts, &ports, Role::Plant, stop)
 }

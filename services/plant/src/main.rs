@@ -17,9 +17,9 @@ struct Args {
 
 fn main() -> std::process::ExitCode {
     let args = Args::parse();
-    service_main("plant", || {
+    service_main("plant", |stop| {
         let loaded = args.common.load()?;
         let opts = pneuservo_plant::ClockOptions { lockstep: args.lockstep, cycles: args.cycles };
-        pneuservo_plant::run(&loaded.params, &opts, &args.common.domain, args.common.iceoryx2_config.as_deref()).map(|_| ())
+        pneuservo_plant::run(&loaded.params, &opts, &args.common.domain, args.common.iceoryx2_config.as_deref(), &stop).map(|_| ())
     })
 }

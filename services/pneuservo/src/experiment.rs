@@ -52,6 +52,7 @@ pub fn run(args: &ExperimentFrictionArgs, out: &mut dyn Write) -> Result<()> {
         for_bar.set_message(format!("t = {:.0} s", seq as f64 * period_s));
     })));
     let started = Instant::now();
+    opts.stop = pneuservo_runtime::signals::stop_on_signals().map_err(|e| anyhow::anyhow!("cannot install the Ctrl-C handler: {e}"))?;
     let report = pneuservo_launcher::up(&opts);
     bar.finish_and_clear();
     let report = report?;

@@ -13,9 +13,9 @@ pub fn check(args: &RigCheckArgs, out: &mut dyn Write) -> Result<()> {
         bail!("invalid --seconds {}: must be > 0", args.seconds);
     }
     // Ctrl-C during a pulse stops it with the valves safe instead of leaving them at the pulse.
-    pneuservo_runtime::signals::install_signal_handlers()?;
+    let stop = pneuservo_runtime::signals::stop_on_signals()?;
     let mut board = pneuservo_daq::open_board(&params.daq)?;
-    let report = pneuservo_daq::rig_check::rig_check(&mut board, &params, args.seconds, args.move_valves).context("rig check")?;
+    let report = pneuservo_daq::rig_check::rig_check(&mut board, &params, args.seconds, args.move_valves, &stop).context("rig check")?;
     if args.json {
         writeln!(out, "{}", serde_json::to_string(&report)?)?;
     } else {

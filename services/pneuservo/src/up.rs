@@ -30,6 +30,7 @@ pub fn run(args: &UpArgs, out: &mut dyn Write) -> Result<()> {
     set_options(&args.process, &mut opts);
     opts.viewer = args.viewer.to_string();
     opts.json = args.json;
+    opts.stop = pneuservo_runtime::signals::stop_on_signals().context("cannot install the Ctrl-C handler")?;
     let report = pneuservo_launcher::up(&opts)?;
     if args.json {
         let mut object = report.to_json();

@@ -77,12 +77,12 @@ pub fn run(cli: Cli) -> Result<Option<RecorderStats>, ViewerError> {
     }
     options.recording_name = Some(format!("live {}", args.domain));
     options.paced = true;
-    pneuservo_runtime::signals::install_signal_handlers().map_err(|e| ViewerError::Ipc(e.to_string()))?;
+    let stop = pneuservo_runtime::signals::stop_on_signals().map_err(|e| ViewerError::Ipc(e.to_string()))?;
     crate::live::lower_priority();
     let mut recorder = Recorder::open(&cli.viewer, &options)?;
     eprintln!("pneuservo-viewer: {} (recording id {})", recorder.destination(), options.recording_id);
     let started = Instant::now();
-    let live = crate::live::run_live(args, &loaded, &mut recorder)?;
+    let live = crate::live::run_live(args, &loaded, &mut recorder, &stop)?;
     let cpu = crate::cpu::process_cpu_time().as_secs_f64();
     eprintln!(
         "pneuservo-viewer: {} cycles shown, {} measurements dropped while behind, {} samples too late, at most {} cycles behind the loop; CPU {cpu:.2} s in {:.1} s ({:.1} % of a core)",

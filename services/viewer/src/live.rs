@@ -22,7 +22,7 @@ use pneuservo_interfaces::samples::io_status_flags;
 use pneuservo_interfaces::{ports, Role, ZeroCopySend};
 use pneuservo_runlog::CycleJoin;
 use pneuservo_runtime::cli::{CommonArgs, LoadedConfig};
-use pneuservo_runtime::signals::shutdown_requested;
+use pneuservo_runtime::stop::Stop;
 
 use crate::recorder::reference_event;
 use crate::{Recorder, ViewerCycle, ViewerError};
@@ -85,8 +85,8 @@ pub fn lower_priority() {
     }
 }
 
-/// Runs until SIGTERM/SIGINT, then hands out the cycles still open.
-pub fn run_live(args: &CommonArgs, loaded: &LoadedConfig, recorder: &mut Recorder) -> Result<LiveStats, ViewerError> {
+/// Runs until `stop` is set (by SIGTERM/SIGINT in the viewer), then hands out the cycles still open.
+pub fn run_live(args: &CommonArgs, loaded: &LoadedConfig, recorder: &mut Recorder, stop: &Stop) -> Result<LiveStats, ViewerError> {
     let ports = Ports::new(&args.domain, Role::Viewer.name(), args.iceoryx2_config.as_deref()).map_err(ipc)?;
     let measurement = ports.subscriber(&MEASUREMENT, LOGGER_BUFFER).map_err(ipc)?;
     let truth = ports.subscriber(&PLANT_TRUTH, LOGGER_BUFFER).map_err(ipc)?;
@@ -112,7 +112,7 @@ pub fn run_live(args: &CommonArgs, loaded: &LoadedConfig, recorder: &mut Recorde
     let mut woke = Instant::now();
     let mut events = Vec::new();
     loop {
-        let stopping = shutdown_requested();
+        let stopping = stop.requested();
         // The run ended one drain ago: by now the samples of its last cycles are in.
         let finish_run = std::mem::take(&mut run_finished);
         // The status first: every other sample of the cycles it reports is published by then, so

@@ -11,7 +11,7 @@ use super::sample::Sample;
 use super::seq::{SeqEvent, SeqTracker};
 use super::side::SideInput;
 use super::{Cycle, InputPolicy, Skip, Stage, StepOutput};
-use crate::signals::shutdown_requested;
+use crate::stop::Stop;
 use crate::trajectory::{TrajectoryFollower, TrajectorySchedule};
 use crate::wait::InputWaiter;
 
@@ -67,8 +67,8 @@ struct Context<S: Stage> {
     newest_measurement: Option<u64>,
 }
 
-/// Runs `stage` until SIGTERM/SIGINT.
-pub fn run_stage<S: Stage>(stage: &mut S, params: &Params, domain: &str, iceoryx2_config: Option<&Path>) -> Result<StageStats, StageError> {
+/// Runs `stage` until `stop` is set (in a service: by SIGTERM/SIGINT).
+pub fn run_stage<S: Stage>(stage: &mut S, params: &Params, domain: &str, iceoryx2_config: Option<&Path>, stop: &Stop) -> Result<StageStats, StageError> {
     let ports = Ports::new(domain, S::ROLE.name(), iceoryx2_config)?;
     // The outputs first: a second instance of a stage whose topic allows one publisher is refused
     // right here, before it takes any input.
@@ -98,8 +98,8 @@ pub fn run_stage<S: Stage>(stage: &mut S, params: &Params, domain: &str, iceoryx
     let mut events = Vec::new();
     let mut waiter = InputWaiter::new(params.period.ns);
     let receive_err = |why: String| StageError::Receive { topic: S::INPUT.name, why };
-    while !shutdown_requested() {
-        waiter.wait(&wake_in, &mut events).map_err(|source| StageError::Wait { topic: S::INPUT.name, source })?;
+    while !stop.requested() {
+        waiter.wait(&wake_in, &mut events, stop).map_err(|source| StageError::Wait { topic: S::INPUT.name, source })?;
         if let Some(follower) = ctx.follower.as_mut() {
             follower.poll();
         }
@@ -113,7 +113,7 @@ pub fn run_stage<S: Stage>(stage: &mut S, params: &Params, domain: &str, iceoryx
             track::<S>(stage, &mut tracker, &x);
             stats.received += 1;
             match S::INPUT_POLICY {
-                InputPolicy::Every => step(stage, &x, &mut ctx, &outputs, &mut stats)?,
+                InputPolicy::Every => step(stage, &x, &mut ctx, &outputs, &mut stats, stop)?,
                 InputPolicy::Newest => {
                     if newest.replace(x).is_some() {
                         stats.superseded += 1;
@@ -122,7 +122,7 @@ pub fn run_stage<S: Stage>(stage: &mut S, params: &Params, domain: &str, iceoryx
             }
         }
         if let Some(x) = newest {
-            step(stage, &x, &mut ctx, &outputs, &mut stats)?;
+            step(stage, &x, &mut ctx, &outputs, &mut stats, stop)?;
         }
     }
     stats.last_seq = tracker.last;
@@ -153,7 +153,7 @@ fn track<S: Stage>(stage: &mut S, tracker: &mut SeqTracker, x: &S::Input) {
     }
 }
 
-fn step<S: Stage>(stage: &mut S, x: &S::Input, ctx: &mut Context<S>, outputs: &Outputs<S>, stats: &mut StageStats) -> Result<(), StageError> {
+fn step<S: Stage>(stage: &mut S, x: &S::Input, ctx: &mut Context<S>, outputs: &Outputs<S>, stats: &mut StageStats, stop: &Stop) -> Result<(), StageError> {
     let header = x.header();
     let cycle = Cycle {
         header,
@@ -162,7 +162,7 @@ fn step<S: Stage>(stage: &mut S, x: &S::Input, ctx: &mut Context<S>, outputs: &O
     };
     let side = match (ctx.side.as_mut(), stage.side_wait(&cycle, x)) {
         (Some(side), Some(wait)) => {
-            let got = side.fetch(header.seq, wait)?;
+            let got = side.fetch(header.seq, wait, stop)?;
             stats.side_missing += u64::from(got.is_none());
             got
         }

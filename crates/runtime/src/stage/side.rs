@@ -9,7 +9,8 @@ use pneuservo_interfaces::topics::{Topic, STAGE_BUFFER};
 
 use super::run::StageError;
 use super::sample::Sample;
-use crate::signals::{shutdown_requested, POLL_SHUTDOWN};
+use crate::signals::POLL_SHUTDOWN;
+use crate::stop::Stop;
 
 /// How long to wait for the side input of a cycle once its main input is there.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -44,8 +45,8 @@ impl<T: Sample> SideInput<T> {
     }
 
     /// The sample of cycle `seq`, or None if it is missing: its publisher is not running, it was
-    /// not in time, or it skipped the cycle (a later one is there already).
-    pub fn fetch(&mut self, seq: u64, wait: SideWait) -> Result<Option<T>, StageError> {
+    /// not in time, or it skipped the cycle (a later one is there already), or `stop` was set.
+    pub fn fetch(&mut self, seq: u64, wait: SideWait, stop: &Stop) -> Result<Option<T>, StageError> {
         let started = Instant::now();
         loop {
             if let Some(p) = self.pending.take() {
@@ -67,7 +68,7 @@ impl<T: Sample> SideInput<T> {
                     return Ok(None);
                 }
             }
-            if shutdown_requested() {
+            if stop.requested() {
                 return Ok(None);
             }
             let timeout = match wait {
