@@ -7,6 +7,7 @@
 //! * [`config_file`]: reading a config file for core's one resolver;
 //! * [`file_access`]: the mode and group of the files a service writes (the logs);
 //! * [`stop`]: the token that stops a loop; [`signals`]: SIGTERM/SIGINT setting it, and the monotonic clock;
+//! * [`staleness`]: when a sample is too old to act on, for the whole chain;
 //! * [`wait`]: waiting for a stage's periodic input;
 //! * [`stage`]: the [`stage::Stage`] trait of the per-cycle stages and [`stage::run_stage`], their loop.
 
@@ -19,6 +20,7 @@ pub mod latency;
 pub mod realtime;
 pub mod same_file;
 pub mod signals;
+pub mod staleness;
 pub mod stage;
 pub mod stop;
 pub mod trajectory;

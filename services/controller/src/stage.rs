@@ -15,6 +15,7 @@ use pneuservo_interfaces::topics::{CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMAT
 use pneuservo_interfaces::{ControllerTrace, EstimatorState, ObserverFriction, Role, Topic, ValveCommand};
 use pneuservo_runtime::convert::{ControllerTraceExt, EstimatorStateExt, ObserverFrictionExt, ValveCommandExt};
 use pneuservo_runtime::stage::{Cycle, InputPolicy, SideWait, Skip, Stage, StepOutput};
+use pneuservo_runtime::staleness::{self, Freshness};
 
 use crate::ControllerOptions;
 
@@ -52,10 +53,11 @@ impl ControllerStage {
         self.counters
     }
 
-    /// A newer cycle has begun, or this one was commanded already.
+    /// A newer cycle has begun (the chain's rule, [`staleness`]), or this one was commanded
+    /// already.
     fn is_stale(&self, cycle: &Cycle<'_>) -> bool {
         let seq = cycle.header.seq;
-        cycle.newest_measurement.is_some_and(|n| n > seq) || self.last_commanded == Some(seq)
+        cycle.newest_measurement.is_some_and(|n| staleness::freshness(seq, n) == Freshness::Stale) || self.last_commanded == Some(seq)
     }
 
     /// The friction estimate the law uses and the mode it runs in.

@@ -1,0 +1,162 @@
+//! The clock-master loop, shared by the plant simulator and the DAQ bridge (DESIGN §6, §8a).
+//!
+//! * **lockstep** (simulator only): after measurement k it waits for the command of cycle k, then
+//!   integrates to k + 1; no wall-clock pacing, so the run is deterministic;
+//! * **real time**: cycle k starts at t0 + k Ts on CLOCK_MONOTONIC. A command that has not
+//!   arrived by the end of its cycle is counted as missed and the last one is held; after
+//!   `safety.max_missed_cycles` consecutive misses the valves go to `safety.safe_state`.
+//! * a backend that reports a [`BackendFault`] (a board error, a sensor out of its range) gets
+//!   the safe valves whatever the commands; a fatal fault ends the loop after that cycle.
+//!
+//! The watchdog and these rules are the pure [`cycle::ClockCycle`], tested without IPC; the
+//! ports are [`io`]; [`run_clock_master`] only joins them to the backend and the clock.
+
+pub mod cycle;
+mod io;
+
+use pneuservo_core::config::params::Params;
+use pneuservo_core::config::SafeState;
+use pneuservo_core::model::gas::VALVE_NEUTRAL_V;
+use pneuservo_core::model::plant::PlantTruth;
+use pneuservo_core::model::sensor::SensorReading;
+use pneuservo_interfaces::samples::NO_LATENCY;
+use pneuservo_interfaces::{CycleHeader, Ports, Role};
+
+use crate::latency::LatencyStats;
+use crate::signals::{monotonic_ns, sleep_until_ns};
+use crate::stop::Stop;
+use cycle::{ClockCounters, ClockCycle, CycleConfig, CycleTiming};
+use io::{Arrival, ClockPorts};
+
+/// What the clock master drives: the simulated cylinder or a DAQ board.
+pub trait ClockBackend {
+    /// True for the simulator (it publishes `plant/truth`).
+    fn simulated(&self) -> bool;
+    /// Reads the sensors at the start of the cycle (the simulator also returns the truth).
+    fn sample(&mut self) -> (SensorReading, Option<PlantTruth>);
+    /// Applies valve voltages for the period `[t_k, t_k + ts_s)` (the simulator integrates it).
+    fn apply(&mut self, u1_v: f64, u2_v: f64, ts_s: f64);
+    /// A fault that overrides the commands with the safe valves (None: healthy). Asked after
+    /// each `sample` and `apply`.
+    fn fault(&self) -> Option<BackendFault> {
+        None
+    }
+}
+
+/// What a faulty backend needs of the loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BackendFault {
+    /// The valves stay safe, the loop goes on (a sensor out of its range: the set keeps logging).
+    HoldSafe,
+    /// The valves go safe (if the board still answers) and the loop ends after this cycle.
+    Fatal,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct ClockOptions {
+    /// No wall-clock pacing: wait for each cycle's command (simulator only).
+    pub lockstep: bool,
+    /// Run this many cycles, then stop the loop, say so and idle until SIGTERM (None: forever).
+    pub cycles: Option<u64>,
+}
+
+/// What a run of the clock master did.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ClockReport {
+    pub cycles: u64,
+    pub missed_cycles: u64,
+    pub late_commands: u64,
+    pub safe_state_cycles: u64,
+    pub latency_p50_ns: u64,
+    pub latency_p99_ns: u64,
+    pub latency_max_ns: u64,
+}
+
+impl ClockReport {
+    fn new(c: ClockCounters, latency: &LatencyStats) -> ClockReport {
+        ClockReport {
+            cycles: c.cycles,
+            missed_cycles: c.missed_cycles,
+            late_commands: c.late_commands,
+            safe_state_cycles: c.safe_state_cycles,
+            latency_p50_ns: latency.quantile_ns(0.5),
+            latency_p99_ns: latency.quantile_ns(0.99),
+            latency_max_ns: latency.max_ns(),
+        }
+    }
+}
+
+/// The valve voltages of the safe state.
+pub fn safe_voltages(state: SafeState) -> (f64, f64) {
+    match state {
+        SafeState::Closed => (VALVE_NEUTRAL_V, VALVE_NEUTRAL_V),
+        SafeState::Venting => (0.0, 0.0),
+    }
+}
+
+/// Runs the clock master until `stop` is set (or, with `opts.cycles`, until the cycles are done
+/// and then idles until `stop`, so that the launcher can stop the set in order).
+pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts: &ClockOptions, ports: &Ports, role: Role, stop: &Stop) -> anyhow::Result<ClockReport> {
+    if opts.lockstep && !backend.simulated() {
+        anyhow::bail!("lockstep needs the plant simulator: a rig cannot wait for its controller");
+    }
+    let mut io = ClockPorts::open(ports, role, backend.simulated(), params)?;
+    tracing::info!(lockstep = opts.lockstep, cycles = ?opts.cycles, period_us = params.period.ns / 1000, domain = ports.domain(), "{} up: waiting for a trajectory", role.name());
+    if !io.wait_for_start(stop)? {
+        return Ok(ClockReport::default());
+    }
+    let config = CycleConfig::new(params, opts, backend.simulated());
+    let mut cycle = ClockCycle::new(config);
+    let (ts, period_ns) = (params.period.s, params.period.ns);
+    let mut latency = LatencyStats::default();
+    let mut running = (0, 0, 0);
+    // Real time: cycle k starts at t0 + k Ts; a little lead so that cycle 0 is paced as well.
+    let t0 = monotonic_ns() + period_ns;
+    while !cycle.done() {
+        let k = cycle.seq();
+        let start_ns = t0 + k * period_ns;
+        let mut wake_late_ns = 0;
+        if !opts.lockstep {
+            sleep_until_ns(start_ns, stop);
+            wake_late_ns = monotonic_ns().saturating_sub(start_ns);
+        }
+        if stop.requested() {
+            break;
+        }
+        let header = CycleHeader::new(k, period_ns);
+        let (reading, truth) = backend.sample();
+        let fault = backend.fault();
+        let published_ns = io.publish_measurement(header, &reading, truth, cycle.measurement_bits(fault))?;
+        let no_wait = fault == Some(BackendFault::Fatal);
+        let (command, latency_ns) = match io.receive_command(&mut cycle, &config, start_ns + period_ns, published_ns, no_wait, stop)? {
+            Arrival::Stopped => break,
+            Arrival::Missing => (None, NO_LATENCY),
+            Arrival::Command { command, latency_ns } => {
+                latency.record(latency_ns);
+                (Some(command), latency_ns)
+            }
+        };
+        let outcome = cycle.step(fault, command.as_ref(), |u1_v, u2_v| {
+            backend.apply(u1_v, u2_v, ts);
+            backend.fault()
+        });
+        io.announce(&outcome, params.safety.safe_state);
+        if k % 256 == 0 {
+            running = (latency.quantile_ns(0.5), latency.quantile_ns(0.99), latency.max_ns());
+        }
+        let timing = CycleTiming { command_latency_ns: latency_ns, wake_late_ns, latency_p50_ns: running.0, latency_p99_ns: running.1, latency_max_ns: running.2.max(latency.max_ns()) };
+        io.end_cycle(outcome.io_status(header, timing))?;
+        if outcome.ends_run {
+            break;
+        }
+    }
+    let report = ClockReport::new(cycle.counters(), &latency);
+    tracing::info!(?report, "{}: cycles done", role.name());
+    if cycle.done() && backend.fault() != Some(BackendFault::Fatal) {
+        // The valves stay where the safety config puts them, and the set is told we are done.
+        let (u1_v, u2_v) = cycle.safe_voltages();
+        backend.apply(u1_v, u2_v, ts);
+        io.idle_until_stopped(stop)?;
+    }
+    Ok(report)
+}
