@@ -6,7 +6,8 @@
 //! * [`cli`]: the arguments every service takes (`--config`, `--set`, `--domain`, ...);
 //! * [`config_file`]: reading a config file for core's one resolver, then the design step ([`resolved_file`]: the design a launcher resolved once);
 //! * [`file_access`]: the mode and group of the files a service writes (the logs);
-//! * [`signals`]: SIGTERM/SIGINT handling and the monotonic clock shared by the services;
+//! * [`stop`]: the token that stops a loop; [`signals`]: SIGTERM/SIGINT setting it, and the monotonic clock;
+//! * [`staleness`]: when a sample is too old to act on, for the whole chain;
 //! * [`wait`]: waiting for a stage's periodic input;
 //! * [`stage`]: the [`stage::Stage`] trait of the per-cycle stages and [`stage::run_stage`], their loop.
 
@@ -20,6 +21,8 @@ pub mod realtime;
 pub mod resolved_file;
 pub mod same_file;
 pub mod signals;
+pub mod staleness;
 pub mod stage;
+pub mod stop;
 pub mod trajectory;
 pub mod wait;
