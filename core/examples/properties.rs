@@ -9,7 +9,8 @@
 //! run with proptest's default count in `cargo test` (`core/tests/properties.rs` includes this file).
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config as RunnerConfig, TestRunner};
+use proptest::test_runner::TestRunner;
+use pneuservo_proptest_harness::{report, run_table, Target};
 
 use pneuservo_core::control::compensator::Compensator;
 use pneuservo_core::control::controller_for;
@@ -48,13 +49,6 @@ fn pinned(config: &Config, designed: &Params) -> Config {
     c.controller.tau3_n_per_s.get_or_insert(g.tau3_n_per_s);
     c.observer.tau_z_per_s.get_or_insert(designed.tau_z_per_s);
     c
-}
-
-/// A target: its name and a check of `cases` generated inputs.
-pub type Target = (&'static str, fn(&mut TestRunner) -> Result<(), String>);
-
-fn report<T: std::fmt::Debug>(r: Result<(), proptest::test_runner::TestError<T>>) -> Result<(), String> {
-    r.map_err(|e| e.to_string())
 }
 
 /// The controller on arbitrary estimates, references and friction estimates: the valve commands
@@ -171,33 +165,13 @@ fn config_text_and_overrides_never_panic(runner: &mut TestRunner) -> Result<(), 
 }
 
 pub const TARGETS: [Target; 5] = [
-    ("controller commands", controller_commands_are_always_finite_and_within_limits),
-    ("estimator steps", estimator_recovers_from_any_reading),
-    ("observer steps", observer_stays_bounded),
-    ("trajectory specs", trajectory_specs_parse_or_are_refused),
-    ("config text and --set", config_text_and_overrides_never_panic),
+    Target { name: "controller commands", check: controller_commands_are_always_finite_and_within_limits },
+    Target { name: "estimator steps", check: estimator_recovers_from_any_reading },
+    Target { name: "observer steps", check: observer_stays_bounded },
+    Target { name: "trajectory specs", check: trajectory_specs_parse_or_are_refused },
+    Target { name: "config text and --set", check: config_text_and_overrides_never_panic },
 ];
 
-/// Runs one target with `cases` cases; a failure carries proptest's minimal input.
-pub fn run_target(target: &Target, cases: u32) -> Result<(), String> {
-    let mut runner = TestRunner::new(RunnerConfig { cases, failure_persistence: None, ..RunnerConfig::default() });
-    (target.1)(&mut runner)
-}
-
-#[allow(dead_code)] // the test binary that includes this file has its own entry points
 fn main() {
-    let cases: u32 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(100_000);
-    println!("{:24} {:>9} {:>8} {:>9}", "target", "cases", "failed", "wall s");
-    let mut failed = 0;
-    for target in &TARGETS {
-        let started = std::time::Instant::now();
-        let outcome = run_target(target, cases);
-        let wall = started.elapsed().as_secs_f64();
-        println!("{:24} {:>9} {:>8} {:>9.1}", target.0, cases, u32::from(outcome.is_err()), wall);
-        if let Err(e) = outcome {
-            failed += 1;
-            eprintln!("{}: {e}", target.0);
-        }
-    }
-    std::process::exit(i32::from(failed > 0));
+    run_table(&TARGETS)
 }

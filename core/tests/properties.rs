@@ -1,16 +1,12 @@
-//! The property targets of `core/examples/properties.rs` with proptest's default case count
-//! (the example runs 100 000 per target and prints the table).
+//! The property targets of `core/examples/properties.rs` with `PROPTEST_CASES` cases (256 if
+//! unset) through the shared harness; the example runs 100 000 per target and prints the table.
 
 #[path = "../examples/properties.rs"]
 #[allow(dead_code)]
 mod properties;
 
 fn check(name: &str) {
-    let target = properties::TARGETS.iter().find(|t| t.0 == name).unwrap_or_else(|| panic!("no target {name}"));
-    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256);
-    if let Err(e) = properties::run_target(target, cases) {
-        panic!("{name}: {e}");
-    }
+    pneuservo_proptest_harness::check(&properties::TARGETS, name, 256);
 }
 
 #[test]

@@ -8,6 +8,8 @@
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
+pub use crate::flags::{AckVerdict, CommandFlags, CommandMode, CycleFlags, UnknownValue, Watchdog};
+
 /// The cycle a sample belongs to: `seq` is the cycle index k (the same number through the whole
 /// chain), `t_ns` = k Ts in nanoseconds from run start.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, ZeroCopySend)]
@@ -24,18 +26,6 @@ impl CycleHeader {
     }
 }
 
-/// `Measurement::status` bits.
-pub mod status_bits {
-    /// The measurement comes from the plant simulator, not a rig.
-    pub const SIMULATED: u32 = 1;
-    /// The valves are in the safe state (the watchdog tripped).
-    pub const SAFE_STATE: u32 = 1 << 1;
-    /// The command of the previous cycle did not arrive in time; the last one was held.
-    pub const COMMAND_MISSED: u32 = 1 << 2;
-    /// The clock master runs in lockstep (no wall-clock pacing).
-    pub const LOCKSTEP: u32 = 1 << 3;
-}
-
 /// `pneuservo/io/measurement`: what the DAQ board (or the simulated sensors) read at t = k Ts.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
 #[repr(C)]
@@ -49,8 +39,8 @@ pub struct Measurement {
     pub p2_pa: f64,
     /// Measured velocity, m/s; NaN where none is measured.
     pub velocity_m_s: f64,
-    /// [`status_bits`].
-    pub status: u32,
+    /// SIMULATED, LOCKSTEP, COMMAND_MISSED, SAFE_STATE of [`CycleFlags`].
+    pub status: CycleFlags,
     pub reserved: u32,
 }
 
@@ -102,40 +92,23 @@ pub struct ObserverFriction {
     pub publish_count: u64,
 }
 
-/// `ValveCommand::mode` / `ControllerTrace::mode`.
-pub mod command_mode {
-    /// Plain MSS (`controller.kind = "mss"`).
-    pub const MSS: u32 = 0;
-    /// MSS with the LuGre compensator, F̂ from the observer of this very cycle.
-    pub const LUGRE: u32 = 1;
-    /// `lugre` configured but no friction estimate of this cycle: plain MSS for this cycle.
-    pub const LUGRE_FALLBACK_MSS: u32 = 2;
-}
-
-/// `ValveCommand::flags` bits.
-pub mod command_flags {
-    /// The command was saturated at ±u_limit.
-    pub const SATURATED: u32 = 1;
-    /// An input or intermediate was not finite: the command is neutral (u = 0).
-    pub const NON_FINITE: u32 = 1 << 1;
-}
-
 /// `pneuservo/controller/command`: the command of cycle k, applied over [t, t + Ts).
+///
+/// It carries u alone: the two valve voltages follow from it (u1 = 2.5 + u, u2 = 2.5 − u, the
+/// valve pair of the model, `pneuservo_core::model::gas::valve_pair_v`), and the one process that
+/// drives the valves derives them where it applies them. Two more fields would only be a chance
+/// for the three to disagree. The safe state is no u (venting opens both valves): the clock
+/// master applies it as voltages itself.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
 #[repr(C)]
-#[type_name("pneuservo.ValveCommand.v2")]
+#[type_name("pneuservo.ValveCommand.v3")]
 pub struct ValveCommand {
     pub header: CycleHeader,
-    /// u after saturation, V.
+    /// u after saturation, V (finite: the control law puts a non-finite one at 0).
     pub u_v: f64,
-    /// Valve 1: 2.5 + u, V.
-    pub u1_v: f64,
-    /// Valve 2: 2.5 - u, V.
-    pub u2_v: f64,
-    /// [`command_mode`].
+    /// A [`CommandMode`] value.
     pub mode: u32,
-    /// [`command_flags`].
-    pub flags: u32,
+    pub flags: CommandFlags,
     /// Commands this controller published before this one. The controller skips stale cycles,
     /// so `seq` may jump; a jump here means the sample was lost on the way.
     pub publish_count: u64,
@@ -167,7 +140,7 @@ pub struct ControllerTrace {
     pub u_unsat_v: f64,
     /// The F̂ the law used (0 for MSS and for a fallback cycle), N.
     pub friction_hat_n: f64,
-    /// [`command_mode`].
+    /// A [`CommandMode`] value.
     pub mode: u32,
     /// Generation of the trajectory the reference came from.
     pub trajectory_generation: u32,
@@ -228,7 +201,7 @@ impl OperatorTrajectory {
 
 /// `pneuservo/operator/trajectory_ack` (history 1 per publisher): what a service that follows
 /// the trajectory did with the last one it received, and the newest generation it holds. Each
-/// follower publishes one when it starts (`verdict` [`ack_verdict::NONE`], generation 0) and one
+/// follower publishes one when it starts (`verdict` [`AckVerdict::None`], generation 0) and one
 /// for every trajectory it receives, so a late subscriber (`pneuservo trajectory`) learns from
 /// the history which followers are up and the generation in force, and then sees each take (or
 /// ignore) the new one.
@@ -244,40 +217,14 @@ pub struct TrajectoryAck {
     pub in_force: u64,
     /// The follower: a `Role` id.
     pub role: u32,
-    /// An [`ack_verdict`] value.
+    /// An [`AckVerdict`] value.
     pub verdict: u32,
 }
 
-/// `TrajectoryAck::verdict` values.
-pub mod ack_verdict {
-    /// The start-up announcement: nothing received yet.
-    pub const NONE: u32 = 0;
-    /// Taken into the schedule.
-    pub const ACCEPTED: u32 = 1;
-    /// The very generation it holds, again (a history replayed): nothing to do.
-    pub const ALREADY: u32 = 2;
-    /// Ignored: not newer than the generation in force.
-    pub const STALE_GENERATION: u32 = 3;
-    /// Rejected: the spec does not parse or leaves the stroke.
-    pub const INVALID: u32 = 4;
-}
-
-/// `IoStatus::watchdog` values.
-pub mod watchdog {
-    /// Commands arrive in time.
-    pub const OK: u32 = 0;
-    /// At least one command missed: the last one is held.
-    pub const HOLDING: u32 = 1;
-    /// More than `safety.max_missed_cycles` in a row missed: the valves are in the safe state.
-    pub const SAFE_STATE: u32 = 2;
-}
-
-/// `IoStatus::flags` bits.
-pub mod io_status_flags {
-    pub const LOCKSTEP: u32 = 1;
-    /// The clock master has run all the cycles it was asked for and stopped the loop.
-    pub const FINISHED: u32 = 1 << 1;
-    pub const SIMULATED: u32 = 1 << 2;
+impl TrajectoryAck {
+    pub fn verdict(&self) -> Result<AckVerdict, UnknownValue> {
+        AckVerdict::try_from(self.verdict)
+    }
 }
 
 /// Marks "no command arrived" in [`IoStatus::command_latency_ns`].
@@ -287,7 +234,7 @@ pub const NO_LATENCY: u64 = u64::MAX;
 /// cycle `header.seq` was received (or missed): cycle timing, late/missed commands, watchdog.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
 #[repr(C)]
-#[type_name("pneuservo.IoStatus.v1")]
+#[type_name("pneuservo.IoStatus.v2")]
 pub struct IoStatus {
     pub header: CycleHeader,
     /// Measurement publish → arrival of the command of this cycle, ns; [`NO_LATENCY`] if missed.
@@ -302,19 +249,40 @@ pub struct IoStatus {
     pub safe_state_cycles: u64,
     /// Consecutive missed cycles now.
     pub consecutive_missed: u32,
-    /// [`watchdog`].
+    /// A [`Watchdog`] value.
     pub watchdog: u32,
     /// Running latency figures over the run so far, ns (updated every few hundred cycles).
     pub latency_p50_ns: u64,
     pub latency_p99_ns: u64,
     pub latency_max_ns: u64,
-    /// [`io_status_flags`].
-    pub flags: u32,
+    /// SIMULATED, LOCKSTEP, FINISHED of [`CycleFlags`].
+    pub flags: CycleFlags,
     pub reserved: u32,
+}
+
+impl IoStatus {
+    pub fn watchdog(&self) -> Result<Watchdog, UnknownValue> {
+        Watchdog::try_from(self.watchdog)
+    }
+
+    /// The valves were safe in this cycle.
+    pub fn in_safe_state(&self) -> bool {
+        self.watchdog == u32::from(Watchdog::SafeState)
+    }
 }
 
 impl ValveCommand {
     pub fn saturated(&self) -> bool {
-        self.flags & command_flags::SATURATED != 0
+        self.flags.contains(CommandFlags::SATURATED)
+    }
+
+    pub fn mode(&self) -> Result<CommandMode, UnknownValue> {
+        CommandMode::try_from(self.mode)
+    }
+}
+
+impl ControllerTrace {
+    pub fn mode(&self) -> Result<CommandMode, UnknownValue> {
+        CommandMode::try_from(self.mode)
     }
 }

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use pneuservo_core::config::Config;
 use pneuservo_core::trajectory::Trajectory;
-use pneuservo_interfaces::samples::watchdog;
+use pneuservo_interfaces::samples::Watchdog;
 use pneuservo_interfaces::topics::lifecycle;
 use pneuservo_interfaces::Role;
 use pneuservo_launcher::{PlantKind, UpOptions};
@@ -123,7 +123,7 @@ fn fault(board: &'static str, name: &'static str, sim_board: &'static str, expec
         assert_eq!(log.end, LogEnd::Clean, "the log ends cleanly");
         let rows = pneuservo_launcher::run_rows(&log).expect("rows");
         let last = rows.statuses.last().expect("statuses");
-        assert_eq!(last.watchdog, watchdog::SAFE_STATE, "the last cycle has the valves safe: {last:?}");
+        assert_eq!(last.watchdog(), Ok(Watchdog::SafeState), "the last cycle has the valves safe: {last:?}");
         let _ = std::fs::remove_dir_all(&dir);
     });
 }

@@ -6,7 +6,6 @@ use pneuservo_core::simulation::closed_loop::simulate;
 use pneuservo_core::config::{Config, ControllerKind};
 use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
-use pneuservo_interfaces::samples::watchdog;
 use pneuservo_interfaces::topics::lifecycle;
 use pneuservo_interfaces::Role;
 use pneuservo_launcher::{trace_csv, UpOptions, UpReport};
@@ -136,14 +135,14 @@ fn a_killed_controller_sends_the_plant_to_the_safe_state_in_time() {
         let first_safe = log
             .records
             .iter()
-            .filter_map(|r| if let Record::Status(s) = r { (s.watchdog == watchdog::SAFE_STATE && s.header.seq > last_command).then_some(s.header.seq) } else { None })
+            .filter_map(|r| if let Record::Status(s) = r { (s.in_safe_state() && s.header.seq > last_command).then_some(s.header.seq) } else { None })
             .min()
             .expect("the plant reached the safe state after the controller died");
         assert!(first_safe > last_command, "safe state {first_safe} before the last command {last_command}?");
         assert!(first_safe - last_command <= max_missed, "safe state at cycle {first_safe}, last command at {last_command}, max_missed_cycles {max_missed}");
         // From then on every cycle is in the safe state, and the measurements say so.
-        let after: Vec<_> = log.records.iter().filter_map(|r| if let Record::Status(s) = r { (s.header.seq >= first_safe).then_some(s.watchdog) } else { None }).collect();
-        assert!(after.iter().all(|w| *w == watchdog::SAFE_STATE));
+        let after: Vec<_> = log.records.iter().filter_map(|r| if let Record::Status(s) = r { (s.header.seq >= first_safe).then_some(s.in_safe_state()) } else { None }).collect();
+        assert!(after.iter().all(|safe| *safe));
         let _ = std::fs::remove_dir_all(&dir);
     });
 }

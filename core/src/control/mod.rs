@@ -11,7 +11,7 @@ pub mod safe_command;
 use crate::estimation::estimator::StateEstimate;
 use crate::model::friction::{FrictionEstimate, LugreModel};
 use self::gains::MssGains;
-use crate::model::gas::VALVE_NEUTRAL_V;
+use crate::model::gas::valve_pair_v;
 use crate::control::input_gain::InputGain;
 use crate::config::params::{ControlOptions, Params, Rig};
 use crate::control::prediction::ForcePredictor;
@@ -137,6 +137,7 @@ impl MssController {
         if let Some(p) = self.predictor.as_mut() {
             p.record(u);
         }
+        let [u1_v, u2_v] = valve_pair_v(u);
         ControlOutput {
             s1_m: s1,
             s2_m_s: s2,
@@ -149,8 +150,8 @@ impl MssController {
             input_gain_n_per_s_v: input_gain,
             u_unsat_v: u_unsat,
             u_v: u,
-            u1_v: VALVE_NEUTRAL_V + u,
-            u2_v: VALVE_NEUTRAL_V - u,
+            u1_v,
+            u2_v,
             saturated: !non_finite && u_unsat.abs() > self.u_limit_v,
             non_finite,
         }

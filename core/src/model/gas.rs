@@ -75,6 +75,13 @@ pub struct Valve {
 /// Valve command at which all ports are closed, V.
 pub const VALVE_NEUTRAL_V: f64 = 2.5;
 
+/// The two valve commands of one control input u: [2.5 + u, 2.5 − u], V (valve 1 charges
+/// chamber 1 while valve 2 vents chamber 2). The one place the pair is derived, by the law and by
+/// whatever applies a command that carries u alone.
+pub fn valve_pair_v(u_v: f64) -> [f64; 2] {
+    [VALVE_NEUTRAL_V + u_v, VALVE_NEUTRAL_V - u_v]
+}
+
 impl Valve {
     /// Mass flow into a chamber at pressure `p_pa` for command `u_v` (0-5 V), kg/s.
     /// Charging (u >= 2.5) from the supply, venting (u < 2.5) to the atmosphere (negative).

@@ -12,7 +12,7 @@ use pneuservo_core::trajectory::Trajectory;
 use std::collections::BTreeMap;
 
 use pneuservo_interfaces::ports::{self, Ports, Publisher, Subscriber};
-use pneuservo_interfaces::samples::ack_verdict;
+use pneuservo_interfaces::samples::AckVerdict;
 use pneuservo_interfaces::topics::{Role, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, OPERATOR_TRAJECTORY, TRAJECTORY_ACK};
 use pneuservo_interfaces::{ControllerTrace, IoStatus, OperatorTrajectory, TrajectoryAck};
 
@@ -228,11 +228,12 @@ fn wait_for_answers(acks: &Subscriber<TrajectoryAck>, generation: u64, expected:
             if ack.generation != generation {
                 continue;
             }
-            let answer = match ack.verdict {
-                ack_verdict::ACCEPTED | ack_verdict::ALREADY => Answer::Took,
-                ack_verdict::STALE_GENERATION => Answer::Refused(format!("ignored it: generation {} in force is newer", ack.in_force)),
-                ack_verdict::INVALID => Answer::Refused("rejected the spec (see its log)".into()),
-                v => Answer::Refused(format!("answered {v}")),
+            let answer = match ack.verdict() {
+                Ok(AckVerdict::Accepted | AckVerdict::Already) => Answer::Took,
+                Ok(AckVerdict::StaleGeneration) => Answer::Refused(format!("ignored it: generation {} in force is newer", ack.in_force)),
+                Ok(AckVerdict::Invalid) => Answer::Refused("rejected the spec (see its log)".into()),
+                Ok(AckVerdict::None) => Answer::Refused("answered with its start-up announcement".into()),
+                Err(e) => Answer::Refused(format!("answered {e}")),
             };
             answers.insert(clock(role), answer);
         }

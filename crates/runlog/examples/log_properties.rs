@@ -14,7 +14,8 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use proptest::prelude::*;
-use proptest::test_runner::{Config as RunnerConfig, TestRunner};
+use proptest::test_runner::TestRunner;
+use pneuservo_proptest_harness::{report, run_table, Target};
 
 use pneuservo_core::config::Config;
 use pneuservo_core::config::params::Params;
@@ -89,13 +90,6 @@ pub fn real_log() -> &'static RealLog {
         assert_eq!(frames.len(), records.len(), "one frame per record");
         RealLog { bytes, records, header_end, frames }
     })
-}
-
-/// A target: its name and a check of `cases` generated inputs.
-pub type Target = (&'static str, fn(&mut TestRunner) -> Result<(), String>);
-
-fn report<T: std::fmt::Debug>(r: Result<(), proptest::test_runner::TestError<T>>) -> Result<(), String> {
-    r.map_err(|e| e.to_string())
 }
 
 /// What holds of any parse: an error names the file; the end is consistent with the bytes.
@@ -271,34 +265,14 @@ fn frames_round_trip(runner: &mut TestRunner) -> Result<(), String> {
 }
 
 pub const TARGETS: [Target; 6] = [
-    ("arbitrary bytes", arbitrary_bytes),
-    ("framed garbage", framed_garbage),
-    ("bit flips", bit_flips),
-    ("truncations", truncations),
-    ("records round trip", records_round_trip),
-    ("frames round trip", frames_round_trip),
+    Target { name: "arbitrary bytes", check: arbitrary_bytes },
+    Target { name: "framed garbage", check: framed_garbage },
+    Target { name: "bit flips", check: bit_flips },
+    Target { name: "truncations", check: truncations },
+    Target { name: "records round trip", check: records_round_trip },
+    Target { name: "frames round trip", check: frames_round_trip },
 ];
 
-/// Runs one target with `cases` cases; a failure carries proptest's minimal input.
-pub fn run_target(target: &Target, cases: u32) -> Result<(), String> {
-    let mut runner = TestRunner::new(RunnerConfig { cases, failure_persistence: None, ..RunnerConfig::default() });
-    (target.1)(&mut runner)
-}
-
-#[allow(dead_code)] // the test binary that includes this file has its own entry points
 fn main() {
-    let cases: u32 = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(100_000);
-    println!("{:24} {:>9} {:>8} {:>9}", "target", "cases", "failed", "wall s");
-    let mut failed = 0;
-    for target in &TARGETS {
-        let started = std::time::Instant::now();
-        let outcome = run_target(target, cases);
-        let wall = started.elapsed().as_secs_f64();
-        println!("{:24} {:>9} {:>8} {:>9.1}", target.0, cases, u32::from(outcome.is_err()), wall);
-        if let Err(e) = outcome {
-            failed += 1;
-            eprintln!("{}: {e}", target.0);
-        }
-    }
-    std::process::exit(i32::from(failed > 0));
+    run_table(&TARGETS)
 }

@@ -3,8 +3,10 @@
 use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"PNEULOG\0";
-/// Bumped whenever a byte of the layout or of a logged type changes.
-pub const FORMAT_VERSION: u32 = 2;
+/// Bumped whenever a byte of the layout or of a logged type changes. 3: the command carries u
+/// alone and the status flags share the measurement's bits; version 2 is still read
+/// (`format_v2`).
+pub const FORMAT_VERSION: u32 = 3;
 /// Magic and version, before the header frame.
 pub const PREAMBLE_LEN: usize = 12;
 

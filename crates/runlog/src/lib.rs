@@ -18,6 +18,7 @@
 
 mod counts;
 mod error;
+mod format_v2;
 mod frame;
 mod header;
 mod join;

@@ -2,25 +2,25 @@
 //! it: the offline run then goes through the same projections as a logged one.
 
 use pneuservo_core::simulation::closed_loop::CycleRecord;
-use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState, Measurement, ObserverFriction, PlantTruth, ValveCommand};
+use pneuservo_interfaces::{CommandMode, ControllerTrace, CycleFlags, CycleHeader, EstimatorState, Measurement, ObserverFriction, PlantTruth, ValveCommand};
 use pneuservo_runtime::convert::{ControllerTraceExt, FromCore, MeasurementExt, ValveCommandExt};
 
 use crate::join::JoinedCycle;
 
 impl JoinedCycle {
     /// The samples of `record` (the same field copies as the stages make). It has no io/status:
-    /// an offline run has no loop latency and never misses a cycle. The modes and the
-    /// trajectory generation, which no projection reads, are 0.
+    /// an offline run has no loop latency and never misses a cycle. The modes (MSS), the status
+    /// flags (none) and the trajectory generation (0) are what no projection reads.
     pub fn from_record(record: &CycleRecord, period_ns: u64) -> JoinedCycle {
         let header = CycleHeader::new(record.seq, period_ns);
         JoinedCycle {
             seq: record.seq,
-            measurement: Some(Measurement::from_reading(header, &record.reading, 0)),
+            measurement: Some(Measurement::from_reading(header, &record.reading, CycleFlags::empty())),
             truth: Some(PlantTruth::from_core(header, &record.truth)),
             state: Some(EstimatorState::from_core(header, &record.estimate)),
             friction: Some(ObserverFriction::from_core(header, &record.friction)),
-            command: Some(ValveCommand::from_control(header, &record.control, 0)),
-            trace: Some(ControllerTrace::from_control(header, &record.reference, &record.control, record.friction.friction_hat_n, 0, 0)),
+            command: Some(ValveCommand::from_control(header, &record.control, CommandMode::Mss)),
+            trace: Some(ControllerTrace::from_control(header, &record.reference, &record.control, record.friction.friction_hat_n, CommandMode::Mss, 0)),
             status: None,
         }
     }

@@ -3,6 +3,7 @@
 
 use pneuservo_core::simulation::metrics::MetricSample;
 use pneuservo_core::config::params::Period;
+use pneuservo_core::model::gas::valve_pair_v;
 use pneuservo_core::simulation::trace::TraceRow;
 use pneuservo_interfaces::{ControllerTrace, EstimatorState, ValveCommand};
 
@@ -25,6 +26,8 @@ impl JoinedCycle {
     /// (`CycleRecord::trace_row`) in a lockstep run; else the chain topics it lacks.
     pub fn trace_row(&self, period: &Period) -> Result<TraceRow, Topics> {
         let (s, cmd, tr) = self.chain()?;
+        // The command carries u alone; the CSV keeps its valve columns, derived as the law does.
+        let [u1_v, u2_v] = valve_pair_v(cmd.u_v);
         let (x_true_m, v_true_m_s, friction_true_n) = self.truth.map_or((f64::NAN, f64::NAN, f64::NAN), |t| (t.x_m, t.v_m_s, t.friction_n));
         Ok(TraceRow {
             t_s: period.cycle_time_s(self.seq),
@@ -34,8 +37,8 @@ impl JoinedCycle {
             p1_pa: s.p1_pa,
             p2_pa: s.p2_pa,
             u_v: cmd.u_v,
-            u1_v: cmd.u1_v,
-            u2_v: cmd.u2_v,
+            u1_v,
+            u2_v,
             u_unsat_v: tr.u_unsat_v,
             friction_hat_n: tr.friction_hat_n,
             s1_m: tr.s1_m,

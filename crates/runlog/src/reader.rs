@@ -5,6 +5,7 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 
 use crate::error::{HeaderDamage, LogError};
+use crate::format_v2;
 use crate::frame::{read_frame, FrameError, FRAME_HEAD_LEN, MAX_RECORD_LEN};
 use crate::header::{preamble_version, LogHeader, PreambleError, FORMAT_VERSION, PREAMBLE_LEN};
 use crate::record::Record;
@@ -57,9 +58,11 @@ impl Log {
             PreambleError::Magic => LogError::Magic { path: path.to_string() },
             PreambleError::Short { len } => LogError::Short { path: path.to_string(), len },
         })?;
-        if version != FORMAT_VERSION {
-            return Err(LogError::Version { path: path.to_string(), found: version });
-        }
+        let decode_record = match version {
+            FORMAT_VERSION => decode_exact::<Record>,
+            format_v2::VERSION => format_v2::decode,
+            found => return Err(LogError::Version { path: path.to_string(), found }),
+        };
         let header_err = |why| LogError::Header { path: path.to_string(), why };
         let header_bytes = read_frame(bytes, PREAMBLE_LEN, u32::MAX as usize).map_err(|e| header_err(HeaderDamage::Frame(e)))?;
         let header: LogHeader = decode_exact(header_bytes).map_err(|e| header_err(HeaderDamage::Decode(e)))?;
@@ -75,7 +78,7 @@ impl Log {
                 Err(FrameError::Short { bytes, needed }) => break LogEnd::Truncated { record, offset, bytes, needed },
                 Err(e) => break LogEnd::Corrupt { record, offset, why: e.to_string() },
             };
-            match decode_exact::<Record>(payload) {
+            match decode_record(payload) {
                 Ok(r) => records.push(r),
                 Err(why) => break LogEnd::Corrupt { record, offset, why },
             }
@@ -87,7 +90,7 @@ impl Log {
 
 /// A value that fills `payload` exactly: bytes left over mean the frame is not what the writer
 /// wrote (it never pads), however well its start decodes.
-fn decode_exact<T: DeserializeOwned>(payload: &[u8]) -> Result<T, String> {
+pub(crate) fn decode_exact<T: DeserializeOwned>(payload: &[u8]) -> Result<T, String> {
     match postcard::take_from_bytes::<T>(payload) {
         Ok((value, [])) => Ok(value),
         Ok((_, rest)) => Err(format!("{} bytes left after the value in a {}-byte payload", rest.len(), payload.len())),

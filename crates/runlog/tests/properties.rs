@@ -6,11 +6,7 @@
 mod properties;
 
 fn check(name: &str) {
-    let target = properties::TARGETS.iter().find(|t| t.0 == name).unwrap_or_else(|| panic!("no target {name}"));
-    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(256);
-    if let Err(e) = properties::run_target(target, cases) {
-        panic!("{name}: {e}");
-    }
+    pneuservo_proptest_harness::check(&properties::TARGETS, name, 256);
 }
 
 #[test]

@@ -16,7 +16,7 @@ use pneuservo_core::model::sensor::SensorReading;
 use crate::convert::{FromCore, MeasurementExt, ValveCommandExt};
 use pneuservo_interfaces::ports::{self, Ports};
 use crate::signals::{monotonic_ns, shutdown_requested, sleep_until_ns, POLL_SHUTDOWN};
-use pneuservo_interfaces::samples::{io_status_flags, status_bits, watchdog, NO_LATENCY};
+use pneuservo_interfaces::samples::{CycleFlags, Watchdog, NO_LATENCY};
 use pneuservo_interfaces::topics::{lifecycle, CONTROLLER_COMMAND, IO_STATUS, MEASUREMENT, OPERATOR_TRAJECTORY, PLANT_TRUTH, STAGE_BUFFER};
 use crate::trajectory::TrajectoryFollower;
 use pneuservo_interfaces::{CycleHeader, IoStatus, Measurement, PlantTruth as TruthSample, Role, ValveCommand};
@@ -112,8 +112,9 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
     let period_ns = params.period.ns;
     let max_missed = params.safety.max_missed_cycles;
     let safe = safe_voltages(params.safety.safe_state);
-    let base_bits = if backend.simulated() { status_bits::SIMULATED } else { 0 } | if opts.lockstep { status_bits::LOCKSTEP } else { 0 };
-    let base_flags = if backend.simulated() { io_status_flags::SIMULATED } else { 0 } | if opts.lockstep { io_status_flags::LOCKSTEP } else { 0 };
+    let mut base_flags = CycleFlags::empty();
+    base_flags.set(CycleFlags::SIMULATED, backend.simulated());
+    base_flags.set(CycleFlags::LOCKSTEP, opts.lockstep);
 
     let mut latency = LatencyStats::default();
     let mut report = ClockReport::default();
@@ -148,13 +149,9 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
             ports::notify(&lifecycle_out, lifecycle::SAFE_STATE);
             in_safe_state = true;
         }
-        let mut bits = base_bits;
-        if previous_missed {
-            bits |= status_bits::COMMAND_MISSED;
-        }
-        if in_safe_state {
-            bits |= status_bits::SAFE_STATE;
-        }
+        let mut bits = base_flags;
+        bits.set(CycleFlags::COMMAND_MISSED, previous_missed);
+        bits.set(CycleFlags::SAFE_STATE, in_safe_state);
         if let (Some(publisher), Some(truth)) = (&truths, truth) {
             publisher.send_copy(TruthSample::from_core(header, &truth)).map_err(|e| err("publish plant/truth", &e))?;
         }
@@ -170,7 +167,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         loop {
             while let Some(sample) = commands.receive().map_err(|e| err("receive command", &e))? {
                 let c = *sample.payload();
-                if c.header.seq == k && command.is_none() && c.has_finite_voltages() {
+                if c.header.seq == k && command.is_none() {
                     latency_ns = monotonic_ns().saturating_sub(published_ns);
                     command = Some(c);
                 } else {
@@ -199,11 +196,11 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
             _ if fault.is_some() => {
                 if let Some(c) = command {
                     latency.record(latency_ns);
-                    held = (c.u1_v, c.u2_v);
+                    held = c.valve_pair_v().into();
                 }
                 report.safe_state_cycles += 1;
                 backend.apply(safe.0, safe.1, ts);
-                watchdog::SAFE_STATE
+                Watchdog::SafeState
             }
             Some(c) => {
                 if in_safe_state {
@@ -212,10 +209,10 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
                 consecutive = 0;
                 in_safe_state = false;
                 previous_missed = false;
-                held = (c.u1_v, c.u2_v);
+                held = c.valve_pair_v().into();
                 latency.record(latency_ns);
                 backend.apply(held.0, held.1, ts);
-                watchdog::OK
+                Watchdog::Ok
             }
             None => {
                 report.missed_cycles += 1;
@@ -229,10 +226,10 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
                     in_safe_state = true;
                     report.safe_state_cycles += 1;
                     backend.apply(safe.0, safe.1, ts);
-                    watchdog::SAFE_STATE
+                    Watchdog::SafeState
                 } else {
                     backend.apply(held.0, held.1, ts);
-                    watchdog::HOLDING
+                    Watchdog::Holding
                 }
             }
         };
@@ -246,7 +243,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
             in_safe_state = true;
             report.safe_state_cycles += 1;
             backend.apply(safe.0, safe.1, ts);
-            watchdog::SAFE_STATE
+            Watchdog::SafeState
         } else {
             watchdog_state
         };
@@ -263,11 +260,11 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
             missed_cycles: report.missed_cycles,
             safe_state_cycles: report.safe_state_cycles,
             consecutive_missed: consecutive,
-            watchdog: watchdog_state,
+            watchdog: watchdog_state.into(),
             latency_p50_ns: running.0,
             latency_p99_ns: running.1,
             latency_max_ns: running.2.max(latency.max_ns()),
-            flags: base_flags | if finished { io_status_flags::FINISHED } else { 0 },
+            flags: if finished { base_flags | CycleFlags::FINISHED } else { base_flags },
             reserved: 0,
         };
         statuses.send_copy(status).map_err(|e| err("publish io/status", &e))?;

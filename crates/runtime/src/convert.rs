@@ -6,12 +6,12 @@ use pneuservo_core::control::ControlOutput;
 use pneuservo_core::estimation::estimator::StateEstimate;
 use pneuservo_core::model::friction::FrictionEstimate;
 use pneuservo_core::model::plant::PlantTruth as CoreTruth;
-use pneuservo_core::control::safe_command::{self, CommandLimit};
+use pneuservo_core::model::gas::valve_pair_v;
 use pneuservo_core::model::sensor::SensorReading;
 use pneuservo_core::trajectory::ReferenceSample;
 
 use pneuservo_interfaces::samples::{
-    command_flags, ControllerTrace, CycleHeader, EstimatorState, Measurement, ObserverFriction, PlantTruth, ValveCommand,
+    CommandFlags, CommandMode, ControllerTrace, CycleFlags, CycleHeader, EstimatorState, Measurement, ObserverFriction, PlantTruth, ValveCommand,
 };
 
 /// A sample built from a `core` value of the same cycle.
@@ -21,12 +21,12 @@ pub trait FromCore<T> {
 
 /// `Measurement` <-> `SensorReading`.
 pub trait MeasurementExt {
-    fn from_reading(header: CycleHeader, r: &SensorReading, status: u32) -> Self;
+    fn from_reading(header: CycleHeader, r: &SensorReading, status: CycleFlags) -> Self;
     fn reading(&self) -> SensorReading;
 }
 
 impl MeasurementExt for Measurement {
-    fn from_reading(header: CycleHeader, r: &SensorReading, status: u32) -> Measurement {
+    fn from_reading(header: CycleHeader, r: &SensorReading, status: CycleFlags) -> Measurement {
         Measurement {
             header,
             position_m: r.position_m,
@@ -103,47 +103,31 @@ impl ObserverFrictionExt for ObserverFriction {
     }
 }
 
-/// `ControlOutput` -> `ValveCommand`, and core's one rule for a non-finite command applied to it.
+/// `ControlOutput` -> `ValveCommand`, and the valve pair back from the command's u.
 pub trait ValveCommandExt {
-    fn from_control(header: CycleHeader, c: &ControlOutput, mode: u32) -> Self;
-    /// Every voltage is finite ([`safe_command::all_finite`]).
-    fn has_finite_voltages(&self) -> bool;
-    /// Neutral (u = [`safe_command::SAFE_U_V`], both valves at their safe value), flagged, if any
-    /// voltage is not finite. Core's law already neutralises a non-finite u; this is the last
-    /// guard before the valves.
-    fn neutral_if_non_finite(self) -> Self;
+    /// The law's u (finite: the law is the controller's one guard against a non-finite command)
+    /// and its flags.
+    fn from_control(header: CycleHeader, c: &ControlOutput, mode: CommandMode) -> Self;
+    /// [u1, u2] = [2.5 + u, 2.5 − u], V: what the clock master applies for this command.
+    fn valve_pair_v(&self) -> [f64; 2];
 }
 
 impl ValveCommandExt for ValveCommand {
-    fn from_control(header: CycleHeader, c: &ControlOutput, mode: u32) -> ValveCommand {
-        let mut flags = 0;
-        if c.saturated {
-            flags |= command_flags::SATURATED;
-        }
-        if c.non_finite {
-            flags |= command_flags::NON_FINITE;
-        }
-        ValveCommand { header, u_v: c.u_v, u1_v: c.u1_v, u2_v: c.u2_v, mode, flags, publish_count: 0 }
+    fn from_control(header: CycleHeader, c: &ControlOutput, mode: CommandMode) -> ValveCommand {
+        let mut flags = CommandFlags::empty();
+        flags.set(CommandFlags::SATURATED, c.saturated);
+        flags.set(CommandFlags::NON_FINITE, c.non_finite);
+        ValveCommand { header, u_v: c.u_v, mode: mode.into(), flags, publish_count: 0 }
     }
 
-    fn has_finite_voltages(&self) -> bool {
-        safe_command::all_finite(&[self.u_v, self.u1_v, self.u2_v])
-    }
-
-    fn neutral_if_non_finite(mut self) -> ValveCommand {
-        if !self.has_finite_voltages() {
-            self.u_v = safe_command::SAFE_U_V;
-            self.u1_v = CommandLimit::VALVE_V.safe;
-            self.u2_v = CommandLimit::VALVE_V.safe;
-            self.flags |= command_flags::NON_FINITE;
-        }
-        self
+    fn valve_pair_v(&self) -> [f64; 2] {
+        valve_pair_v(self.u_v)
     }
 }
 
 /// `ReferenceSample` + `ControlOutput` -> `ControllerTrace`.
 pub trait ControllerTraceExt {
-    fn from_control(header: CycleHeader, r: &ReferenceSample, c: &ControlOutput, friction_hat_n: f64, mode: u32, trajectory_generation: u32) -> Self;
+    fn from_control(header: CycleHeader, r: &ReferenceSample, c: &ControlOutput, friction_hat_n: f64, mode: CommandMode, trajectory_generation: u32) -> Self;
 }
 
 impl ControllerTraceExt for ControllerTrace {
@@ -152,7 +136,7 @@ impl ControllerTraceExt for ControllerTrace {
         r: &ReferenceSample,
         c: &ControlOutput,
         friction_hat_n: f64,
-        mode: u32,
+        mode: CommandMode,
         trajectory_generation: u32,
     ) -> ControllerTrace {
         ControllerTrace {
@@ -171,9 +155,27 @@ impl ControllerTraceExt for ControllerTrace {
             p_term_n_per_s: c.p_term_n_per_s,
             u_unsat_v: c.u_unsat_v,
             friction_hat_n,
-            mode,
+            mode: mode.into(),
             trajectory_generation,
             publish_count: 0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_command_carries_u_and_the_law_s_flags_and_the_valve_pair_follows_from_u() {
+        let control = ControlOutput { u_v: 0.75, u1_v: 3.25, u2_v: 1.75, saturated: true, ..ControlOutput::default() };
+        let c = ValveCommand::from_control(CycleHeader::new(3, 1000), &control, CommandMode::Lugre);
+        assert_eq!((c.u_v, c.mode(), c.flags), (0.75, Ok(CommandMode::Lugre), CommandFlags::SATURATED));
+        assert!(c.saturated());
+        // The same bits as the law's own pair: a lockstep run applies what the simulation does.
+        assert_eq!(c.valve_pair_v().map(f64::to_bits), [control.u1_v, control.u2_v].map(f64::to_bits));
+        let neutral = ControlOutput { non_finite: true, ..ControlOutput::default() };
+        let c = ValveCommand::from_control(CycleHeader::new(4, 1000), &neutral, CommandMode::Mss);
+        assert_eq!((c.flags, c.valve_pair_v()), (CommandFlags::NON_FINITE, [2.5, 2.5]));
     }
 }

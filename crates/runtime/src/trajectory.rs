@@ -6,7 +6,7 @@ use pneuservo_core::config::params::Period;
 use pneuservo_core::trajectory::{ReferenceSample, Trajectory};
 
 use pneuservo_interfaces::ports::{self, PortError, Ports, Publisher, Subscriber};
-use pneuservo_interfaces::samples::{ack_verdict, CycleHeader, OperatorTrajectory, TrajectoryAck};
+use pneuservo_interfaces::samples::{AckVerdict, CycleHeader, OperatorTrajectory, TrajectoryAck};
 use pneuservo_interfaces::topics::{Role, OPERATOR_TRAJECTORY, TRAJECTORY_ACK};
 
 /// What a follower did with one published trajectory.
@@ -22,13 +22,13 @@ pub enum Verdict {
 }
 
 impl Verdict {
-    /// The [`ack_verdict`] value.
-    pub fn code(self) -> u32 {
+    /// The [`AckVerdict`] of the sample.
+    pub fn code(self) -> AckVerdict {
         match self {
-            Verdict::Accepted => ack_verdict::ACCEPTED,
-            Verdict::Already => ack_verdict::ALREADY,
-            Verdict::StaleGeneration { .. } => ack_verdict::STALE_GENERATION,
-            Verdict::Invalid => ack_verdict::INVALID,
+            Verdict::Accepted => AckVerdict::Accepted,
+            Verdict::Already => AckVerdict::Already,
+            Verdict::StaleGeneration { .. } => AckVerdict::StaleGeneration,
+            Verdict::Invalid => AckVerdict::Invalid,
         }
     }
 }
@@ -164,7 +164,7 @@ impl TrajectoryFollower {
                 generation: msg.generation,
                 in_force: self.schedule.in_force(),
                 role: self.role as u32,
-                verdict: verdict.code(),
+                verdict: verdict.code().into(),
             });
         }
         ports::update_connections(&self.acks);

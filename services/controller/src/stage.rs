@@ -3,14 +3,14 @@
 //! `Period::cycle_time_s(k)`, for `lugre` the observer's friction estimate of the very same seq
 //! (the runtime's side input; missing or late: plain MSS for this cycle, and the mode says so),
 //! then `MssController::step`, rebuilt by `control::controller_for` whenever the trajectory's
-//! generation changes. A non-finite command is never published: it is replaced by neutral.
+//! generation changes. A non-finite command is never published: the law replaces it by neutral.
 
 use pneuservo_core::control::controller_for;
 use pneuservo_core::config::ControllerKind;
 use pneuservo_core::control::MssController;
 use pneuservo_core::model::friction::FrictionEstimate;
 use pneuservo_core::config::params::Params;
-use pneuservo_interfaces::samples::{command_flags, command_mode};
+use pneuservo_interfaces::samples::{CommandFlags, CommandMode};
 use pneuservo_interfaces::topics::{CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, OBSERVER_FRICTION};
 use pneuservo_interfaces::{ControllerTrace, EstimatorState, ObserverFriction, Role, Topic, ValveCommand};
 use pneuservo_runtime::convert::{ControllerTraceExt, EstimatorStateExt, ObserverFrictionExt, ValveCommandExt};
@@ -59,19 +59,19 @@ impl ControllerStage {
     }
 
     /// The friction estimate the law uses and the mode it runs in.
-    fn friction(&mut self, seq: u64, side: Option<&ObserverFriction>) -> (FrictionEstimate, u32) {
+    fn friction(&mut self, seq: u64, side: Option<&ObserverFriction>) -> (FrictionEstimate, CommandMode) {
         if !self.lugre {
-            return (FrictionEstimate::default(), command_mode::MSS);
+            return (FrictionEstimate::default(), CommandMode::Mss);
         }
         match side {
-            Some(f) => (f.estimate(), command_mode::LUGRE),
+            Some(f) => (f.estimate(), CommandMode::Lugre),
             None => {
                 self.counters.fallback_cycles += 1;
                 let fallback_cycles = self.counters.fallback_cycles;
                 if fallback_cycles == 1 || fallback_cycles % 1000 == 0 {
                     tracing::warn!(seq, fallback_cycles, "no friction estimate for this cycle: plain MSS");
                 }
-                (FrictionEstimate::default(), command_mode::LUGRE_FALLBACK_MSS)
+                (FrictionEstimate::default(), CommandMode::LugreFallbackMss)
             }
         }
     }
@@ -122,8 +122,10 @@ impl Stage for ControllerStage {
         };
         let (_, law) = self.law.insert((generation, law));
         let control = law.step(&reference, &state.estimate(), &friction);
-        let command = ValveCommand::from_control(cycle.header, &control, mode).neutral_if_non_finite();
-        if command.flags & command_flags::NON_FINITE != 0 {
+        // The law is this process's one guard before the valves: a non-finite u comes out as 0,
+        // flagged.
+        let command = ValveCommand::from_control(cycle.header, &control, mode);
+        if command.flags.contains(CommandFlags::NON_FINITE) {
             self.counters.non_finite += 1;
             let non_finite = self.counters.non_finite;
             if non_finite == 1 || non_finite % 1000 == 0 {

@@ -3,6 +3,7 @@
 use pneuservo_core::simulation::closed_loop::CycleRecord;
 use pneuservo_interfaces::samples::NO_LATENCY;
 use pneuservo_runlog::JoinedCycle;
+use pneuservo_runtime::convert::ValveCommandExt;
 
 /// One control cycle as the viewer shows it, in the units of DESIGN §6 (SI, pressures absolute).
 ///
@@ -95,7 +96,8 @@ impl ViewerCycle {
             v.friction_hat_n = f.friction_hat_n;
         }
         if let Some(cmd) = &c.command {
-            (v.u_v, v.u1_v, v.u2_v) = (cmd.u_v, cmd.u1_v, cmd.u2_v);
+            [v.u1_v, v.u2_v] = cmd.valve_pair_v();
+            v.u_v = cmd.u_v;
         }
         if let Some(t) = &c.trace {
             v.x_ref_m = t.x1d_m;

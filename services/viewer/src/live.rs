@@ -18,7 +18,7 @@ use pneuservo_interfaces::topics::{
     CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, OPERATOR_TRAJECTORY,
     PLANT_TRUTH,
 };
-use pneuservo_interfaces::samples::io_status_flags;
+use pneuservo_interfaces::samples::CycleFlags;
 use pneuservo_interfaces::{ports, Role, ZeroCopySend};
 use pneuservo_runlog::CycleJoin;
 use pneuservo_runtime::cli::{CommonArgs, LoadedConfig};
@@ -118,8 +118,8 @@ pub fn run_live(args: &CommonArgs, loaded: &LoadedConfig, recorder: &mut Recorde
         // The status first: every other sample of the cycles it reports is published by then, so
         // a pause of the bridge between two drains cannot show a cycle before its samples.
         drain(&status, |s| {
-            lockstep |= s.flags & io_status_flags::LOCKSTEP != 0;
-            run_finished |= s.flags & io_status_flags::FINISHED != 0;
+            lockstep |= s.flags.contains(CycleFlags::LOCKSTEP);
+            run_finished |= s.flags.contains(CycleFlags::FINISHED);
             join.push(s);
         })?;
         drain(&measurement, |m| {

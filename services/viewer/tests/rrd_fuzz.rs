@@ -9,7 +9,8 @@ mod rrd_fuzz;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use pneuservo_proptest_harness::{cases_from_env, report, runner};
+use proptest::test_runner::TestCaseError;
 use rrd_fuzz::{check, Outcome};
 
 fn base() -> &'static (PathBuf, Vec<u8>) {
@@ -25,14 +26,12 @@ fn check_target(name: &str) {
     let target = rrd_fuzz::TARGETS.iter().find(|t| t.name == name).unwrap_or_else(|| panic!("no target {name}"));
     let (dir, base) = base();
     let path = dir.join(format!("{}.rrd", name.replace(' ', "-")));
-    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(64);
-    let mut runner = TestRunner::new(Config { cases, failure_persistence: None, ..Config::default() });
-    let outcome = runner.run(&(target.inputs)(base), |bytes| match check(&bytes, &path, target.cut) {
+    let outcome = runner(cases_from_env(64)).run(&(target.inputs)(base), |bytes| match check(&bytes, &path, target.cut) {
         Outcome::Read | Outcome::ReadUnfinished | Outcome::Refused | Outcome::RefusedAfterDecoderPanic => Ok(()),
         Outcome::Failure(f) => Err(TestCaseError::fail(f)),
         Outcome::Panic(p) => Err(TestCaseError::fail(format!("panic: {p}"))),
     });
-    if let Err(e) = outcome {
+    if let Err(e) = report(outcome) {
         panic!("{name}: {e}");
     }
 }

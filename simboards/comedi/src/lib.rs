@@ -1,7 +1,7 @@
 //! A simulated Advantech PCI-1711 behind comedilib's C interface (`include/comedilib.h`).
 //!
 //! Built as `libpneuservo_sim_comedi.so`, it exports the subset of libcomedi the DAQ bridge's
-//! `comedi` backend loads, with the same C types, and answers as the `adv_pci1710` driver does
+//! `comedi` backend loads, with the C declarations of `pneuservo_board_ffi::comedi`, and answers as the `adv_pci1710` driver does
 //! for a PCI-1711: subdevice 0 analog input (16 channels, 12 bit, ±10/±5/±2.5/±1.25/±0.625 V),
 //! subdevice 1 analog output (2 channels, 12 bit, 0-5/0-10 V), then digital I/O and a counter.
 //! Behind it is one [`SimRig`] per open device; its config and faults come from
@@ -13,46 +13,25 @@ use std::sync::Mutex;
 
 use pneuservo_simrig::{from_code, to_code, SimBoardSetup, SimRig};
 
-/// comedilib's `lsampl_t`.
-pub type LsamplT = c_uint;
+use pneuservo_board_ffi::comedi::{
+    self as ffi, cr_chan_range, ComediInsn, ComediInsnlist, ComediRange, LsamplT, INSN_READ, INSN_WRITE, SUBD_AI, SUBD_AO, SUBD_COUNTER, SUBD_DI,
+    SUBD_DO, UNIT_VOLT,
+};
 
-/// comedilib's `comedi_range`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy)]
-pub struct ComediRange {
-    pub min: f64,
-    pub max: f64,
-    pub unit: c_uint,
-}
+// Every export has the signature the DAQ bridge calls it through.
+const _: ffi::OpenFn = comedi_open;
+const _: ffi::CloseFn = comedi_close;
+const _: ffi::ErrnoFn = comedi_errno;
+const _: ffi::StrerrorFn = comedi_strerror;
+const _: ffi::FindSubdeviceFn = comedi_find_subdevice_by_type;
+const _: ffi::NChannelsFn = comedi_get_n_channels;
+const _: ffi::NRangesFn = comedi_get_n_ranges;
+const _: ffi::MaxdataFn = comedi_get_maxdata;
+const _: ffi::RangeFn = comedi_get_range;
+const _: ffi::DataReadFn = comedi_data_read;
+const _: ffi::DataWriteFn = comedi_data_write;
+const _: ffi::InsnlistFn = comedi_do_insnlist;
 
-/// `comedi_insn`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy)]
-pub struct ComediInsn {
-    pub insn: c_uint,
-    pub n: c_uint,
-    pub data: *mut LsamplT,
-    pub subdev: c_uint,
-    pub chanspec: c_uint,
-    pub unused: [c_uint; 3],
-}
-
-/// `comedi_insnlist`.
-#[repr(C)]
-#[derive(Debug)]
-pub struct ComediInsnlist {
-    pub n_insns: c_uint,
-    pub insns: *mut ComediInsn,
-}
-
-const INSN_READ: c_uint = 0x0400_0000;
-const INSN_WRITE: c_uint = 1 | 0x0800_0000;
-const UNIT_VOLT: c_uint = 0;
-const SUBD_AI: c_int = 1;
-const SUBD_AO: c_int = 2;
-const SUBD_DI: c_int = 3;
-const SUBD_DO: c_int = 4;
-const SUBD_COUNTER: c_int = 6;
 const MAXDATA: LsamplT = 0x0fff;
 
 const fn volts(min: f64, max: f64) -> ComediRange {
@@ -264,7 +243,7 @@ pub extern "C" fn comedi_data_write(it: *mut c_void, subd: c_uint, chan: c_uint,
 
 /// One INSN_READ or INSN_WRITE of a list, on the locked rig.
 fn do_insn(rig: &mut SimRig, insn: &ComediInsn) -> Result<(), c_int> {
-    let (chan, range) = (insn.chanspec & 0xffff, (insn.chanspec >> 16) & 0xff);
+    let (chan, range) = cr_chan_range(insn.chanspec);
     let kind = match insn.insn {
         INSN_READ => SUBD_AI,
         INSN_WRITE => SUBD_AO,

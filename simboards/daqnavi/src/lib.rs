@@ -1,7 +1,8 @@
 //! A simulated Advantech USB-4711A behind DAQNavi's ANSI-C interface (`bdaqctrl.h`, DAQNavi 4).
 //!
 //! Built as `libpneuservo_sim_daqnavi.so`, it exports `AdxDaqNaviLibInitialize`, the one symbol
-//! of `libbiodaq.so`, whose function tables carry, at the header's indices and with its C types,
+//! of `libbiodaq.so`, whose function tables carry, at the indices and with the C types of
+//! `pneuservo_board_ffi::daqnavi` (the declarations the bridge loads them by),
 //! the entries the DAQ bridge's `daqnavi` backend calls: instant AI (16 channels, 12 bit,
 //! ±10/±5/±2.5/±1.25/±0.625 V) and instant AO (2 channels, 12 bit, 0-5/0-10 V) on the device
 //! `USB-4711A,BID#0`. Any other entry aborts with its table and index. Behind it is one
@@ -12,14 +13,11 @@ use std::sync::{Mutex, OnceLock};
 
 use pneuservo_simrig::{from_code, to_code, RigError, SimBoardSetup, SimRig};
 
-type ErrorCode = u32;
-const SUCCESS: ErrorCode = 0;
-const ERROR_HANDLE_NOT_VALID: ErrorCode = 0xE000_0000;
-const ERROR_PARAM_OUT_OF_RANGE: ErrorCode = 0xE000_0001;
-const ERROR_PROP_VALUE_NOT_SPTED: ErrorCode = 0xE000_000E;
-const ERROR_DEVICE_NOT_OPENED: ErrorCode = 0xE000_0014;
-const ERROR_DEVICE_NOT_EXIST: ErrorCode = 0xE000_0015;
-const ERROR_DEVICE_IO_TIME_OUT: ErrorCode = 0xE000_001C;
+use pneuservo_board_ffi::daqnavi::{
+    self as ffi, index, to_wide, DaqNaviLib, DeviceInformation, ErrorCode, ERROR_DEVICE_IO_TIME_OUT, ERROR_DEVICE_NOT_EXIST, ERROR_DEVICE_NOT_OPENED,
+    ERROR_HANDLE_NOT_VALID, ERROR_PARAM_OUT_OF_RANGE, ERROR_PROP_VALUE_NOT_SPTED, SCE_INSTANT_AI, SCE_INSTANT_AO, SUCCESS,
+};
+
 const ERROR_NAMES: [(ErrorCode, &str); 7] = [
     (ERROR_HANDLE_NOT_VALID, "ErrorHandleNotValid"),
     (ERROR_PARAM_OUT_OF_RANGE, "ErrorParamOutOfRange"),
@@ -29,8 +27,6 @@ const ERROR_NAMES: [(ErrorCode, &str); 7] = [
     (ERROR_DEVICE_IO_TIME_OUT, "ErrorDeviceIoTimeOut"),
     (SUCCESS, "Success"),
 ];
-const SCE_INSTANT_AI: i32 = 1 << 0;
-const SCE_INSTANT_AO: i32 = 1 << 3;
 const MAXDATA: u32 = 0x0fff;
 const RESOLUTION_BITS: i32 = 12;
 /// The device it answers to when its config names none.
@@ -39,30 +35,6 @@ pub const DEFAULT_DEVICE: &str = "USB-4711A,BID#0";
 /// `ValueRange` values the card offers, with their limits (V).
 const AI_RANGES: [(i32, f64, f64); 5] = [(1, -10.0, 10.0), (2, -5.0, 5.0), (3, -2.5, 2.5), (4, -1.25, 1.25), (12, -0.625, 0.625)];
 const AO_RANGES: [(i32, f64, f64); 2] = [(8, 0.0, 5.0), (7, 0.0, 10.0)];
-
-/// `DeviceInformation`.
-#[repr(C)]
-#[derive(Debug)]
-pub struct DeviceInformation {
-    pub device_number: i32,
-    pub device_mode: i32,
-    pub module_index: i32,
-    pub description: [libc::wchar_t; 64],
-}
-
-/// `DaqNaviLib`.
-#[repr(C)]
-#[derive(Debug)]
-pub struct DaqNaviLib {
-    pub version: i32,
-    pub revision: i32,
-    pub global: *const *const c_void,
-    pub base: *const *const c_void,
-    pub ai: *const *const c_void,
-    pub ao: *const *const c_void,
-    pub dio: *const *const c_void,
-    pub cntr: *const *const c_void,
-}
 
 struct Tables {
     lib: DaqNaviLib,
@@ -280,7 +252,7 @@ unsafe extern "C" fn enum_to_string(name: *const libc::wchar_t, value: i32, len:
         return ERROR_PARAM_OUT_OF_RANGE;
     }
     let Some((_, text)) = ERROR_NAMES.iter().find(|(c, _)| *c == value as u32) else { return ERROR_PARAM_OUT_OF_RANGE };
-    let wide: Vec<libc::wchar_t> = text.chars().map(|c| c as libc::wchar_t).chain(std::iter::once(0)).collect();
+    let wide = to_wide(text);
     if wide.len() > len as usize {
         return ERROR_PARAM_OUT_OF_RANGE;
     }
@@ -306,38 +278,38 @@ fn table(len: usize, entries: &[(usize, *const c_void)]) -> Vec<*const c_void> {
 fn tables() -> &'static Tables {
     static TABLES: OnceLock<Tables> = OnceLock::new();
     TABLES.get_or_init(|| {
-        let p = |f: *const ()| f.cast::<c_void>();
-        let global = table(8, &[(3, p(enum_to_string as *const ()))]);
+        // Each entry through its declared C type: a function of another signature does not compile.
+        let global = table(8, &[(index::GBL_ENUM_TO_STRING, enum_to_string as ffi::EnumToStringFn as *const c_void)]);
         let base = table(
             110,
             &[
-                (1, p(array_get_length as *const ())),
-                (2, p(array_get_item as *const ())),
-                (84, p(dispose as *const ())),
-                (86, p(set_selected_device as *const ())),
-                (91, p(create as *const ())),
+                (index::BASE_ARRAY_GET_LENGTH, array_get_length as ffi::GetI32Fn as *const c_void),
+                (index::BASE_ARRAY_GET_ITEM, array_get_item as ffi::GetItemFn as *const c_void),
+                (index::BASE_DISPOSE, dispose as ffi::DisposeFn as *const c_void),
+                (index::BASE_SET_SELECTED_DEVICE, set_selected_device as ffi::SelectFn as *const c_void),
+                (index::BASE_CREATE, create as ffi::CreateFn as *const c_void),
             ],
         );
         let ai = table(
             120,
             &[
-                (8, p(ai_channel_set_value_range as *const ())),
-                (22, p(features_get_resolution as *const ())),
-                (58, p(get_features as *const ())),
-                (59, p(get_channels as *const ())),
-                (60, p(get_channel_count as *const ())),
-                (61, p(read_any as *const ())),
+                (index::AI_CHANNEL_SET_VALUE_RANGE, ai_channel_set_value_range as ffi::SetRangeFn as *const c_void),
+                (index::AI_FEATURES_GET_RESOLUTION, features_get_resolution as ffi::GetI32Fn as *const c_void),
+                (index::AI_GET_FEATURES, get_features as ffi::GetPtrFn as *const c_void),
+                (index::AI_GET_CHANNELS, get_channels as ffi::GetPtrFn as *const c_void),
+                (index::AI_GET_CHANNEL_COUNT, get_channel_count as ffi::GetI32Fn as *const c_void),
+                (index::AI_READ_ANY, read_any as ffi::AnyFn as *const c_void),
             ],
         );
         let ao = table(
             40,
             &[
-                (2, p(ao_channel_set_value_range as *const ())),
-                (5, p(features_get_resolution as *const ())),
-                (25, p(get_features as *const ())),
-                (26, p(get_channels as *const ())),
-                (27, p(get_channel_count as *const ())),
-                (32, p(write_any as *const ())),
+                (index::AO_CHANNEL_SET_VALUE_RANGE, ao_channel_set_value_range as ffi::SetRangeFn as *const c_void),
+                (index::AO_FEATURES_GET_RESOLUTION, features_get_resolution as ffi::GetI32Fn as *const c_void),
+                (index::AO_GET_FEATURES, get_features as ffi::GetPtrFn as *const c_void),
+                (index::AO_GET_CHANNELS, get_channels as ffi::GetPtrFn as *const c_void),
+                (index::AO_GET_CHANNEL_COUNT, get_channel_count as ffi::GetI32Fn as *const c_void),
+                (index::AO_WRITE_ANY, write_any as ffi::AnyFn as *const c_void),
             ],
         );
         let (dio, cntr) = (table(1, &[]), table(1, &[]));
@@ -358,5 +330,6 @@ fn tables() -> &'static Tables {
 /// `DaqNaviLib const * AdxDaqNaviLibInitialize();`
 #[no_mangle]
 pub extern "C" fn AdxDaqNaviLibInitialize() -> *const DaqNaviLib {
+    const _: ffi::InitializeFn = AdxDaqNaviLibInitialize;
     &tables().lib
 }

@@ -15,7 +15,6 @@ use pneuservo_core::config::Config;
 use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::ports::Ports;
-use pneuservo_interfaces::samples::watchdog;
 use pneuservo_interfaces::topics::IO_STATUS;
 use pneuservo_interfaces::Role;
 use pneuservo_launcher::{RestartPolicy, UpOptions, UpReport};
@@ -207,8 +206,8 @@ impl Safety {
         let mut commands = Vec::new();
         for r in &log.records {
             match r {
-                Record::Status(s) => statuses.push((s.header.seq, s.watchdog)),
-                Record::Command(c) => commands.push((c.header.seq, c.u1_v.is_finite() && c.u2_v.is_finite())),
+                Record::Status(s) => statuses.push((s.header.seq, s.in_safe_state())),
+                Record::Command(c) => commands.push((c.header.seq, c.u_v.is_finite())),
                 _ => {}
             }
         }
@@ -216,9 +215,9 @@ impl Safety {
         let (gap_from, gap_to) = commands.windows(2).map(|w| (w[0].0, w[1].0)).max_by_key(|(a, b)| b.saturating_sub(*a)).unwrap_or((0, 0));
         let longest_gap_cycles = gap_to.saturating_sub(gap_from);
         let cycles_to_safe = (longest_gap_cycles > MAX_MISSED)
-            .then(|| statuses.iter().filter(|(k, w)| *k > gap_from && *w == watchdog::SAFE_STATE).map(|(k, _)| k - gap_from).min())
+            .then(|| statuses.iter().filter(|(k, safe)| *k > gap_from && *safe).map(|(k, _)| k - gap_from).min())
             .flatten();
-        let safe_statuses = statuses.iter().filter(|(_, w)| *w == watchdog::SAFE_STATE).count() as u64;
+        let safe_statuses = statuses.iter().filter(|(_, safe)| *safe).count() as u64;
         Safety { gap_from, gap_to, longest_gap_cycles, cycles_to_safe, non_finite_commands, safe_statuses }
     }
 

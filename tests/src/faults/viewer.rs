@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 
 use pneuservo_viewer::rrd::{read_rrd, RrdContents};
 
-use pneuservo_interfaces::samples::watchdog;
 use pneuservo_logger::{Log, Record};
 
 use super::MAX_MISSED;
@@ -44,7 +43,7 @@ pub fn check_unaffected(log: &Log, injected_seq: Option<u64>, why_not: &mut Vec<
         .collect();
     let longest = commands.windows(2).filter(|w| w[1] >= from && w[0] <= to).map(|w| w[1] - w[0]).max().unwrap_or(0);
     let safe =
-        log.records.iter().filter(|r| matches!(r, Record::Status(s) if s.watchdog == watchdog::SAFE_STATE && (from..=to).contains(&s.header.seq))).count();
+        log.records.iter().filter(|r| matches!(r, Record::Status(s) if s.in_safe_state() && (from..=to).contains(&s.header.seq))).count();
     if longest > MAX_MISSED || safe > 0 {
         why_not.push(format!("the loop noticed the bridge: in cycles {from}..{to} a {longest}-cycle gap in the commands, {safe} cycles in the safe state"));
     }

@@ -2,7 +2,7 @@
 
 use proptest::prelude::*;
 
-use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
+use pneuservo_interfaces::{CommandFlags, ControllerTrace, CycleFlags, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
 use pneuservo_runlog::{LoggerStats, Record, TopicLoss, TrajectoryRecord};
 
 /// Generated words handed out one field at a time.
@@ -33,7 +33,7 @@ fn word() -> impl Strategy<Value = u64> {
 fn record_of(kind: u8, words: &[u64], text: String, losses: Vec<(String, u64, u64)>) -> Record {
     let mut w = Words(words.iter());
     match kind {
-        0 => Record::Measurement(Measurement { header: w.header(), position_m: w.f(), p1_pa: w.f(), p2_pa: w.f(), velocity_m_s: w.f(), status: w.w(), reserved: w.w() }),
+        0 => Record::Measurement(Measurement { header: w.header(), position_m: w.f(), p1_pa: w.f(), p2_pa: w.f(), velocity_m_s: w.f(), status: CycleFlags::from_bits_retain(w.w()), reserved: w.w() }),
         1 => Record::Truth(PlantTruth { header: w.header(), x_m: w.f(), v_m_s: w.f(), p1_pa: w.f(), p2_pa: w.f(), w_m: w.f(), friction_n: w.f() }),
         2 => Record::State(EstimatorState {
             header: w.header(),
@@ -53,7 +53,7 @@ fn record_of(kind: u8, words: &[u64], text: String, losses: Vec<(String, u64, u6
             stribeck_n: w.f(),
             publish_count: w.u(),
         }),
-        4 => Record::Command(ValveCommand { header: w.header(), u_v: w.f(), u1_v: w.f(), u2_v: w.f(), mode: w.w(), flags: w.w(), publish_count: w.u() }),
+        4 => Record::Command(ValveCommand { header: w.header(), u_v: w.f(), mode: w.w(), flags: CommandFlags::from_bits_retain(w.w()), publish_count: w.u() }),
         5 => Record::Trace(ControllerTrace {
             header: w.header(),
             x1d_m: w.f(),
@@ -86,7 +86,7 @@ fn record_of(kind: u8, words: &[u64], text: String, losses: Vec<(String, u64, u6
             latency_p50_ns: w.u(),
             latency_p99_ns: w.u(),
             latency_max_ns: w.u(),
-            flags: w.w(),
+            flags: CycleFlags::from_bits_retain(w.w()),
             reserved: w.w(),
         }),
         7 => Record::Trajectory(TrajectoryRecord { generation: w.u(), start_seq: w.u(), spec: text }),

@@ -5,7 +5,7 @@ use pneuservo_core::config::Config;
 use pneuservo_core::model::friction::FrictionEstimate;
 use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
-use pneuservo_interfaces::samples::{command_flags, command_mode, CycleHeader, OperatorTrajectory};
+use pneuservo_interfaces::samples::{CommandFlags, CommandMode, CycleHeader, OperatorTrajectory};
 use pneuservo_interfaces::{ControllerTrace, EstimatorState, ObserverFriction, ValveCommand};
 use pneuservo_runtime::convert::{EstimatorStateExt, ValveCommandExt};
 use pneuservo_runtime::stage::{Cycle, SideWait, Skip, Stage, StepOutput};
@@ -60,9 +60,8 @@ fn published(out: StepOutput<ValveCommand, ControllerTrace>) -> (ValveCommand, C
 }
 
 fn assert_within_limits(p: &Params, c: &ValveCommand) {
-    assert!(c.has_finite_voltages(), "{c:?}");
-    assert!(c.u_v.abs() <= p.controller.u_limit_v, "{c:?}");
-    assert_eq!((c.u1_v, c.u2_v), (2.5 + c.u_v, 2.5 - c.u_v), "{c:?}");
+    assert!(c.u_v.is_finite() && c.u_v.abs() <= p.controller.u_limit_v, "{c:?}");
+    assert_eq!(c.valve_pair_v(), [2.5 + c.u_v, 2.5 - c.u_v], "{c:?}");
 }
 
 #[test]
@@ -77,8 +76,8 @@ fn mss_commands_are_core_s_law_on_the_reference_of_the_same_cycle() {
         assert_eq!(stage.side_wait(&cycle(&x, &s, Some(seq)), &x), None, "mss in real time never waits for the observer");
         let (command, trace) = published(stage.step(&cycle(&x, &s, Some(seq)), &x, None));
         let control = law.step(&trajectory.sample(p.period.cycle_time_s(seq)), &x.estimate(), &FrictionEstimate::default());
-        assert_eq!(command, ValveCommand::from_control(x.header, &control, command_mode::MSS), "seq {seq}");
-        assert_eq!((trace.header, trace.mode, trace.trajectory_generation), (x.header, command_mode::MSS, 1));
+        assert_eq!(command, ValveCommand::from_control(x.header, &control, CommandMode::Mss), "seq {seq}");
+        assert_eq!((trace.header, trace.mode(), trace.trajectory_generation), (x.header, Ok(CommandMode::Mss), 1));
     }
 }
 
@@ -141,7 +140,7 @@ fn mss_in_lockstep_waits_for_the_observer_and_ignores_its_estimate() {
     let mut fresh = ControllerStage::new(&p, &ControllerOptions::new(&p, true));
     let without = published(fresh.step(&cycle(&x, &s, None), &x, None));
     assert_eq!(with, without, "plain MSS does not use the friction estimate");
-    assert_eq!(with.0.mode, command_mode::MSS);
+    assert_eq!(with.0.mode(), Ok(CommandMode::Mss));
 }
 
 #[test]
@@ -151,11 +150,11 @@ fn a_missing_friction_estimate_falls_back_to_plain_mss_and_says_so() {
     let mut stage = ControllerStage::new(&p, &real_time(&p));
     let x0 = state(&p, 0, 0.0, 0.0);
     let (command, trace) = published(stage.step(&cycle(&x0, &s, None), &x0, Some(&friction(&p, 0, 12.0))));
-    assert_eq!((command.mode, trace.mode, trace.friction_hat_n), (command_mode::LUGRE, command_mode::LUGRE, 12.0));
+    assert_eq!((command.mode(), trace.mode(), trace.friction_hat_n), (Ok(CommandMode::Lugre), Ok(CommandMode::Lugre), 12.0));
 
     let x1 = state(&p, 1, 0.0, 0.0);
     let (command, trace) = published(stage.step(&cycle(&x1, &s, None), &x1, None));
-    assert_eq!((command.mode, trace.mode), (command_mode::LUGRE_FALLBACK_MSS, command_mode::LUGRE_FALLBACK_MSS));
+    assert_eq!((command.mode(), trace.mode()), (Ok(CommandMode::LugreFallbackMss), Ok(CommandMode::LugreFallbackMss)));
     assert_eq!(trace.friction_hat_n, 0.0, "the fallback uses no friction estimate");
     assert_within_limits(&p, &command);
     assert_eq!(stage.counters().fallback_cycles, 1);
@@ -180,20 +179,10 @@ fn non_finite_inputs_never_give_a_non_finite_command() {
         }
         let x = state(&p, seq, f64::NAN, 0.0);
         let (command, _) = published(stage.step(&cycle(&x, &s, Some(seq)), &x, None));
-        assert_eq!(command.flags & command_flags::NON_FINITE, command_flags::NON_FINITE, "{kind}: a NaN position is flagged");
+        assert!(command.flags.contains(CommandFlags::NON_FINITE), "{kind}: a NaN position is flagged");
         assert_eq!(command.u_v, 0.0, "{kind}: and neutral");
         assert!(stage.counters().non_finite >= 1);
     }
-}
-
-#[test]
-fn a_non_finite_command_is_replaced_by_a_flagged_neutral_one() {
-    let mut c = ValveCommand { u_v: f64::NAN, u1_v: f64::INFINITY, u2_v: 1.0, ..ValveCommand::default() };
-    c = c.neutral_if_non_finite();
-    assert_eq!((c.u_v, c.u1_v, c.u2_v), (0.0, 2.5, 2.5));
-    assert_ne!(c.flags & command_flags::NON_FINITE, 0);
-    let fine = ValveCommand { u_v: 1.0, u1_v: 3.5, u2_v: 1.5, ..ValveCommand::default() };
-    assert_eq!(fine.neutral_if_non_finite(), fine);
 }
 
 #[test]
@@ -213,6 +202,6 @@ fn a_new_trajectory_rebuilds_the_law_from_its_start_cycle() {
         assert_eq!(trace.trajectory_generation, 2);
         assert_eq!(trace.x1d_m, second.sample(p.period.cycle_time_s(seq - 50)).x_m, "t = 0 at its start cycle");
         let control = fresh.step(&second.sample(p.period.cycle_time_s(seq - 50)), &x.estimate(), &FrictionEstimate::default());
-        assert_eq!(command, ValveCommand::from_control(x.header, &control, command_mode::MSS), "seq {seq}: a fresh law");
+        assert_eq!(command, ValveCommand::from_control(x.header, &control, CommandMode::Mss), "seq {seq}: a fresh law");
     }
 }

@@ -1,70 +1,18 @@
-//! libcomedi, loaded at run time: only the functions the backend uses, with the C types of
-//! comedilib's `include/comedilib.h`. Every `unsafe` of the comedi backend is in this file.
+//! libcomedi, loaded at run time: only the functions the backend uses, with the C declarations
+//! of `pneuservo_board_ffi::comedi` (the simulated board exports the same). Every `unsafe` of
+//! the comedi backend is in this file.
 
-use std::ffi::{c_char, c_int, c_uint, c_void, CStr, CString};
+use std::ffi::{c_int, c_uint, c_void, CStr, CString};
 
 use libloading::Library;
 
 pub use crate::board::LoadError;
 
-/// `lsampl_t`.
-pub type LsamplT = c_uint;
-
-/// `comedi_range`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy)]
-pub struct ComediRange {
-    pub min: f64,
-    pub max: f64,
-    pub unit: c_uint,
-}
-
-/// `comedi_insn`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy)]
-pub struct ComediInsn {
-    pub insn: c_uint,
-    pub n: c_uint,
-    pub data: *mut LsamplT,
-    pub subdev: c_uint,
-    pub chanspec: c_uint,
-    pub unused: [c_uint; 3],
-}
-
-/// `comedi_insnlist`.
-#[repr(C)]
-#[derive(Debug)]
-pub struct ComediInsnlist {
-    pub n_insns: c_uint,
-    pub insns: *mut ComediInsn,
-}
-
-/// `INSN_READ` = 0 | INSN_MASK_READ.
-pub const INSN_READ: c_uint = 0x0400_0000;
-
-/// `CR_PACK(chan, rng, aref)`.
-pub fn cr_pack(chan: u32, range: u32, aref: u32) -> c_uint {
-    ((aref & 0x3) << 24) | ((range & 0xff) << 16) | chan
-}
-
-pub const SUBD_AI: c_int = 1;
-pub const SUBD_AO: c_int = 2;
-pub const UNIT_VOLT: c_uint = 0;
-pub const AREF_GROUND: c_uint = 0;
-
-type OpenFn = unsafe extern "C" fn(*const c_char) -> *mut c_void;
-type CloseFn = unsafe extern "C" fn(*mut c_void) -> c_int;
-type FindSubdeviceFn = unsafe extern "C" fn(*mut c_void, c_int, c_uint) -> c_int;
-type NChannelsFn = unsafe extern "C" fn(*mut c_void, c_uint) -> c_int;
-type NRangesFn = unsafe extern "C" fn(*mut c_void, c_uint, c_uint) -> c_int;
-type MaxdataFn = unsafe extern "C" fn(*mut c_void, c_uint, c_uint) -> LsamplT;
-type RangeFn = unsafe extern "C" fn(*mut c_void, c_uint, c_uint, c_uint) -> *mut ComediRange;
-type DataReadFn = unsafe extern "C" fn(*mut c_void, c_uint, c_uint, c_uint, c_uint, *mut LsamplT) -> c_int;
-type DataWriteFn = unsafe extern "C" fn(*mut c_void, c_uint, c_uint, c_uint, c_uint, LsamplT) -> c_int;
-type InsnlistFn = unsafe extern "C" fn(*mut c_void, *mut ComediInsnlist) -> c_int;
-type ErrnoFn = unsafe extern "C" fn() -> c_int;
-type StrerrorFn = unsafe extern "C" fn(c_int) -> *const c_char;
-
+use pneuservo_board_ffi::comedi::{
+    cr_pack, CloseFn, ComediInsn, ComediInsnlist, DataReadFn, DataWriteFn, ErrnoFn, FindSubdeviceFn, InsnlistFn, LsamplT, MaxdataFn, NChannelsFn,
+    NRangesFn, OpenFn, RangeFn, StrerrorFn, AREF_GROUND, INSN_READ,
+};
+pub use pneuservo_board_ffi::comedi::{ComediRange, SUBD_AI, SUBD_AO, UNIT_VOLT};
 
 /// The loaded library. The function pointers stay valid while `_lib` is alive (it is dropped
 /// last, with the struct).

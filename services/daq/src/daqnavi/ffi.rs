@@ -1,8 +1,9 @@
 //! Advantech DAQNavi (`libbiodaq.so`), loaded at run time. Its ANSI-C interface (`bdaqctrl.h`
 //! with `_BDAQ_C_INTERFACE`, DAQNavi 4) exports one symbol, `AdxDaqNaviLibInitialize`, which
 //! returns the library's function tables; the header's `InstantAiCtrl_*` functions are inline
-//! calls through them. This module binds only the entries the backend uses, by their table index
-//! and with the header's exact C types. Every `unsafe` of the daqnavi backend is in this file.
+//! calls through them. This module binds the entries the backend uses, by the table indices and
+//! C types of `pneuservo_board_ffi::daqnavi` (the simulated board builds its tables from the
+//! same). Every `unsafe` of the daqnavi backend is in this file.
 
 use std::ffi::c_void;
 use std::rc::Rc;
@@ -11,74 +12,10 @@ use libloading::Library;
 
 pub use crate::board::LoadError;
 
-/// `ErrorCode` (a C enum whose values go up to 0xE000FFFF).
-pub type ErrorCode = u32;
-pub const SUCCESS: ErrorCode = 0;
-/// `Scenario`.
-pub const SCE_INSTANT_AI: i32 = 1 << 0;
-pub const SCE_INSTANT_AO: i32 = 1 << 3;
-/// `AccessMode::ModeWrite`.
-pub const MODE_WRITE: i32 = 1;
-/// `MAX_DEVICE_DESC_LEN`.
-pub const MAX_DEVICE_DESC_LEN: usize = 64;
-
-/// `DeviceInformation` (wchar_t is 32 bit on Linux).
-#[repr(C)]
-#[derive(Debug, Clone, Copy)]
-pub struct DeviceInformation {
-    pub device_number: i32,
-    pub device_mode: i32,
-    pub module_index: i32,
-    pub description: [libc::wchar_t; MAX_DEVICE_DESC_LEN],
-}
-
-/// `DaqNaviLib`: version and the function tables (`DAQ_FN const *`).
-#[repr(C)]
-#[derive(Debug)]
-pub struct DaqNaviLib {
-    pub version: i32,
-    pub revision: i32,
-    pub global: *const *const c_void,
-    pub base: *const *const c_void,
-    pub ai: *const *const c_void,
-    pub ao: *const *const c_void,
-    pub dio: *const *const c_void,
-    pub cntr: *const *const c_void,
-}
-
-/// The table entries used, `(table, index)` as in bdaqctrl.h.
-pub mod index {
-    pub const GBL_ENUM_TO_STRING: usize = 3;
-    pub const BASE_ARRAY_GET_LENGTH: usize = 1;
-    pub const BASE_ARRAY_GET_ITEM: usize = 2;
-    pub const BASE_DISPOSE: usize = 84;
-    pub const BASE_SET_SELECTED_DEVICE: usize = 86;
-    pub const BASE_CREATE: usize = 91;
-    pub const AI_CHANNEL_SET_VALUE_RANGE: usize = 8;
-    pub const AI_FEATURES_GET_RESOLUTION: usize = 22;
-    pub const AI_GET_FEATURES: usize = 58;
-    pub const AI_GET_CHANNELS: usize = 59;
-    pub const AI_GET_CHANNEL_COUNT: usize = 60;
-    pub const AI_READ_ANY: usize = 61;
-    pub const AO_CHANNEL_SET_VALUE_RANGE: usize = 2;
-    pub const AO_FEATURES_GET_RESOLUTION: usize = 5;
-    pub const AO_GET_FEATURES: usize = 25;
-    pub const AO_GET_CHANNELS: usize = 26;
-    pub const AO_GET_CHANNEL_COUNT: usize = 27;
-    pub const AO_WRITE_ANY: usize = 32;
-}
-
-type InitializeFn = unsafe extern "C" fn() -> *const DaqNaviLib;
-type EnumToStringFn = unsafe extern "C" fn(*const libc::wchar_t, i32, i32, *mut libc::wchar_t) -> ErrorCode;
-type CreateFn = unsafe extern "C" fn(i32) -> *mut c_void;
-type DisposeFn = unsafe extern "C" fn(*mut c_void);
-type SelectFn = unsafe extern "C" fn(*mut c_void, *const DeviceInformation) -> ErrorCode;
-type GetPtrFn = unsafe extern "C" fn(*mut c_void) -> *mut c_void;
-type GetI32Fn = unsafe extern "C" fn(*mut c_void) -> i32;
-type GetItemFn = unsafe extern "C" fn(*mut c_void, i32) -> *mut c_void;
-type SetRangeFn = unsafe extern "C" fn(*mut c_void, i32) -> ErrorCode;
-type AnyFn = unsafe extern "C" fn(*mut c_void, i32, i32, *mut c_void, *mut f64) -> ErrorCode;
-
+use pneuservo_board_ffi::daqnavi::{
+    index, is_error, to_wide, AnyFn, CreateFn, DaqNaviLib, DeviceInformation, DisposeFn, EnumToStringFn, ErrorCode, GetI32Fn, GetItemFn, GetPtrFn,
+    InitializeFn, SelectFn, SetRangeFn, MAX_DEVICE_DESC_LEN, MODE_WRITE, SCE_INSTANT_AI, SCE_INSTANT_AO, SUCCESS,
+};
 
 /// The loaded library and its tables (valid while `_lib` lives, which is as long as this).
 pub struct DaqNavi {
@@ -98,11 +35,6 @@ pub struct Ctrl {
     lib: Rc<DaqNavi>,
     obj: *mut c_void,
     ai: bool,
-}
-
-/// The header's wide strings (wchar_t, NUL-terminated).
-pub fn to_wide(s: &str) -> Vec<libc::wchar_t> {
-    s.chars().map(|c| c as libc::wchar_t).chain(std::iter::once(0)).collect()
 }
 
 impl DaqNavi {
@@ -157,7 +89,7 @@ impl DaqNavi {
 
 fn check(lib: &DaqNavi, rc: ErrorCode) -> Result<(), String> {
     // Warnings (0xA...) are not failures.
-    if rc == SUCCESS || rc & 0xF000_0000 != 0xE000_0000 {
+    if !is_error(rc) {
         Ok(())
     } else {
         Err(lib.error_text(rc))
