@@ -10,7 +10,7 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::TestRunner;
-use pneuservo_proptest_harness::{report, run_table, Target};
+use pneuservo_proptest_harness::report;
 
 use pneuservo_core::control::compensator::Compensator;
 use pneuservo_core::control::controller_for;
@@ -164,14 +164,10 @@ fn config_text_and_overrides_never_panic(runner: &mut TestRunner) -> Result<(), 
     }))
 }
 
-pub const TARGETS: [Target; 5] = [
-    Target { name: "controller commands", check: controller_commands_are_always_finite_and_within_limits },
-    Target { name: "estimator steps", check: estimator_recovers_from_any_reading },
-    Target { name: "observer steps", check: observer_stays_bounded },
-    Target { name: "trajectory specs", check: trajectory_specs_parse_or_are_refused },
-    Target { name: "config text and --set", check: config_text_and_overrides_never_panic },
-];
-
-fn main() {
-    run_table(&TARGETS)
+pneuservo_proptest_harness::property_targets! {
+    "controller commands" => controller_commands_are_always_finite_and_within_limits,
+    "estimator steps" => estimator_recovers_from_any_reading,
+    "observer steps" => observer_stays_bounded,
+    "trajectory specs" => trajectory_specs_parse_or_are_refused,
+    "config text and --set" => config_text_and_overrides_never_panic,
 }

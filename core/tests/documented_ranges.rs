@@ -3,7 +3,7 @@
 //! an error naming that key, and `LO` and `HI` (for `> 0`: 1e-6 and 1e6) pass that key's own
 //! check.
 
-use pneuservo_core::config::{Config, DEFAULT_CONFIG_TOML};
+use pneuservo_core::config::{default_config_toml, Config};
 use pneuservo_core::config::params::Params;
 
 /// What the docs allow, per key.
@@ -19,7 +19,7 @@ enum Documented {
 fn documented() -> Vec<(String, String, Documented)> {
     let mut out = Vec::new();
     let mut section = String::new();
-    for line in DEFAULT_CONFIG_TOML.lines() {
+    for line in default_config_toml().lines() {
         let bare = line.trim_start_matches('#').trim_start();
         if let Some(header) = bare.strip_prefix('[') {
             section = header.split(']').next().unwrap_or_default().to_string();

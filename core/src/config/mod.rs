@@ -19,6 +19,7 @@ pub mod validate;
 
 mod controller;
 mod design;
+mod documented;
 mod plant;
 mod profiles;
 mod sensors;
@@ -37,9 +38,7 @@ pub use self::sensors::{SensorConfig, SensorProfile};
 pub use self::services::{LoggerConfig, SafeState, SafetyConfig, ViewerConfig};
 pub use self::truth::{TruthConfig, TruthFrictionConfig, TruthLugreSetConfig, TruthRigConfig, TruthSensorConfig};
 
-/// The complete default configuration, commented, as `pneuservo config default` prints it.
-/// A unit test checks that it parses to exactly [`Config::default`].
-pub const DEFAULT_CONFIG_TOML: &str = include_str!("../default_config.toml");
+pub use self::documented::default_config_toml;
 
 /// The whole configuration file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -136,25 +135,6 @@ mod tests {
         assert!(e.contains("mass_kgg") && e.contains("line 2"), "{e}");
         let e = base.layered("[rig]\nmass_kg = \"heavy\"\n").expect_err("wrong type").to_string();
         assert!(e.contains("mass_kg") && e.contains("line 2"), "{e}");
-    }
-
-    #[test]
-    fn the_printed_default_is_the_default() {
-        let parsed = Config::from_toml_str(DEFAULT_CONFIG_TOML).expect("default config parses");
-        assert_eq!(parsed, Config::default());
-    }
-
-    #[test]
-    fn the_printed_default_names_every_key() {
-        let full = Config::default().to_toml_string();
-        let documented: Vec<&str> = DEFAULT_CONFIG_TOML.lines().collect();
-        for line in full.lines() {
-            let Some((key, _)) = line.split_once(" = ") else { continue };
-            assert!(
-                documented.iter().any(|d| d.trim_start_matches("# ").starts_with(&format!("{key} = "))),
-                "key {key} is not documented in default_config.toml"
-            );
-        }
     }
 
     #[test]

@@ -184,7 +184,7 @@ pub fn rows() -> Vec<ProfileRow> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::DEFAULT_CONFIG_TOML;
+    use crate::config::default_config_toml;
 
     /// The line of `key` (set or commented out) in its section of `text`.
     fn toml_line<'a>(text: &'a str, key: &str) -> Option<&'a str> {
@@ -212,7 +212,7 @@ mod tests {
     #[test]
     fn the_default_config_text_states_the_table() {
         for row in rows() {
-            let line = toml_line(DEFAULT_CONFIG_TOML, row.key).unwrap_or_else(|| panic!("{} is not in default_config.toml", row.key));
+            let line = toml_line(default_config_toml(), row.key).unwrap_or_else(|| panic!("{} is not in default_config.toml", row.key));
             let comment = line.split_once(" # ").map(|(_, c)| c.trim()).unwrap_or_else(|| panic!("{}: no comment", row.key));
             assert!(comment.ends_with(&stated(&row)), "{}: default_config.toml says `{comment}`, the table `…{}`", row.key, stated(&row));
         }
@@ -234,11 +234,11 @@ mod tests {
             ("sensors.pressure_offset_pa", d.pressure_offset_pa),
         ];
         for (key, value) in numbers {
-            let line = toml_line(DEFAULT_CONFIG_TOML, key).expect("documented");
+            let line = toml_line(default_config_toml(), key).expect("documented");
             let written = line.trim_start_matches("# ").split_once(" = ").and_then(|(_, v)| v.split_whitespace().next()).expect("a value");
             assert_eq!(written.parse::<f64>().expect("a number"), value, "{key}: `{line}`");
         }
-        assert!(toml_line(DEFAULT_CONFIG_TOML, "sensors.velocity_measured").expect("documented").contains(&format!("= {}", d.velocity_measured)));
+        assert!(toml_line(default_config_toml(), "sensors.velocity_measured").expect("documented").contains(&format!("= {}", d.velocity_measured)));
     }
 
     #[test]

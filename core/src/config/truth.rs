@@ -178,7 +178,7 @@ impl TruthLugreSetConfig {
 mod tests {
     use crate::simulation::closed_loop::simulate;
     use crate::config::params::PlantModel;
-    use crate::config::{Config, DEFAULT_CONFIG_TOML};
+    use crate::config::{default_config_toml, Config};
     use crate::config::params::Params;
     use crate::trajectory::Trajectory;
 
@@ -264,7 +264,7 @@ mod tests {
     #[test]
     fn the_printed_default_documents_every_truth_key() {
         let mut sections: Vec<(String, Vec<String>)> = Vec::new();
-        for line in DEFAULT_CONFIG_TOML.lines() {
+        for line in default_config_toml().lines() {
             let line = line.trim_start_matches('#').trim();
             let header = line.strip_prefix('[').and_then(|l| l.split_once(']'));
             if let Some((header, _)) = header.filter(|(_, rest)| rest.trim().is_empty() || rest.trim_start().starts_with('#')) {
@@ -310,7 +310,7 @@ mod tests {
         assert_eq!(documented_sensors, fields_sorted, "[truth.sensors] keys documented vs defined");
         assert!(fields.iter().all(|k| documented("sensors").contains(k)), "every [truth.sensors] key is a [sensors] key");
         // And uncommenting them all gives a config that parses and is valid.
-        let uncommented: String = DEFAULT_CONFIG_TOML
+        let uncommented: String = default_config_toml()
             .split_once("# [truth]")
             .map(|(_, tail)| format!("[truth]{tail}"))
             .expect("a [truth] section")

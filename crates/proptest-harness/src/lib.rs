@@ -14,6 +14,20 @@ pub struct Target {
     pub check: fn(&mut TestRunner) -> Result<(), String>,
 }
 
+/// An example file's target list and its `main` ([`run_table`] over them):
+/// `property_targets! { "name" => check_fn, ... }` defines `pub const TARGETS: &[Target]`.
+#[macro_export]
+macro_rules! property_targets {
+    ($($name:literal => $check:path),* $(,)?) => {
+        pub const TARGETS: &[$crate::Target] = &[$($crate::Target { name: $name, check: $check }),*];
+
+        #[allow(dead_code)] // a test binary that includes the example has its own entry points
+        fn main() {
+            $crate::run_table(TARGETS)
+        }
+    };
+}
+
 /// Cases a long run makes per target when none are given.
 pub const LONG_RUN_CASES: u32 = 100_000;
 

@@ -15,7 +15,7 @@ use std::sync::OnceLock;
 
 use proptest::prelude::*;
 use proptest::test_runner::TestRunner;
-use pneuservo_proptest_harness::{report, run_table, Target};
+use pneuservo_proptest_harness::report;
 
 use pneuservo_core::config::Config;
 use pneuservo_core::config::params::Params;
@@ -264,15 +264,11 @@ fn frames_round_trip(runner: &mut TestRunner) -> Result<(), String> {
     }))
 }
 
-pub const TARGETS: [Target; 6] = [
-    Target { name: "arbitrary bytes", check: arbitrary_bytes },
-    Target { name: "framed garbage", check: framed_garbage },
-    Target { name: "bit flips", check: bit_flips },
-    Target { name: "truncations", check: truncations },
-    Target { name: "records round trip", check: records_round_trip },
-    Target { name: "frames round trip", check: frames_round_trip },
-];
-
-fn main() {
-    run_table(&TARGETS)
+pneuservo_proptest_harness::property_targets! {
+    "arbitrary bytes" => arbitrary_bytes,
+    "framed garbage" => framed_garbage,
+    "bit flips" => bit_flips,
+    "truncations" => truncations,
+    "records round trip" => records_round_trip,
+    "frames round trip" => frames_round_trip,
 }

@@ -6,7 +6,7 @@
 mod properties;
 
 fn check(name: &str) {
-    pneuservo_proptest_harness::check(&properties::TARGETS, name, 256);
+    pneuservo_proptest_harness::check(properties::TARGETS, name, 256);
 }
 
 #[test]

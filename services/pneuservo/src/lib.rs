@@ -17,7 +17,7 @@ use std::io::Write;
 
 use anyhow::{Context, Result};
 use cli::{Cli, Command, ConfigCommand, LogCommand, ExperimentCommand, IdentifyCommand, RigCommand};
-use pneuservo_core::config::DEFAULT_CONFIG_TOML;
+use pneuservo_core::config::default_config_toml;
 use pneuservo_runtime::same_file::refuse_output_over_input;
 
 /// `tracing` to stderr, filtered by `RUST_LOG`; coloured only on a terminal.
@@ -110,7 +110,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             Ok(())
         }
         Command::Config(ConfigCommand::Default) => {
-            out.write_all(DEFAULT_CONFIG_TOML.as_bytes()).context("cannot write to stdout")
+            out.write_all(default_config_toml().as_bytes()).context("cannot write to stdout")
         }
         Command::Config(ConfigCommand::Check { file, set, allow_unstable }) => {
             let loaded = model::load(Some(&file), &set)?;
