@@ -1,7 +1,8 @@
 //! The one rule for a command on its way to a valve: a finite value is clamped to its limits,
-//! anything else (NaN, ±inf) becomes the safe value. The control law, the plant, the DAQ board,
-//! the controller service and the clock master all call this, so they cannot disagree on what a
-//! non-finite command turns into: it never reaches a valve.
+//! anything else (NaN, ±inf) becomes the safe value. Each process applies it once, where its
+//! value leaves for a valve: the controller in its law (u), the plant simulator and the DAQ
+//! board where they apply the valve voltages. So they cannot disagree on what a non-finite
+//! command turns into, and it never reaches a valve.
 
 use crate::model::gas::VALVE_NEUTRAL_V;
 
@@ -43,11 +44,6 @@ pub fn is_finite(value: f64) -> bool {
     value.is_finite()
 }
 
-/// Whether every voltage of a command is finite.
-pub fn all_finite(values: &[f64]) -> bool {
-    values.iter().all(|&v| is_finite(v))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -64,6 +60,5 @@ mod tests {
         let u = CommandLimit::symmetric(2.0);
         assert_eq!([u.apply(3.0), u.apply(-3.0), u.apply(0.5)], [2.0, -2.0, 0.5]);
         assert_eq!(u.clamp_finite(-3.0), Some(-2.0));
-        assert!(all_finite(&[0.0, 5.0, -1e300]) && !all_finite(&[0.0, f64::NAN]) && all_finite(&[]));
     }
 }
