@@ -3,8 +3,9 @@
 use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"PNEULOG\0";
-/// Bumped whenever a byte of the layout or of a logged type changes (3: the header carries the
-/// run's design; version 2 logs, the same but for that, are still read).
+/// Bumped whenever a byte of the layout or of a logged type changes. 3: the header carries the
+/// run's design, the command carries u alone and the status flags share the measurement's bits;
+/// version 2 logs (no design, the old records: `format_v2`) are still read.
 pub const FORMAT_VERSION: u32 = 3;
 /// The version before the design was in the header: read as a header without one.
 pub const FORMAT_VERSION_WITHOUT_DESIGN: u32 = 2;

@@ -4,8 +4,8 @@
 //! loop around it ([`super::run_clock_master`]) receives, waits, publishes and notifies.
 //!
 //! The watchdog's rules:
-//! * a command is taken only if it is of the cycle in force ([`crate::staleness`]) and all its
-//!   voltages are finite; any other is counted as late and never reaches a valve;
+//! * a command is taken only if it is of the cycle in force ([`crate::staleness`]) and its u is
+//!   finite (the clock master's one finite guard); any other is counted as late and never reaches a valve;
 //! * a cycle without its command holds the last command taken; before the first one, the safe
 //!   state of the config (so a missed cycle never holds a guess);
 //! * `safety.max_missed_cycles` consecutive misses put the valves into the safe state;
@@ -17,7 +17,7 @@
 
 use pneuservo_core::config::params::Params;
 use pneuservo_core::config::SafeState;
-use pneuservo_interfaces::samples::{io_status_flags, status_bits, watchdog};
+use pneuservo_interfaces::samples::{CycleFlags, Watchdog};
 use pneuservo_interfaces::{CycleHeader, IoStatus, ValveCommand};
 
 use super::{safe_voltages, BackendFault, ClockOptions};
@@ -83,8 +83,7 @@ pub struct CycleOutcome {
     pub seq: u64,
     /// The voltages the valves were left at for the period, V.
     pub valves: (f64, f64),
-    /// [`watchdog`].
-    pub watchdog: u32,
+    pub watchdog: Watchdog,
     /// Set in the cycle the valves went safe (the loop says so once).
     pub entered_safe_state: Option<SafeCause>,
     /// Set in the cycle a fresh command ended the safe state.
@@ -93,8 +92,8 @@ pub struct CycleOutcome {
     pub ends_run: bool,
     /// The counters after this cycle.
     pub counters: ClockCounters,
-    /// [`io_status_flags`].
-    pub flags: u32,
+    /// SIMULATED, LOCKSTEP, FINISHED.
+    pub flags: CycleFlags,
 }
 
 /// The timing figures of `io/status`, measured by the loop.
@@ -118,7 +117,7 @@ impl CycleOutcome {
             missed_cycles: self.counters.missed_cycles,
             safe_state_cycles: self.counters.safe_state_cycles,
             consecutive_missed: self.counters.consecutive_missed,
-            watchdog: self.watchdog,
+            watchdog: self.watchdog.into(),
             latency_p50_ns: timing.latency_p50_ns,
             latency_p99_ns: timing.latency_p99_ns,
             latency_max_ns: timing.latency_max_ns,
@@ -166,18 +165,25 @@ impl ClockCycle {
     }
 
     /// The status bits of this cycle's measurement, `fault` being the backend's after its sample.
-    pub fn measurement_bits(&self, fault: Option<BackendFault>) -> u32 {
-        let mut bits = 0;
-        let set = |on: bool, bit: u32| if on { bit } else { 0 };
-        bits |= set(self.config.simulated, status_bits::SIMULATED) | set(self.config.lockstep, status_bits::LOCKSTEP);
-        bits |= set(self.previous_missed, status_bits::COMMAND_MISSED);
-        bits | set(self.in_safe_state || fault.is_some(), status_bits::SAFE_STATE)
+    pub fn measurement_bits(&self, fault: Option<BackendFault>) -> CycleFlags {
+        let mut bits = self.base_flags();
+        bits.set(CycleFlags::COMMAND_MISSED, self.previous_missed);
+        bits.set(CycleFlags::SAFE_STATE, self.in_safe_state || fault.is_some());
+        bits
+    }
+
+    /// The flags every sample of the run carries.
+    fn base_flags(&self) -> CycleFlags {
+        let mut bits = CycleFlags::empty();
+        bits.set(CycleFlags::SIMULATED, self.config.simulated);
+        bits.set(CycleFlags::LOCKSTEP, self.config.lockstep);
+        bits
     }
 
     /// Whether `command`, received while the cycle in force waits for its command, is that
     /// command (`have_one`: one was taken already). Any other is counted as late.
     pub fn take(&mut self, command: &ValveCommand, have_one: bool) -> bool {
-        let taken = !have_one && freshness(command.header.seq, self.seq) == Freshness::Current && command.has_finite_voltages();
+        let taken = !have_one && freshness(command.header.seq, self.seq) == Freshness::Current && command.u_v.is_finite();
         self.counters.late_commands += u64::from(!taken);
         taken
     }
@@ -191,16 +197,16 @@ impl ClockCycle {
         let (mut valves, mut state) = match (fault, command) {
             (Some(_), command) => {
                 if let Some(c) = command {
-                    self.held = (c.u1_v, c.u2_v);
+                    self.held = c.valve_pair_v().into();
                 }
-                (self.safe, watchdog::SAFE_STATE)
+                (self.safe, Watchdog::SafeState)
             }
             (None, Some(c)) => {
                 left = std::mem::take(&mut self.in_safe_state);
                 self.counters.consecutive_missed = 0;
                 self.previous_missed = false;
-                self.held = (c.u1_v, c.u2_v);
-                (self.held, watchdog::OK)
+                self.held = c.valve_pair_v().into();
+                (self.held, Watchdog::Ok)
             }
             (None, None) => {
                 self.counters.missed_cycles += 1;
@@ -209,9 +215,9 @@ impl ClockCycle {
                 let consecutive = self.counters.consecutive_missed;
                 if consecutive >= self.config.max_missed_cycles {
                     entered = self.enter_safe_state(SafeCause::Missed { consecutive });
-                    (self.safe, watchdog::SAFE_STATE)
+                    (self.safe, Watchdog::SafeState)
                 } else {
-                    (self.held, watchdog::HOLDING)
+                    (self.held, Watchdog::Holding)
                 }
             }
         };
@@ -221,16 +227,14 @@ impl ClockCycle {
         if fault.is_none() && after_write.is_some() {
             entered = self.enter_safe_state(SafeCause::BoardFault).or(entered);
             write(self.safe.0, self.safe.1);
-            (valves, state) = (self.safe, watchdog::SAFE_STATE);
+            (valves, state) = (self.safe, Watchdog::SafeState);
         }
-        self.counters.safe_state_cycles += u64::from(state == watchdog::SAFE_STATE);
+        self.counters.safe_state_cycles += u64::from(state == Watchdog::SafeState);
         let seq = self.seq;
         self.seq += 1;
         self.counters.cycles = self.seq;
-        let mut flags = 0;
-        let set = |on: bool, bit: u32| if on { bit } else { 0 };
-        flags |= set(self.config.simulated, io_status_flags::SIMULATED) | set(self.config.lockstep, io_status_flags::LOCKSTEP);
-        flags |= set(self.done(), io_status_flags::FINISHED);
+        let mut flags = self.base_flags();
+        flags.set(CycleFlags::FINISHED, self.done());
         CycleOutcome {
             seq,
             valves,

@@ -6,6 +6,7 @@ use pneuservo_core::model::sensor::SensorReading;
 use pneuservo_core::config::params::Params;
 use pneuservo_interfaces::ports::{self, Listener, Notifier, Ports, Publisher, Subscriber};
 use pneuservo_interfaces::topics::{lifecycle, CONTROLLER_COMMAND, IO_STATUS, MEASUREMENT, OPERATOR_TRAJECTORY, PLANT_TRUTH, STAGE_BUFFER};
+use pneuservo_interfaces::samples::CycleFlags;
 use pneuservo_interfaces::{CycleHeader, IoStatus, Measurement, PlantTruth as TruthSample, Role, ValveCommand};
 
 use super::cycle::{ClockCycle, CycleConfig, CycleOutcome, SafeCause};
@@ -82,7 +83,7 @@ impl ClockPorts {
 
     /// Publishes the cycle's truth (simulator) and measurement, wakes the estimator and returns
     /// when the measurement went out (CLOCK_MONOTONIC, ns).
-    pub fn publish_measurement(&self, header: CycleHeader, reading: &SensorReading, truth: Option<PlantTruth>, bits: u32) -> anyhow::Result<u64> {
+    pub fn publish_measurement(&self, header: CycleHeader, reading: &SensorReading, truth: Option<PlantTruth>, bits: CycleFlags) -> anyhow::Result<u64> {
         if let (Some(publisher), Some(truth)) = (&self.truths, truth) {
             publisher.send_copy(TruthSample::from_core(header, &truth)).map_err(|e| failed("publish plant/truth", &e))?;
         }
