@@ -1,27 +1,22 @@
-//! Issue 11: the friction experiment on the rig stand-in (plain MSS, rig sensors) with a plant
-//! whose friction differs from the model, then the identification, offline.
+//! Issue 18: the whole friction identification cycle on the rig stand-in (rig sensors) with a
+//! plant whose friction differs from the model, offline (the process set runs the same steps):
+//! stage 1 (fast passes under plain MSS, force-controlled break-away ramps), its fit, stage 2
+//! (compensated passes under MSS + LuGre with stage 1's friction), the joint fit.
 
-use pneuservo_core::simulation::closed_loop::simulate;
-use pneuservo_core::config::{Config, SensorProfile};
-use pneuservo_core::identification::friction_experiment::default_speeds_m_s;
-use pneuservo_core::identification::{identify_friction, Estimate, FrictionIdentification, IdentSample, IdentifyError, PistonForce};
 use pneuservo_core::config::params::Params;
+use pneuservo_core::config::{Config, FrictionConfig, SensorProfile};
+use pneuservo_core::identification::cycle::{run_cycle_offline, stage1_config, CycleLayout};
+use pneuservo_core::identification::friction_experiment::{experiment_controller, ExperimentStage};
+use pneuservo_core::identification::{identify_friction, Estimate, IdentSample, IdentifyError, PistonForce};
+use pneuservo_core::simulation::closed_loop::simulate;
 use pneuservo_core::trajectory::Trajectory;
 
 const TRUTH: &str = include_str!("../../deploy/friction-truth.toml");
 
-fn experiment(spec: &str) -> (Params, Vec<IdentSample>) {
+fn truth_config() -> Config {
     let mut config = Config::from_toml_str(TRUTH).expect("truth config");
     config.sensors.profile = SensorProfile::Rig;
-    pneuservo_core::identification::friction_experiment::experiment_controller(&mut config);
-    let params = Params::new(&config).expect("valid");
-    let run = simulate(&params, &Trajectory::parse(spec).expect("spec"), None).expect("within the stroke");
-    (params, run.records.iter().map(IdentSample::from_record).collect())
-}
-
-fn default_spec() -> String {
-    let speeds: Vec<String> = default_speeds_m_s().iter().map(|v| v.to_string()).collect();
-    format!("friction:0.05,0.25,2@{}", speeds.join(","))
+    config
 }
 
 fn within(name: &str, e: &Estimate, truth: f64, tolerance: f64, failures: &mut Vec<String>) {
@@ -32,55 +27,40 @@ fn within(name: &str, e: &Estimate, truth: f64, tolerance: f64, failures: &mut V
     }
 }
 
+/// The issue's bounds: F_st, F_cl, σ2 within 10 %, v_s and n within 20 %, σ0 within 25 %; and
+/// tracking the 0.1 Hz sine with the identified set: RMS within 15 % and peak within 25 % of
+/// the true parameters' figures, both at most 30 % of the default parameters'.
 #[test]
-fn the_experiment_recovers_coulomb_viscous_and_stiffness_and_flags_what_it_cannot() {
-    let (params, samples) = experiment(&default_spec());
-    let id: FrictionIdentification = identify_friction(&samples, &PistonForce::new(&params.rig), &params.friction).expect("identified");
-    let t = &params.truth.friction;
+fn the_cycle_recovers_every_parameter_and_tracks_like_the_truth() {
+    let config = truth_config();
+    let report = run_cycle_offline(&config).expect("identified");
+    let id = &report.identification;
+    let t = config.truth.friction(&config.friction);
     let mut failures = Vec::new();
     for (dir, fit, truth) in [("extend", &id.extend, &t.extend), ("retract", &id.retract, &t.retract)] {
+        within(&format!("{dir} F_st N"), &fit.static_force_n, truth.static_force_n, 0.10, &mut failures);
         within(&format!("{dir} F_cl N"), &fit.coulomb_force_n, truth.coulomb_force_n, 0.10, &mut failures);
+        within(&format!("{dir} v_s m/s"), &fit.stribeck_velocity_m_s, truth.stribeck_velocity_m_s, 0.20, &mut failures);
+        within(&format!("{dir} n"), &fit.stribeck_exponent, truth.stribeck_exponent, 0.20, &mut failures);
         within(&format!("{dir} sigma2 N s/m"), &fit.viscous_n_s_per_m, truth.viscous_n_s_per_m, 0.10, &mut failures);
-        // Under plain MSS the stand-in sticks and slips below ≈ 0.1 m/s: no steady point in the
-        // Stribeck region, so F_st, v_s and n must come back flagged, with the model's values,
-        // not invented.
-        let model = params.friction.set(if dir == "extend" { 1.0 } else { -1.0 });
-        for (name, e, kept) in [
-            ("F_st", fit.static_force_n, model.static_force_n),
-            ("v_s", fit.stribeck_velocity_m_s, model.stribeck_velocity_m_s),
-            ("n", fit.stribeck_exponent, model.stribeck_exponent),
-        ] {
-            println!("{dir} {name:<22} not determined: kept {}", e.value);
-            if e.determined || e.value != kept {
-                failures.push(format!("{dir} {name}: {e:?} claims to be determined from stick-slip data"));
-            }
-        }
     }
     within("sigma0 N/m", &id.sigma0_n_per_m, t.sigma0_n_per_m, 0.25, &mut failures);
-    assert!(failures.is_empty(), "{failures:#?}");
-}
-
-/// The issue's tracking check, as far as it holds: MSS + LuGre (default design) on the same plant
-/// tracks the 0.1 Hz sine better with the identified `[friction]` than with the defaults. The
-/// goal of 10 % of the true parameters' error is not reached (F_st, v_s, n stay the model's; see
-/// the README), so it is printed, not asserted.
-#[test]
-fn the_identified_friction_tracks_better_than_the_defaults() {
-    let (params, samples) = experiment(&default_spec());
-    let id = identify_friction(&samples, &PistonForce::new(&params.rig), &params.friction).expect("identified");
-    let mut base = Config::from_toml_str(TRUTH).expect("truth config");
-    base.sensors.profile = SensorProfile::Rig;
-    let peak = |friction: pneuservo_core::config::FrictionConfig| {
-        let mut c = base.clone();
+    assert!(id.rejected.is_empty(), "{:?}", id.rejected);
+    let tracking = |friction: FrictionConfig| {
+        let mut c = config.clone();
         c.friction = friction;
         let p = Params::new(&c).expect("valid");
-        simulate(&p, &Trajectory::parse("sine:0.15,0.1,0.1").expect("spec"), None).expect("runs").metrics.ss_peak_error_m
+        let m = simulate(&p, &Trajectory::parse("sine:0.15,0.1,0.1").expect("spec"), None).expect("runs").metrics;
+        (m.ss_rms_error_m, m.ss_peak_error_m)
     };
-    let true_peak = peak(base.truth.friction(&base.friction));
-    let identified = peak(id.to_config(&base.friction));
-    let default = peak(base.friction.clone());
-    println!("ss peak error: true {:.2} mm, identified {:.2} mm ({:+.0} %), default {:.2} mm", true_peak * 1e3, identified * 1e3, (identified / true_peak - 1.0) * 100.0, default * 1e3);
-    assert!(identified < default, "identified {identified} vs default {default}");
+    let (true_rms, true_peak) = tracking(t.clone());
+    let (rms, peak) = tracking(id.to_config(&config.friction));
+    let (default_rms, default_peak) = tracking(config.friction.clone());
+    println!("0.1 Hz sine RMS / peak error: true {:.2} / {:.2} mm, identified {:.2} / {:.2} mm, default {:.2} / {:.2} mm", true_rms * 1e3, true_peak * 1e3, rms * 1e3, peak * 1e3, default_rms * 1e3, default_peak * 1e3);
+    if rms > 1.15 * true_rms || peak > 1.25 * true_peak || rms > 0.3 * default_rms || peak > 0.3 * default_peak {
+        failures.push(format!("tracking: identified {rms} / {peak} m vs true {true_rms} / {true_peak} m, default {default_rms} / {default_peak} m"));
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
 
 /// Why the slow passes give no point of the static curve (README, "Identifying your cylinder's
@@ -95,7 +75,7 @@ fn the_identified_friction_tracks_better_than_the_defaults() {
 fn a_slow_creep_is_a_soft_spring_and_dithers_below_the_static_curve() {
     let mut config = Config::from_toml_str(TRUTH).expect("truth config");
     config.sensors.profile = SensorProfile::Rig;
-    pneuservo_core::identification::friction_experiment::experiment_controller(&mut config);
+    experiment_controller(&mut config, ExperimentStage::PassesAndRamps);
     let params = Params::new(&config).expect("valid");
     let run = simulate(&params, &Trajectory::parse("trapezoid:0.05,0.15,0.003").expect("spec"), None).expect("within the stroke");
     let creep: Vec<_> = run.records.iter().filter(|r| (20.0..30.0).contains(&r.t_s)).collect();
@@ -115,15 +95,28 @@ fn a_slow_creep_is_a_soft_spring_and_dithers_below_the_static_curve() {
     assert!(friction < 0.75 * curve, "{friction} vs {curve}");
 }
 
+fn stage1(spec: &str) -> (Params, Vec<IdentSample>) {
+    let params = Params::new(&stage1_config(&truth_config())).expect("valid");
+    let run = simulate(&params, &Trajectory::parse(spec).expect("spec"), None).expect("within the stroke");
+    (params, run.records.iter().map(IdentSample::from_record).collect())
+}
+
 #[test]
-fn a_run_of_another_experiment_is_refused_with_what_is_missing() {
-    let (params, samples) = experiment("sine:0.15,0.1,0.5");
-    let err = identify_friction(&samples, &PistonForce::new(&params.rig), &params.friction).expect_err("no segments");
+fn runs_without_tests_or_without_steady_passes_are_refused_with_what_is_missing() {
+    let (params, samples) = stage1("sine:0.15,0.1,0.5");
+    let piston = PistonForce::new(&params.rig);
+    assert_eq!(identify_friction(&samples, &piston, &params.friction).expect_err("no tests"), IdentifyError::NoBreakaway);
+    // The passes alone (cut before the ramps): no break-away tests.
+    let spec = CycleLayout::default().stage1_spec(&params);
+    let (params, samples) = stage1(&spec);
+    let experiment = match Trajectory::parse(&spec).expect("spec") {
+        Trajectory::Friction(e) => e,
+        other => panic!("{other:?}"),
+    };
+    let cut = samples.iter().position(|s| s.t_s >= experiment.passes_end_s()).expect("passes end");
+    assert_eq!(identify_friction(&samples[..cut], &piston, &params.friction).expect_err("no tests"), IdentifyError::NoBreakaway);
+    // The ramps alone, without the passes: no steady segment.
+    let err = identify_friction(&samples[cut..], &piston, &params.friction).expect_err("no passes");
     assert!(matches!(err, IdentifyError::Direction { direction: "extend", .. }), "{err}");
     assert!(err.to_string().contains("0 steady constant-velocity segments, at least 8 needed"), "{err}");
-    // The passes alone, without the presliding phase: σ0 is what is missing.
-    let (params, samples) = experiment(&default_spec());
-    let cut = samples.len() - 8000;
-    let err = identify_friction(&samples[..cut], &PistonForce::new(&params.rig), &params.friction).expect_err("no presliding");
-    assert_eq!(err, IdentifyError::NoPresliding);
 }

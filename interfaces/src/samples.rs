@@ -110,6 +110,8 @@ pub mod command_mode {
     pub const LUGRE: u32 = 1;
     /// `lugre` configured but no friction estimate of this cycle: plain MSS for this cycle.
     pub const LUGRE_FALLBACK_MSS: u32 = 2;
+    /// The force loop of a friction experiment's break-away test: the trace's x3d is F_d.
+    pub const FORCE_TEST: u32 = 3;
 }
 
 /// `ValveCommand::flags` bits.

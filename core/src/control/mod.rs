@@ -3,8 +3,10 @@
 //! the submodules.
 
 pub mod compensator;
+pub mod force_loop;
 pub mod gains;
 pub mod input_gain;
+pub mod law;
 pub mod prediction;
 pub mod safe_command;
 
@@ -51,6 +53,8 @@ pub struct ControlOutput {
     pub saturated: bool,
     /// An input or intermediate was not finite: the command was replaced by neutral (u = 0).
     pub non_finite: bool,
+    /// The force loop of a break-away test made this command (x3d is F_d, ẋ3d1 is Ḟ_d).
+    pub force_test: bool,
 }
 
 /// s1 = x1 - x1d: the one definition shared by the observer and the controller.
@@ -153,6 +157,7 @@ impl MssController {
             u2_v: VALVE_NEUTRAL_V - u,
             saturated: !non_finite && u_unsat.abs() > self.u_limit_v,
             non_finite,
+            force_test: false,
         }
     }
 }

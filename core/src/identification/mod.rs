@@ -18,6 +18,10 @@
 //! σ1 ẇ ≈ 0.3 N s/m · 1 mm/s ≈ 0.4 mN, far below the pressure sensors' resolution (≈ 0.1 N), so
 //! the result keeps the configured value and says so.
 
+pub mod breakaway;
+pub mod breakaway_plan;
+pub mod cycle;
+pub mod joint_fit;
 pub mod friction_experiment;
 
 pub mod presliding;
@@ -28,8 +32,9 @@ use thiserror::Error;
 
 use crate::simulation::closed_loop::CycleRecord;
 use crate::config::{FrictionConfig, LugreSetConfig};
-use crate::model::friction::LugreModel;
+use crate::model::friction::{LugreModel, LugreSet};
 use crate::config::params::Rig;
+pub use breakaway::BreakawayTest;
 pub use segments::FrictionPoint;
 pub use stribeck_fit::{Estimate, StribeckFit};
 
@@ -45,6 +50,10 @@ pub struct IdentSample {
     pub x_ref_m: f64,
     pub v_ref_m_s: f64,
     pub a_ref_m_s2: f64,
+    /// The force loop of a break-away test ran this cycle.
+    pub force_test: bool,
+    /// Its demand F_d, N (0 outside the tests).
+    pub force_demand_n: f64,
 }
 
 impl IdentSample {
@@ -58,6 +67,8 @@ impl IdentSample {
             x_ref_m: r.reference.x_m,
             v_ref_m_s: r.reference.v_m_s,
             a_ref_m_s2: r.reference.a_m_s2,
+            force_test: r.control.force_test,
+            force_demand_n: if r.control.force_test { r.control.x3d_n } else { 0.0 },
         }
     }
 }
@@ -87,32 +98,72 @@ impl PistonForce {
 pub enum IdentifyError {
     #[error("cannot fit the {direction} direction: {why}")]
     Direction { direction: &'static str, why: String },
-    #[error("no presliding phase (a continuous reference motion of at most ±5 mm for at least 2 s), so σ0 cannot be identified")]
+    #[error("no force-controlled break-away tests (ramps of F_d logged by the force loop), so F_st, v_s, n and σ0 cannot be identified")]
+    NoBreakaway,
+    #[error("too little presliding creep below 0.3 F_st on the slow break-away ramps (<= 4.5 N/s), so σ0 cannot be identified")]
     NoPresliding,
 }
 
-/// The result: both directions' static parameters, σ0, and the points they came from.
+/// The result: both directions' static parameters, σ0, and the points and tests they came from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrictionIdentification {
     pub extend: StribeckFit,
     pub retract: StribeckFit,
     pub sigma0_n_per_m: Estimate,
     pub points: Vec<FrictionPoint>,
+    pub tests: Vec<BreakawayTest>,
+    /// Tests the fit left out, each with why.
+    pub rejected: Vec<String>,
 }
 
-/// Identifies the friction from the samples of one or more runs; what the data do not
-/// determine keeps `current`'s value (flagged) (concatenated; each run's
-/// segments are found on their own as long as the reference changes between runs).
+/// Rounds of σ0 from the creep and the joint fit (σ0 needs F_st, the fit needs σ0).
+const ROUNDS: usize = 2;
+
+/// Identifies the friction from the samples of one or more runs (concatenated; each run's
+/// segments and tests are found on their own as long as the reference changes between runs).
+/// Per direction: F_cl and σ2 first from the steady points alone (the start), then σ0 from the
+/// creep and the joint fit of the steady points and the break-away forces, in turn.
 pub fn identify_friction(samples: &[IdentSample], piston: &PistonForce, current: &LugreModel) -> Result<FrictionIdentification, IdentifyError> {
     let points = segments::friction_points(samples, piston);
-    let side = |direction: &'static str, extend: bool| {
-        let mine: Vec<FrictionPoint> = points.iter().filter(|p| p.is_steady() && (p.velocity_m_s > 0.0) == extend).copied().collect();
-        stribeck_fit::fit_stribeck(&mine, if extend { &current.extend } else { &current.retract }).map_err(|why| IdentifyError::Direction { direction, why })
+    let tests = breakaway::breakaway_tests(samples, piston);
+    if tests.is_empty() {
+        return Err(IdentifyError::NoBreakaway);
+    }
+    let rejected: Vec<String> = tests.iter().filter_map(BreakawayTest::rejection).collect();
+    let usable: Vec<&BreakawayTest> = tests.iter().filter(|t| t.rejection().is_none()).collect();
+    let steady = |extend: bool| -> Vec<FrictionPoint> { points.iter().filter(|p| p.is_steady() && (p.velocity_m_s > 0.0) == extend).copied().collect() };
+    let mine = |extend: bool| -> Vec<&BreakawayTest> { usable.iter().filter(|t| (t.sign > 0.0) == extend).copied().collect() };
+    let side = |direction: &'static str, extend: bool| -> Result<(Vec<FrictionPoint>, LugreSet), IdentifyError> {
+        let pts = steady(extend);
+        let configured = if extend { &current.extend } else { &current.retract };
+        let linear = stribeck_fit::fit_stribeck(&pts, configured).map_err(|why| IdentifyError::Direction { direction, why })?;
+        let highest = mine(extend).iter().filter_map(|t| t.breakaway_n).fold(0.0f64, f64::max);
+        let start = LugreSet {
+            coulomb_force_n: linear.coulomb_force_n.value,
+            viscous_n_s_per_m: linear.viscous_n_s_per_m.value,
+            static_force_n: if highest > 0.0 { highest } else { configured.static_force_n },
+            ..*configured
+        };
+        Ok((pts, start))
     };
-    let extend = side("extend", true)?;
-    let retract = side("retract", false)?;
-    let sigma0_n_per_m = presliding::bristle_stiffness(samples, piston).ok_or(IdentifyError::NoPresliding)?;
-    Ok(FrictionIdentification { extend, retract, sigma0_n_per_m, points })
+    let (ext_points, mut ext) = side("extend", true)?;
+    let (ret_points, mut ret) = side("retract", false)?;
+    let (ext_tests, ret_tests) = (mine(true), mine(false));
+    let mut fits = None;
+    let mut sigma0 = None;
+    for round in 0..ROUNDS {
+        let s0 = presliding::bristle_stiffness(&usable, |sign| if sign > 0.0 { ext.static_force_n } else { ret.static_force_n }).ok_or(IdentifyError::NoPresliding)?;
+        let fit = |direction: &'static str, pts: &[FrictionPoint], tests: &[&BreakawayTest], start: &LugreSet| {
+            joint_fit::fit_joint(pts, tests, start, round == 0, s0.value, current.sigma1_n_s_per_m, piston.mass_kg).map_err(|why| IdentifyError::Direction { direction, why })
+        };
+        let e = fit("extend", &ext_points, &ext_tests, &ext)?;
+        let r = fit("retract", &ret_points, &ret_tests, &ret)?;
+        (ext, ret) = (e.set(), r.set());
+        fits = Some((e, r));
+        sigma0 = Some(s0);
+    }
+    let ((extend, retract), sigma0_n_per_m) = fits.zip(sigma0).ok_or(IdentifyError::NoBreakaway)?;
+    Ok(FrictionIdentification { extend, retract, sigma0_n_per_m, points, tests, rejected })
 }
 
 impl FrictionIdentification {

@@ -18,9 +18,12 @@ pub const TAIL_FRACTION: f64 = 0.05;
 pub const MIN_SEGMENT_SAMPLES: usize = 50;
 /// A segment is a steady slide, and its mean force a point of the static curve, only if its
 /// position stays within this RMS of a smooth (quadratic) motion, m ...
-pub const MAX_WOBBLE_M: f64 = 3e-4;
+pub const MAX_WOBBLE_M: f64 = 2e-4;
 /// ... and its mean velocity is within this fraction of the reference's.
 pub const MAX_SPEED_DEVIATION: f64 = 0.1;
+/// ... and its mean force has a standard error of at most this, N (a slow pass that creeps
+/// with dither relaxes the bristles and wanders; its mean is no point of the curve).
+pub const MAX_STD_ERROR_N: f64 = 0.2;
 /// Batches for the standard error of a segment's mean force (the samples are correlated).
 const BATCHES: usize = 8;
 
@@ -66,9 +69,10 @@ pub fn cruise_runs(samples: &[IdentSample]) -> Vec<(usize, usize)> {
 }
 
 impl FrictionPoint {
-    /// A steady slide at the commanded speed (see [`MAX_WOBBLE_M`], [`MAX_SPEED_DEVIATION`]).
+    /// A steady slide at the commanded speed (see [`MAX_WOBBLE_M`], [`MAX_SPEED_DEVIATION`], [`MAX_STD_ERROR_N`]).
     pub fn is_steady(&self) -> bool {
         self.position_wobble_m <= MAX_WOBBLE_M
+            && self.friction_std_error_n <= MAX_STD_ERROR_N
             && (self.velocity_m_s - self.reference_velocity_m_s).abs() <= MAX_SPEED_DEVIATION * self.reference_velocity_m_s.abs()
     }
 }
@@ -150,6 +154,8 @@ mod tests {
                 v_ref_m_s: if cruise { 0.02 } else { 0.0 },
                 a_ref_m_s2: if cruise { 0.0 } else { 1.0 },
                 x_ref_m: 0.05 + 0.02 * t,
+                force_test: false,
+                force_demand_n: 0.0,
             });
         }
         let pts = friction_points(&samples, &piston());
@@ -163,7 +169,7 @@ mod tests {
     #[test]
     fn short_or_accelerating_runs_give_no_point() {
         let samples: Vec<IdentSample> = (0..40)
-            .map(|k| IdentSample { t_s: f64::from(k) * 1e-3, x_m: 0.1, p1_pa: 1e5, p2_pa: 1e5, x_ref_m: 0.1, v_ref_m_s: 0.1, a_ref_m_s2: 0.0 })
+            .map(|k| IdentSample { t_s: f64::from(k) * 1e-3, x_m: 0.1, p1_pa: 1e5, p2_pa: 1e5, x_ref_m: 0.1, v_ref_m_s: 0.1, a_ref_m_s2: 0.0, force_test: false, force_demand_n: 0.0 })
             .collect();
         assert!(friction_points(&samples, &piston()).is_empty());
         assert_eq!(cruise_runs(&samples), vec![(0, 40)]);

@@ -46,6 +46,19 @@ pub struct StribeckFit {
     pub points: usize,
 }
 
+impl StribeckFit {
+    /// The fitted values as a LuGre set.
+    pub fn set(&self) -> LugreSet {
+        LugreSet {
+            static_force_n: self.static_force_n.value,
+            coulomb_force_n: self.coulomb_force_n.value,
+            stribeck_velocity_m_s: self.stribeck_velocity_m_s.value,
+            stribeck_exponent: self.stribeck_exponent.value,
+            viscous_n_s_per_m: self.viscous_n_s_per_m.value,
+        }
+    }
+}
+
 /// Fewest points a direction needs: five parameters and some redundancy.
 pub const MIN_POINTS: usize = 8;
 

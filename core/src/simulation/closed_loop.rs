@@ -2,7 +2,8 @@
 //! steps in the very same order, one per process, so both produce bit-identical traces.
 
 use crate::control::compensator::Compensator;
-use crate::control::{controller_for, ControlOutput, MssController};
+use crate::control::law::{law_for, ControlLaw};
+use crate::control::ControlOutput;
 use crate::estimation::estimator::{Estimator, StateEstimate};
 use crate::model::friction::FrictionEstimate;
 use crate::control::gains::MssGains;
@@ -70,7 +71,7 @@ pub struct ClosedLoop {
     plant: Plant,
     estimator: Estimator,
     compensator: Compensator,
-    controller: MssController,
+    controller: ControlLaw,
     seq: u64,
 }
 
@@ -81,14 +82,14 @@ impl ClosedLoop {
             plant: Plant::new(params),
             estimator: Estimator::new(&params.estimator, &params.rig, params.period.s),
             compensator: Compensator::new(params),
-            controller: controller_for(params, &trajectory),
+            controller: law_for(params, &trajectory),
             params: params.clone(),
             trajectory,
             seq: 0,
         })
     }
 
-    pub fn controller(&self) -> &MssController {
+    pub fn controller(&self) -> &ControlLaw {
         &self.controller
     }
 
@@ -101,7 +102,7 @@ impl ClosedLoop {
         let reading = self.plant.measure();
         let estimate = self.estimator.step(&reading, ts);
         let friction = self.compensator.step(&estimate, &reference, ts);
-        let control = self.controller.step(&reference, &estimate, &friction);
+        let control = self.controller.step(t_s, &reference, &estimate, &friction);
         self.plant.advance(control.u1_v, control.u2_v, ts);
         let record = CycleRecord { seq: self.seq, t_s, reference, truth, reading, estimate, friction, control };
         self.seq += 1;

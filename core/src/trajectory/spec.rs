@@ -20,7 +20,7 @@ pub const DEFAULT_DWELL_S: f64 = 3.0;
 
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum TrajectoryError {
-    #[error("invalid trajectory `{spec}`: {why}; expected step:X[,RAMP_S[,FROM]], steps:X1,X2,...[@DWELL_S], sine:X0,A,F, trapezoid:X0,X1,V[,DWELL_S] or friction:X0,X1,PASSES@V1,V2,...")]
+    #[error("invalid trajectory `{spec}`: {why}; expected step:X[,RAMP_S[,FROM]], steps:X1,X2,...[@DWELL_S], sine:X0,A,F, trapezoid:X0,X1,V[,DWELL_S] or friction:X0,X1,PASSES@V1,V2,...[/F_MAX@R1,R2,...]")]
     Syntax { spec: String, why: String },
     #[error("trajectory `{spec}` leaves the stroke: {what} = {value} m is outside [0, {stroke_m}] m")]
     OutsideStroke { spec: String, what: &'static str, value: f64, stroke_m: f64 },
@@ -74,13 +74,24 @@ impl Trajectory {
                 Trajectory::Trapezoid(Trapezoid::new(x0, x1, v, dwell).map_err(syntax)?)
             }
             "friction" => {
-                let (head, speeds) = args.split_once('@').ok_or_else(|| syntax("missing `@V1,V2,...`".into()))?;
+                let (head, rest) = args.split_once('@').ok_or_else(|| syntax("missing `@V1,V2,...`".into()))?;
+                let (speeds, ramps) = match rest.split_once('/') {
+                    Some((speeds, ramps)) => {
+                        let (bound, rates) = ramps.split_once('@').ok_or_else(|| syntax("the ramps take /F_MAX@R1,R2,...".into()))?;
+                        let bound = match numbers(bound)?.as_slice() {
+                            [b] => *b,
+                            _ => return Err(syntax("the ramps take /F_MAX@R1,R2,...".into())),
+                        };
+                        (speeds, Some((bound, numbers(rates)?)))
+                    }
+                    None => (rest, None),
+                };
                 let (x0, x1, passes) = match numbers(head)?.as_slice() {
                     [x0, x1, p] if p.fract() == 0.0 && *p >= 0.0 && *p <= 1000.0 => (*x0, *x1, *p as u32),
                     [_, _, p] => return Err(syntax(format!("PASSES = {p} must be a whole number up to 1000"))),
                     _ => return Err(syntax("friction takes X0,X1,PASSES@V1,V2,...".into())),
                 };
-                Trajectory::Friction(FrictionExperiment::new(x0, x1, passes, numbers(speeds)?).map_err(syntax)?)
+                Trajectory::Friction(FrictionExperiment::new(x0, x1, passes, numbers(speeds)?, ramps).map_err(syntax)?)
             }
             other => return Err(syntax(format!("unknown kind `{other}`"))),
         };
@@ -118,12 +129,7 @@ impl Trajectory {
                 check("highest point", offset_m + amplitude_m)
             }
             Trajectory::Trapezoid(t) => check("X0", t.from_m).and_then(|()| check("X1", t.to_m)),
-            Trajectory::Friction(e) => {
-                let a = crate::identification::friction_experiment::PRESLIDING_AMPLITUDE_M;
-                check("X1", e.to_m)?;
-                check("X0 - presliding amplitude", e.from_m - a)?;
-                check("X0 + presliding amplitude", e.from_m + a)
-            }
+            Trajectory::Friction(e) => check("X0", e.from_m).and_then(|()| check("X1", e.to_m)),
         }
     }
 }
@@ -144,7 +150,14 @@ impl fmt::Display for Trajectory {
             Trajectory::Trapezoid(t) => write!(f, "trapezoid:{},{},{},{}", t.from_m, t.to_m, t.speed_m_s, t.dwell_s),
             Trajectory::Friction(e) => {
                 let list: Vec<String> = e.speeds_m_s.iter().map(|v| v.to_string()).collect();
-                write!(f, "friction:{},{},{}@{}", e.from_m, e.to_m, e.passes, list.join(","))
+                write!(f, "friction:{},{},{}@{}", e.from_m, e.to_m, e.passes, list.join(","))?;
+                match &e.ramps {
+                    Some(plan) => {
+                        let rates: Vec<String> = plan.rates_n_s.iter().map(|r| r.to_string()).collect();
+                        write!(f, "/{}@{}", plan.force_bound_n, rates.join(","))
+                    }
+                    None => Ok(()),
+                }
             }
         }
     }
@@ -177,6 +190,8 @@ mod tests {
             ("trapezoid:0.05,0.06,0.4", "too fast"),
             ("friction:0.05,0.25,1.5@0.1", "PASSES = 1.5"),
             ("friction:0.05,0.25,2", "missing `@"),
+            ("friction:0.05,0.25,2@0.1/45", "/F_MAX@R1"),
+            ("friction:0.05,0.25,2@0.1/45@", "ramp rates"),
         ] {
             let err = Trajectory::parse(spec).expect_err(spec).to_string();
             assert!(err.contains(says) && err.contains(spec), "{spec}: {err}");
@@ -184,7 +199,7 @@ mod tests {
         assert_eq!(Trajectory::parse("trapezoid:0.05,0.25,0.1").expect("ok"), Trajectory::Trapezoid(Trapezoid::new(0.05, 0.25, 0.1, 0.5).expect("ok")));
         let e = Trajectory::parse("trapezoid:0.05,0.35,0.1").expect("parses").check_stroke(0.3).expect_err("outside").to_string();
         assert!(e.contains("X1 = 0.35 m"), "{e}");
-        for spec in ["step:0.25", "step:0.25,0.2,0.05", "steps:0.01,0.05,0.1@3", "sine:0.15,0.1,0.5", "trapezoid:0.05,0.25,0.1,0.3", "friction:0.05,0.25,2@0.002,0.4"] {
+        for spec in ["step:0.25", "step:0.25,0.2,0.05", "steps:0.01,0.05,0.1@3", "sine:0.15,0.1,0.5", "trapezoid:0.05,0.25,0.1,0.3", "friction:0.05,0.25,2@0.002,0.4", "friction:0.05,0.25,2@0.1,0.4/45@2,4,8"] {
             let t = Trajectory::parse(spec).expect("ok");
             assert_eq!(Trajectory::parse(&t.to_string()).expect("ok"), t);
         }

@@ -1,12 +1,14 @@
 //! A logged run → the samples friction identification needs: the measurements of each cycle
 //! (raw position and pressures, as the board read them) joined by seq with the reference the
-//! controller followed in that cycle.
+//! controller followed in that cycle, and in a break-away test its force demand F_d (the
+//! trace's x3d in the `FORCE_TEST` mode).
 
 use std::path::Path;
 
 use anyhow::{bail, Context};
 use pneuservo_core::identification::IdentSample;
 use pneuservo_core::config::params::Params;
+use pneuservo_interfaces::samples::command_mode;
 use pneuservo_runlog::{Log, LogEnd, Record};
 
 /// One run's samples with the parameters it ran with.
@@ -39,6 +41,8 @@ pub fn ident_run(path: &Path) -> anyhow::Result<IdentRun> {
                 x_ref_m: t.x1d_m,
                 v_ref_m_s: t.x1d_dot_m_s,
                 a_ref_m_s2: t.x1d_ddot_m_s2,
+                force_test: t.mode == command_mode::FORCE_TEST,
+                force_demand_n: if t.mode == command_mode::FORCE_TEST { t.x3d_n } else { 0.0 },
             });
         }
     }

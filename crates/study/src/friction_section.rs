@@ -1,4 +1,4 @@
-//! The reproduction report's friction identification section (issue 11): the experiment on the
+//! The reproduction report's friction identification section (issues 11, 18): the cycle on the
 //! rig stand-in with a plant whose friction differs from the model, the fit, and MSS + LuGre
 //! tracking the 0.1 Hz sine with the true, the identified and the default friction parameters.
 
@@ -9,8 +9,7 @@ use std::time::Instant;
 use anyhow::Result;
 use pneuservo_core::simulation::closed_loop::simulate;
 use pneuservo_core::config::{Config, ControllerKind, FrictionConfig, SensorProfile};
-use pneuservo_core::identification::friction_experiment::default_speeds_m_s;
-use pneuservo_core::identification::{identify_friction, IdentSample, PistonForce};
+use pneuservo_core::identification::cycle::run_cycle_offline;
 use pneuservo_core::simulation::metrics::Metrics;
 use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
@@ -53,21 +52,20 @@ fn plant_config(base: &Config, kind: ControllerKind) -> Result<Config> {
     Ok(config)
 }
 
-/// Runs the experiment offline (the process set in lockstep gives the same bits), fits, and
-/// tracks the sine with each parameter set; draws the identification figure into `out`.
+/// Noise seeds the tracking figures are averaged over (one seed moves them by about ±25 %).
+pub const SEEDS: u64 = 6;
+
+/// Runs the identification cycle offline (the process set in lockstep runs the same steps),
+/// and tracks the sine with each parameter set, mean over [`SEEDS`] noise seeds; draws the
+/// identification figure into `out`.
 pub fn run(base: &Config, out: &Path) -> Result<FrictionSection> {
     let started = Instant::now();
-    let mut config = plant_config(base, ControllerKind::Mss)?;
-    pneuservo_core::identification::friction_experiment::experiment_controller(&mut config);
-    let params = Params::new(&config)?;
-    let speeds: Vec<String> = default_speeds_m_s().iter().map(|v| v.to_string()).collect();
-    let experiment = Trajectory::parse(&format!("friction:0.05,0.25,2@{}", speeds.join(",")))?;
-    let run = simulate(&params, &experiment, None)?;
-    let samples: Vec<IdentSample> = run.records.iter().map(IdentSample::from_record).collect();
-    let fit = identify_friction(&samples, &PistonForce::new(&params.rig), &params.friction)?;
+    let config = plant_config(base, ControllerKind::Mss)?;
+    let report = run_cycle_offline(&config)?;
+    let fit = report.identification;
     let current = config.friction.clone();
     let section = fit.to_config(&current);
-    let identified = Identified { identification: fit, current: current.clone(), section: section.clone(), runs: vec!["(offline experiment)".into()] };
+    let identified = Identified { identification: fit, current: current.clone(), section: section.clone(), runs: vec!["(offline cycle)".into()] };
     let figure = out.join(FIGURE);
     crate::identify_plot::draw(&identified, &figure)?;
     let truth = config.truth.friction(&config.friction);
@@ -76,13 +74,23 @@ pub fn run(base: &Config, out: &Path) -> Result<FrictionSection> {
     let rows = sets
         .into_par_iter()
         .map(|(name, friction)| {
-            let mut c = plant_config(base, ControllerKind::Lugre)?;
-            c.friction = friction.clone();
-            let metrics = simulate(&Params::new(&c)?, &reference, None)?.metrics;
+            let runs = (0..SEEDS)
+                .map(|k| {
+                    let mut c = plant_config(base, ControllerKind::Lugre)?;
+                    c.friction = friction.clone();
+                    c.sensors.seed = base.sensors.seed.wrapping_add(k);
+                    Ok(simulate(&Params::new(&c)?, &reference, None)?.metrics)
+                })
+                .collect::<Result<Vec<Metrics>>>()?;
+            let mean = |f: fn(&Metrics) -> f64| runs.iter().map(f).sum::<f64>() / runs.len() as f64;
+            let mut metrics = runs[0].clone();
+            metrics.ss_peak_error_m = mean(|m| m.ss_peak_error_m);
+            metrics.ss_rms_error_m = mean(|m| m.ss_rms_error_m);
             Ok(TrackingRow { name, friction, metrics })
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(FrictionSection { identified, truth, rows, experiment_s: experiment.default_duration_s(), wall_s: started.elapsed().as_secs_f64(), figure })
+    let experiment_s = report.durations_s.iter().sum();
+    Ok(FrictionSection { identified, truth, rows, experiment_s, wall_s: started.elapsed().as_secs_f64(), figure })
 }
 
 fn mm(v: f64) -> String {
@@ -91,10 +99,10 @@ fn mm(v: f64) -> String {
 
 pub fn markdown(s: &FrictionSection) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "## Friction identification (issue 11)\n");
+    let _ = writeln!(out, "## Friction identification (issues 11, 18)\n");
     let _ = writeln!(
         out,
-        "Rig stand-in (12-bit ADC/DAC, noise, 3 ms valve lag, one period of dead time), plain MSS, a plant whose friction differs from the model (`deploy/friction-truth.toml`). The experiment `friction:0.05,0.25,2@...` ({:.0} s: 20 speeds from 2 mm/s to 0.4 m/s, two back-and-forth passes each, then a presliding phase), then `identify friction`; {:.1} s wall for the whole section (offline; `experiment friction --lockstep` gives the same bits).\n",
+        "Rig stand-in (12-bit ADC/DAC, noise, 3 ms valve lag, one period of dead time), a plant whose friction differs from the model (`deploy/friction-truth.toml`). The cycle of `experiment friction` ({:.0} s of experiment): stage 1, fast passes (0.1-0.4 m/s) under plain MSS and force-controlled break-away ramps (2-32 N/s, both directions); its fit goes into the model of stage 2, passes from 18 to 300 mm/s under MSS + LuGre; then `identify friction` on both (σ0 from the slow ramps' presliding creep, one Levenberg-Marquardt fit per direction of the steady points and the break-away forces); {:.1} s wall for the whole section (offline; `experiment friction --lockstep` runs the same steps).\n",
         s.experiment_s, s.wall_s
     );
     let _ = writeln!(out, "| parameter | true | identified | ± std error | default (Table 1) |\n|---|---|---|---|---|");
@@ -114,15 +122,17 @@ pub fn markdown(s: &FrictionSection) -> String {
     let s0 = id.sigma0_n_per_m;
     let _ = writeln!(out, "| σ0 [N/m] | {} | {:.0} | {:.0} | {} |", s.truth.sigma0_n_per_m, s0.value, s0.std_error, s.identified.current.sigma0_n_per_m);
     let _ = writeln!(out, "| σ1 [N s/m] | {} | not identified (kept) | - | {} |\n", s.truth.sigma1_n_s_per_m, s.identified.current.sigma1_n_s_per_m);
-    let _ = writeln!(out, "MSS + LuGre (auto design) tracking {REFERENCE} on the same plant, with each parameter set in `[friction]`:\n");
-    let _ = writeln!(out, "| [friction] of the compensator | ss peak [mm] | ss RMS [mm] | peak vs true |\n|---|---|---|---|");
-    let true_peak = s.rows.iter().find(|r| r.name == "true").map_or(f64::NAN, |r| r.metrics.ss_peak_error_m);
+    let _ = writeln!(out, "MSS + LuGre (auto design) tracking {REFERENCE} on the same plant, with each parameter set in `[friction]` (mean over {SEEDS} noise seeds):\n");
+    let _ = writeln!(out, "| [friction] of the compensator | ss peak [mm] | ss RMS [mm] | peak vs true | RMS vs true |\n|---|---|---|---|---|");
+    let truth_row = s.rows.iter().find(|r| r.name == "true");
+    let (true_peak, true_rms) = truth_row.map_or((f64::NAN, f64::NAN), |r| (r.metrics.ss_peak_error_m, r.metrics.ss_rms_error_m));
     for r in &s.rows {
-        let _ = writeln!(out, "| {} | {} | {} | {:+.1} % |", r.name, mm(r.metrics.ss_peak_error_m), mm(r.metrics.ss_rms_error_m), (r.metrics.ss_peak_error_m / true_peak - 1.0) * 100.0);
+        let (peak, rms) = (r.metrics.ss_peak_error_m, r.metrics.ss_rms_error_m);
+        let _ = writeln!(out, "| {} | {} | {} | {:+.1} % | {:+.1} % |", r.name, mm(peak), mm(rms), (peak / true_peak - 1.0) * 100.0, (rms / true_rms - 1.0) * 100.0);
     }
     let _ = writeln!(
         out,
-        "\nUnder plain MSS the stand-in cannot slide steadily below ≈ 0.1 m/s, so the slow passes stick or stick-slip and their mean force is not the static curve. In a creep the loop is a spring of K_eff = r1 r2 r3 / (r3 + r1 + r2/M) ≈ 0.9 kN/m (the law takes the friction-balancing force for acceleration; no auto shape exceeds ≈ 1.4 kN/m), while steady sliding against the falling Stribeck curve needs K > (|F'(v)| - D) σ0 v / F(v): 4-12 kN/m from 10 to 30 mm/s. Below 5 mm/s, where the spring would do, the sensors' noise and 12-bit steps keep the piston dithering faster than it creeps, which relaxes the bristles: a 3 mm/s creep's mean friction is less than half the static curve's, by a motion below the position ADC's step. Those segments are discarded (hollow in the figure), and F_st, v_s and n are not determined by the steady ones: the fit keeps the configured values and says so. F_cl, σ2 and σ0 are identified. The goal of 10 % of the true parameters' tracking error is also tighter than the parameters' goals: with the true set, F_st alone ±5 % raises the peak error by 60-80 %.\n\n![Identified friction]({FIGURE})\n"
+        "\nWhy two stages: under plain MSS the delay-limited loop is a soft spring (≈ 0.9 kN/m) whose noise dithers the piston, so every pass on the falling Stribeck branch sticks and slips and F_st, v_s, n stay undetermined from passes alone. In LuGre the break-away force falls with the rate at which force is applied, and that dependence carries v_s and n; a slow force loop on the measured force (no position feedback) leaves the piston almost still until it slips. With a roughly right model in the compensator, MSS + LuGre then slides steadily down to ≈ 20 mm/s, where plain MSS cannot. The figure shows the static map (steady points filled, rejected hollow) and the break-away forces against the ramp rate, measured and fitted.\n\n![Identified friction]({FIGURE})\n"
     );
     out
 }

@@ -2,12 +2,12 @@
 //! newest measurement is stale and never commanded from), the reference at t =
 //! `Period::cycle_time_s(k)`, for `lugre` the observer's friction estimate of the very same seq
 //! (the runtime's side input; missing or late: plain MSS for this cycle, and the mode says so),
-//! then `MssController::step`, rebuilt by `control::controller_for` whenever the trajectory's
+//! then `ControlLaw::step` (MSS, or the force loop of a break-away test), rebuilt by
+//! `control::law::law_for` whenever the trajectory's
 //! generation changes. A non-finite command is never published: it is replaced by neutral.
 
-use pneuservo_core::control::controller_for;
+use pneuservo_core::control::law::{law_for, ControlLaw};
 use pneuservo_core::config::ControllerKind;
-use pneuservo_core::control::MssController;
 use pneuservo_core::model::friction::FrictionEstimate;
 use pneuservo_core::config::params::Params;
 use pneuservo_interfaces::samples::{command_flags, command_mode};
@@ -31,7 +31,7 @@ pub struct ControllerStage {
     opts: ControllerOptions,
     lugre: bool,
     /// The law of the trajectory generation it was designed for.
-    law: Option<(u64, MssController)>,
+    law: Option<(u64, ControlLaw)>,
     last_commanded: Option<u64>,
     counters: ControlCounters,
 }
@@ -118,10 +118,13 @@ impl Stage for ControllerStage {
         let (friction, mode) = self.friction(seq, side);
         let law = match self.law.take() {
             Some((g, law)) if g == generation => law,
-            _ => controller_for(&self.params, &active.trajectory),
+            _ => law_for(&self.params, &active.trajectory),
         };
         let (_, law) = self.law.insert((generation, law));
-        let control = law.step(&reference, &state.estimate(), &friction);
+        // The trajectory's own time, as `reference_at` evaluates it: it selects a break-away test.
+        let t_s = self.params.period.cycle_time_s(seq - active.start_seq);
+        let control = law.step(t_s, &reference, &state.estimate(), &friction);
+        let mode = if control.force_test { command_mode::FORCE_TEST } else { mode };
         let command = ValveCommand::from_control(cycle.header, &control, mode).neutral_if_non_finite();
         if command.flags & command_flags::NON_FINITE != 0 {
             self.counters.non_finite += 1;

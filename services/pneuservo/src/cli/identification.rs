@@ -8,17 +8,24 @@ use super::{SetArgs, SetupArgs};
 
 #[derive(Debug, Subcommand)]
 pub enum ExperimentCommand {
-    /// The friction identification experiment under plain MSS: back-and-forth constant-velocity
-    /// passes at each speed, then a presliding phase, logged to one run log (then run
-    /// `pneuservo identify friction LOG`).
+    /// The friction identification cycle, two runs of the process set: stage 1 (fast passes
+    /// under plain MSS, force-controlled break-away ramps), a first fit, stage 2 (compensated
+    /// passes under MSS + LuGre with that friction); one run log each (then run
+    /// `pneuservo identify friction LOG1 LOG2`).
     Friction(ExperimentFrictionArgs),
 }
 
 #[derive(Debug, Args)]
 pub struct ExperimentFrictionArgs {
-    /// Speeds of the passes, m/s, comma-separated [default: 20 log-spaced from 0.002 to 0.4].
+    /// Speeds of stage 1's passes (plain MSS), m/s, comma-separated [default: 5 log-spaced from 0.1 to 0.4].
     #[arg(long, value_delimiter = ',')]
     pub velocities: Option<Vec<f64>>,
+    /// Speeds of stage 2's passes (MSS + LuGre), m/s [default: 8 log-spaced from 0.018 to 0.3].
+    #[arg(long, value_delimiter = ',')]
+    pub compensated_velocities: Option<Vec<f64>>,
+    /// Rates of the break-away ramps, N/s [default: 2,4,8,16,32].
+    #[arg(long, value_delimiter = ',')]
+    pub rates: Option<Vec<f64>>,
     /// Back-and-forth cycles per speed (each one pass per direction).
     #[arg(long, default_value_t = 2)]
     pub passes: u32,
