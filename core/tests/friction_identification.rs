@@ -118,5 +118,5 @@ fn runs_without_tests_or_without_steady_passes_are_refused_with_what_is_missing(
     // The ramps alone, without the passes: no steady segment.
     let err = identify_friction(&samples[cut..], &piston, &params.friction).expect_err("no passes");
     assert!(matches!(err, IdentifyError::Direction { direction: "extend", .. }), "{err}");
-    assert!(err.to_string().contains("0 steady constant-velocity segments, at least 8 needed"), "{err}");
+    assert!(err.to_string().contains("0 steady constant-velocity segments, at least 3 needed"), "{err}");
 }

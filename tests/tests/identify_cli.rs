@@ -29,10 +29,15 @@ fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
 }
 
+fn logs_in(dir: &Path, count: usize) -> Vec<PathBuf> {
+    let mut logs: Vec<PathBuf> = std::fs::read_dir(dir).expect("log dir").map(|e| e.expect("entry").path()).filter(|p| p.extension().is_some_and(|e| e == "pnlog")).collect();
+    logs.sort();
+    assert_eq!(logs.len(), count, "{logs:?}");
+    logs
+}
+
 fn only_log(dir: &Path) -> PathBuf {
-    let logs: Vec<PathBuf> = std::fs::read_dir(dir).expect("log dir").map(|e| e.expect("entry").path()).filter(|p| p.extension().is_some_and(|e| e == "pnlog")).collect();
-    assert_eq!(logs.len(), 1, "{logs:?}");
-    logs[0].clone()
+    logs_in(dir, 1).remove(0)
 }
 
 const TRUTH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../deploy/friction-truth.toml");
@@ -46,33 +51,32 @@ fn experiment_then_identify() {
     let dir = temp_dir("ok");
     let logs = dir.join("runs");
     let domain = format!("idcli{}", std::process::id());
-    // Fast passes only (quick): enough for F_cl and σ2; the presliding phase gives σ0.
-    let o = pneuservo(&[
-        "experiment", "friction", "--lockstep", "--quiet", "--sensors", "rig", "--config", TRUTH, "--velocities", "0.1,0.13,0.17,0.23,0.3,0.4",
-        "--log", s(&logs), "--domain", &domain,
-    ]);
+    // The whole cycle: two stages, two logs.
+    let o = pneuservo(&["experiment", "friction", "--lockstep", "--quiet", "--sensors", "rig", "--config", TRUTH, "--log", s(&logs), "--domain", &domain]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
-    assert!(out.contains("wall time") && out.contains("in lockstep"), "{out}");
-    let log = only_log(&logs);
+    assert!(out.contains("the whole cycle:") && out.contains("in lockstep") && out.contains("stage 2"), "{out}");
+    let both = logs_in(&logs, 2);
     let (section, plot) = (dir.join("friction.toml"), dir.join("friction.png"));
-    let o = pneuservo(&["identify", "friction", s(&log), "--out", s(&section), "--plot", s(&plot)]);
+    let o = pneuservo(&["identify", "friction", s(&both[0]), s(&both[1]), "--out", s(&section), "--plot", s(&plot)]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
-    assert!(out.contains("extend.coulomb_force_n") && out.contains("not determined by the runs: kept"), "{out}");
+    assert!(out.contains("extend.static_force_n") && out.contains("break-away tests") && !out.contains("not determined by the runs: kept"), "{out}");
     let written = std::fs::read_to_string(&section).expect("section written");
     assert!(written.starts_with("# [friction] identified by `pneuservo identify friction` from"), "{written}");
     let config = pneuservo_core::config::Config::from_toml_str(&written).expect("a config");
     assert!((config.friction.extend.coulomb_force_n / 8.0 - 1.0).abs() < 0.1, "{:?}", config.friction);
+    assert!((config.friction.extend.static_force_n / 40.0 - 1.0).abs() < 0.1, "{:?}", config.friction);
     assert!(std::fs::metadata(&plot).expect("plot written").len() > 10_000);
     // `--config` takes it as it is.
     let o = pneuservo(&["sim", "--config", s(&section), "--trajectory", "step:0.1", "--duration", "0.3", "--json"]);
     assert!(o.status.success(), "{}", text(&o).1);
     // And JSON names every parameter with its error and the config's value.
-    let o = pneuservo(&["identify", "friction", s(&log), "--json"]);
+    let o = pneuservo(&["identify", "friction", s(&both[0]), s(&both[1]), "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
     assert_eq!(v["friction"]["retract.viscous_n_s_per_m"]["determined"], true);
-    assert_eq!(v["friction"]["extend.static_force_n"]["determined"], false);
+    assert_eq!(v["friction"]["extend.static_force_n"]["determined"], true);
+    assert_eq!(v["breakaway_tests"].as_array().map(Vec::len), Some(10));
     assert_eq!(v["friction"]["sigma0_n_per_m"]["config"], 8000.0);
 }
 
@@ -92,29 +96,37 @@ fn bad_logs() {
     };
     let o = pneuservo(&["experiment", "friction", "--lockstep", "--quiet", "--velocities", "0.1,-0.2"]);
     assert!(!o.status.success() && text(&o).1.contains("-0.2 m/s"), "{}", text(&o).1);
-    let o = pneuservo(&["experiment", "friction", "--lockstep", "--quiet", "--from", "0.001"]);
-    assert!(!o.status.success() && text(&o).1.contains("X0 - presliding amplitude"), "{}", text(&o).1);
+    let o = pneuservo(&["experiment", "friction", "--lockstep", "--quiet", "--rates", "2,0"]);
+    assert!(!o.status.success() && text(&o).1.contains("invalid --rates: 0"), "{}", text(&o).1);
+    let o = pneuservo(&["experiment", "friction", "--lockstep", "--quiet", "--to", "0.35"]);
+    assert!(!o.status.success() && text(&o).1.contains("X1 = 0.35 m"), "{}", text(&o).1);
     let not_a_log = dir.join("notes.pnlog");
     std::fs::write(&not_a_log, "hello").expect("write");
     refused(&[s(&not_a_log)], "notes.pnlog");
     refused(&[s(&dir.join("missing.pnlog"))], "missing.pnlog");
-    // A run of another experiment: a step has no constant-velocity segment.
+    // A run of another experiment: a step has no break-away test.
     let logs = dir.join("runs");
     let domain = format!("idbad{}", std::process::id());
     let o = pneuservo(&["up", "--lockstep", "--trajectory", "step:0.1", "--duration", "0.5", "--log", s(&logs), "--domain", &domain]);
     assert!(o.status.success(), "{}", text(&o).1);
     let step_log = only_log(&logs);
-    refused(&[s(&step_log)], "0 steady constant-velocity segments, at least 8 needed");
-    // A truncated experiment log: the passes are there, the presliding phase is not.
+    refused(&[s(&step_log)], "no force-controlled break-away tests");
+    // Ramps without passes: no steady constant-velocity segment.
+    let logs = dir.join("ramps");
+    let o = pneuservo(&[
+        "up", "--lockstep", "--sensors", "rig", "--config", TRUTH, "--controller", "mss", "--trajectory", "friction:0.05,0.25,1@0.4/45@32", "--log", s(&logs), "--domain", &format!("{domain}r"),
+    ]);
+    assert!(o.status.success(), "{}", text(&o).1);
+    refused(&[s(&only_log(&logs))], "0 steady constant-velocity segments, at least 3 needed");
+    // A truncated experiment log: stage 1 cut within its passes, before the ramps.
     let logs = dir.join("runs2");
     let o = pneuservo(&[
-        "experiment", "friction", "--lockstep", "--quiet", "--sensors", "rig", "--config", TRUTH, "--velocities", "0.1,0.13,0.17,0.23,0.3,0.4",
-        "--log", s(&logs), "--domain", &format!("{domain}b"),
+        "up", "--lockstep", "--sensors", "rig", "--config", TRUTH, "--controller", "mss", "--trajectory", "friction:0.05,0.25,2@0.1,0.2,0.4/45@32", "--log", s(&logs), "--domain", &format!("{domain}b"),
     ]);
     assert!(o.status.success(), "{}", text(&o).1);
     let full = std::fs::read(only_log(&logs)).expect("log");
     let cut = dir.join("cut.pnlog");
-    std::fs::write(&cut, &full[..full.len() * 3 / 4 + 7]).expect("write");
-    refused(&[s(&cut)], "no presliding phase");
+    std::fs::write(&cut, &full[..full.len() / 3 + 7]).expect("write");
+    refused(&[s(&cut)], "no force-controlled break-away tests");
     refused(&[s(&cut)], "truncated record");
 }

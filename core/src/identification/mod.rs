@@ -112,6 +112,8 @@ pub struct FrictionIdentification {
     pub sigma0_n_per_m: Estimate,
     pub points: Vec<FrictionPoint>,
     pub tests: Vec<BreakawayTest>,
+    /// The fitted model's break-away of each test (the simulation with the identified set), N.
+    pub fitted_breakaways_n: Vec<Option<f64>>,
     /// Tests the fit left out, each with why.
     pub rejected: Vec<String>,
 }
@@ -136,7 +138,7 @@ pub fn identify_friction(samples: &[IdentSample], piston: &PistonForce, current:
     let side = |direction: &'static str, extend: bool| -> Result<(Vec<FrictionPoint>, LugreSet), IdentifyError> {
         let pts = steady(extend);
         let configured = if extend { &current.extend } else { &current.retract };
-        let linear = stribeck_fit::fit_stribeck(&pts, configured).map_err(|why| IdentifyError::Direction { direction, why })?;
+        let linear = stribeck_fit::fit_linear(&pts, configured).map_err(|why| IdentifyError::Direction { direction, why })?;
         let highest = mine(extend).iter().filter_map(|t| t.breakaway_n).fold(0.0f64, f64::max);
         let start = LugreSet {
             coulomb_force_n: linear.coulomb_force_n.value,
@@ -163,7 +165,11 @@ pub fn identify_friction(samples: &[IdentSample], piston: &PistonForce, current:
         sigma0 = Some(s0);
     }
     let ((extend, retract), sigma0_n_per_m) = fits.zip(sigma0).ok_or(IdentifyError::NoBreakaway)?;
-    Ok(FrictionIdentification { extend, retract, sigma0_n_per_m, points, tests, rejected })
+    let fitted_breakaways_n = tests
+        .iter()
+        .map(|t| breakaway::simulated_breakaway_n(t, &if t.sign > 0.0 { extend.set() } else { retract.set() }, sigma0_n_per_m.value, current.sigma1_n_s_per_m, piston.mass_kg))
+        .collect();
+    Ok(FrictionIdentification { extend, retract, sigma0_n_per_m, points, tests, fitted_breakaways_n, rejected })
 }
 
 impl FrictionIdentification {

@@ -132,8 +132,14 @@ pub fn fit_stribeck(points: &[FrictionPoint], current: &LugreSet) -> Result<Stri
     fit_linear(points, current)
 }
 
-/// |F| = F_cl + σ2 |v|, weighted by 1/σ², the rest kept.
-fn fit_linear(points: &[FrictionPoint], current: &LugreSet) -> Result<StribeckFit, String> {
+/// Fewest points of the F_cl, σ2 line alone.
+pub const MIN_LINE_POINTS: usize = 3;
+
+/// |F| = F_cl + σ2 |v|, weighted by 1/σ², the rest kept (the start of the joint fit).
+pub fn fit_linear(points: &[FrictionPoint], current: &LugreSet) -> Result<StribeckFit, String> {
+    if points.len() < MIN_LINE_POINTS {
+        return Err(format!("{} steady constant-velocity segments, at least {MIN_LINE_POINTS} needed", points.len()));
+    }
     let (mut sw, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for p in points {
         let (x, y, w) = (p.velocity_m_s.abs(), p.friction_n.abs(), p.friction_std_error_n.powi(-2));

@@ -88,6 +88,11 @@ pub fn table(id: &Identified) -> String {
     let p = &id.identification.points;
     let steady = p.iter().filter(|q| q.is_steady()).count();
     s.push_str(&format!("{} constant-velocity segments, {steady} steady slides used for the static map\n", p.len()));
+    let tests = &id.identification.tests;
+    s.push_str(&format!("{} break-away tests, {} used\n", tests.len(), tests.len() - id.identification.rejected.len()));
+    for why in &id.identification.rejected {
+        s.push_str(&format!("rejected: {why}\n"));
+    }
     s
 }
 
@@ -100,8 +105,9 @@ pub fn section_toml(id: &Identified) -> String {
     let runs: Vec<String> = id.runs.iter().map(|p| p.display().to_string()).collect();
     let kept: Vec<String> = rows(id).into_iter().filter(|(_, e, _)| !e.is_some_and(|e| e.determined)).map(|(k, _, _)| k).collect();
     let mut s = format!("# [friction] identified by `pneuservo identify friction` from {}.\n", runs.join(", "));
-    s.push_str("# Static map: mean friction of the steady constant-velocity segments, Levenberg-Marquardt fit per direction;\n");
-    s.push_str("# sigma0 from the presliding phase. Use it with `--config FILE` (with the rest of your config).\n");
+    s.push_str("# One Levenberg-Marquardt fit per direction of the steady constant-velocity segments' mean friction and the\n");
+    s.push_str("# force-controlled break-away forces; sigma0 from the slow ramps' presliding creep; sigma1 kept.\n");
+    s.push_str("# Use it with `--config FILE` (with the rest of your config).\n");
     if !kept.is_empty() {
         s.push_str(&format!("# Not determined by these runs, kept from the run's config: {}.\n", kept.join(", ")));
     }
@@ -124,5 +130,14 @@ pub fn to_json(id: &Identified) -> serde_json::Value {
         .iter()
         .map(|p| json!({ "velocity_m_s": p.velocity_m_s, "friction_n": p.friction_n, "std_error_n": p.friction_std_error_n, "steady": p.is_steady() }))
         .collect();
-    json!({ "friction": params, "points": points })
+    let id_ = &id.identification;
+    let tests: Vec<serde_json::Value> = id_
+        .tests
+        .iter()
+        .zip(&id_.fitted_breakaways_n)
+        .map(|(t, fitted)| {
+            json!({ "direction": if t.sign > 0.0 { "extend" } else { "retract" }, "rate_n_s": t.rate_n_s, "t_start_s": t.t_start_s, "breakaway_n": t.breakaway_n, "fitted_n": fitted, "tracking_error_n": t.tracking_error_n, "rejected": t.rejection() })
+        })
+        .collect();
+    json!({ "friction": params, "points": points, "breakaway_tests": tests })
 }

@@ -1,6 +1,8 @@
-//! The identification plot: the static-map points with ±2σ error bars (steady slides filled,
-//! stick-slip segments hollow) and the fitted curves of both directions, friction magnitude
-//! over speed on a log axis.
+//! The identification plot: left, the static-map points with ±2σ error bars (steady slides
+//! filled, stick-slip segments hollow) and the fitted curves of both directions, friction
+//! magnitude over speed on a log axis; right, the break-away force of each force-controlled
+//! ramp against its rate, measured (dots; rejected tests hollow) and from the fitted model
+//! (crosses joined by a line).
 
 use std::path::Path;
 
@@ -19,9 +21,11 @@ pub fn draw(id: &Identified, path: &Path) -> Result<()> {
     let v_max = pts.iter().map(|p| p.velocity_m_s.abs()).fold(0.0, f64::max).max(v_min * 10.0);
     let curve_max = [&id.identification.extend, &id.identification.retract].iter().map(|f| f.static_force_n.value.max(fitted_force_n(f, v_max))).fold(0.0, f64::max);
     let f_max = pts.iter().map(|p| p.friction_n.abs() + 2.0 * p.friction_std_error_n).fold(curve_max, f64::max).max(1.0) * 1.1;
-    let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1500, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let mut chart = ChartBuilder::on(&root)
+    let (left, right) = root.split_horizontally(950);
+    breakaways(id, &right).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&left)
         .caption("Identified friction: static map and fitted Stribeck curves", ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(40)
@@ -72,5 +76,39 @@ pub fn draw(id: &Identified, path: &Path) -> Result<()> {
         .map_err(|e| err(&e))?;
     chart.configure_series_labels().position(SeriesLabelPosition::LowerRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).draw().map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+/// The right panel: break-away force over the ramp rate.
+fn breakaways<DB: DrawingBackend>(id: &Identified, area: &DrawingArea<DB, plotters::coord::Shift>) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let ident = &id.identification;
+    let rates: Vec<f64> = ident.tests.iter().map(|t| t.rate_n_s).collect();
+    let (r_min, r_max) = (rates.iter().copied().fold(f64::MAX, f64::min).min(1.0), rates.iter().copied().fold(0.0, f64::max).max(2.0));
+    let f_max = ident.tests.iter().filter_map(|t| t.breakaway_n).chain(ident.fitted_breakaways_n.iter().flatten().copied()).fold(1.0, f64::max) * 1.15;
+    let mut chart = ChartBuilder::on(area)
+        .caption("Break-away force against the ramp rate", ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((r_min * 0.7..r_max * 1.4).log_scale(), 0.0..f_max)?;
+    chart.configure_mesh().x_desc("|dF_d/dt| (N/s)").y_desc("|F| at break-away (N)").label_style(("sans-serif", 14)).draw()?;
+    for (name, extend, color) in [("extend", true, LUGRE), ("retract", false, MSS)] {
+        let mine: Vec<_> = ident.tests.iter().zip(&ident.fitted_breakaways_n).filter(|(t, _)| (t.sign > 0.0) == extend).collect();
+        chart
+            .draw_series(mine.iter().filter_map(|(t, _)| {
+                let style = if t.rejection().is_none() { color.filled() } else { color.stroke_width(1) };
+                t.breakaway_n.map(|b| Circle::new((t.rate_n_s, b), 5, style))
+            }))?
+            .label(format!("{name}: measured"))
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, color.filled()));
+        let mut fitted: Vec<(f64, f64)> = mine.iter().filter_map(|(t, f)| f.map(|f| (t.rate_n_s, f))).collect();
+        fitted.sort_by(|a, b| a.0.total_cmp(&b.0));
+        chart.draw_series(fitted.iter().map(|&p| Cross::new(p, 6, color.stroke_width(2))))?;
+        chart
+            .draw_series(LineSeries::new(fitted, color.stroke_width(1)))?
+            .label(format!("{name}: fitted model (mass + LuGre driven by the logged F_d)"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(1)));
+    }
+    chart.configure_series_labels().position(SeriesLabelPosition::LowerLeft).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw()?;
     Ok(())
 }
