@@ -136,6 +136,8 @@ sample_values! {
         Lugre = 1,
         /// `lugre` configured but no friction estimate of this cycle: plain MSS for this cycle.
         LugreFallbackMss = 2,
+        /// The force loop of a friction experiment's break-away test: the trace's x3d is F_d.
+        ForceTest = 3,
     }
 }
 
@@ -194,7 +196,7 @@ mod tests {
 
     #[test]
     fn a_value_is_checked_on_the_way_in() {
-        for m in [CommandMode::Mss, CommandMode::Lugre, CommandMode::LugreFallbackMss] {
+        for m in [CommandMode::Mss, CommandMode::Lugre, CommandMode::LugreFallbackMss, CommandMode::ForceTest] {
             assert_eq!(CommandMode::try_from(u32::from(m)), Ok(m));
         }
         assert_eq!(Watchdog::try_from(2), Ok(Watchdog::SafeState));

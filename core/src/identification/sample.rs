@@ -16,6 +16,10 @@ pub struct IdentSample {
     pub x_ref_m: f64,
     pub v_ref_m_s: f64,
     pub a_ref_m_s2: f64,
+    /// The force loop of a break-away test ran this cycle.
+    pub force_test: bool,
+    /// Its demand F_d, N (0 outside the tests).
+    pub force_demand_n: f64,
 }
 
 impl IdentSample {
@@ -29,6 +33,8 @@ impl IdentSample {
             x_ref_m: r.reference.x_m,
             v_ref_m_s: r.reference.v_m_s,
             a_ref_m_s2: r.reference.a_m_s2,
+            force_test: r.control.force_test,
+            force_demand_n: if r.control.force_test { r.control.x3d_n } else { 0.0 },
         }
     }
 }
