@@ -5,6 +5,7 @@ Usage (from the repository root, after a release build):
     target/release/pneuservo reproduce --out out/reproduce
     python3 scripts/update_docs.py out/reproduce [--pneuservo target/release/pneuservo]
                                    [--faults FAULTS.json] [--skip-seeds]
+                                   [--accuracy IDENTIFY_SIM.md]
 
 Each generated block of a docs/*.md file sits between `<!-- generated:NAME:begin -->` and
 `<!-- generated:NAME:end -->`; the text around the markers is prose and is kept. Blocks:
@@ -13,6 +14,8 @@ Each generated block of a docs/*.md file sits between `<!-- generated:NAME:begin
   seeds           docs/results.md         `pneuservo sim --seeds 6 --json` on the rig stand-in
                                           and the shipped configs: means over noise seeds 1-6
   identification  docs/identification.md  the report's friction identification section
+  accuracy        docs/identification.md  `identify_sim --markdown` on both truths, 6 seeds,
+                                          only with --accuracy FILE (its saved output)
   table1          docs/design.md          the plant's parameters from `pneuservo config default`
   faults          docs/fault-suite.md     `fault_suite --json` output, only with --faults
 The figures the docs show are copied from DIR into docs/figures/.
@@ -188,6 +191,7 @@ def main() -> None:
     ap.add_argument("--pneuservo", default="target/release/pneuservo", help="the pneuservo binary")
     ap.add_argument("--faults", type=Path, help="the output of `fault_suite --json`")
     ap.add_argument("--skip-seeds", action="store_true", help="keep the seeds block as it is")
+    ap.add_argument("--accuracy", type=Path, help="the output of `identify_sim --markdown TRUTH...`")
     a = ap.parse_args()
     report = (a.report_dir / "report.md").read_text(encoding="utf-8")
     tables, ident = report_sections(report)
@@ -202,6 +206,8 @@ def main() -> None:
         replace_block(DOCS / "results.md", "seeds", seeds_block(a.pneuservo))
     if a.faults:
         replace_block(DOCS / "fault-suite.md", "faults", faults_block(a.faults))
+    if a.accuracy:
+        replace_block(DOCS / "identification.md", "accuracy", a.accuracy.read_text(encoding="utf-8"))
 
 
 if __name__ == "__main__":

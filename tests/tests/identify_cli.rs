@@ -61,7 +61,9 @@ fn experiment_then_identify() {
     let o = pneuservo(&["identify", "friction", s(&both[0]), s(&both[1]), "--out", s(&section), "--plot", s(&plot)]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
-    assert!(out.contains("extend.static_force_n") && out.contains("break-away tests") && !out.contains("not determined by the runs: kept"), "{out}");
+    // Every parameter identified but σ1, which the runs cannot determine (kept, and said so).
+    let kept: Vec<&str> = out.lines().filter(|l| l.contains("not determined by the runs: kept")).collect();
+    assert!(out.contains("extend.static_force_n") && out.contains("break-away tests") && kept.len() == 1 && kept[0].starts_with("sigma1_n_s_per_m"), "{out}");
     let written = std::fs::read_to_string(&section).expect("section written");
     assert!(written.starts_with("# [friction] identified by `pneuservo identify friction` from"), "{written}");
     let config = pneuservo_core::config::Config::from_toml_str(&written).expect("a config");
@@ -95,7 +97,7 @@ fn bad_logs() {
         assert!(!section.exists(), "{args:?}: wrote a section");
     };
     let o = pneuservo(&["experiment", "friction", "--lockstep", "--quiet", "--velocities", "0.1,-0.2"]);
-    assert!(!o.status.success() && text(&o).1.contains("-0.2 m/s"), "{}", text(&o).1);
+    assert!(!o.status.success() && text(&o).1.contains("invalid --velocities: -0.2"), "{}", text(&o).1);
     let o = pneuservo(&["experiment", "friction", "--lockstep", "--quiet", "--rates", "2,0"]);
     assert!(!o.status.success() && text(&o).1.contains("invalid --rates: 0"), "{}", text(&o).1);
     let o = pneuservo(&["experiment", "friction", "--lockstep", "--quiet", "--to", "0.35"]);

@@ -16,7 +16,7 @@ use crate::control::input_gain::InputGain;
 use crate::control::safe_command::{self, CommandLimit};
 use crate::control::ControlOutput;
 use crate::estimation::estimator::StateEstimate;
-use crate::identification::breakaway_plan::ForceTest;
+use crate::trajectory::breakaway_plan::ForceTest;
 use crate::model::gas::VALVE_NEUTRAL_V;
 use crate::config::params::Rig;
 use crate::trajectory::ReferenceSample;

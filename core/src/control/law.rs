@@ -5,7 +5,7 @@ use crate::control::force_loop::ForceLoop;
 use crate::control::gains::MssGains;
 use crate::control::{controller_for, ControlOutput, MssController};
 use crate::estimation::estimator::StateEstimate;
-use crate::identification::friction_experiment::FrictionExperiment;
+use crate::trajectory::friction_experiment::FrictionExperiment;
 use crate::model::friction::FrictionEstimate;
 use crate::config::params::Params;
 use crate::trajectory::{ReferenceSample, Trajectory};

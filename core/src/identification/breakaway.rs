@@ -115,7 +115,7 @@ const SUBSTEPS: usize = 2;
 /// The simulation starts quasi-statically where |F_d| reaches this fraction of F_st (below it
 /// the piston creeps on the bristles' spring, which the closed form gives; the fit evaluates
 /// the simulation hundreds of times, and the slow ramps spend most of their time there).
-pub const QUASI_STATIC_FRACTION: f64 = 0.5;
+pub const QUASI_STATIC_FRACTION: f64 = 0.3;
 
 /// The observable of `test` from mass + LuGre (one direction's set, σ0, σ1) from rest, driven
 /// by its logged demand: the applied force at the first cycle whose position difference over the
@@ -144,7 +144,10 @@ pub fn simulated_breakaway_n(test: &BreakawayTest, set: &LugreSet, sigma0_n_per_
     };
     // The crossing is interpolated between cycles, so the observable is smooth in the
     // parameters (the fit differentiates it numerically).
-    let (mut last_v, mut last_f) = (0.0, 0.0);
+    let (mut last_v, mut last_f) = match (history.front(), history.back()) {
+        (Some(a), Some(b)) if history.len() > 1 => ((b - a) / ((history.len() - 1) as f64 * test.period_s), test.demand_n[k0 - 1]),
+        _ => (0.0, 0.0),
+    };
     for &f in &test.demand_n[k0..] {
         history.push_back(x);
         if history.len() > n + 1 {

@@ -6,7 +6,7 @@
 
 use crate::config::params::Params;
 use crate::config::Config;
-use crate::identification::breakaway_plan::{DEFAULT_RATES_N_S, FORCE_BOUND_FACTOR};
+use crate::trajectory::breakaway_plan::{DEFAULT_RATES_N_S, FORCE_BOUND_FACTOR};
 use crate::identification::friction_experiment::{compensated_speeds_m_s, default_speeds_m_s, experiment_controller, ExperimentStage};
 use crate::identification::{identify_friction, FrictionIdentification, IdentSample, IdentifyError, PistonForce};
 use crate::simulation::closed_loop::simulate;

@@ -19,9 +19,8 @@
 //! the result keeps the configured value and says so.
 
 /// The experiment's reference is a trajectory; its path here is where the identification reads it.
-pub use crate::trajectory::friction_experiment;
+pub use crate::trajectory::{breakaway_plan, friction_experiment};
 pub mod breakaway;
-pub mod breakaway_plan;
 pub mod cycle;
 pub mod joint_fit;
 

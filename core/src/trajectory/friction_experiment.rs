@@ -8,8 +8,9 @@
 //! minutes each. Stage 1 of `experiment friction` is the fast passes (plain MSS) and the ramps;
 //! stage 2 is passes only, under MSS + LuGre with stage 1's friction in the model.
 
-use crate::identification::breakaway_plan::{BreakawayPlan, ForceTest, PlanPhase};
+use crate::trajectory::breakaway_plan::{BreakawayPlan, ForceTest, PlanPhase};
 use crate::trajectory::reference::{ReferenceSample, TrajectoryBounds};
+use crate::trajectory::step::Move;
 use crate::trajectory::trapezoid::Trapezoid;
 
 /// Hold at X0 before the first pass (the cylinder gets there from wherever it is), s.
@@ -149,14 +150,14 @@ impl FrictionExperiment {
         }
         let Some(plan) = &self.ramps else { return hold };
         if t < MOVE_TO_CENTRE_S {
-            return crate::trajectory::Trajectory::Step { from_m: self.from_m, target_m: plan.centre_m, ramp_s: MOVE_TO_CENTRE_S }.sample(t);
+            return Move { from_m: self.from_m, target_m: plan.centre_m, ramp_s: MOVE_TO_CENTRE_S }.sample(t);
         }
         ReferenceSample { x_m: plan.centre_m, ..Default::default() }
     }
 
     pub fn bounds(&self) -> TrajectoryBounds {
         let start = match &self.ramps {
-            Some(plan) => crate::trajectory::Trajectory::Step { from_m: self.from_m, target_m: plan.centre_m, ramp_s: MOVE_TO_CENTRE_S }.bounds(),
+            Some(plan) => Move { from_m: self.from_m, target_m: plan.centre_m, ramp_s: MOVE_TO_CENTRE_S }.bounds(),
             None => TrajectoryBounds::default(),
         };
         self.legs.iter().map(Trapezoid::bounds).fold(start, |b, l| TrajectoryBounds {
@@ -193,7 +194,7 @@ mod tests {
         let ramps = e.passes_end_s() + MOVE_TO_CENTRE_S;
         assert!((e.sample(ramps - 1.0).x_m - 0.1).abs() < 1e-12, "half way");
         assert_eq!(e.sample(ramps + 0.5).x_m, 0.15);
-        let test = e.force_test_at(ramps + crate::identification::breakaway_plan::RECENTRE_S + 0.5).expect("a test");
+        let test = e.force_test_at(ramps + crate::trajectory::breakaway_plan::RECENTRE_S + 0.5).expect("a test");
         assert_eq!((test.index, test.sign, test.rate_n_s), (0, 1.0, 8.0));
         assert!(e.force_test_at(e.duration_s() + 1.0).is_none());
         assert!(e.bounds().max_v_m_s == 0.2);

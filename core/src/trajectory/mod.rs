@@ -1,8 +1,10 @@
 //! Reference trajectories with analytic derivatives up to the third: what a trajectory is and
 //! its reference at any instant ([`spec`]: reading and writing its text form).
 
+pub mod breakaway_plan;
 pub mod friction_experiment;
 pub mod reference;
+pub mod step;
 pub mod trapezoid;
 
 mod spec;
@@ -10,6 +12,7 @@ mod spec;
 use std::f64::consts::TAU;
 
 use crate::trajectory::friction_experiment::FrictionExperiment;
+use crate::trajectory::step::Move;
 use crate::trajectory::trapezoid::Trapezoid;
 
 pub use self::spec::{TrajectoryError, DEFAULT_DWELL_S, MAX_FREQUENCY_HZ, MIN_RAMP_S};
@@ -52,23 +55,7 @@ impl Trajectory {
     /// The reference at `t_s` seconds after the trajectory starts.
     pub fn sample(&self, t_s: f64) -> ReferenceSample {
         match self {
-            Trajectory::Step { from_m, target_m, ramp_s } => {
-                if *ramp_s <= 0.0 || t_s >= *ramp_s {
-                    ReferenceSample { x_m: *target_m, ..Default::default() }
-                } else {
-                    let t = t_s.max(0.0);
-                    let d = target_m - from_m;
-                    let (r, r2, r3) = (*ramp_s, ramp_s * ramp_s, ramp_s * ramp_s * ramp_s);
-                    let s = t / r;
-                    let (s2, s3) = (s * s, s * s * s);
-                    ReferenceSample {
-                        x_m: from_m + d * s3 * (10.0 - 15.0 * s + 6.0 * s2),
-                        v_m_s: d / r * s2 * (30.0 - 60.0 * s + 30.0 * s2),
-                        a_m_s2: d / r2 * s * (60.0 - 180.0 * s + 120.0 * s2),
-                        j_m_s3: d / r3 * (60.0 - 360.0 * s + 360.0 * s2),
-                    }
-                }
-            }
+            Trajectory::Step { from_m, target_m, ramp_s } => Move { from_m: *from_m, target_m: *target_m, ramp_s: *ramp_s }.sample(t_s),
             Trajectory::Steps { targets_m, dwell_s } => {
                 let index = ((t_s / dwell_s).floor().max(0.0) as usize).min(targets_m.len().saturating_sub(1));
                 ReferenceSample { x_m: targets_m.get(index).copied().unwrap_or(0.0), ..Default::default() }
@@ -90,15 +77,8 @@ impl Trajectory {
 
     pub fn bounds(&self) -> TrajectoryBounds {
         match self {
-            Trajectory::Step { from_m, target_m, ramp_s } if *ramp_s > 0.0 => {
-                let d = (target_m - from_m).abs();
-                TrajectoryBounds {
-                    max_v_m_s: 1.875 * d / ramp_s,
-                    max_a_m_s2: 10.0 / 3f64.sqrt() * d / (ramp_s * ramp_s),
-                    max_j_m_s3: 60.0 * d / (ramp_s * ramp_s * ramp_s),
-                }
-            }
-            Trajectory::Step { .. } | Trajectory::Steps { .. } => TrajectoryBounds::default(),
+            Trajectory::Step { from_m, target_m, ramp_s } => Move { from_m: *from_m, target_m: *target_m, ramp_s: *ramp_s }.bounds(),
+            Trajectory::Steps { .. } => TrajectoryBounds::default(),
             Trajectory::Sine { amplitude_m, frequency_hz, .. } => {
                 let w = TAU * frequency_hz;
                 TrajectoryBounds { max_v_m_s: amplitude_m * w, max_a_m_s2: amplitude_m * w * w, max_j_m_s3: amplitude_m * w * w * w }

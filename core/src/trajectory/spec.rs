@@ -82,6 +82,9 @@ impl Trajectory {
                             [b] => *b,
                             _ => return Err(syntax("the ramps take /F_MAX@R1,R2,...".into())),
                         };
+                        if rates.trim().is_empty() {
+                            return Err(syntax("no ramp rates after `/F_MAX@`".into()));
+                        }
                         (speeds, Some((bound, numbers(rates)?)))
                     }
                     None => (rest, None),

@@ -1,8 +1,8 @@
 //! The one runner of the property targets. A crate's example file lists its [`Target`]s and
 //! calls [`run_table`] from `main` (100 000 cases per target, or the count given as the first
-//! argument, printed as a table); its test file includes that example and calls [`check`] once
-//! per target with the count from `PROPTEST_CASES` (or the crate's default). Failures carry
-//! proptest's minimal input; nothing is persisted between runs.
+//! argument, printed as a table); its test file includes that example, and [`property_tests!`]
+//! makes one `#[test]` per target that calls [`check`] with the count from `PROPTEST_CASES` (or
+//! the crate's default). Failures carry proptest's minimal input; nothing is persisted.
 
 use proptest::test_runner::{Config, TestError, TestRunner};
 
@@ -25,6 +25,20 @@ macro_rules! property_targets {
         fn main() {
             $crate::run_table(TARGETS)
         }
+    };
+}
+
+/// A test file's `#[test]`s, one per target of `targets`, each [`check`] with `default_cases`:
+/// `property_tests! { properties::TARGETS, 256; test_name => "target name", ... }`.
+#[macro_export]
+macro_rules! property_tests {
+    ($targets:expr, $default_cases:expr; $($test:ident => $name:literal),* $(,)?) => {
+        $(
+            #[test]
+            fn $test() {
+                $crate::check($targets, $name, $default_cases);
+            }
+        )*
     };
 }
 

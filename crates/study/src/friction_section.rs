@@ -1,4 +1,4 @@
-//! The reproduction report's friction identification section (issues 11, 18): the cycle on the
+//! The reproduction report's friction identification section: the cycle on the
 //! rig stand-in with a plant whose friction differs from the model, the fit, and MSS + LuGre
 //! tracking the 0.1 Hz sine with the true, the identified and the default friction parameters.
 
@@ -99,7 +99,7 @@ fn mm(v: f64) -> String {
 
 pub fn markdown(s: &FrictionSection) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "## Friction identification (issues 11, 18)\n");
+    let _ = writeln!(out, "## Friction identification\n");
     let _ = writeln!(
         out,
         "Rig stand-in (12-bit ADC/DAC, noise, 3 ms valve lag, one period of dead time), a plant whose friction differs from the model (`deploy/friction-truth.toml`). The cycle of `experiment friction` ({:.0} s of experiment): stage 1, fast passes (0.1-0.4 m/s) under plain MSS and force-controlled break-away ramps (2-32 N/s, both directions); its fit goes into the model of stage 2, passes from 18 to 300 mm/s under MSS + LuGre; then `identify friction` on both (σ0 from the slow ramps' presliding creep, one Levenberg-Marquardt fit per direction of the steady points and the break-away forces); {:.1} s wall for the whole section (offline; `experiment friction --lockstep` runs the same steps).\n",

@@ -1,4 +1,4 @@
-//! The clock-master loop, shared by the plant simulator and the DAQ bridge (DESIGN §6, §8a).
+//! The clock-master loop, shared by the plant simulator and the DAQ bridge (docs/design.md §6, §9).
 //!
 //! * **lockstep** (simulator only): after measurement k it waits for the command of cycle k, then
 //!   integrates to k + 1; no wall-clock pacing, so the run is deterministic;
