@@ -131,8 +131,9 @@ fn lockstep_runs_lose_no_input_and_repeat_their_record_counts() {
     });
 }
 
-/// `pneuservo experiment friction --lockstep` (plain MSS, 135 k cycles): (stderr, the run log).
-fn friction_experiment(test: &str, dir: &std::path::Path) -> (String, pneuservo_logger::Log) {
+/// `pneuservo experiment friction --lockstep` (its two stages, 184 k cycles): (stderr, the run
+/// logs in the order of their stages: the names start with the start time).
+fn friction_experiment(test: &str, dir: &std::path::Path) -> (String, Vec<pneuservo_logger::Log>) {
     let run_dir = dir.join(test);
     let out = Command::new(bin_dir().join("pneuservo"))
         .args(["experiment", "friction", "--lockstep", "--quiet"])
@@ -144,8 +145,10 @@ fn friction_experiment(test: &str, dir: &std::path::Path) -> (String, pneuservo_
         .expect("run pneuservo experiment friction");
     let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
     assert!(out.status.success(), "{test}: {stderr}");
-    let log = std::fs::read_dir(&run_dir).expect("log dir").flatten().map(|e| e.path()).find(|p| p.extension().is_some_and(|e| e == "pnlog")).expect("a run log");
-    (stderr, pneuservo_logger::Log::read(&log).expect("log"))
+    let mut paths: Vec<_> = std::fs::read_dir(&run_dir).expect("log dir").flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "pnlog")).collect();
+    paths.sort();
+    assert_eq!(paths.len(), 2, "{test}: one log per stage: {paths:?}");
+    (stderr, paths.iter().map(|p| pneuservo_logger::Log::read(p).expect("log")).collect())
 }
 
 #[test]
@@ -161,9 +164,11 @@ fn the_lockstep_friction_experiment_loses_no_input_and_repeats_its_records() {
             assert!(!err.contains("input samples lost"), "a stage lost inputs in lockstep:\n{}", err.lines().filter(|l| l.contains("lost")).take(5).collect::<Vec<_>>().join("\n"));
         }
         let counts = |log: &pneuservo_logger::Log| log.topic_counts().iter().map(|c| (c.topic, c.received, c.lost)).collect::<Vec<_>>();
-        assert_eq!(counts(&a), counts(&b), "two identical lockstep runs logged different samples");
-        assert_eq!(a.records.len(), b.records.len());
-        assert!(counts(&a).iter().all(|&(_, _, lost)| lost == 0), "{:?}", counts(&a));
+        for (stage, (a, b)) in a.iter().zip(&b).enumerate() {
+            assert_eq!(counts(a), counts(b), "stage {}: two identical lockstep runs logged different samples", stage + 1);
+            assert_eq!(a.records.len(), b.records.len());
+            assert!(counts(a).iter().all(|&(_, _, lost)| lost == 0), "{:?}", counts(a));
+        }
         let _ = std::fs::remove_dir_all(&dir);
     });
 }
