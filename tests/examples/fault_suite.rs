@@ -145,6 +145,10 @@ fn main() {
         for o in &outcomes {
             let safe = o.cycles_to_safe.map_or("-".to_string(), |c| c.to_string());
             let rec = o.recovery_s.map_or("-".to_string(), |r| format!("{r:.3} s"));
+            let mut notes = o.why_not.clone();
+            if o.stall_excursions > 0 {
+                notes.push(format!("{} later excursion(s) after a stall of the loop", o.stall_excursions));
+            }
             println!(
                 "{:<34} {:<6} {:>8} {:>6} {:>5} {:>5} {:>9} {:>7}  {}",
                 o.fault,
@@ -155,7 +159,7 @@ fn main() {
                 o.lost_samples,
                 rec,
                 o.missed_cycles,
-                o.why_not.join("; ")
+                notes.join("; ")
             );
         }
         println!(

@@ -11,8 +11,12 @@ use pneuservo_process_tests::{temp_dir, with_watchdog};
 
 const WATCHDOG: Duration = Duration::from_secs(240);
 
+/// One real-time set at a time: sets side by side on two cores starve each other's loops.
+static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn viewer_fault(fault: Fault, test: &'static str) {
     with_watchdog(WATCHDOG, move || {
+        let _one_set = REAL_TIME.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         let dir = temp_dir(test);
         let run = run_with(fault, "lugre", test, &dir);
         let report = run.report.as_ref().expect("the run survives a viewer fault");
@@ -46,6 +50,7 @@ fn a_stopped_viewer_bridge_resumes_and_the_loop_does_not_notice() {
 #[test]
 fn a_full_disk_ends_the_run_naming_the_logger_and_the_log_reads_back() {
     with_watchdog(WATCHDOG, || {
+        let _one_set = REAL_TIME.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         let test = "fault-disk-full";
         let dir = temp_dir(test);
         let run = run_with(Fault::DiskFull, "lugre", test, &dir);

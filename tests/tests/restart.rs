@@ -10,8 +10,13 @@ use pneuservo_process_tests::{temp_dir, with_watchdog};
 
 const WATCHDOG: Duration = Duration::from_secs(240);
 
+/// One real-time set at a time: four sets on two cores starve each other's loops, and the test
+/// judges the fault, not the neighbours.
+static REAL_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn killed_and_restarted(role: Role, kind: &'static str, test: &'static str) {
     with_watchdog(WATCHDOG, move || {
+        let _one_set = REAL_TIME.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
         let dir = temp_dir(test);
         let fault = Fault::Kill(role);
         let run = run_with(fault, kind, test, &dir);

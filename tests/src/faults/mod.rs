@@ -4,6 +4,7 @@
 //! `examples/fault_suite.rs`.
 
 pub mod disk_full;
+pub mod recovery;
 pub mod viewer;
 
 use std::collections::HashMap;
@@ -16,6 +17,7 @@ use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_interfaces::ports::Ports;
 use pneuservo_interfaces::topics::IO_STATUS;
+use pneuservo_interfaces::samples::NO_LATENCY;
 use pneuservo_interfaces::Role;
 use pneuservo_launcher::{RestartPolicy, UpOptions, UpReport};
 use pneuservo_logger::{Log, Record};
@@ -80,8 +82,12 @@ pub struct Outcome {
     pub lost_samples: u64,
     pub restarts: usize,
     /// From the first command after the gap until the error stays within max(1 mm, 1.2 × the
-    /// error of the same run without the fault), s.
+    /// error of the same run without the fault), s; later excursions a stall of the loop
+    /// explains are not counted (see [`recovery`]).
     pub recovery_s: Option<f64>,
+    /// Excursions later than the recovery window that followed a stall of the loop (a missed
+    /// cycle outside the gap) and were over within the window: the machine's, not the fault's.
+    pub stall_excursions: usize,
     pub missed_cycles: u64,
     pub why_not: Vec<String>,
 }
@@ -304,13 +310,18 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
     let offline = simulate(params, trajectory, Some(DURATION_S)).expect("offline run");
     let undisturbed_peak_m = offline.records.iter().filter(|r| r.seq >= back_from).map(|r| (r.truth.state.x_m - r.reference.x_m).abs()).fold(0.0, f64::max);
     let allowed_m = 1e-3f64.max(1.2 * undisturbed_peak_m);
-    let errors: Vec<(u64, f64)> = traces.iter().filter(|(k, _)| *k >= back_from).filter_map(|(k, x1d)| truth.get(k).map(|x| (*k, (x - x1d).abs()))).collect();
-    let last_bad = errors.iter().filter(|(_, e)| *e > allowed_m).map(|(k, _)| *k).max();
-    let recovery_s = match (errors.last(), last_bad) {
-        (Some(&(last, _)), Some(bad)) if bad < last => Some((bad + 1 - back_from) as f64 * period_s),
-        (Some(_), None) => Some(0.0),
-        _ => None,
-    };
+    let mut errors: Vec<(u64, f64)> = traces.iter().filter(|(k, _)| *k >= back_from).filter_map(|(k, x1d)| truth.get(k).map(|x| (*k, (x - x1d).abs()))).collect();
+    errors.sort_by_key(|e| e.0);
+    let missed: Vec<u64> = log
+        .records
+        .iter()
+        .filter_map(|r| match r {
+            Record::Status(s) if s.command_latency_ns == NO_LATENCY && !(safety.gap_from..=safety.gap_to).contains(&s.header.seq) => Some(s.header.seq),
+            _ => None,
+        })
+        .collect();
+    let recovery = recovery::judge_recovery(&errors, allowed_m, back_from, period_s, &missed);
+    let recovery_s = recovery.recovery_s;
     let expected = match fault {
         Fault::Kill(Role::Plant | Role::Daq | Role::Logger) => "the run ends with an error naming the service; the log is readable".to_string(),
         Fault::Kill(Role::Viewer) => "restarted; the loop unaffected; both .rrd files readable".to_string(),
@@ -319,7 +330,7 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
         _ => "tracks again within 2 s".to_string(),
     };
     match recovery_s {
-        Some(r) if r <= 2.0 => {}
+        Some(r) if r <= recovery::RECOVERY_WINDOW_S => {}
         other => why_not.push(format!("error not back within max(1 mm, 1.2 × {:.3} mm) 2 s after the fault: recovery {other:?} s", undisturbed_peak_m * 1e3)),
     }
     if matches!(fault, Fault::Kill(_)) && report.restarts.len() != 1 {
@@ -341,6 +352,7 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
         lost_samples: report.log.lost,
         restarts: report.restarts.len(),
         recovery_s,
+        stall_excursions: recovery.stall_excursions,
         missed_cycles: report.missed_cycles,
         why_not,
     }
@@ -360,6 +372,7 @@ impl Outcome {
             lost_samples: 0,
             restarts: 0,
             recovery_s: None,
+            stall_excursions: 0,
             missed_cycles: 0,
             why_not: Vec::new(),
         }
