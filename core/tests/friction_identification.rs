@@ -29,10 +29,9 @@ fn within(name: &str, e: &Estimate, truth: f64, tolerance: f64, failures: &mut V
 
 /// The bounds on the parameters: F_st, F_cl, σ2 within 10 %, v_s and n within 20 %, σ0 within
 /// 25 % (one truth, one seed). Tracking the 0.1 Hz sine with the identified set, mean over 6
-/// noise seeds: at most 30 % of the default parameters' RMS and peak error. How close it comes
-/// to the true parameters' figures is printed, not asserted: over the 6 identification seeds
-/// it ranges from +2 % to +34 % in RMS (docs/identification.md), so a bound of 15 % holds for
-/// some seeds only.
+/// noise seeds: RMS within 15 % and peak within 25 % of the true parameters' figures, and both
+/// at most 30 % of the default parameters' (over 6 identification seeds and two truths the worst
+/// is +5.5 % and +11 %, docs/identification.md).
 #[test]
 fn the_cycle_recovers_every_parameter_and_tracks_far_better_than_the_defaults() {
     let config = truth_config();
@@ -77,6 +76,9 @@ fn the_cycle_recovers_every_parameter_and_tracks_far_better_than_the_defaults() 
         default_rms * 1e3,
         default_peak * 1e3
     );
+    if rms > 1.15 * true_rms || peak > 1.25 * true_peak {
+        failures.push(format!("tracking: identified {rms} / {peak} m, true {true_rms} / {true_peak} m"));
+    }
     if rms > 0.3 * default_rms || peak > 0.3 * default_peak {
         failures.push(format!("tracking: identified {rms} / {peak} m, default {default_rms} / {default_peak} m"));
     }

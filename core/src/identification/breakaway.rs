@@ -1,7 +1,9 @@
 //! The break-away tests of a run: each ramp of F_d found in the samples, its break-away force
-//! (the measured force at the first sample where the velocity, a position difference over
-//! [`VELOCITY_WINDOW_S`], crosses [`BREAKAWAY_VELOCITY_M_S`]), and the same observable from a
-//! simulation of mass + LuGre from rest driven by the logged F_d, for the fit.
+//! (the measured force, a line through its last [`FORCE_FIT_WINDOW_S`], at the first sample
+//! where the velocity, a position difference over [`VELOCITY_WINDOW_S`], crosses
+//! [`BREAKAWAY_VELOCITY_M_S`]), and the same observable from a simulation of mass + LuGre from
+//! rest driven by the force the piston felt (the logged F_d plus the force loop's error), for the
+//! fit.
 //!
 //! The threshold is below the force loop's slip (30 mm/s), so the logged F_d still ramps when
 //! it is crossed; the detection's lag is in the measurement and the simulation alike.
@@ -26,8 +28,11 @@ pub struct BreakawayTest {
     pub rate_n_s: f64,
     /// Time of the ramp's first sample, s.
     pub t_start_s: f64,
-    /// |F_d| of each cycle from the ramp's start (the simulation's input), N.
-    pub demand_n: Vec<f64>,
+    /// The |force| the piston felt in each cycle from the ramp's start, the simulation's input:
+    /// the demand plus the force loop's smoothed error up to the break-away, then the ramp
+    /// continued at its rate for [`EXTENSION_FRACTION`] more force (so a model that breaks away
+    /// later than the plant still breaks away in the simulation), N.
+    pub applied_n: Vec<f64>,
     pub period_s: f64,
     /// The measured |force| at the break-away, N (None: no break-away before the ramp ended).
     pub breakaway_n: Option<f64>,
@@ -89,18 +94,19 @@ pub fn breakaway_tests(samples: &[IdentSample], piston: &PistonForce) -> Vec<Bre
             let back = &samples[k.saturating_sub(n).max(lookback)];
             let v = (s.x_m - back.x_m) / (s.t_s - back.t_s).max(period_s);
             if v * sign > BREAKAWAY_VELOCITY_M_S {
-                breakaway = Some(force);
+                breakaway = Some(smoothed_force_n(&samples[start..=k], piston, sign, period_s));
                 break;
             }
             error_sum += (force - s.force_demand_n.abs()).abs();
             creep.push(((s.x_m - x0) * sign, force));
         }
         let tracking_error_n = if creep.is_empty() { 0.0 } else { error_sum / creep.len() as f64 };
+        let demand: Vec<f64> = ramp.iter().map(|s| s.force_demand_n.abs()).collect();
         tests.push(BreakawayTest {
             sign,
             rate_n_s: rate,
             t_start_s: ramp[0].t_s,
-            demand_n: ramp.iter().map(|s| s.force_demand_n.abs()).collect(),
+            applied_n: applied_force_n(&demand, &creep, rate, period_s),
             period_s,
             breakaway_n: breakaway,
             tracking_error_n,
@@ -109,6 +115,59 @@ pub fn breakaway_tests(samples: &[IdentSample], piston: &PistonForce) -> Vec<Bre
     }
     tests
 }
+
+/// The force at the break-away is read off a straight line fitted to the measured force over
+/// this long before it: the force ramps smoothly there, and one sample carries the pressure
+/// sensors' noise whole.
+pub const FORCE_FIT_WINDOW_S: f64 = 0.04;
+
+/// The line through the last [`FORCE_FIT_WINDOW_S`] of `ramp`'s measured |force|, at its last
+/// sample, N.
+fn smoothed_force_n(ramp: &[IdentSample], piston: &PistonForce, sign: f64, period_s: f64) -> f64 {
+    let n = ((FORCE_FIT_WINDOW_S / period_s).round() as usize).clamp(1, ramp.len());
+    let window = &ramp[ramp.len() - n..];
+    let t_end = window[n - 1].t_s;
+    let points: Vec<(f64, f64)> = window.iter().map(|s| (s.t_s - t_end, piston.net_force_n(s) * sign)).collect();
+    let mean_t = points.iter().map(|p| p.0).sum::<f64>() / n as f64;
+    let mean_f = points.iter().map(|p| p.1).sum::<f64>() / n as f64;
+    let sxx: f64 = points.iter().map(|p| (p.0 - mean_t).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|p| (p.0 - mean_t) * (p.1 - mean_f)).sum();
+    let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    mean_f - slope * mean_t
+}
+
+/// The force the piston felt in each cycle of a ramp: the demand plus the force loop's error,
+/// a centred moving average over [`FORCE_FIT_WINDOW_S`] of measured minus demanded force up to
+/// the break-away, its last value after it. The loop falls behind the demand as the piston
+/// starts to move (a chamber growing faster than the valve fills it): driven by the demand
+/// alone the simulation broke away later than the plant at slow rates and earlier at fast
+/// ones, which biased v_s and n by +5 to +13 %.
+fn applied_force_n(demand_n: &[f64], creep: &[(f64, f64)], rate_n_s: f64, period_s: f64) -> Vec<f64> {
+    let half = ((0.5 * FORCE_FIT_WINDOW_S / period_s).round() as usize).max(1);
+    let error: Vec<f64> = creep.iter().zip(demand_n).map(|((_, f), d)| f - d).collect();
+    let mut last = 0.0;
+    let mut applied: Vec<f64> = demand_n
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            if k < error.len() {
+                let (a, b) = (k.saturating_sub(half), (k + half + 1).min(error.len()));
+                last = error[a..b].iter().sum::<f64>() / (b - a) as f64;
+            }
+            d + last
+        })
+        .collect();
+    let end = applied.last().copied().unwrap_or(0.0);
+    let step = rate_n_s * period_s;
+    if step > 0.0 {
+        let extra = (EXTENSION_FRACTION * end / step).ceil() as usize;
+        applied.extend((1..=extra).map(|k| end + k as f64 * step));
+    }
+    applied
+}
+
+/// The ramp is continued in the simulation for this fraction of its last force.
+pub const EXTENSION_FRACTION: f64 = 0.2;
 
 /// Integration steps per cycle of the simulation (RK4).
 const SUBSTEPS: usize = 2;
@@ -128,10 +187,10 @@ pub fn simulated_breakaway_n(test: &BreakawayTest, set: &LugreSet, sigma0_n_per_
     let fs = set.static_force_n;
     // The creep below the start: x = -(F_st/σ0) ln(1 - F/F_st), the bristles' static loading.
     let creep_x = |f: f64| -(fs / sigma0_n_per_m) * (1.0 - (f / fs).min(0.999)).ln();
-    let k0 = test.demand_n.iter().position(|&f| f >= QUASI_STATIC_FRACTION * fs)?;
-    let mut history: std::collections::VecDeque<f64> = test.demand_n[k0.saturating_sub(n)..k0].iter().map(|&f| creep_x(f)).collect();
-    let f0 = test.demand_n[k0];
-    let rate_n_s = if k0 > 0 { (f0 - test.demand_n[k0 - 1]) / test.period_s } else { test.rate_n_s };
+    let k0 = test.applied_n.iter().position(|&f| f >= QUASI_STATIC_FRACTION * fs)?;
+    let mut history: std::collections::VecDeque<f64> = test.applied_n[k0.saturating_sub(n)..k0].iter().map(|&f| creep_x(f)).collect();
+    let f0 = test.applied_n[k0];
+    let rate_n_s = if k0 > 0 { (f0 - test.applied_n[k0 - 1]) / test.period_s } else { test.rate_n_s };
     let mut v = rate_n_s / (sigma0_n_per_m * (1.0 - f0 / model.stribeck_n(0.0)));
     v = rate_n_s / (sigma0_n_per_m * (1.0 - f0 / model.stribeck_n(v)).max(1e-3));
     let damping = sigma1_n_s_per_m + set.viscous_n_s_per_m;
@@ -145,10 +204,10 @@ pub fn simulated_breakaway_n(test: &BreakawayTest, set: &LugreSet, sigma0_n_per_
     // The crossing is interpolated between cycles, so the observable is smooth in the
     // parameters (the fit differentiates it numerically).
     let (mut last_v, mut last_f) = match (history.front(), history.back()) {
-        (Some(a), Some(b)) if history.len() > 1 => ((b - a) / ((history.len() - 1) as f64 * test.period_s), test.demand_n[k0 - 1]),
+        (Some(a), Some(b)) if history.len() > 1 => ((b - a) / ((history.len() - 1) as f64 * test.period_s), test.applied_n[k0 - 1]),
         _ => (0.0, 0.0),
     };
-    for &f in &test.demand_n[k0..] {
+    for &f in &test.applied_n[k0..] {
         history.push_back(x);
         if history.len() > n + 1 {
             history.pop_front();
@@ -185,8 +244,8 @@ mod tests {
 
     fn ramp(rate: f64) -> BreakawayTest {
         let period_s = 1e-3;
-        let demand_n = (0..(60.0 / rate / period_s) as usize).map(|k| rate * (k + 1) as f64 * period_s).collect();
-        BreakawayTest { sign: 1.0, rate_n_s: rate, t_start_s: 0.0, demand_n, period_s, breakaway_n: None, tracking_error_n: 0.0, creep: Vec::new() }
+        let applied_n = (0..(60.0 / rate / period_s) as usize).map(|k| rate * (k + 1) as f64 * period_s).collect();
+        BreakawayTest { sign: 1.0, rate_n_s: rate, t_start_s: 0.0, applied_n, period_s, breakaway_n: None, tracking_error_n: 0.0, creep: Vec::new() }
     }
 
     #[test]
@@ -197,7 +256,37 @@ mod tests {
         assert!(fast < slow, "{fast} vs {slow}");
         // A ramp that never reaches the break-away gives none.
         let mut short = ramp(2.0);
-        short.demand_n.truncate(5000);
+        short.applied_n.truncate(5000);
         assert_eq!(simulated_breakaway_n(&short, &SET, 12_000.0, 0.3, 0.5), None);
+    }
+
+    #[test]
+    fn the_applied_force_is_the_demand_plus_the_loops_smoothed_error_then_the_ramp_goes_on() {
+        let period_s = 1e-3;
+        let demand: Vec<f64> = (1..=1000).map(|k| 0.01 * k as f64).collect();
+        // The loop 0.2 N behind, ±0.1 N of noise, for the 800 cycles before the break-away.
+        let creep: Vec<(f64, f64)> = demand.iter().take(800).enumerate().map(|(k, d)| (0.0, d - 0.2 + if k % 2 == 0 { 0.1 } else { -0.1 })).collect();
+        let applied = applied_force_n(&demand, &creep, 10.0, period_s);
+        for k in [100, 500, 799, 900, 999] {
+            assert!((applied[k] - (demand[k] - 0.2)).abs() < 0.01, "cycle {k}: {} vs {}", applied[k], demand[k]);
+        }
+        // Continued at 10 N/s for 20 % of the last force (10 N - 0.2 N): 196 more cycles.
+        assert_eq!(applied.len(), 1000 + 196);
+        assert!((applied[applied.len() - 1] - (9.8 + 1.96)).abs() < 0.01);
+    }
+
+    #[test]
+    fn the_breakaway_force_is_read_off_a_line_through_the_last_samples() {
+        let piston = PistonForce { area1_m2: 1e-3, area2_m2: 1e-3, rod_force_n: 0.0, mass_kg: 0.5 };
+        // F = 20 N/s · t with ±0.5 N alternating noise: the line gives the ramp's value at the end.
+        let samples: Vec<IdentSample> = (0..200)
+            .map(|k| {
+                let t_s = k as f64 * 1e-3;
+                let force = 20.0 * t_s + if k % 2 == 0 { 0.5 } else { -0.5 };
+                IdentSample { t_s, x_m: 0.0, p1_pa: force / 1e-3, p2_pa: 0.0, x_ref_m: 0.0, v_ref_m_s: 0.0, a_ref_m_s2: 0.0, force_test: true, force_demand_n: 0.0 }
+            })
+            .collect();
+        let f = smoothed_force_n(&samples, &piston, 1.0, 1e-3);
+        assert!((f - 20.0 * 0.199).abs() < 0.05, "{f}");
     }
 }

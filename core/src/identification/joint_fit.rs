@@ -39,7 +39,7 @@ impl Joint<'_> {
         let points = self.points.iter().map(|(v, f, s)| (curve(*v) - f) / s);
         let tests = self.tests.iter().map(|(t, measured)| {
             // No break-away within the logged demand: as if at its end, so the fit is pushed back.
-            let last = t.demand_n.last().copied().unwrap_or(0.0);
+            let last = t.applied_n.last().copied().unwrap_or(0.0);
             let sim = simulated_breakaway_n(t, &set, self.sigma0_n_per_m, self.sigma1_n_s_per_m, self.mass_kg).unwrap_or(last + 1.0);
             (sim - measured) / BREAKAWAY_SIGMA_N
         });
@@ -130,8 +130,8 @@ mod tests {
         let mut tests: Vec<BreakawayTest> = [2.0, 4.0, 8.0, 16.0, 32.0]
             .iter()
             .map(|&rate| {
-                let demand_n = (0..(60.0 / rate / period_s) as usize).map(|k| rate * (k + 1) as f64 * period_s).collect();
-                BreakawayTest { sign: 1.0, rate_n_s: rate, t_start_s: 0.0, demand_n, period_s, breakaway_n: None, tracking_error_n: 0.0, creep: Vec::new() }
+                let applied_n = (0..(60.0 / rate / period_s) as usize).map(|k| rate * (k + 1) as f64 * period_s).collect();
+                BreakawayTest { sign: 1.0, rate_n_s: rate, t_start_s: 0.0, applied_n, period_s, breakaway_n: None, tracking_error_n: 0.0, creep: Vec::new() }
             })
             .collect();
         for t in &mut tests {

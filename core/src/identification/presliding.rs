@@ -58,7 +58,7 @@ mod tests {
                 ((x / step).round() * step, f)
             })
             .collect();
-        BreakawayTest { sign, rate_n_s: rate, t_start_s: 0.0, demand_n: Vec::new(), period_s: 1e-3, breakaway_n: Some(fs), tracking_error_n: 0.0, creep }
+        BreakawayTest { sign, rate_n_s: rate, t_start_s: 0.0, applied_n: Vec::new(), period_s: 1e-3, breakaway_n: Some(fs), tracking_error_n: 0.0, creep }
     }
 
     #[test]

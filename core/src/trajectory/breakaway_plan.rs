@@ -8,8 +8,11 @@
 //! (Ruderman 2017), and that dependence carries v_s and n, which constant-velocity passes cannot
 //! reach on a rig whose position loop is too soft to slide on the falling Stribeck branch.
 
-/// Default ramp rates, N/s.
-pub const DEFAULT_RATES_N_S: [f64; 5] = [2.0, 4.0, 8.0, 16.0, 32.0];
+/// Default ramp rates, N/s: each but the slowest twice (the slowest alone is 40 % of the
+/// plan's time), the second round descending. With one test per rate and direction the
+/// force sensors' noise moved v_s and n by up to 11 % between noise seeds, and the tracking
+/// with the identified set by up to +24 % in peak; with these, by 6 % and +11 %.
+pub const DEFAULT_RATES_N_S: [f64; 9] = [2.0, 4.0, 8.0, 16.0, 32.0, 32.0, 16.0, 8.0, 4.0];
 /// Hold at F_d = 0 before a ramp (the bristles relax to the rest force), s.
 pub const TEST_HOLD_S: f64 = 1.0;
 /// Hold at F_d = 0 after the ramp's window (the piston stops), s.

@@ -23,7 +23,7 @@ pub struct ExperimentFrictionArgs {
     /// Speeds of stage 2's passes (MSS + LuGre), m/s [default: 8 log-spaced from 0.018 to 0.3].
     #[arg(long, value_delimiter = ',')]
     pub compensated_velocities: Option<Vec<f64>>,
-    /// Rates of the break-away ramps, N/s [default: 2,4,8,16,32].
+    /// Rates of the break-away ramps, N/s [default: 2,4,8,16,32,32,16,8,4].
     #[arg(long, value_delimiter = ',')]
     pub rates: Option<Vec<f64>>,
     /// Back-and-forth cycles per speed (each one pass per direction).
