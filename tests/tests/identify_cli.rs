@@ -78,7 +78,7 @@ fn experiment_then_identify() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON");
     assert_eq!(v["friction"]["retract.viscous_n_s_per_m"]["determined"], true);
     assert_eq!(v["friction"]["extend.static_force_n"]["determined"], true);
-    assert_eq!(v["breakaway_tests"].as_array().map(Vec::len), Some(10));
+    assert_eq!(v["breakaway_tests"].as_array().map(Vec::len), Some(2 * pneuservo_core::trajectory::breakaway_plan::DEFAULT_RATES_N_S.len()));
     assert_eq!(v["friction"]["sigma0_n_per_m"]["config"], 8000.0);
 }
 
