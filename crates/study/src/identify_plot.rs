@@ -32,7 +32,7 @@ pub fn draw(id: &Identified, path: &Path) -> Result<()> {
         .y_label_area_size(60)
         .build_cartesian_2d((v_min * 0.8..v_max * 1.2).log_scale(), 0.0..f_max)
         .map_err(|e| err(&e))?;
-    chart.configure_mesh().x_desc("|v| (m/s)").y_desc("|F| (N)").label_style(("sans-serif", 14)).draw().map_err(|e| err(&e))?;
+    chart.configure_mesh().x_desc("|v| (m/s)").y_desc("|F| (N)").x_label_formatter(&tick).label_style(("sans-serif", 14)).draw().map_err(|e| err(&e))?;
     for (name, fit, extend, color) in [("extend", &id.identification.extend, true, LUGRE), ("retract", &id.identification.retract, false, MSS)] {
         let mine: Vec<_> = pts.iter().filter(|p| (p.velocity_m_s > 0.0) == extend).collect();
         chart
@@ -91,7 +91,7 @@ fn breakaways<DB: DrawingBackend>(id: &Identified, area: &DrawingArea<DB, plotte
         .x_label_area_size(40)
         .y_label_area_size(60)
         .build_cartesian_2d((r_min * 0.7..r_max * 1.4).log_scale(), 0.0..f_max)?;
-    chart.configure_mesh().x_desc("|dF_d/dt| (N/s)").y_desc("|F| at break-away (N)").label_style(("sans-serif", 14)).draw()?;
+    chart.configure_mesh().x_desc("|dF_d/dt| (N/s)").y_desc("|F| at break-away (N)").x_labels(6).x_label_formatter(&tick).label_style(("sans-serif", 14)).draw()?;
     for (name, extend, color) in [("extend", true, LUGRE), ("retract", false, MSS)] {
         let mine: Vec<_> = ident.tests.iter().zip(&ident.fitted_breakaways_n).filter(|(t, _)| (t.sign > 0.0) == extend).collect();
         chart
@@ -106,9 +106,14 @@ fn breakaways<DB: DrawingBackend>(id: &Identified, area: &DrawingArea<DB, plotte
         chart.draw_series(fitted.iter().map(|&p| Cross::new(p, 6, color.stroke_width(2))))?;
         chart
             .draw_series(LineSeries::new(fitted, color.stroke_width(1)))?
-            .label(format!("{name}: fitted model (mass + LuGre driven by the logged F_d)"))
+            .label(format!("{name}: fitted model (mass + LuGre driven by the force felt)"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(1)));
     }
     chart.configure_series_labels().position(SeriesLabelPosition::LowerLeft).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 13)).draw()?;
     Ok(())
+}
+
+/// A log axis's tick without the float noise of its position (0.3, not 0.30000000000000004).
+fn tick(v: &f64) -> String {
+    format!("{}", (v * 1e3).round() / 1e3)
 }
