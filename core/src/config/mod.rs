@@ -14,6 +14,7 @@ pub mod daq;
 pub mod overrides;
 pub mod params;
 pub mod realtime;
+pub mod live;
 pub mod resolve;
 pub mod validate;
 

@@ -25,6 +25,15 @@ impl Compensator {
         }
     }
 
+    /// The compensator of `params` (a live change), keeping the observer's state ŵ when both
+    /// run the observer: a new τz or bound acts on what was learnt, so F̂ does not jump.
+    pub fn retuned(&self, params: &Params) -> Compensator {
+        match (self, Compensator::new(params)) {
+            (Compensator::Lugre(old), Compensator::Lugre(new)) => Compensator::Lugre(new.with_bristle_hat_m(old.bristle_hat_m())),
+            (_, new) => new,
+        }
+    }
+
     pub fn step(&mut self, estimate: &StateEstimate, reference: &ReferenceSample, ts_s: f64) -> FrictionEstimate {
         match self {
             Compensator::None => FrictionEstimate::default(),

@@ -2,6 +2,7 @@
 //! here; its gains, input gain, friction compensator, force prediction and the command rule in
 //! the submodules.
 
+pub mod bumpless;
 pub mod compensator;
 pub mod force_loop;
 pub mod gains;

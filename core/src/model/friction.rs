@@ -120,6 +120,13 @@ impl LugreObserver {
         self.bristle_hat_m
     }
 
+    /// The observer with its state ŵ carried over from another (a live change of τz or the
+    /// bound keeps what the observer has learnt).
+    pub fn with_bristle_hat_m(mut self, bristle_hat_m: f64) -> LugreObserver {
+        self.bristle_hat_m = bristle_hat_m;
+        self
+    }
+
     /// One cycle: F̂_k from ŵ_k, x2_k and s1_k, then ŵ_{k+1} for the next cycle, integrated
     /// exactly with x2 and s1 frozen over the period (forward Euler is unstable above
     /// |x2| ≈ 1.2 m/s at Ts = 1.16 ms).
