@@ -6,6 +6,7 @@
 
 use std::marker::PhantomData;
 
+use crate::change::OperatorChange;
 use crate::samples::{
     ControllerTrace, EstimatorState, IoStatus, Measurement, ObserverFriction, OperatorTrajectory, PlantTruth, TrajectoryAck,
     ValveCommand,
@@ -78,6 +79,11 @@ pub const OPERATOR_TRAJECTORY: Topic<OperatorTrajectory> =
 /// clock master, the observer and the controller, plus room for restarted ones whose dead
 /// predecessors are not cleaned up yet.
 pub const TRAJECTORY_ACK: Topic<TrajectoryAck> = Topic::new("pneuservo/operator/trajectory_ack", None, MAX_NODES, 1);
+/// History 1: a live parameter change (`pneuservo set`). Several publishers, as the trajectory's.
+pub const OPERATOR_CHANGE: Topic<OperatorChange> =
+    Topic::new("pneuservo/operator/change", Some("pneuservo/operator/change/wake"), 4, 1);
+/// History 1 per publisher: each follower's last answer to a change, in the trajectory's shape.
+pub const CHANGE_ACK: Topic<TrajectoryAck> = Topic::new("pneuservo/operator/change_ack", None, MAX_NODES, 1);
 /// Its wake-up rings once the cycle is over (command applied, status out): the loop is idle for
 /// most of a period from then on, the time the viewer bridge works in.
 pub const IO_STATUS: Topic<IoStatus> = Topic::new("pneuservo/io/status", Some("pneuservo/io/status/wake"), 1, 0);

@@ -84,11 +84,28 @@ impl ChangeDocument {
         toml::to_string(&self.layer).unwrap_or_default()
     }
 
+    /// The changed keys with their values, `observer.tau_z_per_s = 20.0, controller.kind = "mss"`.
+    pub fn summary(&self) -> String {
+        let mut pairs = Vec::new();
+        leaf_pairs(&self.layer, "", &mut pairs);
+        pairs.join(", ")
+    }
+
     /// The layer's keys, dotted (`controller.kind`), in order.
     pub fn keys(&self) -> Vec<String> {
         let mut keys = Vec::new();
         leaf_keys(&self.layer, "", &mut keys);
         keys
+    }
+}
+
+fn leaf_pairs(table: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+    for (k, v) in table {
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            toml::Value::Table(t) => leaf_pairs(t, &key, out),
+            _ => out.push(format!("{key} = {v}")),
+        }
     }
 }
 

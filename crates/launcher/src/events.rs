@@ -1,7 +1,11 @@
-//! The events a log records (the trajectory changes of a run), as the Parquet export's metadata
-//! and `log compare`'s segments see them.
+//! The events a log records (the trajectory changes and the live parameter changes of a run), as
+//! the Parquet export's metadata and `log compare`'s segments see them, and the run's config at
+//! any cycle from its header and its changes.
 
+use anyhow::Context;
+use pneuservo_core::config::live::{config_at as replay, ChangeDocument, LoggedChange};
 use pneuservo_core::config::params::Period;
+use pneuservo_core::config::Config;
 use pneuservo_runlog::{Log, Record, TrajectoryRecord};
 use serde::Serialize;
 
@@ -17,6 +21,16 @@ pub enum Event {
         start_s: f64,
         spec: String,
     },
+    /// A live parameter change (`pneuservo set`), in force from `start_seq`.
+    Change {
+        generation: u64,
+        start_seq: u64,
+        start_s: f64,
+        /// The changed keys and values, `observer.tau_z_per_s = 20.0, ...`.
+        set: String,
+        /// The change's document: the keys as a config layer and the design resolved for it.
+        document: String,
+    },
 }
 
 /// The events of `log`, in the order the logger wrote them.
@@ -27,6 +41,13 @@ pub fn events(log: &Log, period: &Period) -> Vec<Event> {
             Record::Trajectory(t) => {
                 Some(Event::Trajectory { generation: t.generation, start_seq: t.start_seq, start_s: period.cycle_time_s(t.start_seq), spec: t.spec.clone() })
             }
+            Record::Change(c) => Some(Event::Change {
+                generation: c.generation,
+                start_seq: c.start_seq,
+                start_s: period.cycle_time_s(c.start_seq),
+                set: ChangeDocument::from_toml_str(&c.text).map_or_else(|e| e.to_string(), |doc| doc.summary()),
+                document: c.text.clone(),
+            }),
             // Listed one by one: a new kind of record must be placed here, as an event or not.
             Record::Measurement(_)
             | Record::Truth(_)
@@ -38,6 +59,20 @@ pub fn events(log: &Log, period: &Period) -> Vec<Event> {
             | Record::Stats(_) => None,
         })
         .collect()
+}
+
+/// The run's config at cycle `k`: the header's with every live change in force by `k` on top
+/// (the services' rule: a generation not newer than one taken is ignored).
+pub fn config_at(log: &Log, k: u64) -> anyhow::Result<Config> {
+    let first = log.header.resolved()?.config;
+    let docs = log
+        .records
+        .iter()
+        .filter_map(|r| if let Record::Change(c) = r { Some(c) } else { None })
+        .map(|c| Ok((c.generation, c.start_seq, ChangeDocument::from_toml_str(&c.text).with_context(|| format!("change {} in the log", c.generation))?)))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let changes: Vec<LoggedChange<'_>> = docs.iter().map(|(generation, start_seq, doc)| LoggedChange { generation: *generation, start_seq: *start_seq, layer: &doc.layer }).collect();
+    Ok(replay(&first, &changes, k)?)
 }
 
 /// The trajectories the run ran, in the order they start, by the services' rule
@@ -81,5 +116,32 @@ mod tests {
         assert_eq!(e[1], Event::Trajectory { generation: 2, start_seq: 500, start_s: period.cycle_time_s(500), spec: "step:0.2".into() });
         let json = serde_json::to_value(&e[1]).expect("json");
         assert_eq!(json["kind"], "trajectory");
+    }
+
+    #[test]
+    fn the_config_at_a_cycle_is_the_header_s_with_the_changes_in_force() {
+        use pneuservo_core::config::live::layer_of;
+        use pneuservo_core::config::params::Params;
+        use pneuservo_runlog::ChangeRecord;
+        let config_toml = "[controller]\nkind = \"lugre\"\n".to_string();
+        let header = LogHeader { format_version: pneuservo_runlog::FORMAT_VERSION, created_unix_ms: 0, domain: "t".into(), config_toml, writer: "t".into(), design: None };
+        let first = header.resolved().expect("valid").config;
+        let change = |config: &Config, set: &str, generation, start_seq| {
+            let layer = layer_of(config, &[set.to_string()]).expect("live");
+            let (next, _) = pneuservo_core::config::live::check(config, &Params::new(config).expect("valid"), &layer).expect("valid");
+            let design = Params::designed(&next).expect("valid").design();
+            Record::Change(ChangeRecord { generation, start_seq, text: ChangeDocument { layer, design }.to_toml_string() })
+        };
+        let tau = first.with_override("observer.tau_z_per_s=20").expect("valid");
+        let records = vec![change(&first, "observer.tau_z_per_s=20", 1, 100), change(&tau, "controller.kind=mss", 2, 200)];
+        let log = Log { header, records, end: LogEnd::Clean };
+        assert_eq!(config_at(&log, 99).expect("replays"), first);
+        assert_eq!(config_at(&log, 150).expect("replays"), tau);
+        let last = config_at(&log, 200).expect("replays");
+        assert_eq!(last, tau.with_override("controller.kind=mss").expect("valid"));
+        let e = events(&log, &Period::from_us(1000));
+        let Event::Change { generation, start_seq, set, .. } = &e[1] else { panic!("a change: {e:?}") };
+        assert_eq!((*generation, *start_seq, set.as_str()), (2, 200, "controller.kind = \"mss\""));
+        assert_eq!(serde_json::to_value(&e[1]).expect("json")["kind"], "change");
     }
 }

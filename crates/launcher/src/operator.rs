@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use pneuservo_interfaces::ports::{self, Ports, Publisher, Subscriber};
 use pneuservo_interfaces::samples::AckVerdict;
 use pneuservo_interfaces::topics::{Role, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, OPERATOR_TRAJECTORY, TRAJECTORY_ACK};
-use pneuservo_interfaces::{ControllerTrace, IoStatus, OperatorTrajectory, TrajectoryAck};
+use pneuservo_interfaces::{ControllerTrace, IoStatus, OperatorTrajectory, TrajectoryAck, ZeroCopySend};
 
 /// What was published, and who took it.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -28,8 +28,9 @@ pub struct Retarget {
     pub taken_by: Vec<Role>,
 }
 
-/// The followers of the trajectory that must answer: the clock master (either) and these.
-const REQUIRED: [Role; 2] = [Role::Observer, Role::Controller];
+/// The followers of the trajectory (and of a live change) that must answer: the clock master
+/// (either) and these.
+pub(crate) const REQUIRED: [Role; 2] = [Role::Observer, Role::Controller];
 
 /// Publishes `trajectory` to the set running in `domain`, to start `lead` after the cycle the
 /// clock master last reported (at cycle 0 if the clock master waits for its first trajectory,
@@ -119,15 +120,7 @@ pub fn set_trajectory(
     // Stay connected a moment more, so that the listeners that do not answer (the logger, the
     // viewer bridge) have taken the sample before this publisher and its history go.
     std::thread::sleep(LINGER);
-    let taken_by: Vec<Role> = expected.iter().copied().filter(|r| answers.get(r) == Some(&Answer::Took)).collect();
-    let problems: Vec<String> = expected
-        .iter()
-        .filter_map(|r| match answers.get(r) {
-            Some(Answer::Took) => None,
-            Some(Answer::Refused(why)) => Some(format!("{} {why}", r.name())),
-            None => Some(format!("{}: no answer within {:?}", r.name(), CONFIRM_TIMEOUT.max(lead * 2))),
-        })
-        .collect();
+    let (taken_by, problems) = verdicts(&expected, &answers, CONFIRM_TIMEOUT.max(lead * 2));
     if !problems.is_empty() {
         let names: Vec<&str> = taken_by.iter().map(|r| r.name()).collect();
         bail!(
@@ -147,29 +140,34 @@ fn other_publishers(service: &ports::PubSub<OperatorTrajectory>) -> usize {
 /// How long an idle set is looked at before its followers are nudged, and before they count as
 /// all there is.
 const NUDGE_AFTER: Duration = Duration::from_millis(30);
-const DISCOVERY: Duration = Duration::from_millis(300);
+pub(crate) const DISCOVERY: Duration = Duration::from_millis(300);
 /// How long the publisher stays after the answers.
-const LINGER: Duration = Duration::from_millis(200);
+pub(crate) const LINGER: Duration = Duration::from_millis(200);
 /// How long the followers have to answer.
 const CONFIRM_TIMEOUT: Duration = Duration::from_secs(1);
 
 /// What the set told us before we published.
 #[derive(Debug, Default)]
-struct Seen {
+pub(crate) struct Seen {
     /// The newest generation in the controller's trace.
     published: u64,
-    current_seq: Option<u64>,
+    pub(crate) current_seq: Option<u64>,
     /// Each follower's last answer.
-    acks: BTreeMap<Role, TrajectoryAck>,
+    pub(crate) acks: BTreeMap<Role, TrajectoryAck>,
 }
 
 impl Seen {
     fn take(&mut self, status: &Subscriber<IoStatus>, trace: &Subscriber<ControllerTrace>, acks: &Subscriber<TrajectoryAck>) {
-        while let Ok(Some(sample)) = status.receive() {
-            self.current_seq = Some(sample.payload().header.seq);
-        }
         while let Ok(Some(sample)) = trace.receive() {
             self.published = self.published.max(u64::from(sample.payload().trajectory_generation));
+        }
+        self.take_status(status, acks);
+    }
+
+    /// The newest cycle the clock master reported, and the followers' answers.
+    pub(crate) fn take_status(&mut self, status: &Subscriber<IoStatus>, acks: &Subscriber<TrajectoryAck>) {
+        while let Ok(Some(sample)) = status.receive() {
+            self.current_seq = Some(sample.payload().header.seq);
         }
         while let Ok(Some(sample)) = acks.receive() {
             let ack = *sample.payload();
@@ -180,18 +178,18 @@ impl Seen {
     }
 
     /// The clock master's last answer.
-    fn clock(&self) -> Option<&TrajectoryAck> {
+    pub(crate) fn clock(&self) -> Option<&TrajectoryAck> {
         self.acks.get(&Role::Plant).or_else(|| self.acks.get(&Role::Daq))
     }
 
     /// The newest generation anyone holds or has seen.
-    fn generation(&self) -> u64 {
+    pub(crate) fn generation(&self) -> u64 {
         self.acks.values().map(|a| a.in_force.max(a.generation)).fold(self.published, u64::max)
     }
 
     /// Who must take the new trajectory: every follower that answered, the required stages and
     /// a clock master.
-    fn expected(&self) -> Vec<Role> {
+    pub(crate) fn expected(&self) -> Vec<Role> {
         let mut roles: Vec<Role> = self.acks.keys().copied().collect();
         if self.clock().is_none() {
             roles.push(Role::Plant);
@@ -208,13 +206,33 @@ impl Seen {
 }
 
 #[derive(Debug, Clone, PartialEq, Eq)]
-enum Answer {
+pub(crate) enum Answer {
     Took,
     Refused(String),
 }
 
+/// The `expected` followers that took it, and what went wrong with the others.
+pub(crate) fn verdicts(expected: &[Role], answers: &BTreeMap<Role, Answer>, timeout: Duration) -> (Vec<Role>, Vec<String>) {
+    let taken_by = expected.iter().copied().filter(|r| answers.get(r) == Some(&Answer::Took)).collect();
+    let problems = expected
+        .iter()
+        .filter_map(|r| match answers.get(r) {
+            Some(Answer::Took) => None,
+            Some(Answer::Refused(why)) => Some(format!("{} {why}", r.name())),
+            None => Some(format!("{}: no answer within {timeout:?}", r.name())),
+        })
+        .collect();
+    (taken_by, problems)
+}
+
 /// The answers to `generation` of the `expected` followers, until all answered or `timeout`.
-fn wait_for_answers(acks: &Subscriber<TrajectoryAck>, generation: u64, expected: &[Role], publisher: &Publisher<OperatorTrajectory>, timeout: Duration) -> BTreeMap<Role, Answer> {
+pub(crate) fn wait_for_answers<T: std::fmt::Debug + ZeroCopySend + 'static>(
+    acks: &Subscriber<TrajectoryAck>,
+    generation: u64,
+    expected: &[Role],
+    publisher: &Publisher<T>,
+    timeout: Duration,
+) -> BTreeMap<Role, Answer> {
     let started = Instant::now();
     let mut answers = BTreeMap::new();
     // A restarted clock master may be the plant or the DAQ bridge: either answers for the other.
@@ -231,7 +249,7 @@ fn wait_for_answers(acks: &Subscriber<TrajectoryAck>, generation: u64, expected:
             let answer = match ack.verdict() {
                 Ok(AckVerdict::Accepted | AckVerdict::Already) => Answer::Took,
                 Ok(AckVerdict::StaleGeneration) => Answer::Refused(format!("ignored it: generation {} in force is newer", ack.in_force)),
-                Ok(AckVerdict::Invalid) => Answer::Refused("rejected the spec (see its log)".into()),
+                Ok(AckVerdict::Invalid) => Answer::Refused("rejected it (see its log)".into()),
                 Ok(AckVerdict::None) => Answer::Refused("answered with its start-up announcement".into()),
                 Err(e) => Answer::Refused(format!("answered {e}")),
             };

@@ -143,7 +143,7 @@ impl CycleJoin {
             Record::Command(s) => self.push(s),
             Record::Trace(s) => self.push(s),
             Record::Status(s) => self.push(s),
-            Record::Trajectory(_) | Record::Stats(_) => {}
+            Record::Trajectory(_) | Record::Stats(_) | Record::Change(_) => {}
         }
     }
 

@@ -36,6 +36,6 @@ pub use header::{LogHeader, StoredConfigError, FORMAT_VERSION, MAGIC, PREAMBLE_L
 pub use join::{CycleJoin, CycleSample, Cycles, JoinedCycle};
 pub use projection::TRACE_ROW_NEEDS;
 pub use reader::{Log, LogEnd};
-pub use record::{LoggerStats, Record, TopicLoss, TrajectoryRecord};
+pub use record::{ChangeRecord, LoggerStats, Record, TopicLoss, TrajectoryRecord};
 pub use topics::Topics;
 pub use writer::LogWriter;

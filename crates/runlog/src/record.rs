@@ -2,7 +2,7 @@
 
 use pneuservo_interfaces::topics::{CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, MEASUREMENT, OBSERVER_FRICTION, PLANT_TRUTH};
 use pneuservo_interfaces::{
-    ControllerTrace, EstimatorState, IoStatus, Measurement, ObserverFriction, OperatorTrajectory, PlantTruth, ValveCommand,
+    ControllerTrace, EstimatorState, IoStatus, Measurement, ObserverFriction, OperatorChange, OperatorTrajectory, PlantTruth, ValveCommand,
 };
 use serde::{Deserialize, Serialize};
 
@@ -16,6 +16,22 @@ pub struct TrajectoryRecord {
 impl From<&OperatorTrajectory> for TrajectoryRecord {
     fn from(t: &OperatorTrajectory) -> Self {
         TrajectoryRecord { generation: t.generation, start_seq: t.header.seq, spec: t.spec_str().to_string() }
+    }
+}
+
+/// A live parameter change published to the set (`pneuservo set`): its generation, the cycle it
+/// is in force from, and its document (`pneuservo_core::config::live::ChangeDocument` as TOML:
+/// the changed keys as a config layer and the design resolved for the result).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ChangeRecord {
+    pub generation: u64,
+    pub start_seq: u64,
+    pub text: String,
+}
+
+impl From<&OperatorChange> for ChangeRecord {
+    fn from(c: &OperatorChange) -> Self {
+        ChangeRecord { generation: c.generation, start_seq: c.header.seq, text: c.text_str().to_string() }
     }
 }
 
@@ -47,6 +63,7 @@ pub enum Record {
     Status(IoStatus),
     Trajectory(TrajectoryRecord),
     Stats(LoggerStats),
+    Change(ChangeRecord),
 }
 
 impl Record {
@@ -62,7 +79,7 @@ impl Record {
             Record::Command(s) => (CONTROLLER_COMMAND.short_name(), s.publish_count),
             Record::Trace(s) => (CONTROLLER_TRACE.short_name(), s.publish_count),
             Record::Status(s) => (IO_STATUS.short_name(), s.header.seq),
-            Record::Trajectory(_) | Record::Stats(_) => return None,
+            Record::Trajectory(_) | Record::Stats(_) | Record::Change(_) => return None,
         })
     }
 }

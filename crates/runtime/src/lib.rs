@@ -2,6 +2,7 @@
 //!
 //! * [`convert`]: bit-exact conversions between `core` values and samples;
 //! * [`trajectory`]: following the operator/trajectory topic;
+//! * [`live_change`]: following the operator/change topic (`pneuservo set`), in force at its cycle;
 //! * [`clock`]: the clock-master loop of the plant simulator and the DAQ bridge ([`latency`]: its statistics);
 //! * [`cli`]: the arguments every service takes (`--config`, `--set`, `--domain`, ...);
 //! * [`config_file`]: reading a config file for core's one resolver, then the design step ([`resolved_file`]: the design a launcher resolved once);
@@ -17,6 +18,7 @@ pub mod clock;
 pub mod convert;
 pub mod file_access;
 pub mod latency;
+pub mod live_change;
 pub mod realtime;
 pub mod resolved_file;
 pub mod same_file;

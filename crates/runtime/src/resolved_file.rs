@@ -15,6 +15,9 @@ use thiserror::Error;
 pub struct ResolvedFile {
     pub design: ResolvedDesign,
     pub config: Config,
+    /// The live change (`pneuservo set`) the config is at (0: the run's first config).
+    #[serde(default)]
+    pub change_generation: u64,
 }
 
 /// A resolved-design file that cannot be used; the text names the file and why.
@@ -41,7 +44,7 @@ pub enum ResolvedFileError {
 impl ResolvedFile {
     /// The design of `params`, which were validated from `config` and designed.
     pub fn of(config: &Config, params: &Params) -> ResolvedFile {
-        ResolvedFile { design: params.design(), config: config.clone() }
+        ResolvedFile { design: params.design(), config: config.clone(), change_generation: 0 }
     }
 
     pub fn to_toml_string(&self) -> String {

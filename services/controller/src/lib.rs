@@ -10,6 +10,7 @@ pub mod stage;
 use std::time::Duration;
 
 use pneuservo_core::config::params::Params;
+use pneuservo_core::config::Config;
 use pneuservo_runtime::stage::run_stage;
 use pneuservo_runtime::stop::Stop;
 
@@ -42,8 +43,9 @@ pub struct ControllerStats {
 }
 
 /// Runs until `stop` is set (by SIGTERM/SIGINT in the service).
-pub fn run(params: &Params, opts: &ControllerOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<ControllerStats> {
-    let mut stage = stage::ControllerStage::new(params, opts);
+/// `config` is what `params` were resolved from: the stage follows its live changes.
+pub fn run(params: &Params, config: &Config, opts: &ControllerOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<ControllerStats> {
+    let mut stage = stage::ControllerStage::new(params, opts).following(config);
     let run = run_stage(&mut stage, params, domain, iceoryx2_config, stop)?;
     let own = stage.counters();
     let stats = ControllerStats {

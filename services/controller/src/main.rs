@@ -23,6 +23,6 @@ fn main() -> std::process::ExitCode {
         if let Some(us) = args.friction_wait_us {
             opts.friction_wait = std::time::Duration::from_micros(us);
         }
-        pneuservo_controller::run(&loaded.params, &opts, &args.common.domain, args.common.iceoryx2_config.as_deref(), &stop).map(|_| ())
+        pneuservo_controller::run(&loaded.params, &loaded.config, &opts, &args.common.domain, args.common.iceoryx2_config.as_deref(), &stop).map(|_| ())
     })
 }

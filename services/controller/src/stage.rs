@@ -4,9 +4,13 @@
 //! (the runtime's side input; missing or late: plain MSS for this cycle, and the mode says so),
 //! then `ControlLaw::step` (MSS, or the force loop of a break-away test), rebuilt by
 //! `control::law::law_for` whenever the trajectory's generation changes. A non-finite command is
-//! never published: the law replaces it by neutral.
+//! never published: the law replaces it by neutral. A live change (`pneuservo set`: gains,
+//! kind, `u_limit_v`) rebuilds the law in the cycle it is in force and switches bumplessly
+//! (`control::bumpless`): that cycle commands the old law, whose offset then fades out.
 
+use pneuservo_core::control::bumpless::Bumpless;
 use pneuservo_core::control::law::{law_for, ControlLaw};
+use pneuservo_core::config::Config;
 use pneuservo_core::config::ControllerKind;
 use pneuservo_core::model::friction::FrictionEstimate;
 use pneuservo_core::config::params::Params;
@@ -35,6 +39,14 @@ pub struct ControllerStage {
     law: Option<(u64, ControlLaw)>,
     last_commanded: Option<u64>,
     counters: ControlCounters,
+    /// The config it runs, when it follows the live changes.
+    config: Option<Config>,
+    /// The law (and kind) a live change replaced, until the cycle of the switch.
+    replaced: Option<(Option<ControlLaw>, bool)>,
+    /// The fading offset of the last switch.
+    bumpless: Option<Bumpless>,
+    /// The friction estimate of the last cycle: the old `lugre` law's in the switch cycle.
+    last_friction: FrictionEstimate,
 }
 
 impl ControllerStage {
@@ -46,7 +58,17 @@ impl ControllerStage {
             law: None,
             last_commanded: None,
             counters: ControlCounters::default(),
+            config: None,
+            replaced: None,
+            bumpless: None,
+            last_friction: FrictionEstimate::default(),
         }
+    }
+
+    /// The stage following the live changes of `config` (what `params` were resolved from).
+    pub fn following(mut self, config: &Config) -> ControllerStage {
+        self.config = Some(config.clone());
+        self
     }
 
     pub fn counters(&self) -> ControlCounters {
@@ -125,7 +147,26 @@ impl Stage for ControllerStage {
         let (_, law) = self.law.insert((generation, law));
         // The trajectory's own time, as `reference_at` evaluates it: it selects a break-away test.
         let t_s = self.params.period.cycle_time_s(seq - active.start_seq);
-        let control = law.step(t_s, &reference, &state.estimate(), &friction);
+        let estimate = state.estimate();
+        let mut control = law.step(t_s, &reference, &estimate, &friction);
+        if let Some((Some(mut old), was_lugre)) = self.replaced.take() {
+            // The old law on the same inputs; lugre → mss: the observer runs the new kind
+            // already, so the old law gets the last estimate it used.
+            let old_friction = match (was_lugre, side) {
+                (false, _) => FrictionEstimate::default(),
+                (true, Some(f)) => f.estimate(),
+                (true, None) => self.last_friction,
+            };
+            let before = old.step(t_s, &reference, &estimate, &old_friction);
+            self.bumpless = Some(Bumpless::start(&before, &control, self.params.period.s));
+        }
+        if let Some(b) = self.bumpless.as_mut() {
+            b.apply(&mut control, self.params.controller.u_limit_v);
+            if b.done() {
+                self.bumpless = None;
+            }
+        }
+        self.last_friction = friction;
         let mode = if control.force_test { CommandMode::ForceTest } else { mode };
         // The law is this process's one guard before the valves: a non-finite u comes out as 0,
         // flagged.
@@ -146,6 +187,22 @@ impl Stage for ControllerStage {
     fn reset(&mut self) {
         self.law = None;
         self.last_commanded = None;
+        self.replaced = None;
+        self.bumpless = None;
+    }
+
+    fn live_config(&self) -> Option<&Config> {
+        self.config.as_ref()
+    }
+
+    /// The new parameters from cycle `seq`: the law is rebuilt in that cycle's step, which
+    /// still commands the old one (kept here) and fades its offset out.
+    fn retune(&mut self, config: &Config, params: &Params, seq: u64) {
+        tracing::info!(seq, kind = ?params.controller.kind, profile = ?params.controller.profile, u_limit_v = params.controller.u_limit_v, "controller retuned");
+        self.replaced = Some((self.law.take().map(|(_, law)| law), self.lugre));
+        self.params = params.clone();
+        self.lugre = params.controller.kind == ControllerKind::Lugre;
+        self.config = Some(config.clone());
     }
 
     fn started(&self, domain: &str) {

@@ -16,7 +16,7 @@ fn main() -> std::process::ExitCode {
     let args = Args::parse();
     service_main("daq", |stop| {
         let loaded = args.common.load()?;
-        let opts = pneuservo_runtime::clock::ClockOptions { lockstep: false, cycles: args.cycles };
+        let opts = pneuservo_runtime::clock::ClockOptions { lockstep: false, cycles: args.cycles, config: Some(loaded.config.clone()) };
         pneuservo_daq::run(&loaded.params, &opts, &args.common.domain, args.common.iceoryx2_config.as_deref(), &stop).map(|_| ())
     })
 }

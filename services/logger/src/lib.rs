@@ -11,14 +11,14 @@ use std::time::{Duration, Instant};
 use pneuservo_interfaces::ports::{Ports, Subscriber};
 use pneuservo_runtime::stop::Stop;
 use pneuservo_interfaces::topics::{
-    CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, OPERATOR_TRAJECTORY,
-    PLANT_TRUTH,
+    CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, OPERATOR_CHANGE,
+    OPERATOR_TRAJECTORY, PLANT_TRUTH,
 };
 use pneuservo_interfaces::{Role, ZeroCopySend};
 
 // Readers that predate the log crate name these through the logger.
 pub use pneuservo_runlog::{Log, LogEnd, LogHeader, LogWriter, Record};
-use pneuservo_runlog::{LoggerStats, TopicLoss, TrajectoryRecord, FORMAT_VERSION};
+use pneuservo_runlog::{ChangeRecord, LoggerStats, TopicLoss, TrajectoryRecord, FORMAT_VERSION};
 
 /// How often the buffers are drained. At 30 k cycles/s a 4096-sample buffer lasts 140 ms.
 pub const DRAIN_INTERVAL: Duration = Duration::from_millis(2);
@@ -100,6 +100,7 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
     let mut trace = Tracked::new(&ports, &CONTROLLER_TRACE)?;
     let mut status = Tracked::new(&ports, &IO_STATUS)?;
     let mut trajectory = Tracked::new(&ports, &OPERATOR_TRAJECTORY)?;
+    let mut change = Tracked::new(&ports, &OPERATOR_CHANGE)?;
 
     let created_unix_ms = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_millis() as u64);
     let header = LogHeader {
@@ -122,6 +123,7 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
         let stopping = stop.requested();
         let mut n = 0;
         n += trajectory.drain(&mut log, |_| None, |t| Record::Trajectory(TrajectoryRecord::from(t)))?;
+        n += change.drain(&mut log, |_| None, |c| Record::Change(ChangeRecord::from(c)))?;
         n += measurement.drain(&mut log, |s| Some(s.header.seq), |s| Record::Measurement(*s))?;
         n += truth.drain(&mut log, |s| Some(s.header.seq), |s| Record::Truth(*s))?;
         n += state.drain(&mut log, |s| Some(s.publish_count), |s| Record::State(*s))?;
@@ -142,7 +144,7 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
     }
     let stats = LoggerStats {
         records: log.records(),
-        topics: vec![measurement.loss(), truth.loss(), state.loss(), friction.loss(), command.loss(), trace.loss(), status.loss(), trajectory.loss()],
+        topics: vec![measurement.loss(), truth.loss(), state.loss(), friction.loss(), command.loss(), trace.loss(), status.loss(), trajectory.loss(), change.loss()],
     };
     log.write(&Record::Stats(stats.clone())).map_err(write_failed)?;
     log.sync().map_err(write_failed)?;

@@ -8,12 +8,14 @@
 pub mod stage;
 
 use pneuservo_core::config::params::Params;
+use pneuservo_core::config::Config;
 use pneuservo_runtime::stage::{run_stage, StageStats};
 use pneuservo_runtime::stop::Stop;
 
-/// Runs until `stop` is set (by SIGTERM/SIGINT in the service).
-pub fn run(params: &Params, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<StageStats> {
-    let mut stage = stage::ObserverStage::new(params);
+/// Runs until `stop` is set (by SIGTERM/SIGINT in the service). `config` is what `params` were
+/// resolved from: the stage follows its live changes.
+pub fn run(params: &Params, config: &Config, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<StageStats> {
+    let mut stage = stage::ObserverStage::new(params).following(config);
     let stats = run_stage(&mut stage, params, domain, iceoryx2_config, stop)?;
     tracing::info!(
         last_seq = stats.last_seq,

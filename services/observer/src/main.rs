@@ -13,6 +13,6 @@ fn main() -> std::process::ExitCode {
     let args = Args::parse();
     service_main("observer", |stop| {
         let loaded = args.common.load()?;
-        pneuservo_observer::run(&loaded.params, &args.common.domain, args.common.iceoryx2_config.as_deref(), &stop).map(|_| ())
+        pneuservo_observer::run(&loaded.params, &loaded.config, &args.common.domain, args.common.iceoryx2_config.as_deref(), &stop).map(|_| ())
     })
 }

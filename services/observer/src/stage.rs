@@ -1,10 +1,12 @@
 //! The friction observer as a [`Stage`]: every state estimate, in seq order, with the reference
 //! of the same cycle (evaluated from the operator's trajectory at t = `Period::cycle_time_s(k)`),
 //! becomes the friction estimate of that cycle. Before the first trajectory there is nothing to
-//! observe against: the cycle is skipped.
+//! observe against: the cycle is skipped. A live change (`pneuservo set`: τz, the bound, the
+//! kind) is in force from its cycle; the observer keeps its ŵ across a change of τz.
 
 use pneuservo_core::control::compensator::Compensator;
 use pneuservo_core::config::params::Params;
+use pneuservo_core::config::Config;
 use pneuservo_interfaces::topics::{ESTIMATOR_STATE, OBSERVER_FRICTION};
 use pneuservo_interfaces::{EstimatorState, ObserverFriction, Role, Topic};
 use pneuservo_runtime::convert::{EstimatorStateExt, FromCore};
@@ -14,11 +16,19 @@ use pneuservo_runtime::stage::{Cycle, Never, Skip, Stage, StepOutput};
 pub struct ObserverStage {
     params: Params,
     compensator: Compensator,
+    /// The config it runs, when it follows the live changes.
+    config: Option<Config>,
 }
 
 impl ObserverStage {
     pub fn new(params: &Params) -> ObserverStage {
-        ObserverStage { params: params.clone(), compensator: Compensator::new(params) }
+        ObserverStage { params: params.clone(), compensator: Compensator::new(params), config: None }
+    }
+
+    /// The stage following the live changes of `config` (what `params` were resolved from).
+    pub fn following(mut self, config: &Config) -> ObserverStage {
+        self.config = Some(config.clone());
+        self
     }
 }
 
@@ -42,6 +52,17 @@ impl Stage for ObserverStage {
 
     fn reset(&mut self) {
         self.compensator = Compensator::new(&self.params);
+    }
+
+    fn live_config(&self) -> Option<&Config> {
+        self.config.as_ref()
+    }
+
+    fn retune(&mut self, config: &Config, params: &Params, seq: u64) {
+        tracing::info!(seq, kind = ?params.controller.kind, tau_z_per_s = params.tau_z_per_s, "observer retuned");
+        self.compensator = self.compensator.retuned(params);
+        self.params = params.clone();
+        self.config = Some(config.clone());
     }
 
     fn started(&self, domain: &str) {

@@ -19,7 +19,7 @@ fn main() -> std::process::ExitCode {
     let args = Args::parse();
     service_main("plant", |stop| {
         let loaded = args.common.load()?;
-        let opts = pneuservo_plant::ClockOptions { lockstep: args.lockstep, cycles: args.cycles };
+        let opts = pneuservo_plant::ClockOptions { lockstep: args.lockstep, cycles: args.cycles, config: Some(loaded.config.clone()) };
         pneuservo_plant::run(&loaded.params, &opts, &args.common.domain, args.common.iceoryx2_config.as_deref(), &stop).map(|_| ())
     })
 }

@@ -81,6 +81,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Up(args) => up::run(&args, out),
         Command::Tune(args) => tune_cmd::run(&args, out),
         Command::Trajectory(args) => up::set_trajectory(&args, out),
+        Command::Set(args) => up::set_live(&args, out),
         Command::Reproduce(args) => {
             let base = pneuservo_runtime::config_file::load_layers(&args.config, |_| {}, &args.set)?.config;
             pneuservo_study::reproduce::run(&args.out, &base)

@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use pneuservo_core::trajectory::Trajectory;
 use pneuservo_launcher::{PlantKind, UpOptions};
 
-use crate::cli::{PlantArg, SetArgs, TrajectoryArgs, UpArgs};
+use crate::cli::{LiveSetArgs, PlantArg, SetArgs, TrajectoryArgs, UpArgs};
 use crate::design::{unstable_design, Verdict};
 use crate::model;
 
@@ -120,6 +120,33 @@ pub fn set_trajectory(args: &TrajectoryArgs, out: &mut dyn Write) -> Result<()> 
         r.start_seq,
         r.current_seq,
         taken_by.join(", ")
+    )?;
+    Ok(())
+}
+
+/// `pneuservo set`: the change in force at one cycle in every process, or the refusals (an error:
+/// the command exits non-zero and the set is not touched).
+pub fn set_live(args: &LiveSetArgs, out: &mut dyn Write) -> Result<()> {
+    let r = pneuservo_launcher::set_live(
+        &args.domain,
+        args.iceoryx2_config.as_deref(),
+        args.config.as_deref(),
+        &args.sets,
+        Duration::from_millis(args.lead_ms),
+        Duration::from_secs(1),
+    )
+    .with_context(|| format!("cannot change {} in domain `{}`", args.sets.join(" "), args.domain))?;
+    let taken_by: Vec<&str> = r.taken_by.iter().map(|role| role.name()).collect();
+    writeln!(
+        out,
+        "set {} (change {}): in force from cycle {} (the set was at cycle {}); taken by {}; answered in {} ms, in force after {} ms",
+        r.summary,
+        r.generation,
+        r.start_seq,
+        r.current_seq,
+        taken_by.join(", "),
+        r.answered_after.as_millis(),
+        r.in_force_after.as_millis()
     )?;
     Ok(())
 }

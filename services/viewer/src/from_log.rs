@@ -22,6 +22,10 @@ pub fn log_to_rrd(run: &Path, rrd: &Path, decimation: u32) -> Result<RecorderSta
         let t_ns = t.start_seq.saturating_mul(params.period.ns);
         recorder.event(t.start_seq, t_ns, &crate::recorder::reference_event(&t.spec, t.start_seq, t.generation))?;
     }
+    for c in log.records.iter().filter_map(|r| if let Record::Change(c) = r { Some(c) } else { None }) {
+        let t_ns = c.start_seq.saturating_mul(params.period.ns);
+        recorder.event(c.start_seq, t_ns, &crate::recorder::change_event(&c.text, c.start_seq, c.generation))?;
+    }
     for cycle in log.cycles() {
         recorder.push(&ViewerCycle::from_joined(&cycle, params.period.ns))?;
     }

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use pneuservo_interfaces::ports::{Ports, Subscriber};
 use pneuservo_interfaces::topics::{
-    CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, OPERATOR_TRAJECTORY,
+    CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, OPERATOR_CHANGE, OPERATOR_TRAJECTORY,
     PLANT_TRUTH,
 };
 use pneuservo_interfaces::samples::CycleFlags;
@@ -24,7 +24,7 @@ use pneuservo_runlog::CycleJoin;
 use pneuservo_runtime::cli::{CommonArgs, LoadedConfig};
 use pneuservo_runtime::stop::Stop;
 
-use crate::recorder::reference_event;
+use crate::recorder::{change_event, reference_event};
 use crate::{Recorder, ViewerCycle, ViewerError};
 
 /// How often the bridge drains its subscribers.
@@ -96,6 +96,7 @@ pub fn run_live(args: &CommonArgs, loaded: &LoadedConfig, recorder: &mut Recorde
     let trace = ports.subscriber(&CONTROLLER_TRACE, LOGGER_BUFFER).map_err(ipc)?;
     let status = ports.subscriber(&IO_STATUS, LOGGER_BUFFER).map_err(ipc)?;
     let trajectory = ports.subscriber(&OPERATOR_TRAJECTORY, 16).map_err(ipc)?;
+    let change = ports.subscriber(&OPERATOR_CHANGE, 16).map_err(ipc)?;
     let cycle_over = ports.wake_listener(&IO_STATUS).map_err(ipc)?;
     let lifecycle = ports.lifecycle_notifier().map_err(ipc)?;
     ports.announce_ready(&lifecycle, Role::Viewer);
@@ -138,6 +139,11 @@ pub fn run_live(args: &CommonArgs, loaded: &LoadedConfig, recorder: &mut Recorde
         drain(&trajectory, |t| references.push(*t))?;
         for t in &references {
             recorder.event(t.header.seq, t.header.t_ns, &reference_event(t.spec_str(), t.header.seq, t.generation))?;
+        }
+        let mut changes = Vec::new();
+        drain(&change, |c| changes.push(*c))?;
+        for c in &changes {
+            recorder.event(c.header.seq, c.header.t_ns, &change_event(c.text_str(), c.header.seq, c.generation))?;
         }
         // A finished run has no newer cycles to wait for, and the loop no longer needs the CPU.
         let ready = if stopping || finish_run { join.drain_all() } else { join.ready(STATUS_LAG) };

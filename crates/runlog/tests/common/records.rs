@@ -3,7 +3,7 @@
 use proptest::prelude::*;
 
 use pneuservo_interfaces::{CommandFlags, ControllerTrace, CycleFlags, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
-use pneuservo_runlog::{LoggerStats, Record, TopicLoss, TrajectoryRecord};
+use pneuservo_runlog::{ChangeRecord, LoggerStats, Record, TopicLoss, TrajectoryRecord};
 
 /// Generated words handed out one field at a time.
 struct Words<'a>(std::slice::Iter<'a, u64>);
@@ -90,6 +90,7 @@ fn record_of(kind: u8, words: &[u64], text: String, losses: Vec<(String, u64, u6
             reserved: w.w(),
         }),
         7 => Record::Trajectory(TrajectoryRecord { generation: w.u(), start_seq: w.u(), spec: text }),
+        8 => Record::Change(ChangeRecord { generation: w.u(), start_seq: w.u(), text }),
         _ => Record::Stats(LoggerStats {
             records: w.u(),
             topics: losses.into_iter().map(|(topic, received, lost)| TopicLoss { topic, received, lost }).collect(),
@@ -99,7 +100,7 @@ fn record_of(kind: u8, words: &[u64], text: String, losses: Vec<(String, u64, u6
 
 /// Any record.
 pub fn any_record() -> impl Strategy<Value = Record> {
-    (0u8..9, proptest::collection::vec(word(), WORDS), ".{0,40}", proptest::collection::vec((".{0,12}", any::<u64>(), any::<u64>()), 0..4))
+    (0u8..10, proptest::collection::vec(word(), WORDS), ".{0,40}", proptest::collection::vec((".{0,12}", any::<u64>(), any::<u64>()), 0..4))
         .prop_map(|(kind, words, text, losses)| record_of(kind, &words, text, losses))
 }
 
@@ -113,6 +114,6 @@ pub fn cycle_seq(record: &Record) -> Option<u64> {
         Record::Command(s) => s.header.seq,
         Record::Trace(s) => s.header.seq,
         Record::Status(s) => s.header.seq,
-        Record::Trajectory(_) | Record::Stats(_) => return None,
+        Record::Trajectory(_) | Record::Stats(_) | Record::Change(_) => return None,
     })
 }

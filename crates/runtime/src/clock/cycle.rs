@@ -146,6 +146,18 @@ impl ClockCycle {
         ClockCycle { config, safe, seq: 0, held: safe, in_safe_state: false, previous_missed: false, counters: ClockCounters::default() }
     }
 
+    pub fn config(&self) -> CycleConfig {
+        self.config
+    }
+
+    /// A live change of the safety limits (`pneuservo set`), in force from the next cycle: a
+    /// run of missed cycles already counted counts against the new limit.
+    pub fn set_safety(&mut self, safe_state: SafeState, max_missed_cycles: u32) {
+        self.config.safe_state = safe_state;
+        self.config.max_missed_cycles = max_missed_cycles;
+        self.safe = safe_voltages(safe_state);
+    }
+
     /// The cycle in force (the next one [`ClockCycle::step`] runs).
     pub fn seq(&self) -> u64 {
         self.seq

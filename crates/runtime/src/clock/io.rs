@@ -13,6 +13,7 @@ use super::cycle::{ClockCycle, CycleConfig, CycleOutcome, SafeCause};
 use crate::convert::{FromCore, MeasurementExt};
 use crate::signals::monotonic_ns;
 use crate::stop::Stop;
+use crate::live_change::ChangeFollower;
 use crate::trajectory::TrajectoryFollower;
 
 fn failed(what: &str, e: &dyn std::fmt::Debug) -> anyhow::Error {
@@ -40,13 +41,15 @@ pub(super) struct ClockPorts {
     /// whether it took a change, and the run starts with the first trajectory.
     pub follower: TrajectoryFollower,
     wake_trajectory: Listener,
+    /// The live changes (`pneuservo set`), when the clock master was given its config.
+    changes: Option<ChangeFollower>,
     lifecycle: Notifier,
     events: Vec<usize>,
 }
 
 impl ClockPorts {
     /// Opens the ports and announces the clock master ready.
-    pub fn open(ports: &Ports, role: Role, simulated: bool, params: &Params) -> anyhow::Result<ClockPorts> {
+    pub fn open(ports: &Ports, role: Role, simulated: bool, params: &Params, config: Option<&pneuservo_core::config::Config>) -> anyhow::Result<ClockPorts> {
         // The measurement publisher first: a second clock master in the domain is refused here.
         let measurements = ports.publisher(&MEASUREMENT)?;
         let io = ClockPorts {
@@ -59,6 +62,7 @@ impl ClockPorts {
             wake_in: ports.wake_listener(&CONTROLLER_COMMAND)?,
             follower: TrajectoryFollower::new(ports, role, params.rig.stroke_m, params.period)?,
             wake_trajectory: ports.wake_listener(&OPERATOR_TRAJECTORY)?,
+            changes: config.map(|c| ChangeFollower::new(ports, role, c.clone(), params.clone())).transpose()?,
             lifecycle: ports.lifecycle_notifier()?,
             events: Vec::new(),
         };
@@ -137,7 +141,15 @@ impl ClockPorts {
         self.statuses.send_copy(status).map_err(|e| failed("publish io/status", &e))?;
         ports::wake(&self.cycle_over);
         self.follower.poll();
+        if let Some(changes) = self.changes.as_mut() {
+            changes.poll();
+        }
         Ok(())
+    }
+
+    /// The parameters of a live change in force from cycle `k`, if one is.
+    pub fn changes_due(&mut self, k: u64) -> Option<&Params> {
+        self.changes.as_mut()?.due(k).map(|(_, params)| params)
     }
 
     /// Tells the set the cycles are done, then keeps answering trajectory changes until stopped
@@ -147,6 +159,9 @@ impl ClockPorts {
         while !stop.requested() {
             ports::wait_events_blocking(&self.wake_trajectory, &mut self.events).map_err(|e| anyhow::anyhow!("trajectory listener: {e}"))?;
             self.follower.poll();
+            if let Some(changes) = self.changes.as_mut() {
+                changes.poll();
+            }
         }
         Ok(())
     }

@@ -58,6 +58,9 @@ pub struct ClockOptions {
     pub lockstep: bool,
     /// Run this many cycles, then stop the loop, say so and idle until SIGTERM (None: forever).
     pub cycles: Option<u64>,
+    /// The config the clock master runs: given, it follows the live changes of
+    /// `operator/change` (`pneuservo set`: the safety limits) and answers them.
+    pub config: Option<pneuservo_core::config::Config>,
 }
 
 /// What a run of the clock master did.
@@ -100,7 +103,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
     if opts.lockstep && !backend.simulated() {
         anyhow::bail!("lockstep needs the plant simulator: a rig cannot wait for its controller");
     }
-    let mut io = ClockPorts::open(ports, role, backend.simulated(), params)?;
+    let mut io = ClockPorts::open(ports, role, backend.simulated(), params, opts.config.as_ref())?;
     tracing::info!(lockstep = opts.lockstep, cycles = ?opts.cycles, period_us = params.period.ns / 1000, domain = ports.domain(), "{} up: waiting for a trajectory", role.name());
     if !io.wait_for_start(stop)? {
         return Ok(ClockReport::default());
@@ -110,6 +113,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
     let (ts, period_ns) = (params.period.s, params.period.ns);
     let mut latency = LatencyStats::default();
     let mut running = (0, 0, 0);
+    let mut safety = params.safety;
     // Real time: cycle k starts at t0 + k Ts; a little lead so that cycle 0 is paced as well.
     let t0 = monotonic_ns() + period_ns;
     while !cycle.done() {
@@ -123,11 +127,16 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         if stop.requested() {
             break;
         }
+        if let Some(live) = io.changes_due(k) {
+            safety = live.safety;
+            cycle.set_safety(safety.safe_state, safety.max_missed_cycles);
+        }
         let header = CycleHeader::new(k, period_ns);
         let (reading, truth) = backend.sample();
         let fault = backend.fault();
         let published_ns = io.publish_measurement(header, &reading, truth, cycle.measurement_bits(fault))?;
         let no_wait = fault == Some(BackendFault::Fatal);
+        let config = cycle.config();
         let (command, latency_ns) = match io.receive_command(&mut cycle, &config, start_ns + period_ns, published_ns, no_wait, stop)? {
             Arrival::Stopped => break,
             Arrival::Missing => (None, NO_LATENCY),
@@ -140,7 +149,7 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
             backend.apply(u1_v, u2_v, ts);
             backend.fault()
         });
-        io.announce(&outcome, params.safety.safe_state);
+        io.announce(&outcome, safety.safe_state);
         if k % 256 == 0 {
             running = (latency.quantile_ns(0.5), latency.quantile_ns(0.99), latency.max_ns());
         }

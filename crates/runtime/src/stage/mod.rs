@@ -17,6 +17,9 @@ pub use side::{SideInput, SideWait};
 use pneuservo_interfaces::samples::CycleHeader;
 use pneuservo_interfaces::topics::{Role, Topic};
 
+use pneuservo_core::config::params::Params;
+use pneuservo_core::config::Config;
+
 use crate::trajectory::TrajectorySchedule;
 
 /// Which of the inputs that queued up since the last wake-up a stage steps on.
@@ -92,6 +95,18 @@ pub trait Stage {
     fn side_wait(&self, cycle: &Cycle<'_>, input: &Self::Input) -> Option<SideWait> {
         let _ = (cycle, input);
         None
+    }
+
+    /// The config this stage runs, if it follows the live changes of `operator/change`
+    /// (`pneuservo set`); None (the default): it follows none.
+    fn live_config(&self) -> Option<&Config> {
+        None
+    }
+
+    /// A live change is in force from this cycle, `seq`: called before the cycle's
+    /// [`Stage::side_wait`] and [`Stage::step`] with the new config and its parameters.
+    fn retune(&mut self, config: &Config, params: &Params, seq: u64) {
+        let _ = (config, params, seq);
     }
 
     /// Called once the ports exist and the stage has announced itself (to log its start).

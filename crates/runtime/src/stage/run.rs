@@ -12,6 +12,7 @@ use super::seq::{SeqEvent, SeqTracker};
 use super::side::SideInput;
 use super::{Cycle, InputPolicy, Skip, Stage, StepOutput};
 use crate::stop::Stop;
+use crate::live_change::ChangeFollower;
 use crate::trajectory::{TrajectoryFollower, TrajectorySchedule};
 use crate::wait::InputWaiter;
 
@@ -64,6 +65,8 @@ struct Context<S: Stage> {
     follower: Option<TrajectoryFollower>,
     /// The schedule of a stage that follows no trajectory.
     no_trajectory: TrajectorySchedule,
+    /// The live changes, if the stage follows them.
+    changes: Option<ChangeFollower>,
     newest_measurement: Option<u64>,
 }
 
@@ -83,6 +86,7 @@ pub fn run_stage<S: Stage>(stage: &mut S, params: &Params, domain: &str, iceoryx
         side: S::SIDE.map(|t| SideInput::open(&ports, &t)).transpose()?,
         follower: None,
         no_trajectory: TrajectorySchedule::new(params.rig.stroke_m, params.period),
+        changes: stage.live_config().cloned().map(|config| ChangeFollower::new(&ports, S::ROLE, config, params.clone())).transpose()?,
         newest_measurement: None,
     };
     let measurements = if S::WATCHES_MEASUREMENT { Some(ports.subscriber(&MEASUREMENT, STAGE_BUFFER)?) } else { None };
@@ -102,6 +106,9 @@ pub fn run_stage<S: Stage>(stage: &mut S, params: &Params, domain: &str, iceoryx
         waiter.wait(&wake_in, &mut events, stop).map_err(|source| StageError::Wait { topic: S::INPUT.name, source })?;
         if let Some(follower) = ctx.follower.as_mut() {
             follower.poll();
+        }
+        if let Some(changes) = ctx.changes.as_mut() {
+            changes.poll();
         }
         if let Some(m) = &measurements {
             ctx.newest_measurement = newest_measurement(m)?.or(ctx.newest_measurement);
@@ -155,6 +162,9 @@ fn track<S: Stage>(stage: &mut S, tracker: &mut SeqTracker, x: &S::Input) {
 
 fn step<S: Stage>(stage: &mut S, x: &S::Input, ctx: &mut Context<S>, outputs: &Outputs<S>, stats: &mut StageStats, stop: &Stop) -> Result<(), StageError> {
     let header = x.header();
+    if let Some((config, params)) = ctx.changes.as_mut().and_then(|c| c.due(header.seq)) {
+        stage.retune(config, params, header.seq);
+    }
     let cycle = Cycle {
         header,
         trajectory: ctx.follower.as_ref().map_or(&ctx.no_trajectory, |f| f.schedule()),

@@ -14,7 +14,7 @@ pub use self::files::{CompareArgs, ConfigCommand, LogCommand};
 pub use self::identification::{ExperimentCommand, ExperimentFrictionArgs, IdentifyCommand, IdentifyFrictionArgs};
 pub use self::model_flags::{ControllerArg, EstimatorArg, ModelArgs, ProfileArg, SensorsArg, SetupArgs};
 pub use self::offline::{DesignArgs, ReproduceArgs, SimArgs, TuneArgs};
-pub use self::process_set::{PlantArg, SetArgs, TrajectoryArgs, UpArgs};
+pub use self::process_set::{LiveSetArgs, PlantArg, SetArgs, TrajectoryArgs, UpArgs};
 pub use self::rig::{RigCheckArgs, RigCommand};
 
 #[derive(Debug, Parser)]
@@ -33,6 +33,9 @@ pub enum Command {
     Up(UpArgs),
     /// Change the reference of a running set (`pneuservo up` in the same domain).
     Trajectory(TrajectoryArgs),
+    /// Change parameters of a running set live (controller, observer, safety keys), validated
+    /// like the config file and in force in every process at one announced cycle.
+    Set(LiveSetArgs),
     /// Print the designed gains, the worst per-sample loop gain and the stability of the
     /// linearised sampled loop over the stroke: whether a design will limit-cycle, before a run.
     Design(DesignArgs),

@@ -82,3 +82,25 @@ pub struct TrajectoryArgs {
     #[arg(long)]
     pub iceoryx2_config: Option<PathBuf>,
 }
+
+/// `pneuservo set`: a live parameter change of a running set.
+#[derive(Debug, Clone, Args)]
+pub struct LiveSetArgs {
+    /// The keys to change, KEY=VALUE (live: controller.*, e.g. kind, profile, u_limit_v and the
+    /// gain shape; observer.*, e.g. tau_z_per_s; safety.*).
+    #[arg(required = true, value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// iceoryx2 domain of the running set.
+    #[arg(long, default_value = "pneuservo")]
+    pub domain: String,
+    /// The running set's config file, for a set not started by `pneuservo up` (default: the
+    /// config its launcher runs, with the changes made so far).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// In force this long after the cycle the set last reported, ms.
+    #[arg(long, default_value = "50")]
+    pub lead_ms: u64,
+    /// iceoryx2 config file.
+    #[arg(long)]
+    pub iceoryx2_config: Option<PathBuf>,
+}

@@ -42,6 +42,12 @@ pub fn reference_event(spec: &str, start_seq: u64, generation: u64) -> String {
     format!("reference {spec} from cycle {start_seq} (generation {generation})")
 }
 
+/// The event text of a live parameter change (`pneuservo set`) in force from `start_seq`.
+pub fn change_event(text: &str, start_seq: u64, generation: u64) -> String {
+    let keys = pneuservo_core::config::live::ChangeDocument::from_toml_str(text).map_or_else(|e| e.to_string(), |doc| doc.summary());
+    format!("set {keys} from cycle {start_seq} (change {generation})")
+}
+
 /// Install hint printed when no viewer is found.
 pub const INSTALL_HINT: &str = "install the viewer with `pip install rerun-sdk==0.36.3` (it provides the `rerun` binary)";
 
