@@ -1,7 +1,10 @@
-//! Bumpless transfer for a live change of the law (gains, `controller.kind`, `u_limit_v`): in
-//! the cycle of the switch the command is the old law's, and the difference to the new law's
-//! decays linearly to zero over [`TRANSFER_S`]; after that the new law alone commands. The new
-//! law's own limit applies from the first cycle (a tighter `u_limit_v` is a safety limit).
+//! Bumpless transfer for a live change of the law (gains, `controller.kind`, `u_limit_v`): the
+//! new law starts from the command last applied, as a textbook transfer initialises the new
+//! controller on the old one's output. In the cycle of the switch the command is the last one
+//! again, and the difference to the new law's decays linearly to zero over [`TRANSFER_S`]; after
+//! that the new law alone commands. Each cycle of the transfer changes u by what the new law
+//! asks plus at most 1/N of the offset (N = [`TRANSFER_S`] / Ts). The new law's own limit
+//! applies from the first cycle (a tighter `u_limit_v` is a safety limit).
 
 use crate::control::ControlOutput;
 use crate::model::gas::valve_pair_v;
@@ -19,12 +22,13 @@ pub struct Bumpless {
 }
 
 impl Bumpless {
-    /// The transfer from `old` to `new`, both computed in the cycle of the switch from the same
-    /// inputs, over [`TRANSFER_S`] at `period_s`. A non-finite side transfers nothing.
-    pub fn start(old: &ControlOutput, new: &ControlOutput, period_s: f64) -> Bumpless {
+    /// The transfer from the command last applied, `last_u_v`, to the new law's `new` of the
+    /// cycle of the switch, over [`TRANSFER_S`] at `period_s`. A non-finite side transfers
+    /// nothing.
+    pub fn start(last_u_v: f64, new: &ControlOutput, period_s: f64) -> Bumpless {
         let cycles = (TRANSFER_S / period_s).ceil().max(1.0) as u32;
-        let offset_v = old.u_v - new.u_v;
-        let offset_v = if offset_v.is_finite() && !old.non_finite && !new.non_finite { offset_v } else { 0.0 };
+        let offset_v = last_u_v - new.u_v;
+        let offset_v = if offset_v.is_finite() && !new.non_finite { offset_v } else { 0.0 };
         Bumpless { offset_v, remaining: cycles, cycles }
     }
 
@@ -57,9 +61,9 @@ mod tests {
     }
 
     #[test]
-    fn the_switch_cycle_commands_the_old_law_then_the_offset_fades_linearly() {
+    fn the_switch_cycle_commands_the_last_command_then_the_offset_fades_linearly() {
         let period_s = 0.01;
-        let mut b = Bumpless::start(&out(1.0), &out(0.2), period_s);
+        let mut b = Bumpless::start(1.0, &out(0.2), period_s);
         let mut first = out(0.2);
         b.apply(&mut first, 2.5);
         assert!((first.u_v - 1.0).abs() < 1e-12 && (first.u1_v + first.u2_v - 5.0).abs() < 1e-12);
@@ -78,14 +82,18 @@ mod tests {
 
     #[test]
     fn a_tighter_limit_acts_at_once_and_a_non_finite_side_transfers_nothing() {
-        let mut b = Bumpless::start(&out(2.0), &out(1.0), 0.001);
+        let mut b = Bumpless::start(2.0, &out(1.0), 0.001);
         let mut o = out(1.0);
         b.apply(&mut o, 1.5);
         assert_eq!((o.u_v, o.saturated), (1.5, true));
-        let nan = ControlOutput { non_finite: true, ..out(0.0) };
-        let mut b = Bumpless::start(&nan, &out(1.0), 0.001);
+        let mut b = Bumpless::start(f64::NAN, &out(1.0), 0.001);
         let mut o = out(1.0);
         b.apply(&mut o, 2.5);
         assert_eq!(o.u_v, 1.0);
+        let nan = ControlOutput { non_finite: true, ..out(0.0) };
+        let mut b = Bumpless::start(1.0, &nan, 0.001);
+        let mut o = out(0.5);
+        b.apply(&mut o, 2.5);
+        assert_eq!(o.u_v, 0.5);
     }
 }

@@ -65,12 +65,22 @@ fn running(domain: &str, config_file: Option<&Path>) -> anyhow::Result<Running> 
     Ok(Running { config: resolved.config, params, generation: resolved.change_generation, state: Some(state) })
 }
 
-/// The change of `sets` to the running `config`: the document, or every refusal.
-pub fn change_document(config: &Config, params: &Params, sets: &[String]) -> Result<(ChangeDocument, Config), Refused> {
+/// The change of `sets` to the running `config`: the document and the new config, or every
+/// refusal. The design step runs on a thread of its own at a lower priority while `meanwhile`
+/// runs here (joining the set).
+pub fn change_document<T>(config: &Config, params: &Params, sets: &[String], meanwhile: impl FnOnce() -> T) -> Result<(ChangeDocument, Config, T), Refused> {
     let layer = live::layer_of(config, sets).map_err(Refused)?;
     let (next, validated) = live::check(config, params, &layer).map_err(|r| Refused(vec![r]))?;
-    let design = pneuservo_core::design::resolve(&validated);
-    Ok((ChangeDocument { layer, design }, next))
+    let (design, other) = std::thread::scope(|s| {
+        let design = s.spawn(|| {
+            lower_thread_priority();
+            pneuservo_core::design::resolve(&validated)
+        });
+        let other = meanwhile();
+        // The design step panicking is a bug of core's, not a refusal: resolve it here instead.
+        (design.join().unwrap_or_else(|_| pneuservo_core::design::resolve(&validated)), other)
+    });
+    Ok((ChangeDocument { layer, design }, next, other))
 }
 
 /// Applies `sets` to the set running in `domain`, `lead` after its newest cycle; fails with
@@ -79,7 +89,6 @@ pub fn change_document(config: &Config, params: &Params, sets: &[String]) -> Res
 pub fn set_live(domain: &str, iceoryx2_config: Option<&Path>, config_file: Option<&Path>, sets: &[String], lead: Duration, timeout: Duration) -> anyhow::Result<LiveSet> {
     let started = Instant::now();
     let run = running(domain, config_file)?;
-    let (doc, next) = change_document(&run.config, &run.params, sets)?;
     let period = run.params.period;
     let ports = Ports::new(domain, "operator", iceoryx2_config).with_context(|| format!("cannot join domain `{domain}`"))?;
     let status = ports.subscriber(&IO_STATUS, 64)?;
@@ -87,13 +96,18 @@ pub fn set_live(domain: &str, iceoryx2_config: Option<&Path>, config_file: Optio
     let publisher = ports.publisher(&OPERATOR_CHANGE)?;
     let wake = ports.wake_notifier(&OPERATOR_CHANGE)?;
     let mut seen = Seen::default();
-    while started.elapsed() < DISCOVERY.max(timeout / 2) {
-        seen.take_status(&status, &acks);
-        if seen.current_seq.is_some() && seen.clock().is_some() && REQUIRED.iter().all(|r| seen.acks.contains_key(r)) {
-            break;
+    let (doc, next, ()) = change_document(&run.config, &run.params, sets, || {
+        let looking = Instant::now();
+        while looking.elapsed() < DISCOVERY.max(timeout / 2) {
+            seen.take_status(&status, &acks);
+            if seen.current_seq.is_some() && seen.clock().is_some() && REQUIRED.iter().all(|r| seen.acks.contains_key(r)) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(2));
         }
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    })?;
+    // The newest cycle once the design is done: the start lies a lead after it.
+    seen.take_status(&status, &acks);
     let Some(current_seq) = seen.current_seq else {
         bail!("the set in domain `{domain}` reported no cycle (is it running, and not in lockstep or finished?)");
     };
@@ -126,4 +140,14 @@ pub fn set_live(domain: &str, iceoryx2_config: Option<&Path>, config_file: Optio
         state.rewrite(&ResolvedFile { change_generation: generation, ..ResolvedFile::of(&next, &params) })?;
     }
     Ok(LiveSet { generation, start_seq, current_seq, summary: doc.summary(), taken_by, answered_after, in_force_after })
+}
+
+/// The calling thread's scheduling priority below the loop's (nice 10): the design step must not
+/// take a core from the running set; the thread that talks to the set keeps its priority.
+fn lower_thread_priority() {
+    // SAFETY: gettid and setpriority only read their arguments; the thread id names this thread.
+    let rc = unsafe { libc::setpriority(libc::PRIO_PROCESS, libc::gettid() as libc::id_t, 10) };
+    if rc != 0 {
+        tracing::debug!("cannot lower the priority: {}", std::io::Error::last_os_error());
+    }
 }

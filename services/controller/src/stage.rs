@@ -6,7 +6,7 @@
 //! `control::law::law_for` whenever the trajectory's generation changes. A non-finite command is
 //! never published: the law replaces it by neutral. A live change (`pneuservo set`: gains,
 //! kind, `u_limit_v`) rebuilds the law in the cycle it is in force and switches bumplessly
-//! (`control::bumpless`): that cycle commands the old law, whose offset then fades out.
+//! (`control::bumpless`): the new law starts from the last command, the offset fades out.
 
 use pneuservo_core::control::bumpless::Bumpless;
 use pneuservo_core::control::law::{law_for, ControlLaw};
@@ -41,12 +41,12 @@ pub struct ControllerStage {
     counters: ControlCounters,
     /// The config it runs, when it follows the live changes.
     config: Option<Config>,
-    /// The law (and kind) a live change replaced, until the cycle of the switch.
-    replaced: Option<(Option<ControlLaw>, bool)>,
+    /// A live change is in force: the next command starts the bumpless transfer.
+    switching: bool,
     /// The fading offset of the last switch.
     bumpless: Option<Bumpless>,
-    /// The friction estimate of the last cycle: the old `lugre` law's in the switch cycle.
-    last_friction: FrictionEstimate,
+    /// The command last published, V.
+    last_u_v: Option<f64>,
 }
 
 impl ControllerStage {
@@ -59,9 +59,9 @@ impl ControllerStage {
             last_commanded: None,
             counters: ControlCounters::default(),
             config: None,
-            replaced: None,
+            switching: false,
             bumpless: None,
-            last_friction: FrictionEstimate::default(),
+            last_u_v: None,
         }
     }
 
@@ -147,18 +147,9 @@ impl Stage for ControllerStage {
         let (_, law) = self.law.insert((generation, law));
         // The trajectory's own time, as `reference_at` evaluates it: it selects a break-away test.
         let t_s = self.params.period.cycle_time_s(seq - active.start_seq);
-        let estimate = state.estimate();
-        let mut control = law.step(t_s, &reference, &estimate, &friction);
-        if let Some((Some(mut old), was_lugre)) = self.replaced.take() {
-            // The old law on the same inputs; lugre → mss: the observer runs the new kind
-            // already, so the old law gets the last estimate it used.
-            let old_friction = match (was_lugre, side) {
-                (false, _) => FrictionEstimate::default(),
-                (true, Some(f)) => f.estimate(),
-                (true, None) => self.last_friction,
-            };
-            let before = old.step(t_s, &reference, &estimate, &old_friction);
-            self.bumpless = Some(Bumpless::start(&before, &control, self.params.period.s));
+        let mut control = law.step(t_s, &reference, &state.estimate(), &friction);
+        if std::mem::take(&mut self.switching) {
+            self.bumpless = self.last_u_v.map(|last_u_v| Bumpless::start(last_u_v, &control, self.params.period.s));
         }
         if let Some(b) = self.bumpless.as_mut() {
             b.apply(&mut control, self.params.controller.u_limit_v);
@@ -166,7 +157,9 @@ impl Stage for ControllerStage {
                 self.bumpless = None;
             }
         }
-        self.last_friction = friction;
+        if !control.non_finite {
+            self.last_u_v = Some(control.u_v);
+        }
         let mode = if control.force_test { CommandMode::ForceTest } else { mode };
         // The law is this process's one guard before the valves: a non-finite u comes out as 0,
         // flagged.
@@ -187,8 +180,9 @@ impl Stage for ControllerStage {
     fn reset(&mut self) {
         self.law = None;
         self.last_commanded = None;
-        self.replaced = None;
+        self.switching = false;
         self.bumpless = None;
+        self.last_u_v = None;
     }
 
     fn live_config(&self) -> Option<&Config> {
@@ -196,10 +190,11 @@ impl Stage for ControllerStage {
     }
 
     /// The new parameters from cycle `seq`: the law is rebuilt in that cycle's step, which
-    /// still commands the old one (kept here) and fades its offset out.
+    /// starts the bumpless transfer from the last command.
     fn retune(&mut self, config: &Config, params: &Params, seq: u64) {
         tracing::info!(seq, kind = ?params.controller.kind, profile = ?params.controller.profile, u_limit_v = params.controller.u_limit_v, "controller retuned");
-        self.replaced = Some((self.law.take().map(|(_, law)| law), self.lugre));
+        self.law = None;
+        self.switching = true;
         self.params = params.clone();
         self.lugre = params.controller.kind == ControllerKind::Lugre;
         self.config = Some(config.clone());

@@ -205,3 +205,48 @@ fn a_new_trajectory_rebuilds_the_law_from_its_start_cycle() {
         assert_eq!(command, ValveCommand::from_control(x.header, &control, CommandMode::Mss), "seq {seq}: a fresh law");
     }
 }
+
+#[test]
+fn a_live_change_of_the_kind_starts_from_the_last_command_and_fades_to_the_new_law() {
+    let config = Config::default();
+    let p = Params::designed(&config).expect("params");
+    let mss = params("mss");
+    let mss_config = config.with_override("controller.kind=mss").expect("valid");
+    let sched = schedule(&p, &[("sine:0.15,0.1,0.5", 1, 0)]);
+    let mut stage = ControllerStage::new(&p, &real_time(&p)).following(&config);
+    assert_eq!(stage.live_config(), Some(&config));
+    let step = |stage: &mut ControllerStage, seq: u64, f: Option<ObserverFriction>| {
+        let s = state(&p, seq, 0.15 + 1e-4 * seq as f64, 0.01);
+        published(stage.step(&cycle(&s, &sched, Some(seq)), &s, f.as_ref()))
+    };
+    let mut last = 0.0;
+    for seq in 0..10 {
+        last = step(&mut stage, seq, Some(friction(&p, seq, 15.0))).0.u_v;
+    }
+    stage.retune(&mss_config, &mss, 10);
+    assert_eq!(stage.live_config(), Some(&mss_config));
+    let (command, trace) = step(&mut stage, 10, None);
+    assert_eq!(command.mode().expect("mode"), CommandMode::Mss);
+    assert_eq!(command.u_v, last, "the switch cycle commands the last command again");
+    // The new law alone, from the same inputs: the offset fades over 0.1 s.
+    let n = (0.1 / p.period.s).ceil() as u64;
+    let mut alone = ControllerStage::new(&mss, &real_time(&mss));
+    let alone_u: Vec<f64> = (0..=11 + n)
+        .map(|seq| {
+            let s = state(&p, seq, 0.15 + 1e-4 * seq as f64, 0.01);
+            published(alone.step(&cycle(&s, &sched, Some(seq)), &s, None)).0.u_v
+        })
+        .collect();
+    let new_law = |seq: u64| alone_u[seq as usize];
+    let offset = last - trace.u_unsat_v.clamp(-p.controller.u_limit_v, p.controller.u_limit_v);
+    let mut previous = command.u_v;
+    for seq in 11..11 + n {
+        let (c, _) = step(&mut stage, seq, None);
+        let step_v = (c.u_v - previous).abs();
+        let new_step_v = (new_law(seq) - new_law(seq - 1)).abs();
+        assert!(step_v <= new_step_v + offset.abs() / n as f64 + 1e-12, "cycle {seq}: {step_v} V");
+        previous = c.u_v;
+    }
+    let (c, _) = step(&mut stage, 11 + n, None);
+    assert_eq!(c.u_v, new_law(11 + n), "the transfer is over");
+}
