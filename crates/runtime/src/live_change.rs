@@ -32,13 +32,16 @@ pub struct ChangeSchedule {
     params: Params,
     in_force: u64,
     pending: Vec<Pending>,
+    /// The text of the newest generation accepted: the same generation with another text is a
+    /// second publisher's, not a history replayed.
+    newest_text: String,
     rejected: u64,
 }
 
 impl ChangeSchedule {
     /// The schedule of a process that runs `config`, validated and designed as `params`.
     pub fn new(config: Config, params: Params) -> ChangeSchedule {
-        ChangeSchedule { config, params, in_force: 0, pending: Vec::new(), rejected: 0 }
+        ChangeSchedule { config, params, in_force: 0, pending: Vec::new(), newest_text: String::new(), rejected: 0 }
     }
 
     /// The newest change accepted (0: none), in force or pending.
@@ -58,11 +61,12 @@ impl ChangeSchedule {
         let (generation, start_seq) = (msg.generation, msg.header.seq);
         let newest = self.newest();
         if generation <= newest {
-            if generation == newest || self.pending.iter().any(|p| p.generation == generation) || generation <= self.in_force {
+            if generation == newest && msg.text_str() == self.newest_text {
                 tracing::debug!(generation, start_seq, "change again: already held");
                 return Verdict::Already;
             }
             self.rejected += 1;
+            tracing::warn!(generation, start_seq, newest, "ignored change: generation {generation} is not newer than generation {newest} (another `pneuservo set` came first)");
             return Verdict::StaleGeneration { in_force: newest };
         }
         let doc = match ChangeDocument::from_toml_str(msg.text_str()) {
@@ -79,6 +83,7 @@ impl ChangeSchedule {
                 tracing::info!(generation, start_seq, keys = ?doc.keys(), "change accepted");
                 self.pending.retain(|p| p.start_seq < start_seq);
                 self.pending.push(Pending { generation, start_seq, config, params });
+                self.newest_text = msg.text_str().to_string();
                 Verdict::Accepted
             }
             Err(e) => {
@@ -192,12 +197,12 @@ mod tests {
         let (_, params) = s.due(100).expect("due at its cycle");
         assert_eq!(params.tau_z_per_s, 20.0);
         assert!(s.due(101).is_none(), "once");
-        // A publisher that did not know generation 1.
-        assert_eq!(s.take(&change(&config, &["controller.kind=mss"], 1, 200)), Verdict::Already);
+        // A second `pneuservo set` that read the same generation: not taken.
+        assert_eq!(s.take(&change(&config, &["controller.kind=mss"], 1, 200)), Verdict::StaleGeneration { in_force: 1 });
         let bad = OperatorChange::new("[layer.rig]\nmass_kg = 1.0\n[design]\ntau_z_per_s = 1.0\n", 2, 200, 1).expect("fits");
         assert_eq!(s.take(&bad), Verdict::Invalid);
         assert_eq!(s.take(&OperatorChange::new("not toml [", 2, 200, 1).expect("fits")), Verdict::Invalid);
-        assert_eq!((s.rejected(), s.params().tau_z_per_s), (2, 20.0), "the running parameters untouched");
+        assert_eq!((s.rejected(), s.params().tau_z_per_s), (3, 20.0), "the running parameters untouched");
         // Checked against the newest accepted: generation 2 keeps generation 1's τz.
         let config_1 = config.with_override("observer.tau_z_per_s=20").expect("valid");
         assert_eq!(s.take(&change(&config_1, &["controller.kind=mss"], 2, 300)), Verdict::Accepted);

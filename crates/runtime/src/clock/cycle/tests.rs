@@ -220,3 +220,13 @@ fn the_status_sample_carries_the_counters_and_the_loop_timing() {
     assert_eq!((status.header.seq, status.missed_cycles, status.consecutive_missed, status.watchdog), (1, 1, 0, Watchdog::Ok.into()));
     assert_eq!((status.command_latency_ns, status.wake_late_ns, status.latency_max_ns), (40_000, 7_000, 3));
 }
+
+#[test]
+fn a_live_change_of_the_safety_limits_acts_from_the_next_cycle() {
+    let mut cycle = ClockCycle::new(config());
+    on_time(&mut cycle, 0.5);
+    cycle.set_safety(SafeState::Venting, 1);
+    assert_eq!((cycle.config().max_missed_cycles, cycle.safe_voltages()), (1, (0.0, 0.0)));
+    let (out, writes) = missed(&mut cycle);
+    assert_eq!((out.watchdog, out.entered_safe_state, writes), (Watchdog::SafeState, Some(SafeCause::Missed { consecutive: 1 }), vec![(0.0, 0.0)]), "one miss is the new limit, venting the new safe state");
+}
