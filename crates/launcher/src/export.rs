@@ -70,6 +70,22 @@ pub struct ExportReport {
     pub incomplete_lacked: Topics,
     pub lost: u64,
     pub end: LogEnd,
+    /// The live parameter changes of the run (`pneuservo set`), one line each.
+    pub changes: Vec<String>,
+}
+
+impl ExportReport {
+    /// What exporting `rr`, the rows of `log`, reports.
+    pub fn of(log: &Log, rr: &RunRows) -> ExportReport {
+        let changes = crate::events::events(log, &rr.params.period)
+            .into_iter()
+            .filter_map(|e| match e {
+                crate::events::Event::Change { generation, start_seq, start_s, set, .. } => Some(format!("change {generation} from cycle {start_seq} ({start_s:.3} s): {set}")),
+                crate::events::Event::Trajectory { .. } => None,
+            })
+            .collect();
+        ExportReport { rows: rr.rows.len(), incomplete_cycles: rr.incomplete_cycles, incomplete_lacked: rr.incomplete_lacked, lost: log.lost(), end: log.end.clone(), changes }
+    }
 }
 
 impl std::fmt::Display for ExportReport {
@@ -80,6 +96,9 @@ impl std::fmt::Display for ExportReport {
         }
         if self.lost > 0 {
             write!(f, ", {} samples lost while logging", self.lost)?;
+        }
+        for change in &self.changes {
+            write!(f, "; {change}")?;
         }
         match &self.end {
             LogEnd::Clean => Ok(()),
@@ -95,7 +114,7 @@ pub fn log_export(run: &Path, csv: &Path) -> anyhow::Result<ExportReport> {
     let log = Log::read(run)?;
     let rr = run_rows(&log)?;
     std::fs::write(csv, trace_csv(&rr.rows)).with_context(|| format!("cannot write {}", csv.display()))?;
-    Ok(ExportReport { rows: rr.rows.len(), incomplete_cycles: rr.incomplete_cycles, incomplete_lacked: rr.incomplete_lacked, lost: log.lost(), end: log.end.clone() })
+    Ok(ExportReport::of(&log, &rr))
 }
 
 #[cfg(test)]

@@ -40,7 +40,7 @@ pub fn log_export_parquet(run: &Path, parquet: &Path) -> anyhow::Result<ExportRe
     let log = Log::read(run)?;
     let rr = run_rows(&log)?;
     write_parquet(&log, &rr, parquet)?;
-    Ok(ExportReport { rows: rr.rows.len(), incomplete_cycles: rr.incomplete_cycles, incomplete_lacked: rr.incomplete_lacked, lost: log.lost(), end: log.end.clone() })
+    Ok(ExportReport::of(&log, &rr))
 }
 
 /// The Arrow schema of the export: `seq`, then the CSV's columns.
