@@ -4,9 +4,13 @@
 //! (the runtime's side input; missing or late: plain MSS for this cycle, and the mode says so),
 //! then `ControlLaw::step` (MSS, or the force loop of a break-away test), rebuilt by
 //! `control::law::law_for` whenever the trajectory's generation changes. A non-finite command is
-//! never published: the law replaces it by neutral.
+//! never published: the law replaces it by neutral. A live change (`pneuservo set`: gains,
+//! kind, `u_limit_v`) rebuilds the law in the cycle it is in force and switches bumplessly
+//! (`control::bumpless`): the new law starts from the last command, the offset fades out.
 
+use pneuservo_core::control::bumpless::Bumpless;
 use pneuservo_core::control::law::{law_for, ControlLaw};
+use pneuservo_core::config::Config;
 use pneuservo_core::config::ControllerKind;
 use pneuservo_core::model::friction::FrictionEstimate;
 use pneuservo_core::config::params::Params;
@@ -35,6 +39,14 @@ pub struct ControllerStage {
     law: Option<(u64, ControlLaw)>,
     last_commanded: Option<u64>,
     counters: ControlCounters,
+    /// The config it runs, when it follows the live changes.
+    config: Option<Config>,
+    /// A live change is in force: the next command starts the bumpless transfer.
+    switching: bool,
+    /// The fading offset of the last switch.
+    bumpless: Option<Bumpless>,
+    /// The command last published, V.
+    last_u_v: Option<f64>,
 }
 
 impl ControllerStage {
@@ -46,7 +58,17 @@ impl ControllerStage {
             law: None,
             last_commanded: None,
             counters: ControlCounters::default(),
+            config: None,
+            switching: false,
+            bumpless: None,
+            last_u_v: None,
         }
+    }
+
+    /// The stage following the live changes of `config` (what `params` were resolved from).
+    pub fn following(mut self, config: &Config) -> ControllerStage {
+        self.config = Some(config.clone());
+        self
     }
 
     pub fn counters(&self) -> ControlCounters {
@@ -125,7 +147,19 @@ impl Stage for ControllerStage {
         let (_, law) = self.law.insert((generation, law));
         // The trajectory's own time, as `reference_at` evaluates it: it selects a break-away test.
         let t_s = self.params.period.cycle_time_s(seq - active.start_seq);
-        let control = law.step(t_s, &reference, &state.estimate(), &friction);
+        let mut control = law.step(t_s, &reference, &state.estimate(), &friction);
+        if std::mem::take(&mut self.switching) {
+            self.bumpless = self.last_u_v.map(|last_u_v| Bumpless::start(last_u_v, &control, self.params.period.s));
+        }
+        if let Some(b) = self.bumpless.as_mut() {
+            b.apply(&mut control, self.params.controller.u_limit_v);
+            if b.done() {
+                self.bumpless = None;
+            }
+        }
+        if !control.non_finite {
+            self.last_u_v = Some(control.u_v);
+        }
         let mode = if control.force_test { CommandMode::ForceTest } else { mode };
         // The law is this process's one guard before the valves: a non-finite u comes out as 0,
         // flagged.
@@ -146,6 +180,24 @@ impl Stage for ControllerStage {
     fn reset(&mut self) {
         self.law = None;
         self.last_commanded = None;
+        self.switching = false;
+        self.bumpless = None;
+        self.last_u_v = None;
+    }
+
+    fn live_config(&self) -> Option<&Config> {
+        self.config.as_ref()
+    }
+
+    /// The new parameters from cycle `seq`: the law is rebuilt in that cycle's step, which
+    /// starts the bumpless transfer from the last command.
+    fn retune(&mut self, config: &Config, params: &Params, seq: u64) {
+        tracing::info!(seq, kind = ?params.controller.kind, profile = ?params.controller.profile, u_limit_v = params.controller.u_limit_v, "controller retuned");
+        self.law = None;
+        self.switching = true;
+        self.params = params.clone();
+        self.lugre = params.controller.kind == ControllerKind::Lugre;
+        self.config = Some(config.clone());
     }
 
     fn started(&self, domain: &str) {
