@@ -69,7 +69,7 @@ fn live_changes_are_answered_in_force_at_their_cycle_bumpless_and_a_bad_one_is_r
         let config = Config::from_toml_str(&toml).expect("config");
         let dir = temp_dir("live-set");
         let mut opts = UpOptions::new(config, toml, Trajectory::parse("sine:0.15,0.1,0.1").expect("trajectory"));
-        opts.duration_s = Some(12.0);
+        opts.duration_s = Some(15.0);
         opts.log_dir = dir.clone();
         opts.domain = domain("live-set");
         opts.bin_dir = Some(bin_dir());
@@ -77,7 +77,10 @@ fn live_changes_are_answered_in_force_at_their_cycle_bumpless_and_a_bad_one_is_r
         let running = std::thread::spawn(move || pneuservo_launcher::up(&opts));
 
         let (tau_out, tau_took) = set_when_up(&d, &["observer.tau_z_per_s=20"]);
-        std::thread::sleep(Duration::from_millis(1500));
+        // An operator watches a change for a few seconds before the next: meanwhile the launcher
+        // resolves the design of the other controller kind (1-3 s of a core at a low priority),
+        // which the kind change then takes without the design step.
+        std::thread::sleep(Duration::from_millis(4000));
         let (kind_ok, kind_out, kind_err, kind_took) = set(&d, &["controller.kind=mss"]);
         std::thread::sleep(Duration::from_millis(500));
         let (bad_ok, bad_out, bad_err, bad_took) = set(&d, &["controller.u_limit_v=7", "rig.mass_kg=1"]);

@@ -91,6 +91,9 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
     std::fs::create_dir_all(&opts.log_dir).with_context(|| format!("cannot create the log directory {}", opts.log_dir.display()))?;
     let log_path = unique_log_path(&opts.log_dir, &opts.domain);
     let run_files = RunFiles::write(&opts.domain, &opts.config_toml, &ResolvedFile::of(&opts.config, &params))?;
+    if !opts.lockstep {
+        run_files::cache_other_kind_in_background(run_files.state());
+    }
 
     let ports = Ports::new(&opts.domain, "launcher", opts.iceoryx2_config.as_deref())?;
     let lifecycle_in = ports.lifecycle_listener()?;

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use pneuservo_core::config::live::{self, ChangeDocument, Refusal};
-use pneuservo_core::config::params::Params;
+use pneuservo_core::config::params::{Params, ResolvedDesign};
 use pneuservo_core::config::Config;
 use pneuservo_interfaces::ports::{self, Ports};
 use pneuservo_interfaces::topics::{Role, CHANGE_ACK, IO_STATUS, OPERATOR_CHANGE};
@@ -68,9 +68,20 @@ fn running(domain: &str, config_file: Option<&Path>) -> anyhow::Result<Running> 
 /// The change of `sets` to the running `config`: the document and the new config, or every
 /// refusal. The design step runs on a thread of its own at a lower priority while `meanwhile`
 /// runs here (joining the set).
-pub fn change_document<T>(config: &Config, params: &Params, sets: &[String], meanwhile: impl FnOnce() -> T) -> Result<(ChangeDocument, Config, T), Refused> {
+/// `cached` gives the design of a config resolved earlier in the run, which skips the step.
+pub fn change_document<T>(
+    config: &Config,
+    params: &Params,
+    sets: &[String],
+    cached: impl Fn(&Config) -> Option<ResolvedDesign>,
+    meanwhile: impl FnOnce() -> T,
+) -> Result<(ChangeDocument, Config, T), Refused> {
     let layer = live::layer_of(config, sets).map_err(Refused)?;
     let (next, validated) = live::check(config, params, &layer).map_err(|r| Refused(vec![r]))?;
+    if let Some(design) = cached(&next) {
+        let other = meanwhile();
+        return Ok((ChangeDocument { layer, design }, next, other));
+    }
     let (design, other) = std::thread::scope(|s| {
         let design = s.spawn(|| {
             lower_thread_priority();
@@ -96,7 +107,8 @@ pub fn set_live(domain: &str, iceoryx2_config: Option<&Path>, config_file: Optio
     let publisher = ports.publisher(&OPERATOR_CHANGE)?;
     let wake = ports.wake_notifier(&OPERATOR_CHANGE)?;
     let mut seen = Seen::default();
-    let (doc, next, ()) = change_document(&run.config, &run.params, sets, || {
+    let cached = |c: &Config| run.state.as_ref().and_then(|state| state.cached_design(c));
+    let (doc, next, ()) = change_document(&run.config, &run.params, sets, cached, || {
         let looking = Instant::now();
         while looking.elapsed() < DISCOVERY.max(timeout / 2) {
             seen.take_status(&status, &acks);
@@ -137,14 +149,16 @@ pub fn set_live(domain: &str, iceoryx2_config: Option<&Path>, config_file: Optio
     let in_force_after = started.elapsed();
     if let Some(state) = &run.state {
         let params = Params::new(&next)?.with_design(&doc.design);
-        state.rewrite(&ResolvedFile { change_generation: generation, ..ResolvedFile::of(&next, &params) })?;
+        let file = ResolvedFile { change_generation: generation, ..ResolvedFile::of(&next, &params) };
+        state.rewrite(&file)?;
+        state.cache_design(&file);
     }
     Ok(LiveSet { generation, start_seq, current_seq, summary: doc.summary(), taken_by, answered_after, in_force_after })
 }
 
 /// The calling thread's scheduling priority below the loop's (nice 10): the design step must not
 /// take a core from the running set; the thread that talks to the set keeps its priority.
-fn lower_thread_priority() {
+pub(crate) fn lower_thread_priority() {
     // SAFETY: gettid and setpriority only read their arguments; the thread id names this thread.
     let rc = unsafe { libc::setpriority(libc::PRIO_PROCESS, libc::gettid() as libc::id_t, 10) };
     if rc != 0 {
