@@ -146,8 +146,8 @@ fn main() {
             let safe = o.cycles_to_safe.map_or("-".to_string(), |c| c.to_string());
             let rec = o.recovery_s.map_or("-".to_string(), |r| format!("{r:.3} s"));
             let mut notes = o.why_not.clone();
-            if o.stall_excursions > 0 {
-                notes.push(format!("{} later excursion(s) after a stall of the loop", o.stall_excursions));
+            if o.later_excursions > 0 {
+                notes.push(format!("{} later short excursion(s), {} right after a stall of the loop", o.later_excursions, o.stall_excursions));
             }
             println!(
                 "{:<34} {:<6} {:>8} {:>6} {:>5} {:>5} {:>9} {:>7}  {}",

@@ -85,8 +85,9 @@ pub struct Outcome {
     /// error of the same run without the fault), s; later excursions a stall of the loop
     /// explains are not counted (see [`recovery`]).
     pub recovery_s: Option<f64>,
-    /// Excursions later than the recovery window that followed a stall of the loop (a missed
-    /// cycle outside the gap) and were over within the window: the machine's, not the fault's.
+    /// Excursions later than the recovery window and over within it (not the fault's), and of
+    /// them those right after a stall of the loop (a missed cycle outside the gap).
+    pub later_excursions: usize,
     pub stall_excursions: usize,
     pub missed_cycles: u64,
     pub why_not: Vec<String>,
@@ -352,6 +353,7 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
         lost_samples: report.log.lost,
         restarts: report.restarts.len(),
         recovery_s,
+        later_excursions: recovery.later_excursions,
         stall_excursions: recovery.stall_excursions,
         missed_cycles: report.missed_cycles,
         why_not,
@@ -372,6 +374,7 @@ impl Outcome {
             lost_samples: 0,
             restarts: 0,
             recovery_s: None,
+            later_excursions: 0,
             stall_excursions: 0,
             missed_cycles: 0,
             why_not: Vec::new(),

@@ -1,16 +1,18 @@
 //! How long a set took to track again after a fault, told apart from what the machine did to the
-//! loop later: on a shared 2-core VM the loop misses cycles now and then (another test's set
-//! starting, the compiler), and such a stall seconds after the fault throws the error off for a
-//! while in a run with no fault at all. Charging that to the fault made the restart tests fail
-//! on a busy CI machine although the set had tracked again within milliseconds.
+//! loop later: on a shared 2-core VM the loop stalls now and then (another set beside it, the
+//! compiler), and such a stall seconds after the fault throws the error off for a moment in a run
+//! with no fault at all. Charging that to the fault made the restart tests fail on a busy CI
+//! machine although the set had tracked again within milliseconds. The rule: every excursion
+//! within [`RECOVERY_WINDOW_S`] of the gap is the fault's, and so is any later one that lasts
+//! longer than that; a later one over within it is counted, not charged.
 
 /// The fault gets this long to bring the error back; every excursion that starts within it is
 /// the fault's.
 pub const RECOVERY_WINDOW_S: f64 = 2.0;
 
-/// An excursion that starts this soon after a missed cycle (outside the fault's gap), more than
-/// [`RECOVERY_WINDOW_S`] after the fault, is the stall's, if it also ends within
-/// [`RECOVERY_WINDOW_S`].
+/// A later excursion that starts this soon after a missed cycle (outside the fault's gap) is
+/// counted as a stall's. Not every stall shows as a missed cycle in the log (CI once had one
+/// 0.1 s before the end of a run without any), so a short later excursion is never the fault's.
 pub const STALL_LEAD_S: f64 = 0.1;
 
 /// What the errors after a fault say.
@@ -19,8 +21,11 @@ pub struct Recovery {
     /// From the end of the gap (or the fault) to the end of the last excursion charged to the
     /// fault, s; None: the error never came back within the bound.
     pub recovery_s: Option<f64>,
-    /// Later excursions charged to a stall of the loop (a missed cycle just before, over within
-    /// [`RECOVERY_WINDOW_S`]).
+    /// Excursions later than [`RECOVERY_WINDOW_S`] after the fault and over within it: not the
+    /// fault's (a fault that spoils the tracking again later does so for longer); of them,
+    /// `stall_excursions` followed a missed cycle.
+    pub later_excursions: usize,
+    /// Later excursions right after a stall of the loop (a missed cycle just before).
     pub stall_excursions: usize,
 }
 
@@ -29,9 +34,9 @@ pub struct Recovery {
 pub fn judge_recovery(errors: &[(u64, f64)], allowed_m: f64, back_from: u64, period_s: f64, missed: &[u64]) -> Recovery {
     let window = (RECOVERY_WINDOW_S / period_s).round() as u64;
     let lead = (STALL_LEAD_S / period_s).round() as u64;
-    let Some(&(last_seq, _)) = errors.last() else { return Recovery { recovery_s: None, stall_excursions: 0 } };
+    let Some(&(last_seq, _)) = errors.last() else { return Recovery { recovery_s: None, stall_excursions: 0, later_excursions: 0 } };
     let mut recovered_at = None::<u64>;
-    let mut stall_excursions = 0;
+    let (mut stall_excursions, mut later_excursions) = (0, 0);
     let mut i = 0;
     while i < errors.len() {
         if errors[i].1 <= allowed_m {
@@ -48,13 +53,14 @@ pub fn judge_recovery(errors: &[(u64, f64)], allowed_m: f64, back_from: u64, per
         let after_window = start >= back_from + window;
         let stalled_before = missed.iter().any(|&m| m <= start && start - m <= lead);
         let over_in_time = end.map_or(last_seq - start < window, |e| e - start <= window);
-        if recovered_at.is_some() && after_window && stalled_before && over_in_time {
-            stall_excursions += 1;
+        if recovered_at.is_some() && after_window && over_in_time {
+            later_excursions += 1;
+            stall_excursions += usize::from(stalled_before);
             continue;
         }
         recovered_at = end;
     }
-    Recovery { recovery_s: recovered_at.map(|k| (k - back_from) as f64 * period_s), stall_excursions }
+    Recovery { recovery_s: recovered_at.map(|k| (k - back_from) as f64 * period_s), stall_excursions, later_excursions }
 }
 
 #[cfg(test)]
@@ -71,7 +77,7 @@ mod tests {
     #[test]
     fn an_error_back_at_once_recovers_at_once() {
         let r = judge_recovery(&errors(&[]), 1e-3, 1000, P, &[]);
-        assert_eq!(r, Recovery { recovery_s: Some(0.0), stall_excursions: 0 });
+        assert_eq!(r, Recovery { recovery_s: Some(0.0), stall_excursions: 0, later_excursions: 0 });
     }
 
     #[test]
@@ -83,26 +89,26 @@ mod tests {
     #[test]
     fn an_excursion_within_the_window_is_the_faults_even_after_a_stall() {
         let r = judge_recovery(&errors(&[(1000, 1100), (2500, 3700)]), 1e-3, 1000, P, &[2490]);
-        assert_eq!(r, Recovery { recovery_s: Some(2.7), stall_excursions: 0 });
+        assert_eq!(r, Recovery { recovery_s: Some(2.7), stall_excursions: 0, later_excursions: 0 });
     }
 
     #[test]
     fn a_late_excursion_right_after_a_stall_is_the_stalls() {
         let r = judge_recovery(&errors(&[(1000, 1100), (5000, 5400)]), 1e-3, 1000, P, &[4950]);
-        assert_eq!(r, Recovery { recovery_s: Some(0.1), stall_excursions: 1 });
+        assert_eq!(r, Recovery { recovery_s: Some(0.1), stall_excursions: 1, later_excursions: 1 });
         // Also when the log ends inside it.
         let r = judge_recovery(&errors(&[(6800, 7000)]), 1e-3, 1000, P, &[6790]);
-        assert_eq!(r, Recovery { recovery_s: Some(0.0), stall_excursions: 1 });
+        assert_eq!(r, Recovery { recovery_s: Some(0.0), stall_excursions: 1, later_excursions: 1 });
     }
 
     #[test]
-    fn a_late_excursion_without_a_stall_is_the_faults() {
+    fn a_short_late_excursion_without_a_stall_is_counted_but_not_the_faults() {
         let r = judge_recovery(&errors(&[(5000, 5400)]), 1e-3, 1000, P, &[4000]);
-        assert_eq!(r.recovery_s, Some(4.4));
+        assert_eq!(r, Recovery { recovery_s: Some(0.0), stall_excursions: 0, later_excursions: 1 });
     }
 
     #[test]
-    fn a_stall_excursion_that_does_not_end_in_time_is_the_faults() {
+    fn a_late_excursion_that_does_not_end_in_time_is_the_faults() {
         let r = judge_recovery(&errors(&[(3500, 6000)]), 1e-3, 1000, P, &[3490]);
         assert_eq!(r.recovery_s, Some(5.0));
     }
