@@ -174,14 +174,22 @@ def faults_block(path: Path) -> str:
     suite = json.loads(path.read_text(encoding="utf-8"))
     out = [f"{suite['survived']} of {suite['tried']} faults survived, {suite['lost_samples']} samples lost, "
            f"`safety.max_missed_cycles` = {suite['max_missed_cycles']} (`fault_suite --json`).", "",
-           "| fault | controller | survived | cycles to safe | longest gap | non-finite | lost | restarts | recovery [s] | missed |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+           "| fault | controller | survived | cycles to safe | longest gap | non-finite | lost | restarts | recovery [s] | missed | notes |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for f in suite["faults"]:
         safe = "-" if f["cycles_to_safe"] is None else f["cycles_to_safe"]
         rec = "-" if f["recovery_s"] is None else f"{f['recovery_s']:.3f}"
-        ok = "yes" if f["survived"] else "no: " + "; ".join(f["why_not"])
+        ok = "yes" if f["survived"] else "no: " + "; ".join(f["why_not"][:3])
+        notes = []
+        if f.get("not_run_cycles"):
+            notes.append(f"{f['not_run_cycles']} cycles not run (no clock master)")
+        c = f.get("changes")
+        if c:
+            notes.append(f"{c['requests']} requests: {c['taken']} taken, {c['rate_limited']} rate limited, "
+                         f"{c['other_failures']} other failures; {c['logged_changes']} changes logged")
         out.append(f"| {f['fault']} | {f['controller']} | {ok} | {safe} | {f['longest_gap_cycles']} | "
-                   f"{f['non_finite_commands']} | {f['lost_samples']} | {f['restarts']} | {rec} | {f['missed_cycles']} |")
+                   f"{f['non_finite_commands']} | {f['lost_samples']} | {f['restarts']} | {rec} | {f['missed_cycles']} | "
+                   f"{'; '.join(notes) or '-'} |")
     return without_issue_numbers("\n".join(out))
 
 

@@ -49,6 +49,10 @@ sample_bits! {
         LOCKSTEP = 1 << 3;
         /// The clock master has run all the cycles it was asked for and stopped the loop.
         FINISHED = 1 << 4;
+        /// The first cycle of a clock master started again mid-run (`--first-seq`): the cycles
+        /// between the last one of the master before and this one were never run, so their
+        /// samples were never sent (a gap there is not a loss).
+        RESUMED = 1 << 5;
     }
 }
 

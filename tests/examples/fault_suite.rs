@@ -1,4 +1,4 @@
-//! The fault suite (issue 9): each fault injected into a real-time run of the process set
+//! The fault suite: each fault injected into a real-time run of the process set
 //! (8 s of a 0.2 Hz sine, `--restart on-failure`, the fault 3 s in), judged from the run's log,
 //! the logger's disk filling up, and a corrupted log read back. Prints the table; `--json` prints one object with `tried`,
 //! `survived`, `lost_samples` and `faults`.
@@ -28,8 +28,8 @@ fn survivable(fault: Fault, kind: &str, n: usize) -> (Outcome, Option<PathBuf>) 
     }
 }
 
-/// A fault that ends the run (the clock master or the logger): `up` fails naming the service and
-/// the log is readable up to the fault.
+/// A fault that ends the run (the logger's death): `up` fails naming the service and the log is
+/// readable up to the fault.
 fn fatal(role: Role, kind: &str, n: usize) -> Outcome {
     let test = format!("fs{n}");
     let dir = temp_dir(&test);
@@ -112,6 +112,11 @@ fn main() {
         (Fault::Kill(Role::Viewer), "lugre"),
         (Fault::Stop(Role::Viewer, pause), "lugre"),
         (Fault::CpuHog(Duration::from_secs(5)), "lugre"),
+        (Fault::Kill(Role::Plant), "mss"),
+        (Fault::Kill(Role::Plant), "lugre"),
+        (Fault::ChangeDuringRestart, "lugre"),
+        (Fault::SecondOperator, "lugre"),
+        (Fault::ChangeBurst(1000), "lugre"),
     ];
     for (fault, kind) in survivable_faults {
         eprintln!("fault_suite: {} ({kind})", fault.name());
@@ -119,11 +124,9 @@ fn main() {
         a_log = a_log.or(log);
         outcomes.push(o);
     }
-    for role in [Role::Plant, Role::Logger] {
-        for kind in ["mss", "lugre"] {
-            eprintln!("fault_suite: SIGKILL {} ({kind}, fatal)", role.name());
-            outcomes.push(fatal(role, kind, next()));
-        }
+    for kind in ["mss", "lugre"] {
+        eprintln!("fault_suite: SIGKILL logger ({kind}, fatal)");
+        outcomes.push(fatal(Role::Logger, kind, next()));
     }
     {
         eprintln!("fault_suite: {} (fatal)", Fault::DiskFull.name());
@@ -148,6 +151,12 @@ fn main() {
             let mut notes = o.why_not.clone();
             if o.later_excursions > 0 {
                 notes.push(format!("{} later short excursion(s), {} right after a stall of the loop", o.later_excursions, o.stall_excursions));
+            }
+            if o.not_run_cycles > 0 {
+                notes.push(format!("{} cycles not run (no clock master)", o.not_run_cycles));
+            }
+            if let Some(c) = &o.changes {
+                notes.push(format!("{} requests: {} taken, {} rate limited, {} other failures; {} changes logged", c.requests, c.taken, c.rate_limited, c.other_failures, c.logged_changes));
             }
             println!(
                 "{:<34} {:<6} {:>8} {:>6} {:>5} {:>5} {:>9} {:>7}  {}",

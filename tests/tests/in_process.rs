@@ -184,7 +184,7 @@ fn the_clock_master_in_lockstep_runs_every_cycle_with_its_command() {
     let ports = &observer.ports;
     let stage = spawn_stage(&domain, &params, &stop, u64::MAX);
     let cycles = 300;
-    let clock = spawn_clock(&domain, &params, &stop, ClockOptions { lockstep: true, cycles: Some(cycles), config: None });
+    let clock = spawn_clock(&domain, &params, &stop, ClockOptions { lockstep: true, cycles: Some(cycles), first_seq: 0, first_seq_due_ns: None, config: None });
     let statuses = ports.subscriber(&IO_STATUS, LOGGER_BUFFER).expect("status subscriber");
     start_run(&observer, &[Role::Controller, Role::Plant], params.period.ns);
     let mut seen = Vec::new();
@@ -207,7 +207,7 @@ fn in_real_time_the_clock_master_holds_then_goes_safe_when_the_commands_stop() {
     let observer = observer(&domain);
     let ports = &observer.ports;
     let stage = spawn_stage(&domain, &params, &stop, silent_from);
-    let clock = spawn_clock(&domain, &params, &stop, ClockOptions { lockstep: false, cycles: Some(cycles), config: None });
+    let clock = spawn_clock(&domain, &params, &stop, ClockOptions { lockstep: false, cycles: Some(cycles), first_seq: 0, first_seq_due_ns: None, config: None });
     let statuses = ports.subscriber(&IO_STATUS, LOGGER_BUFFER).expect("status subscriber");
     let measurements = ports.subscriber(&MEASUREMENT, LOGGER_BUFFER).expect("measurement subscriber");
     start_run(&observer, &[Role::Controller, Role::Plant], params.period.ns);

@@ -1,6 +1,7 @@
-//! `pneuservo up --restart on-failure`: a stage killed mid-run (SIGKILL, real time) is started
-//! again; the watchdog holds the valves safe in the gap, no command is ever non-finite, nothing
-//! is lost, and the set tracks as the run without the fault does within 2 s.
+//! `pneuservo up --restart on-failure`: a stage or the clock master killed mid-run (SIGKILL, real
+//! time) is started again; the watchdog holds the valves safe in a stage's gap (a new clock master
+//! starts with them safe and picks up the run's cycle count), no command is ever non-finite,
+//! nothing is lost, and the set tracks as the run without the fault does within 2 s.
 
 use std::time::Duration;
 
@@ -36,6 +37,10 @@ fn killed_and_restarted(role: Role, kind: &'static str, test: &'static str) {
         } else {
             assert!(outcome.longest_gap_cycles > pneuservo_process_tests::faults::MAX_MISSED, "no gap: was {} killed? {outcome:?}", role.name());
         }
+        if role == Role::Plant {
+            // No clock master ran the gap's cycles; the new one picked up the count after them.
+            assert!(outcome.not_run_cycles > 0, "{outcome:?}");
+        }
         let failures: Vec<&String> = outcome.why_not.iter().filter(|w| !(starved && w.starts_with("error not back"))).collect();
         assert!(failures.is_empty(), "{failures:?}");
         let _ = std::fs::remove_dir_all(&dir);
@@ -60,4 +65,9 @@ fn a_killed_estimator_is_restarted_and_the_set_tracks_again() {
 #[test]
 fn a_killed_observer_is_restarted_and_the_set_tracks_again() {
     killed_and_restarted(Role::Observer, "lugre", "restart-obs");
+}
+
+#[test]
+fn a_killed_plant_is_restarted_picks_up_the_count_and_the_set_tracks_again() {
+    killed_and_restarted(Role::Plant, "lugre", "restart-plant");
 }

@@ -7,6 +7,7 @@
 //! and reports the metrics of docs/design.md §5, the latency figures and the logger's counts. If a child
 //! dies it names it and how, stops the rest and returns an error.
 
+mod change_lock;
 pub mod compare;
 mod compare_table;
 pub mod events;
@@ -30,6 +31,7 @@ use pneuservo_interfaces::ports::{self, Ports};
 use pneuservo_interfaces::topics::{lifecycle, IO_STATUS, OPERATOR_TRAJECTORY};
 use pneuservo_interfaces::{OperatorTrajectory, Role};
 
+pub use change_lock::{Busy, WAIT as CHANGE_WAIT};
 pub use compare::{compare_runs, Compared, Segment};
 pub use compare_table::{to_json as compare_json, to_text as compare_text};
 pub use ident_log::{ident_run, IdentRun};
@@ -158,22 +160,17 @@ pub fn up(opts: &UpOptions) -> anyhow::Result<UpReport> {
     let mut interrupted = false;
     let mut finished = false;
     let mut restarts = Vec::new();
-    let status_in = match &opts.progress {
-        Some(_) => Some(ports.subscriber(&IO_STATUS, 64)?),
-        None => None,
-    };
+    let status_in = ports.subscriber(&IO_STATUS, 64)?;
+    let mut clock = ClockSeen::default();
     while !finished {
-        if let (Some(progress), Some(status_in)) = (&opts.progress, &status_in) {
-            let mut last = None;
-            while let Ok(Some(sample)) = status_in.receive() {
-                last = Some(sample.payload().header.seq);
-            }
-            if let Some(seq) = last {
+        if let Some(seq) = clock.take(&status_in) {
+            if let Some(progress) = &opts.progress {
                 (progress.0)(seq);
             }
         }
         if let Some((role, pid, how)) = set.dead() {
-            if set.restart(role, opts.restart)? {
+            let resume = if role == clock_role { clock.resume(params.period.ns) } else { None };
+            if set.restart(role, opts.restart, resume)? {
                 history.keep_newest(&trajectory_out)?;
                 let at_s = t_start.elapsed().as_secs_f64();
                 tracing::warn!(service = role.name(), pid, at_s, "{} {how}: restarted", role.name());
@@ -238,6 +235,34 @@ fn extra(problems: &[(Role, String)]) -> String {
 
 fn texts(problems: &[(Role, String)]) -> Vec<String> {
     problems.iter().map(|(_, text)| text.clone()).collect()
+}
+
+/// The clock master's newest cycle as the launcher saw it, and when.
+#[derive(Debug, Default)]
+struct ClockSeen {
+    /// The newest cycle seen, and when (CLOCK_MONOTONIC).
+    last: Option<(u64, u64)>,
+}
+
+impl ClockSeen {
+    /// Takes the status samples sent since the last call; the newest cycle if there was one.
+    fn take(&mut self, status_in: &ports::Subscriber<pneuservo_interfaces::IoStatus>) -> Option<u64> {
+        let mut newest = None;
+        while let Ok(Some(sample)) = status_in.receive() {
+            newest = Some(sample.payload().header.seq);
+        }
+        if let Some(seq) = newest {
+            self.last = Some((seq, pneuservo_runtime::signals::monotonic_ns()));
+        }
+        newest
+    }
+
+    /// Where a clock master started now picks up: the cycle after the last seen, due a period
+    /// after it was seen (the run's count goes on at the wall clock's pace, so the trajectory and
+    /// any change scheduled for a cycle keep their time). None: it never cycled.
+    fn resume(&self, period_ns: u64) -> Option<supervisor::Resume> {
+        self.last.map(|(seq, seen_ns)| supervisor::Resume { seq: seq + 1, due_ns: seen_ns + period_ns })
+    }
 }
 
 /// The newest trajectory of the run, and the newest of our own publisher's history.

@@ -4,8 +4,10 @@
 //! restart needs changed); a refusal names each key and why, and nothing is published. An
 //! accepted change, with the design resolved once for it, goes out on `pneuservo/operator/change`
 //! with the next generation and a start cycle a lead after the newest one, as a trajectory change
-//! does; every follower answers on `pneuservo/operator/change_ack`, and once the clock master is
-//! past the start cycle the run's files hold the new config (a stage restarted later runs it).
+//! does; every follower answers on `pneuservo/operator/change_ack`. From the moment it is
+//! published the run's files hold the new config (a stage restarting then runs it). One change at
+//! a time per domain ([`crate::change_lock`]): a second operator waits for the first, a request
+//! that waits longer than its timeout is refused as rate limited.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -19,6 +21,7 @@ use pneuservo_interfaces::topics::{Role, CHANGE_ACK, IO_STATUS, OPERATOR_CHANGE}
 use pneuservo_interfaces::OperatorChange;
 use pneuservo_runtime::resolved_file::ResolvedFile;
 
+use crate::change_lock::ChangeLock;
 use crate::operator::{verdicts, wait_for_answers, Seen, DISCOVERY, LINGER, REQUIRED};
 use crate::run_files::RunState;
 
@@ -99,6 +102,8 @@ pub fn change_document<T>(
 /// follower does not answer within `timeout`.
 pub fn set_live(domain: &str, iceoryx2_config: Option<&Path>, config_file: Option<&Path>, sets: &[String], lead: Duration, timeout: Duration) -> anyhow::Result<LiveSet> {
     let started = Instant::now();
+    // One change at a time: the running config read here is the one the change builds on.
+    let _one_at_a_time = ChangeLock::acquire(domain, timeout.max(crate::change_lock::WAIT))?;
     let run = running(domain, config_file)?;
     let period = run.params.period;
     let ports = Ports::new(domain, "operator", iceoryx2_config).with_context(|| format!("cannot join domain `{domain}`"))?;
@@ -132,6 +137,15 @@ pub fn set_live(domain: &str, iceoryx2_config: Option<&Path>, config_file: Optio
     let sample = OperatorChange::new(&doc.to_toml_string(), generation, start_seq, period.ns)?;
     publisher.send_copy(sample).map_err(|e| anyhow::anyhow!("publish the change: {e:?}"))?;
     ports::wake(&wake);
+    // The run files hold the change from now on: a stage that starts again at any moment from
+    // here (one killed just before, whose answer we are about to wait for) runs it, whether it
+    // reads them or our history first.
+    if let Some(state) = &run.state {
+        let params = Params::new(&next)?.with_design(&doc.design);
+        let file = ResolvedFile { change_generation: generation, ..ResolvedFile::of(&next, &params) };
+        state.rewrite(&file)?;
+        state.cache_design(&file);
+    }
     let expected = seen.expected();
     let answers = wait_for_answers(&acks, generation, &expected, &publisher, timeout);
     let answered_after = started.elapsed();
@@ -147,12 +161,6 @@ pub fn set_live(domain: &str, iceoryx2_config: Option<&Path>, config_file: Optio
         seen.take_status(&status, &acks);
     }
     let in_force_after = started.elapsed();
-    if let Some(state) = &run.state {
-        let params = Params::new(&next)?.with_design(&doc.design);
-        let file = ResolvedFile { change_generation: generation, ..ResolvedFile::of(&next, &params) };
-        state.rewrite(&file)?;
-        state.cache_design(&file);
-    }
     Ok(LiveSet { generation, start_seq, current_seq, summary: doc.summary(), taken_by, answered_after, in_force_after })
 }
 

@@ -36,6 +36,9 @@ impl MissedFrom {
         let mut m = MissedFrom::default();
         let mut before = 0;
         for s in statuses {
+            if s.flags.contains(pneuservo_interfaces::samples::CycleFlags::RESUMED) {
+                before = 0;
+            }
             if s.missed_cycles > before {
                 if s.wake_late_ns > period_ns / 2 {
                     m.late_wakeup += s.missed_cycles - before;
@@ -47,6 +50,20 @@ impl MissedFrom {
         }
         m
     }
+}
+
+/// The missed cycles of the run: the clock master's cumulative count, summed over a clock master
+/// started again mid-run (whose count starts from 0).
+fn missed_over_restarts(statuses: &[pneuservo_interfaces::IoStatus]) -> u64 {
+    let (mut total, mut before) = (0, 0);
+    for s in statuses {
+        if s.flags.contains(pneuservo_interfaces::samples::CycleFlags::RESUMED) || s.missed_cycles < before {
+            before = 0;
+        }
+        total += s.missed_cycles - before;
+        before = s.missed_cycles;
+    }
+    total
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -221,7 +238,7 @@ pub(crate) fn report_of(log: &Log, rr: &RunRows, log_path: &Path, trajectory: &T
         p999: us(percentile(&latencies, 0.999)),
         max: us(latencies.last().copied().unwrap_or(0)),
     };
-    let missed_cycles = rr.statuses.last().map_or(0, |s| s.missed_cycles);
+    let missed_cycles = missed_over_restarts(&rr.statuses);
     // Lost: seq gaps on any topic, plus clock-master cycles whose status or measurement never
     // reached the log.
     let counts = log.topic_counts();
@@ -254,7 +271,7 @@ pub(crate) fn report_of(log: &Log, rr: &RunRows, log_path: &Path, trajectory: &T
 
 #[cfg(test)]
 mod tests {
-    use super::{in_force, MissedFrom};
+    use super::{in_force, missed_over_restarts, MissedFrom};
     use pneuservo_core::trajectory::Trajectory;
     use pneuservo_interfaces::IoStatus;
     use pneuservo_runlog::TrajectoryRecord;
@@ -274,6 +291,16 @@ mod tests {
         let replaced = [r(1, 0, "step:0.1"), r(2, 9000, "step:0.2"), r(3, 6000, "step:0.3")];
         assert_eq!(in_force(&replaced, 20_000, &launch, 0.001).expect("in force").generation, 3);
         assert!(!in_force(&[], 100, &launch, 0.001).expect("launch").changed());
+    }
+
+    #[test]
+    fn the_missed_cycles_of_a_restarted_clock_master_add_to_those_before() {
+        use pneuservo_interfaces::samples::CycleFlags;
+        let status = |missed_cycles, flags| IoStatus { missed_cycles, flags, ..IoStatus::default() };
+        let none = CycleFlags::empty();
+        let statuses = [status(0, none), status(3, none), status(5, none), status(0, CycleFlags::RESUMED), status(2, none), status(2, none)];
+        assert_eq!(missed_over_restarts(&statuses), 7);
+        assert_eq!(missed_over_restarts(&statuses[..3]), 5);
     }
 
     #[test]

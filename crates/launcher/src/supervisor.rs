@@ -17,10 +17,12 @@ pub enum RestartPolicy {
     /// Stop the set and fail (the default: a run with a restart in it is not the run asked for).
     #[default]
     Never,
-    /// Start a stage that died (non-zero exit or a signal) again, up to [`MAX_RESTARTS`] times.
-    /// The clock master's watchdog holds the valves safe meanwhile; the new process reopens its
-    /// iceoryx2 services once iceoryx2 has cleaned up the dead node (it does so when a node is
-    /// created), takes the trajectory from the topic's history and picks up at the next cycle.
+    /// Start a stage or the clock master that died (non-zero exit or a signal) again, up to
+    /// [`MAX_RESTARTS`] times. For a stage, the clock master's watchdog holds the valves safe
+    /// meanwhile; the new process reopens its iceoryx2 services once iceoryx2 has cleaned up the
+    /// dead node (it does so when a node is created), takes the trajectory from the topic's
+    /// history and picks up at the next cycle. A new clock master opens its board with the valves
+    /// safe and picks up the run's cycle count where the wall clock has it (`--first-seq`).
     OnFailure,
 }
 
@@ -38,10 +40,11 @@ impl FromStr for RestartPolicy {
 /// Restarts of one service in one run before its death ends the run (a crash loop is a bug).
 pub const MAX_RESTARTS: u32 = 3;
 
-/// The roles that may be restarted: the stages and the viewer bridge. The clock master owns the
-/// watchdog and the cycle count, the logger the run's one log file: their death ends the run.
+/// The roles that may be restarted: the stages, the clock master (plant simulator or DAQ
+/// bridge) and the viewer bridge. The logger owns the run's one log file: its death ends the run
+/// (a second logger would write a second file, and the run's record would be split).
 pub fn restartable(role: Role) -> bool {
-    matches!(role, Role::Estimator | Role::Observer | Role::Controller | Role::Viewer)
+    matches!(role, Role::Estimator | Role::Observer | Role::Controller | Role::Viewer | Role::Plant | Role::Daq)
 }
 
 /// A restart during a run.
@@ -69,8 +72,18 @@ pub(crate) struct Launch {
     pub lockstep: bool,
 }
 
+/// Where a clock master started again mid-run picks up the run's count: cycle `seq` was due at
+/// `due_ns` (CLOCK_MONOTONIC, the same for every process of the machine); it skips the cycles
+/// that went by while it started, so the count stays on the wall clock.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Resume {
+    pub seq: u64,
+    pub due_ns: u64,
+}
+
 impl Launch {
-    pub(crate) fn command(&self, role: Role) -> Command {
+    /// The command of `role`; a clock master started again mid-run gets where to resume.
+    pub(crate) fn command(&self, role: Role, resume: Option<Resume>) -> Command {
         let mut cmd = Command::new(self.bin_dir.join(role.binary()));
         if role == Role::Viewer {
             // One recording per run, named after its log: a restarted bridge continues it.
@@ -98,14 +111,14 @@ impl Launch {
             Role::Logger => {
                 cmd.arg("--out").arg(&self.log_path);
             }
-            Role::Plant => {
+            Role::Plant | Role::Daq => {
                 cmd.arg("--cycles").arg(self.cycles.to_string());
+                if let Some(r) = resume {
+                    cmd.arg("--first-seq").arg(r.seq.to_string()).arg("--first-seq-due-ns").arg(r.due_ns.to_string());
+                }
                 if self.lockstep {
                     cmd.arg("--lockstep");
                 }
-            }
-            Role::Daq => {
-                cmd.arg("--cycles").arg(self.cycles.to_string());
             }
             Role::Controller if self.lockstep => {
                 cmd.arg("--lockstep");
@@ -172,14 +185,14 @@ impl ProcessSet {
 
     /// Starts `role`.
     pub(crate) fn spawn(&mut self, role: Role) -> anyhow::Result<()> {
-        let child = self.launch.command(role).spawn().with_context(|| format!("cannot start {}", role.binary()))?;
+        let child = self.launch.command(role, None).spawn().with_context(|| format!("cannot start {}", role.binary()))?;
         self.services.push(Service { role, child, exited: None, restarts: 0 });
         Ok(())
     }
 
-    /// Starts `role` again after it died, with the same arguments, if the policy allows it and
-    /// it has not died too often. Returns whether it did.
-    pub(crate) fn restart(&mut self, role: Role, policy: RestartPolicy) -> anyhow::Result<bool> {
+    /// Starts `role` again after it died, with the same arguments (a clock master from
+    /// `resume`), if the policy allows it and it has not died too often. Returns whether it did.
+    pub(crate) fn restart(&mut self, role: Role, policy: RestartPolicy, resume: Option<Resume>) -> anyhow::Result<bool> {
         if policy != RestartPolicy::OnFailure || !restartable(role) {
             return Ok(false);
         }
@@ -187,7 +200,7 @@ impl ProcessSet {
         if s.exited.is_some_and(|st| st.success()) || s.restarts >= MAX_RESTARTS {
             return Ok(false);
         }
-        s.child = self.launch.command(role).spawn().with_context(|| format!("cannot restart {}", role.binary()))?;
+        s.child = self.launch.command(role, resume).spawn().with_context(|| format!("cannot restart {}", role.binary()))?;
         s.exited = None;
         s.restarts += 1;
         Ok(true)
@@ -288,8 +301,9 @@ mod tests {
     }
 
     #[test]
-    fn only_stages_and_the_viewer_restart() {
+    fn every_service_but_the_logger_restarts() {
         assert!(restartable(Role::Controller) && restartable(Role::Estimator) && restartable(Role::Observer) && restartable(Role::Viewer));
-        assert!(!restartable(Role::Plant) && !restartable(Role::Daq) && !restartable(Role::Logger));
+        assert!(restartable(Role::Plant) && restartable(Role::Daq));
+        assert!(!restartable(Role::Logger));
     }
 }

@@ -1,5 +1,8 @@
 //! Per-topic sample counts and seq gaps of a log, and the logger's own statistics.
 
+use pneuservo_interfaces::samples::CycleFlags;
+use pneuservo_interfaces::topics::{IO_STATUS, MEASUREMENT, PLANT_TRUTH};
+
 use crate::reader::Log;
 use crate::record::{LoggerStats, Record};
 
@@ -31,15 +34,34 @@ impl Log {
                 seqs[i].push(seq);
             }
         }
+        let resumed = self.resumed_cycles();
         for (c, s) in counts.iter_mut().zip(seqs.iter_mut()) {
             s.sort_unstable();
             s.dedup();
             c.received = s.len() as u64;
             c.first_seq = s.first().copied().unwrap_or(0);
             c.last_seq = s.last().copied().unwrap_or(0);
-            c.lost = s.windows(2).map(|w| w[1] - w[0] - 1).sum();
+            // Before a cycle a restarted clock master resumed at, its topics had no cycles to send.
+            let by_cycle = [MEASUREMENT.short_name(), PLANT_TRUTH.short_name(), IO_STATUS.short_name()].contains(&c.topic);
+            c.lost = s.windows(2).filter(|w| !(by_cycle && resumed.contains(&w[1]))).map(|w| w[1] - w[0] - 1).sum();
         }
         counts
+    }
+
+    /// The cycles a clock master started again mid-run picked up at (flagged `RESUMED`).
+    pub fn resumed_cycles(&self) -> Vec<u64> {
+        let mut resumed: Vec<u64> = self
+            .records
+            .iter()
+            .filter_map(|r| match r {
+                Record::Measurement(m) if m.status.contains(CycleFlags::RESUMED) => Some(m.header.seq),
+                Record::Status(s) if s.flags.contains(CycleFlags::RESUMED) => Some(s.header.seq),
+                _ => None,
+            })
+            .collect();
+        resumed.sort_unstable();
+        resumed.dedup();
+        resumed
     }
 
     /// Samples lost on all topics: seq gaps, plus cycles the clock master ran whose samples of a
@@ -54,5 +76,38 @@ impl Log {
             Record::Stats(s) => Some(s),
             _ => None,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use pneuservo_interfaces::samples::CycleFlags;
+    use pneuservo_interfaces::{CycleHeader, IoStatus, Measurement, PlantTruth};
+
+    use crate::header::{LogHeader, FORMAT_VERSION};
+    use crate::reader::{Log, LogEnd};
+    use crate::record::Record;
+
+    fn log_of(records: Vec<Record>) -> Log {
+        let header = LogHeader { format_version: FORMAT_VERSION, created_unix_ms: 0, domain: "d".into(), config_toml: String::new(), writer: "test".into(), design: None };
+        Log { header, records, end: LogEnd::Clean }
+    }
+
+    #[test]
+    fn the_cycles_before_a_resumed_clock_master_are_not_lost_and_a_real_gap_still_is() {
+        let mut records = Vec::new();
+        for (seq, resumed) in [(0u64, false), (1, false), (2, false), (500, true), (501, false), (503, false)] {
+            let header = CycleHeader::new(seq, 1_000_000);
+            let flags = if resumed { CycleFlags::RESUMED } else { CycleFlags::empty() };
+            records.push(Record::Truth(PlantTruth { header, ..PlantTruth::default() }));
+            records.push(Record::Measurement(Measurement { header, status: flags, ..Measurement::default() }));
+            records.push(Record::Status(IoStatus { header, flags, ..IoStatus::default() }));
+        }
+        let log = log_of(records);
+        assert_eq!(log.resumed_cycles(), vec![500]);
+        for c in log.topic_counts() {
+            assert_eq!(c.lost, 1, "{}: only the gap at 502 is a loss", c.topic);
+        }
+        assert_eq!(log.lost(), 3);
     }
 }

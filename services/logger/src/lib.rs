@@ -14,6 +14,7 @@ use pneuservo_interfaces::topics::{
     CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, LOGGER_BUFFER, MEASUREMENT, OBSERVER_FRICTION, OPERATOR_CHANGE,
     OPERATOR_TRAJECTORY, PLANT_TRUTH,
 };
+use pneuservo_interfaces::samples::CycleFlags;
 use pneuservo_interfaces::{Role, ZeroCopySend};
 
 // Readers that predate the log crate name these through the logger.
@@ -40,27 +41,44 @@ struct Tracked<T: std::fmt::Debug + ZeroCopySend + 'static> {
     sub: Subscriber<T>,
     last_seq: Option<u64>,
     received: u64,
-    lost: u64,
+    /// Sequence gaps: (the seq after the gap, samples missing).
+    gaps: Vec<(u64, u64)>,
+}
+
+/// What the logger needs of a sample's sequence.
+#[derive(Debug, Clone, Copy)]
+struct Sequence {
+    seq: u64,
+    /// The clock master flagged this cycle `RESUMED`: the cycles before it were never run.
+    resumed: bool,
 }
 
 impl<T: std::fmt::Debug + Copy + ZeroCopySend + 'static> Tracked<T> {
     fn new(ports: &Ports, topic: &pneuservo_interfaces::Topic<T>) -> anyhow::Result<Tracked<T>> {
         let short = topic.name.trim_start_matches("pneuservo/");
-        Ok(Tracked { name: short, sub: ports.subscriber(topic, LOGGER_BUFFER)?, last_seq: None, received: 0, lost: 0 })
+        Ok(Tracked { name: short, sub: ports.subscriber(topic, LOGGER_BUFFER)?, last_seq: None, received: 0, gaps: Vec::new() })
     }
 
-    /// Writes every pending sample; returns how many.
-    fn drain(&mut self, log: &mut LogWriter, seq_of: impl Fn(&T) -> Option<u64>, record: impl Fn(&T) -> Record) -> anyhow::Result<usize> {
+    /// Writes every pending sample; returns how many. A cycle flagged resumed goes into
+    /// `resumed`, so that the gap before it counts on no topic.
+    fn drain(&mut self, log: &mut LogWriter, resumed: &mut Vec<u64>, seq_of: impl Fn(&T) -> Option<Sequence>, record: impl Fn(&T) -> Record) -> anyhow::Result<usize> {
         let mut n = 0;
         while let Some(sample) = self.sub.receive().map_err(|e| anyhow::anyhow!("receive {}: {e:?}", self.name))? {
             let v = *sample.payload();
             drop(sample);
-            if let Some(seq) = seq_of(&v) {
+            if let Some(Sequence { seq, resumed: here }) = seq_of(&v) {
+                if here {
+                    resumed.push(seq);
+                }
                 if let Some(last) = self.last_seq {
                     if seq > last + 1 {
                         let gap = seq - last - 1;
-                        self.lost += gap;
-                        tracing::warn!(topic = self.name, seq, lost = gap, "samples lost (sequence gap)");
+                        self.gaps.push((seq, gap));
+                        // The truth of a resumed cycle is sent before its measurement: its gap is
+                        // judged once the run is over.
+                        if !here && self.name != PLANT_TRUTH.short_name() {
+                            tracing::warn!(topic = self.name, seq, lost = gap, "samples lost (sequence gap)");
+                        }
                     }
                 }
                 self.last_seq = Some(seq);
@@ -72,9 +90,19 @@ impl<T: std::fmt::Debug + Copy + ZeroCopySend + 'static> Tracked<T> {
         Ok(n)
     }
 
-    fn loss(&self) -> TopicLoss {
-        TopicLoss { topic: self.name.to_string(), received: self.received, lost: self.lost }
+    /// The topic's losses: its gaps but those before a cycle the clock master resumed at
+    /// (`resumed`: empty for a topic counted by its publisher's own count).
+    fn loss(&self, resumed: &[u64]) -> TopicLoss {
+        let lost = self.gaps.iter().filter(|(seq, _)| !resumed.contains(seq)).map(|(_, n)| n).sum();
+        if lost > 0 && self.name == PLANT_TRUTH.short_name() {
+            tracing::warn!(topic = self.name, lost, "samples lost (sequence gaps)");
+        }
+        TopicLoss { topic: self.name.to_string(), received: self.received, lost }
     }
+}
+
+fn cycle_seq(seq: u64) -> Option<Sequence> {
+    Some(Sequence { seq, resumed: false })
 }
 
 /// A failed write of the log, saying so plainly when the disk (or the file size limit) is full:
@@ -118,19 +146,21 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
     tracing::info!(out = %out.display(), domain, "logger up");
 
     let mut last_flush = Instant::now();
+    // The cycles a restarted clock master picked up at.
+    let mut resumed: Vec<u64> = Vec::new();
     loop {
         // Read the token first: after it is set, one more full drain catches everything sent.
         let stopping = stop.requested();
         let mut n = 0;
-        n += trajectory.drain(&mut log, |_| None, |t| Record::Trajectory(TrajectoryRecord::from(t)))?;
-        n += change.drain(&mut log, |_| None, |c| Record::Change(ChangeRecord::from(c)))?;
-        n += measurement.drain(&mut log, |s| Some(s.header.seq), |s| Record::Measurement(*s))?;
-        n += truth.drain(&mut log, |s| Some(s.header.seq), |s| Record::Truth(*s))?;
-        n += state.drain(&mut log, |s| Some(s.publish_count), |s| Record::State(*s))?;
-        n += friction.drain(&mut log, |s| Some(s.publish_count), |s| Record::Friction(*s))?;
-        n += trace.drain(&mut log, |s| Some(s.publish_count), |s| Record::Trace(*s))?;
-        n += command.drain(&mut log, |s| Some(s.publish_count), |s| Record::Command(*s))?;
-        n += status.drain(&mut log, |s| Some(s.header.seq), |s| Record::Status(*s))?;
+        n += trajectory.drain(&mut log, &mut resumed, |_| None, |t| Record::Trajectory(TrajectoryRecord::from(t)))?;
+        n += change.drain(&mut log, &mut resumed, |_| None, |c| Record::Change(ChangeRecord::from(c)))?;
+        n += measurement.drain(&mut log, &mut resumed, |s| Some(Sequence { seq: s.header.seq, resumed: s.status.contains(CycleFlags::RESUMED) }), |s| Record::Measurement(*s))?;
+        n += truth.drain(&mut log, &mut resumed, |s| cycle_seq(s.header.seq), |s| Record::Truth(*s))?;
+        n += state.drain(&mut log, &mut resumed, |s| cycle_seq(s.publish_count), |s| Record::State(*s))?;
+        n += friction.drain(&mut log, &mut resumed, |s| cycle_seq(s.publish_count), |s| Record::Friction(*s))?;
+        n += trace.drain(&mut log, &mut resumed, |s| cycle_seq(s.publish_count), |s| Record::Trace(*s))?;
+        n += command.drain(&mut log, &mut resumed, |s| cycle_seq(s.publish_count), |s| Record::Command(*s))?;
+        n += status.drain(&mut log, &mut resumed, |s| Some(Sequence { seq: s.header.seq, resumed: s.flags.contains(CycleFlags::RESUMED) }), |s| Record::Status(*s))?;
         if stopping {
             break;
         }
@@ -144,7 +174,18 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
     }
     let stats = LoggerStats {
         records: log.records(),
-        topics: vec![measurement.loss(), truth.loss(), state.loss(), friction.loss(), command.loss(), trace.loss(), status.loss(), trajectory.loss(), change.loss()],
+        // The stages' topics are counted by their publisher's own count, not by cycle.
+        topics: vec![
+            measurement.loss(&resumed),
+            truth.loss(&resumed),
+            state.loss(&[]),
+            friction.loss(&[]),
+            command.loss(&[]),
+            trace.loss(&[]),
+            status.loss(&resumed),
+            trajectory.loss(&[]),
+            change.loss(&[]),
+        ],
     };
     log.write(&Record::Stats(stats.clone())).map_err(write_failed)?;
     log.sync().map_err(write_failed)?;

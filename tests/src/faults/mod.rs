@@ -4,6 +4,7 @@
 //! `examples/fault_suite.rs`.
 
 pub mod disk_full;
+pub mod live_changes;
 pub mod recovery;
 pub mod viewer;
 
@@ -43,15 +44,35 @@ pub enum Fault {
     /// The logger's file may grow only [`disk_full::ROOM`] more bytes (RLIMIT_FSIZE, set with
     /// prlimit(2): no root needed): its next writes fail as on a full disk.
     DiskFull,
+    /// SIGKILL the controller, and 20 ms later `pneuservo set controller.kind=mss`: the change
+    /// arrives while the controller is being started again.
+    ChangeDuringRestart,
+    /// Two operators' `pneuservo set` started at once (`controller.kind=mss`, `observer.tau_z_per_s=20`).
+    SecondOperator,
+    /// This many `pneuservo set` started at once (the controller kind, alternately).
+    ChangeBurst(usize),
 }
 
 impl Fault {
+    /// How long the run lasts: a burst gets the time for every request to be answered while
+    /// the set still runs (a thousand processes take seconds to start on 2 cores, and each may
+    /// wait [`pneuservo_launcher::CHANGE_WAIT`] for its turn), and the newest change's commands.
+    pub fn duration_s(&self) -> f64 {
+        match self {
+            Fault::ChangeBurst(_) => DURATION_S + 10.0,
+            _ => DURATION_S,
+        }
+    }
+
     pub fn name(&self) -> String {
         match self {
             Fault::Kill(r) => format!("SIGKILL {}", r.name()),
             Fault::Stop(r, d) => format!("SIGSTOP {} for {} ms", r.name(), d.as_millis()),
             Fault::CpuHog(d) => format!("CPU hog on 2 cores for {} s", d.as_secs()),
             Fault::DiskFull => "logger's disk full (RLIMIT_FSIZE)".to_string(),
+            Fault::ChangeDuringRestart => "live change while the controller restarts".to_string(),
+            Fault::SecondOperator => "two operators' live changes at once".to_string(),
+            Fault::ChangeBurst(n) => format!("burst of {n} live changes at once"),
         }
     }
 
@@ -60,7 +81,8 @@ impl Fault {
         match self {
             Fault::Kill(r) | Fault::Stop(r, _) => Some(*r),
             Fault::DiskFull => Some(Role::Logger),
-            Fault::CpuHog(_) => None,
+            Fault::ChangeDuringRestart => Some(Role::Controller),
+            Fault::CpuHog(_) | Fault::SecondOperator | Fault::ChangeBurst(_) => None,
         }
     }
 }
@@ -78,6 +100,8 @@ pub struct Outcome {
     pub cycles_to_safe: Option<u64>,
     /// The longest run of cycles without a command.
     pub longest_gap_cycles: u64,
+    /// Of them, cycles no clock master ran (between a killed one and the one started again).
+    pub not_run_cycles: u64,
     pub non_finite_commands: u64,
     pub lost_samples: u64,
     pub restarts: usize,
@@ -90,6 +114,8 @@ pub struct Outcome {
     pub later_excursions: usize,
     pub stall_excursions: usize,
     pub missed_cycles: u64,
+    /// The live-change rows: what became of the requests.
+    pub changes: Option<live_changes::ChangeCounts>,
     pub why_not: Vec<String>,
 }
 
@@ -100,15 +126,24 @@ fn signal(pid: u32, sig: i32) {
     }
 }
 
+/// The config every fault runs with, and its parameters.
+fn set_toml(kind: &str) -> String {
+    format!("[controller]\nkind = \"{kind}\"\n[safety]\nmax_missed_cycles = {MAX_MISSED}\n")
+}
+
+fn set_params(kind: &str) -> Params {
+    Params::designed(&Config::from_toml_str(&set_toml(kind)).expect("config")).expect("params")
+}
+
 /// Runs the set with `kind` (`mss` or `lugre`) in `domain_name`, injects `fault` at [`FAULT_AT`]
 /// and returns the run's report (or the error `up` ended with).
 pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> Run {
-    let toml = format!("[controller]\nkind = \"{kind}\"\n[safety]\nmax_missed_cycles = {MAX_MISSED}\n");
+    let toml = set_toml(kind);
     let config = Config::from_toml_str(&toml).expect("config");
     let params = Params::designed(&config).expect("params");
     let trajectory = Trajectory::parse(TRAJECTORY).expect("trajectory");
     let mut opts = UpOptions::new(config, toml, trajectory.clone());
-    opts.duration_s = Some(DURATION_S);
+    opts.duration_s = Some(fault.duration_s());
     opts.log_dir = log_dir.to_path_buf();
     opts.domain = domain(test);
     opts.bin_dir = Some(bin_dir());
@@ -132,6 +167,8 @@ pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> Run {
     // cycles would be one while starting, which ends the run. Its judge needs the cycle of the fault.
     let status = (fault.role() == Some(Role::Viewer)).then(|| StatusWatch::cycling(&set_domain));
     let mut injected_seq = None;
+    let mut requests = Vec::new();
+    let requests_dir = log_dir.join("requests");
     match fault {
         Fault::DiskFull => {
             let pid = pid_of_role(Role::Logger);
@@ -179,8 +216,38 @@ pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> Run {
                 let _ = h.join();
             }
         }
+        Fault::ChangeDuringRestart => {
+            let pid = pid_of_role(Role::Controller);
+            std::thread::sleep(FAULT_AT);
+            signal(pid, libc::SIGKILL);
+            std::thread::sleep(Duration::from_millis(20));
+            requests = send_requests(&set_domain, &requests_dir, vec![vec!["controller.kind=mss".to_string()]]);
+        }
+        Fault::SecondOperator => {
+            pid_of_role(Role::Controller);
+            std::thread::sleep(FAULT_AT);
+            requests = send_requests(&set_domain, &requests_dir, vec![vec!["controller.kind=mss".into()], vec!["observer.tau_z_per_s=20".into()]]);
+        }
+        Fault::ChangeBurst(n) => {
+            pid_of_role(Role::Controller);
+            std::thread::sleep(FAULT_AT);
+            requests = send_requests(&set_domain, &requests_dir, (0..n).map(live_changes::burst_sets).collect());
+        }
     }
-    Run { report: running.join().expect("up thread"), params, trajectory, injected_seq }
+    Run { report: running.join().expect("up thread"), params, trajectory, injected_seq, requests }
+}
+
+/// Starts one `pneuservo set` per entry of `sets` at once and waits for them all.
+fn send_requests(domain: &str, dir: &Path, sets: Vec<Vec<String>>) -> Vec<live_changes::Request> {
+    std::fs::create_dir_all(dir).expect("requests dir");
+    let mut children = Vec::new();
+    for (n, keys) in sets.iter().enumerate() {
+        match live_changes::spawn(domain, keys, dir, n) {
+            Ok(child) => children.push(child),
+            Err(e) => eprintln!("fault_suite: cannot start request {n}: {e}"),
+        }
+    }
+    live_changes::collect(children, dir)
 }
 
 /// A run with a fault in it.
@@ -192,6 +259,8 @@ pub struct Run {
     pub trajectory: Trajectory,
     /// The last cycle the set had reported when the fault was injected (viewer faults only).
     pub injected_seq: Option<u64>,
+    /// The `pneuservo set` requests of a live-change row.
+    pub requests: Vec<live_changes::Request>,
 }
 
 /// What a log says about the valves: the longest run of cycles without a command, how soon the
@@ -201,6 +270,11 @@ pub struct Safety {
     pub gap_from: u64,
     pub gap_to: u64,
     pub longest_gap_cycles: u64,
+    /// Cycles of the gap the clock master never ran (it was dead and a new one picked up the
+    /// count later): no valve was driven by the loop then, so no watchdog could count them.
+    pub not_run_cycles: u64,
+    /// Cycles the clock master ran, from the last command before the gap to the first in the
+    /// safe state.
     pub cycles_to_safe: Option<u64>,
     pub non_finite_commands: u64,
     /// Status records in the safe state.
@@ -221,11 +295,12 @@ impl Safety {
         let non_finite_commands = commands.iter().filter(|(_, finite)| !finite).count() as u64;
         let (gap_from, gap_to) = commands.windows(2).map(|w| (w[0].0, w[1].0)).max_by_key(|(a, b)| b.saturating_sub(*a)).unwrap_or((0, 0));
         let longest_gap_cycles = gap_to.saturating_sub(gap_from);
-        let cycles_to_safe = (longest_gap_cycles > MAX_MISSED)
-            .then(|| statuses.iter().filter(|(k, safe)| *k > gap_from && *safe).map(|(k, _)| k - gap_from).min())
-            .flatten();
+        // The watchdog counts the cycles it ran: in a gap the clock master was alive for, every one.
+        let ran: Vec<bool> = statuses.iter().filter(|(k, _)| *k > gap_from && *k < gap_to).map(|(_, safe)| *safe).collect();
+        let not_run_cycles = longest_gap_cycles.saturating_sub(1).saturating_sub(ran.len() as u64);
+        let cycles_to_safe = (ran.len() as u64 + 1 > MAX_MISSED).then(|| ran.iter().position(|safe| *safe).map(|i| i as u64 + 1)).flatten();
         let safe_statuses = statuses.iter().filter(|(_, safe)| *safe).count() as u64;
-        Safety { gap_from, gap_to, longest_gap_cycles, cycles_to_safe, non_finite_commands, safe_statuses }
+        Safety { gap_from, gap_to, longest_gap_cycles, not_run_cycles, cycles_to_safe, non_finite_commands, safe_statuses }
     }
 
     /// The checks every fault must pass: no non-finite command, and a gap longer than the
@@ -234,7 +309,7 @@ impl Safety {
         if self.non_finite_commands > 0 {
             why_not.push(format!("{} non-finite commands", self.non_finite_commands));
         }
-        if self.longest_gap_cycles > MAX_MISSED {
+        if self.longest_gap_cycles.saturating_sub(self.not_run_cycles) > MAX_MISSED {
             match self.cycles_to_safe {
                 Some(c) if c <= MAX_MISSED + 1 => {}
                 other => why_not.push(format!("valves safe after {other:?} cycles of a {}-cycle gap (allowed {})", self.longest_gap_cycles, MAX_MISSED + 1)),
@@ -308,8 +383,16 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
     let period_s = params.period.s;
     let fault_seq = (FAULT_AT.as_secs_f64() / period_s) as u64;
     let back_from = if safety.longest_gap_cycles > MAX_MISSED { safety.gap_to } else { fault_seq };
-    let offline = simulate(params, trajectory, Some(DURATION_S)).expect("offline run");
-    let undisturbed_peak_m = offline.records.iter().filter(|r| r.seq >= back_from).map(|r| (r.truth.state.x_m - r.reference.x_m).abs()).fold(0.0, f64::max);
+    // A row that changes the controller kind is held to the worse of the two kinds' runs.
+    let kinds: &[&str] = if matches!(fault, Fault::ChangeDuringRestart | Fault::SecondOperator | Fault::ChangeBurst(_)) { &["mss", "lugre"] } else { &[kind] };
+    let undisturbed_peak_m = kinds
+        .iter()
+        .map(|k| {
+            let params = set_params(k);
+            let offline = simulate(&params, trajectory, Some(fault.duration_s())).expect("offline run");
+            offline.records.iter().filter(|r| r.seq >= back_from).map(|r| (r.truth.state.x_m - r.reference.x_m).abs()).fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
     let allowed_m = 1e-3f64.max(1.2 * undisturbed_peak_m);
     let mut errors: Vec<(u64, f64)> = traces.iter().filter(|(k, _)| *k >= back_from).filter_map(|(k, x1d)| truth.get(k).map(|x| (*k, (x - x1d).abs()))).collect();
     errors.sort_by_key(|e| e.0);
@@ -324,19 +407,28 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
     let recovery = recovery::judge_recovery(&errors, allowed_m, back_from, period_s, &missed);
     let recovery_s = recovery.recovery_s;
     let expected = match fault {
-        Fault::Kill(Role::Plant | Role::Daq | Role::Logger) => "the run ends with an error naming the service; the log is readable".to_string(),
+        Fault::Kill(Role::Plant | Role::Daq) => "restarted: picks up the run's cycle count, valves safe until its first command; tracks again within 2 s".to_string(),
+        Fault::Kill(Role::Logger) => "the run ends with an error naming the service; the log is readable".to_string(),
         Fault::Kill(Role::Viewer) => "restarted; the loop unaffected; both .rrd files readable".to_string(),
         Fault::Stop(Role::Viewer, _) => "the loop unaffected; the .rrd readable".to_string(),
         Fault::Kill(_) => "restarted; tracks again within 2 s".to_string(),
+        Fault::ChangeDuringRestart => "restarted; the change taken by every process, the restarted controller included; tracks again within 2 s".to_string(),
+        Fault::SecondOperator | Fault::ChangeBurst(_) => {
+            "one change at a time: each request taken (in the log) or refused with its reason; the set runs the newest; tracks within 2 s".to_string()
+        }
         _ => "tracks again within 2 s".to_string(),
     };
     match recovery_s {
         Some(r) if r <= recovery::RECOVERY_WINDOW_S => {}
         other => why_not.push(format!("error not back within max(1 mm, 1.2 × {:.3} mm) 2 s after the fault: recovery {other:?} s", undisturbed_peak_m * 1e3)),
     }
-    if matches!(fault, Fault::Kill(_)) && report.restarts.len() != 1 {
+    if matches!(fault, Fault::Kill(_) | Fault::ChangeDuringRestart) && report.restarts.len() != 1 {
         why_not.push(format!("{} restarts", report.restarts.len()));
     }
+    if matches!(fault, Fault::Kill(Role::Plant | Role::Daq)) && log.resumed_cycles().is_empty() {
+        why_not.push("no cycle of the log is flagged RESUMED: the new clock master did not pick up the count".into());
+    }
+    let changes = matches!(fault, Fault::ChangeDuringRestart | Fault::SecondOperator | Fault::ChangeBurst(_)).then(|| live_changes::judge(&run.requests, &log, &mut why_not));
     if fault.role() == Some(Role::Viewer) {
         viewer::check_unaffected(&log, run.injected_seq, &mut why_not);
         let log_dir = report.log_path.parent().unwrap_or(Path::new("."));
@@ -349,6 +441,7 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
         expected,
         cycles_to_safe: safety.cycles_to_safe,
         longest_gap_cycles: safety.longest_gap_cycles,
+        not_run_cycles: safety.not_run_cycles,
         non_finite_commands: safety.non_finite_commands,
         lost_samples: report.log.lost,
         restarts: report.restarts.len(),
@@ -356,6 +449,7 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
         later_excursions: recovery.later_excursions,
         stall_excursions: recovery.stall_excursions,
         missed_cycles: report.missed_cycles,
+        changes,
         why_not,
     }
 }
@@ -370,6 +464,7 @@ impl Outcome {
             expected: expected.into(),
             cycles_to_safe: None,
             longest_gap_cycles: 0,
+            not_run_cycles: 0,
             non_finite_commands: 0,
             lost_samples: 0,
             restarts: 0,
@@ -377,6 +472,7 @@ impl Outcome {
             later_excursions: 0,
             stall_excursions: 0,
             missed_cycles: 0,
+            changes: None,
             why_not: Vec::new(),
         }
     }

@@ -34,8 +34,10 @@ pub struct CycleConfig {
     /// The backend is the plant simulator.
     pub simulated: bool,
     pub lockstep: bool,
-    /// Cycles to run (None: until stopped).
+    /// The run's cycle count at which the loop stops (None: until stopped).
     pub cycles: Option<u64>,
+    /// The first cycle this clock master runs: 0, or where a restarted one picks up the run.
+    pub first_seq: u64,
 }
 
 impl CycleConfig {
@@ -46,6 +48,7 @@ impl CycleConfig {
             simulated,
             lockstep: opts.lockstep,
             cycles: opts.cycles,
+            first_seq: opts.first_seq,
         }
     }
 
@@ -92,7 +95,7 @@ pub struct CycleOutcome {
     pub ends_run: bool,
     /// The counters after this cycle.
     pub counters: ClockCounters,
-    /// SIMULATED, LOCKSTEP, FINISHED.
+    /// SIMULATED, LOCKSTEP, FINISHED, RESUMED.
     pub flags: CycleFlags,
 }
 
@@ -143,7 +146,7 @@ pub struct ClockCycle {
 impl ClockCycle {
     pub fn new(config: CycleConfig) -> ClockCycle {
         let safe = safe_voltages(config.safe_state);
-        ClockCycle { config, safe, seq: 0, held: safe, in_safe_state: false, previous_missed: false, counters: ClockCounters::default() }
+        ClockCycle { config, safe, seq: config.first_seq, held: safe, in_safe_state: false, previous_missed: false, counters: ClockCounters::default() }
     }
 
     pub fn config(&self) -> CycleConfig {
@@ -189,6 +192,7 @@ impl ClockCycle {
         let mut bits = CycleFlags::empty();
         bits.set(CycleFlags::SIMULATED, self.config.simulated);
         bits.set(CycleFlags::LOCKSTEP, self.config.lockstep);
+        bits.set(CycleFlags::RESUMED, self.config.first_seq > 0 && self.seq == self.config.first_seq);
         bits
     }
 
@@ -243,9 +247,9 @@ impl ClockCycle {
         }
         self.counters.safe_state_cycles += u64::from(state == Watchdog::SafeState);
         let seq = self.seq;
-        self.seq += 1;
-        self.counters.cycles = self.seq;
         let mut flags = self.base_flags();
+        self.seq += 1;
+        self.counters.cycles += 1;
         flags.set(CycleFlags::FINISHED, self.done());
         CycleOutcome {
             seq,

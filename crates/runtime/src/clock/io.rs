@@ -11,10 +11,13 @@ use pneuservo_interfaces::{CycleHeader, IoStatus, Measurement, PlantTruth as Tru
 
 use super::cycle::{ClockCycle, CycleConfig, CycleOutcome, SafeCause};
 use crate::convert::{FromCore, MeasurementExt};
-use crate::signals::monotonic_ns;
+use crate::signals::{monotonic_ns, sleep_until_ns};
 use crate::stop::Stop;
 use crate::live_change::ChangeFollower;
 use crate::trajectory::TrajectoryFollower;
+
+/// How often a clock master waiting for its first trajectory looks for one.
+const START_POLL_NS: u64 = 2_000_000;
 
 fn failed(what: &str, e: &dyn std::fmt::Debug) -> anyhow::Error {
     anyhow::anyhow!("{what}: {e:?}")
@@ -73,12 +76,17 @@ impl ClockPorts {
     /// Waits for the first trajectory, then drops the commands from before it (they are not for
     /// this run). False: stopped first.
     pub fn wait_for_start(&mut self, stop: &Stop) -> anyhow::Result<bool> {
+        // Polled, not blocked on: a restarted clock master gets the trajectory from the topic's
+        // history, which no event announces.
+        self.follower.poll();
         while !self.follower.has_trajectory() {
             if stop.requested() {
                 return Ok(false);
             }
-            ports::wait_events_blocking(&self.wake_trajectory, &mut self.events).map_err(|e| anyhow::anyhow!("trajectory listener: {e}"))?;
-            self.follower.poll();
+            ports::poll_events(&self.wake_trajectory, &mut self.events).map_err(|e| anyhow::anyhow!("trajectory listener: {e}"))?;
+            if !self.follower.poll() {
+                sleep_until_ns(monotonic_ns() + START_POLL_NS, stop);
+            }
         }
         while self.commands.receive().map_err(|e| failed("receive command", &e))?.is_some() {}
         ports::drain_events(&self.wake_in);

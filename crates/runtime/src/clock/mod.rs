@@ -56,8 +56,17 @@ pub enum BackendFault {
 pub struct ClockOptions {
     /// No wall-clock pacing: wait for each cycle's command (simulator only).
     pub lockstep: bool,
-    /// Run this many cycles, then stop the loop, say so and idle until SIGTERM (None: forever).
+    /// Run until the run's cycle count reaches this, then stop the loop, say so and idle until
+    /// SIGTERM (None: forever).
     pub cycles: Option<u64>,
+    /// The first cycle to run (0: a run's start). A clock master started again mid-run picks up
+    /// the run's count here, so the trajectory, the live changes and the log go on from where
+    /// they were; its first cycle is flagged `RESUMED`.
+    pub first_seq: u64,
+    /// When `first_seq` was due (CLOCK_MONOTONIC, ns; a restart in real time): the cycles that
+    /// went by while this clock master started are skipped, so the count stays on the run's
+    /// wall clock and the ones no clock master ran show as a gap in the log.
+    pub first_seq_due_ns: Option<u64>,
     /// The config the clock master runs: given, it follows the live changes of
     /// `operator/change` (`pneuservo set`: the safety limits) and answers them.
     pub config: Option<pneuservo_core::config::Config>,
@@ -108,17 +117,31 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
     if !io.wait_for_start(stop)? {
         return Ok(ClockReport::default());
     }
+    // Real time: cycle k starts at t0 + (k - first) Ts; a little lead so that the first cycle is
+    // paced as well. A restart stays on the run's grid, past the cycles that went by.
+    let period_ns = params.period.ns;
+    let mut opts = opts.clone();
+    let t0 = match opts.first_seq_due_ns.filter(|_| !opts.lockstep) {
+        Some(due_ns) => {
+            let behind = (monotonic_ns() + period_ns).saturating_sub(due_ns).div_ceil(period_ns);
+            opts.first_seq += behind;
+            due_ns + behind * period_ns
+        }
+        None => monotonic_ns() + period_ns,
+    };
+    let opts = &opts;
     let config = CycleConfig::new(params, opts, backend.simulated());
     let mut cycle = ClockCycle::new(config);
-    let (ts, period_ns) = (params.period.s, params.period.ns);
+    let ts = params.period.s;
     let mut latency = LatencyStats::default();
     let mut running = (0, 0, 0);
     let mut safety = params.safety;
-    // Real time: cycle k starts at t0 + k Ts; a little lead so that cycle 0 is paced as well.
-    let t0 = monotonic_ns() + period_ns;
+    if opts.first_seq > 0 {
+        tracing::warn!(first_seq = opts.first_seq, "{} started again mid-run: picking up at cycle {}", role.name(), opts.first_seq);
+    }
     while !cycle.done() {
         let k = cycle.seq();
-        let start_ns = t0 + k * period_ns;
+        let start_ns = t0 + (k - opts.first_seq) * period_ns;
         let mut wake_late_ns = 0;
         if !opts.lockstep {
             sleep_until_ns(start_ns, stop);

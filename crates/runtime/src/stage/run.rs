@@ -152,6 +152,10 @@ fn track<S: Stage>(stage: &mut S, tracker: &mut SeqTracker, x: &S::Input) {
     let seq = x.header().seq;
     match tracker.observe(seq) {
         SeqEvent::InOrder => {}
+        SeqEvent::Gap { missing } if x.resumed() => {
+            tracing::warn!(topic = S::INPUT.name, seq, missing, "the clock master started again at cycle {seq}: {} reset", S::ROLE.name());
+            stage.reset();
+        }
         SeqEvent::Gap { missing } => tracing::warn!(topic = S::INPUT.name, seq, missing, "input samples lost"),
         SeqEvent::Restart { last } => {
             tracing::warn!(topic = S::INPUT.name, seq, last, "input seq went back: {} reset", S::ROLE.name());

@@ -15,11 +15,21 @@ pub trait Sample: Copy + Debug + ZeroCopySend + 'static {
     fn set_publish_count(&mut self, published_before: u64) {
         let _ = published_before;
     }
+
+    /// The first cycle of a clock master started again mid-run: the cycles before it were never
+    /// run, so a stage's state from before says nothing of the plant now.
+    fn resumed(&self) -> bool {
+        false
+    }
 }
 
 impl Sample for Measurement {
     fn header(&self) -> CycleHeader {
         self.header
+    }
+
+    fn resumed(&self) -> bool {
+        self.status.contains(pneuservo_interfaces::samples::CycleFlags::RESUMED)
     }
 }
 

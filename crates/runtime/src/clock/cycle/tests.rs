@@ -11,7 +11,7 @@ use super::*;
 const MAX_MISSED: u32 = 3;
 
 fn config() -> CycleConfig {
-    CycleConfig { safe_state: SafeState::Closed, max_missed_cycles: MAX_MISSED, simulated: false, lockstep: false, cycles: None }
+    CycleConfig { safe_state: SafeState::Closed, max_missed_cycles: MAX_MISSED, simulated: false, lockstep: false, cycles: None, first_seq: 0 }
 }
 
 fn command(seq: u64, u_v: f64) -> ValveCommand {
@@ -229,4 +229,27 @@ fn a_live_change_of_the_safety_limits_acts_from_the_next_cycle() {
     assert_eq!((cycle.config().max_missed_cycles, cycle.safe_voltages()), (1, (0.0, 0.0)));
     let (out, writes) = missed(&mut cycle);
     assert_eq!((out.watchdog, out.entered_safe_state, writes), (Watchdog::SafeState, Some(SafeCause::Missed { consecutive: 1 }), vec![(0.0, 0.0)]), "one miss is the new limit, venting the new safe state");
+}
+
+#[test]
+fn a_clock_master_started_again_mid_run_picks_up_the_count_and_flags_its_first_cycle() {
+    let mut cycle = ClockCycle::new(CycleConfig { cycles: Some(1002), first_seq: 1000, ..config() });
+    assert_eq!(cycle.seq(), 1000);
+    assert!(cycle.measurement_bits(None).contains(CycleFlags::RESUMED));
+    // A command of the old master's last cycle is stale here: it never reaches a valve.
+    let (out, writes) = run(&mut cycle, None, &[command(999, 0.9)], None);
+    assert_eq!((out.seq, out.watchdog, writes), (1000, Watchdog::Holding, vec![CLOSED]), "before its first command it holds the safe state");
+    assert!(out.flags.contains(CycleFlags::RESUMED));
+    assert_eq!((out.counters.cycles, out.counters.late_commands), (1, 1), "the counters are this master's own");
+    let (out, _) = on_time(&mut cycle, 0.5);
+    assert_eq!((out.seq, out.watchdog), (1001, Watchdog::Ok));
+    assert!(!out.flags.contains(CycleFlags::RESUMED) && !cycle.measurement_bits(None).contains(CycleFlags::RESUMED), "only the first cycle is flagged");
+    assert!(out.flags.contains(CycleFlags::FINISHED) && cycle.done(), "it stops at the run's count, not after as many cycles again");
+}
+
+#[test]
+fn a_run_from_cycle_zero_is_never_flagged_resumed() {
+    let mut cycle = ClockCycle::new(config());
+    assert!(!cycle.measurement_bits(None).contains(CycleFlags::RESUMED));
+    assert!(!on_time(&mut cycle, 0.5).0.flags.contains(CycleFlags::RESUMED));
 }
