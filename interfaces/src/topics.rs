@@ -134,6 +134,11 @@ impl Role {
         }
     }
 
+    /// The clock master and the stages a cycle's command goes through (not the logger, not the viewer bridge).
+    pub fn in_chain(self) -> bool {
+        matches!(self, Role::Plant | Role::Daq | Role::Estimator | Role::Observer | Role::Controller)
+    }
+
     pub fn from_id(id: usize) -> Option<Role> {
         Role::ALL.into_iter().find(|r| *r as usize == id)
     }

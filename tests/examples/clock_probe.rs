@@ -22,7 +22,7 @@ fn main() {
     let q = |p: f64| late[((late.len() - 1) as f64 * p) as usize] as f64 / 1e3;
     let over = |ns: u64| late.iter().filter(|&&l| l > ns).count();
     println!(
-        "{cycles} wake-ups at {} µs: late p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; > 200 µs: {}, > 500 µs: {}, > period: {}",
+        "{cycles} wake-ups at {} µs: late p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; > 200 µs: {}, > 500 µs: {}, > half a period: {}, > period: {}",
         period_ns / 1000,
         q(0.5),
         q(0.99),
@@ -30,6 +30,7 @@ fn main() {
         q(1.0),
         over(200_000),
         over(500_000),
+        over(period_ns / 2),
         over(period_ns)
     );
 }

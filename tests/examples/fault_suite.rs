@@ -114,7 +114,8 @@ fn main() {
         (Fault::CpuHog(Duration::from_secs(5)), "lugre"),
         (Fault::Kill(Role::Plant), "mss"),
         (Fault::Kill(Role::Plant), "lugre"),
-        (Fault::ChangeDuringRestart, "lugre"),
+        (Fault::ChangeDuringRestart(Role::Controller), "lugre"),
+        (Fault::ChangeDuringRestart(Role::Plant), "lugre"),
         (Fault::SecondOperator, "lugre"),
         (Fault::ChangeBurst(1000), "lugre"),
     ];

@@ -7,7 +7,8 @@
 //!   cargo build --release --workspace --examples
 //!   target/release/examples/soak [MINUTES] [--json]
 //!
-//! Run it under `chrt -f 5` on a shared machine (the probe then runs at that priority too).
+//! The probe runs with the clock master's scheduling (`[realtime]`: SCHED_FIFO at
+//! `clock_priority` where allowed), so both are compared on the same terms.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -116,7 +117,13 @@ fn main() -> anyhow::Result<()> {
     let probe_stop = Stop::new();
     let probe_thread = {
         let stop = probe_stop.clone();
-        std::thread::spawn(move || probe(period_ns, stop))
+        let realtime = params.realtime.clone();
+        std::thread::spawn(move || {
+            if let Err(e) = pneuservo_runtime::realtime::apply(&realtime, pneuservo_core::config::realtime::ChainStage::Clock) {
+                eprintln!("soak: the probe runs without the clock master's scheduling: {e:#}");
+            }
+            probe(period_ns, stop)
+        })
     };
     let started = Instant::now();
     let set = std::thread::spawn(move || pneuservo_launcher::up(&opts));

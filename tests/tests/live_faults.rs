@@ -1,10 +1,11 @@
 //! The fault suite's live-change rows as process tests (real time, the real `pneuservo set`): a
-//! change while the controller is being restarted reaches the restarted controller; two
+//! change while the controller or the clock master is being restarted reaches the new one; two
 //! operators at once are served one after the other; of a burst of 1000 requests at once each is
 //! taken or refused as rate limited, none lost silently, and the set runs the newest change.
 
 use std::time::Duration;
 
+use pneuservo_interfaces::Role;
 use pneuservo_process_tests::faults::live_changes::ChangeCounts;
 use pneuservo_process_tests::faults::{judge, run_with, Fault};
 use pneuservo_process_tests::{temp_dir, with_watchdog};
@@ -39,7 +40,13 @@ fn live_change_fault(fault: Fault, test: &'static str) -> ChangeCounts {
 
 #[test]
 fn a_change_while_the_controller_restarts_reaches_the_restarted_controller() {
-    let changes = live_change_fault(Fault::ChangeDuringRestart, "live-restart");
+    let changes = live_change_fault(Fault::ChangeDuringRestart(Role::Controller), "live-restart");
+    assert_eq!((changes.taken, changes.logged_changes), (1, 1), "{changes:?}");
+}
+
+#[test]
+fn a_change_while_the_clock_master_restarts_reaches_the_new_clock_master() {
+    let changes = live_change_fault(Fault::ChangeDuringRestart(Role::Plant), "live-restart-plant");
     assert_eq!((changes.taken, changes.logged_changes), (1, 1), "{changes:?}");
 }
 

@@ -42,7 +42,7 @@ fn restart_reason(section: &str) -> &'static str {
         "estimator" => "the state estimator's filter state is built from it",
         "plant" | "truth" => "the simulated plant is built once",
         "daq" => "the board and its channel map are opened once",
-        "realtime" => "the clock master's real-time set-up is made once",
+        "realtime" => "each process sets its scheduling once, at start",
         "design" => "the uncertainty box is searched once per run",
         "logger" | "viewer" => "read once when the process starts",
         _ => "not a live key",

@@ -107,6 +107,11 @@ impl Launch {
         if let Some(c) = &self.iceoryx2_config {
             cmd.arg("--iceoryx2-config").arg(c);
         }
+        if self.lockstep && role.in_chain() {
+            // As fast as the chain goes: under SCHED_FIFO two lockstep sets side by side (tests)
+            // would hold both cores and starve their loggers.
+            cmd.arg("--scheduling").arg("normal");
+        }
         match role {
             Role::Logger => {
                 cmd.arg("--out").arg(&self.log_path);

@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 
+use pneuservo_core::config::realtime::Scheduling;
 use pneuservo_interfaces::domain::DEFAULT_DOMAIN;
 
 #[derive(Debug, Clone, clap::Args)]
@@ -23,6 +24,19 @@ pub struct CommonArgs {
     /// The run's design as the launcher resolved it once (absent: resolved here, from the config).
     #[arg(long, value_name = "FILE")]
     pub resolved: Option<PathBuf>,
+    /// Overrides `[realtime] scheduling` for this process: auto, fifo or normal (`pneuservo up
+    /// --lockstep` runs its set on the normal scheduler: a lockstep run takes every core it gets).
+    #[arg(long, value_name = "POLICY", value_parser = parse_scheduling)]
+    pub scheduling: Option<Scheduling>,
+}
+
+fn parse_scheduling(s: &str) -> Result<Scheduling, String> {
+    match s {
+        "auto" => Ok(Scheduling::Auto),
+        "fifo" => Ok(Scheduling::Fifo),
+        "normal" => Ok(Scheduling::Normal),
+        other => Err(format!("`{other}`: allowed are auto, fifo and normal")),
+    }
 }
 
 pub use crate::config_file::LoadedConfig;
@@ -38,7 +52,11 @@ impl CommonArgs {
     pub fn load(&self) -> anyhow::Result<LoadedConfig> {
         use crate::config_file::DesignSource;
         let design = self.resolved.as_deref().map_or(DesignSource::Resolve, DesignSource::Pinned);
-        Ok(crate::config_file::load_designed(self.config.as_deref(), |_| {}, &self.set, design)?)
+        let mut loaded = crate::config_file::load_designed(self.config.as_deref(), |_| {}, &self.set, design)?;
+        if let Some(scheduling) = self.scheduling {
+            loaded.params.realtime.scheduling = scheduling;
+        }
+        Ok(loaded)
     }
 }
 
@@ -114,6 +132,16 @@ mod tests {
         let args = Service::try_parse_from(["svc", "--set", "rig.mass_kg=-1"]).expect("parses");
         let e = args.common.load().expect_err("negative").to_string();
         assert_eq!(e, "--set rig.mass_kg=-1: invalid config: rig.mass_kg = -1: must be > 0");
+    }
+
+    #[test]
+    fn scheduling_overrides_the_config_for_this_process_only() {
+        let args = Service::try_parse_from(["svc", "--scheduling", "normal"]).expect("parses");
+        assert_eq!(args.common.load().expect("valid").params.realtime.scheduling, Scheduling::Normal);
+        let default = Service::try_parse_from(["svc"]).expect("parses");
+        assert_eq!(default.common.load().expect("valid").params.realtime.scheduling, Scheduling::Auto);
+        let e = Service::try_parse_from(["svc", "--scheduling", "rt"]).expect_err("not a policy").to_string();
+        assert!(e.contains("allowed are auto, fifo and normal"), "{e}");
     }
 }
 

@@ -1,11 +1,86 @@
-//! Applying `[realtime]` to the calling thread: CPU affinity, SCHED_FIFO, mlockall. Each step
-//! that the kernel refuses is an error naming the key and the kernel's reason (a rig that asked
-//! for real time should not silently run without it).
+//! Applying `[realtime]` to the calling thread: SCHED_FIFO for a stage of the chain, and for the
+//! clock master CPU affinity and mlockall. With `scheduling = "auto"` a refused FIFO priority
+//! is a warning that says how to allow it and the stage runs on the normal scheduler; with
+//! `"fifo"`, and for affinity and mlockall whenever asked for, a refusal is an error naming the
+//! key and the kernel's reason (a rig that asked for real time should not silently run without it).
 
-use pneuservo_core::config::realtime::RealtimeSetup;
+use pneuservo_core::config::realtime::{ChainStage, RealtimeSetup, Scheduling};
 
-/// Applies `setup` to the calling thread (and, for mlockall, the process).
-pub fn apply(setup: &RealtimeSetup) -> anyhow::Result<()> {
+/// What the calling thread runs with after [`apply`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Applied {
+    /// SCHED_FIFO at this priority.
+    Fifo(u32),
+    /// The scheduler it inherited (asked for, or FIFO was refused under `auto`).
+    Inherited,
+}
+
+/// Applies `setup` for `stage` to the calling thread (and, for mlockall, the process).
+pub fn apply(setup: &RealtimeSetup, stage: ChainStage) -> anyhow::Result<Applied> {
+    if stage == ChainStage::Clock {
+        pin_and_lock(setup)?;
+    }
+    let Some((priority, key)) = setup.fifo_priority(stage) else { return Ok(Applied::Inherited) };
+    let highest = setup.highest_priority();
+    let mut granted = set_fifo(priority).map(|()| priority);
+    // A soft RLIMIT_RTPRIO below the asked priorities lowers them all by the same amount, so the
+    // clock master stays above the stages.
+    let limit = rtprio_limit();
+    if let (Err(_), Some(limit)) = (&granted, limit.filter(|l| *l > 0 && *l < highest)) {
+        let lowered = priority.saturating_sub(highest - limit).max(1);
+        granted = set_fifo(lowered).map(|()| lowered);
+    }
+    match granted {
+        Ok(p) => {
+            tracing::info!(priority = p, asked = priority, "SCHED_FIFO");
+            Ok(Applied::Fifo(p))
+        }
+        Err(e) => {
+            let how = format!(
+                "{key} = {priority}: SCHED_FIFO refused ({e}; RLIMIT_RTPRIO {}): allow it with LimitRTPRIO={highest} in the systemd unit, \
+                 `@pneuservo - rtprio {highest}` in /etc/security/limits.conf, or CAP_SYS_NICE; or set realtime.scheduling = \"normal\"",
+                limit.map_or("unlimited".to_string(), |l| l.to_string()),
+            );
+            match setup.scheduling {
+                Scheduling::Fifo => anyhow::bail!(how),
+                Scheduling::Auto | Scheduling::Normal => {
+                    tracing::warn!("{how}; running on the normal scheduler");
+                    Ok(Applied::Inherited)
+                }
+            }
+        }
+    }
+}
+
+/// Whether the calling thread runs under a real-time policy (SCHED_FIFO or SCHED_RR), set here
+/// or inherited (`chrt`): such a thread must block while it waits, since `sched_yield` gives
+/// the CPU to no normal task.
+pub fn thread_is_realtime() -> bool {
+    // SAFETY: sched_getscheduler reads the calling thread's policy (pid 0).
+    let policy = unsafe { libc::sched_getscheduler(0) };
+    policy == libc::SCHED_FIFO || policy == libc::SCHED_RR
+}
+
+fn set_fifo(priority: u32) -> std::io::Result<()> {
+    let param = libc::sched_param { sched_priority: priority as libc::c_int };
+    // SAFETY: `param` is a valid sched_param for the calling thread (pid 0).
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    Ok(())
+}
+
+/// The soft RLIMIT_RTPRIO (None: unlimited or unreadable).
+fn rtprio_limit() -> Option<u32> {
+    let mut limit = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
+    // SAFETY: getrlimit writes into `limit`.
+    if unsafe { libc::getrlimit(libc::RLIMIT_RTPRIO, &mut limit) } != 0 || limit.rlim_cur == libc::RLIM_INFINITY {
+        return None;
+    }
+    Some(limit.rlim_cur.min(99) as u32)
+}
+
+fn pin_and_lock(setup: &RealtimeSetup) -> anyhow::Result<()> {
     if !setup.cpu_affinity.is_empty() {
         // SAFETY: a zeroed cpu_set_t is an empty set; CPU_SET on numbers < 1024 (validated) stays
         // inside it; sched_setaffinity reads it for the calling thread (pid 0).
@@ -25,16 +100,7 @@ pub fn apply(setup: &RealtimeSetup) -> anyhow::Result<()> {
         if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } != 0 {
             anyhow::bail!("realtime.mlockall = true: {} (raise LimitMEMLOCK)", std::io::Error::last_os_error());
         }
-    }
-    if let Some(priority) = setup.fifo_priority {
-        let param = libc::sched_param { sched_priority: priority as libc::c_int };
-        // SAFETY: `param` is a valid sched_param for the calling thread (pid 0).
-        if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) } != 0 {
-            anyhow::bail!("realtime.fifo_priority = {priority}: {} (raise LimitRTPRIO or grant CAP_SYS_NICE)", std::io::Error::last_os_error());
-        }
-    }
-    if setup.fifo_priority.is_some() || setup.mlockall || !setup.cpu_affinity.is_empty() {
-        tracing::info!(?setup, "real-time settings applied");
+        tracing::info!("mlockall");
     }
     Ok(())
 }

@@ -6,6 +6,11 @@
 //! (p99 290 µs over the 4 hops of a cycle). The input of a stage comes once per period, so the
 //! waiter sleeps (`clock_nanosleep`) until shortly before the next input is due, then polls with
 //! `sched_yield` until it comes, and blocks only if it is much later than expected.
+//!
+//! A stage under SCHED_FIFO (`[realtime]`, or `chrt`) blocks at once instead: its `sched_yield`
+//! would hand the core to no normal task (the logger, the viewer bridge), and a FIFO stage that
+//! polls can starve its neighbours on 2 cores and run into the kernel's RT throttling. A blocked
+//! FIFO task is woken ahead of every normal task, which is what the polling bought the others.
 
 use pneuservo_interfaces::ports::{self, Listener, PortError};
 
@@ -21,6 +26,8 @@ pub struct InputWaiter {
     /// Time between the last two inputs: shorter than the period in lockstep, where the next
     /// input follows as soon as the chain has run.
     last_gap_ns: u64,
+    /// Block at once (the thread runs under a real-time policy).
+    block: bool,
 }
 
 /// Polling starts this long before the input is due: the clock master's own wake-up jitter.
@@ -28,7 +35,12 @@ pub const DEFAULT_EARLY_NS: u64 = 250_000;
 
 impl InputWaiter {
     pub fn new(period_ns: u64) -> InputWaiter {
-        InputWaiter { period_ns, early_ns: DEFAULT_EARLY_NS.min(period_ns / 2), last_arrival_ns: None, last_gap_ns: period_ns }
+        InputWaiter::with_blocking(period_ns, crate::realtime::thread_is_realtime())
+    }
+
+    /// As [`InputWaiter::new`], blocking at once if `block` whatever the thread's policy.
+    pub fn with_blocking(period_ns: u64, block: bool) -> InputWaiter {
+        InputWaiter { period_ns, early_ns: DEFAULT_EARLY_NS.min(period_ns / 2), last_arrival_ns: None, last_gap_ns: period_ns, block }
     }
 
     /// Returns the ids of the events that arrived; empty when a signal interrupted the wait or
@@ -38,7 +50,7 @@ impl InputWaiter {
         if !ids.is_empty() {
             return self.arrived();
         }
-        if let Some(last) = self.last_arrival_ns {
+        if let Some(last) = self.last_arrival_ns.filter(|_| !self.block) {
             let poll_from = (last + self.last_gap_ns.min(self.period_ns)).saturating_sub(self.early_ns);
             sleep_until_ns(poll_from, stop);
             let give_up = monotonic_ns().max(poll_from) + 2 * self.period_ns;

@@ -45,6 +45,7 @@ pub struct ControllerStats {
 /// Runs until `stop` is set (by SIGTERM/SIGINT in the service).
 /// `config` is what `params` were resolved from: the stage follows its live changes.
 pub fn run(params: &Params, config: &Config, opts: &ControllerOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<ControllerStats> {
+    pneuservo_runtime::realtime::apply(&params.realtime, pneuservo_core::config::realtime::ChainStage::Controller)?;
     let mut stage = stage::ControllerStage::new(params, opts).following(config);
     let run = run_stage(&mut stage, params, domain, iceoryx2_config, stop)?;
     let own = stage.counters();

@@ -36,7 +36,7 @@ pub fn run(params: &Params, opts: &ClockOptions, domain: &str, iceoryx2_config: 
     let (u1, u2) = safe_voltages(params.safety.safe_state);
     board.write(u1, u2).map_err(|e| anyhow::anyhow!("cannot set the valves to the safe state after opening the board: {e}"))?;
     tracing::info!(board = board.describe(), u1_v = u1, u2_v = u2, "DAQ board open, valves in the safe state");
-    pneuservo_runtime::realtime::apply(&params.realtime)?;
+    pneuservo_runtime::realtime::apply(&params.realtime, pneuservo_core::config::realtime::ChainStage::Clock)?;
     let ports = Ports::new(domain, Role::Daq.name(), iceoryx2_config)?;
     let mut backend = BoardBackend::new(board, params.safety.max_missed_cycles);
     let result = run_clock_master(&mut backend, params, opts, &ports, Role::Daq, stop);

@@ -12,6 +12,7 @@ use pneuservo_runtime::stop::Stop;
 
 /// Runs until `stop` is set (by SIGTERM/SIGINT in the service).
 pub fn run(params: &Params, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<StageStats> {
+    pneuservo_runtime::realtime::apply(&params.realtime, pneuservo_core::config::realtime::ChainStage::Estimator)?;
     let mut stage = stage::EstimatorStage::new(params);
     let stats = run_stage(&mut stage, params, domain, iceoryx2_config, stop)?;
     tracing::info!(last_seq = stats.last_seq, lost_measurements = stats.gaps, resets = stats.resets, "estimator stopped");

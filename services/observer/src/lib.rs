@@ -15,6 +15,7 @@ use pneuservo_runtime::stop::Stop;
 /// Runs until `stop` is set (by SIGTERM/SIGINT in the service). `config` is what `params` were
 /// resolved from: the stage follows its live changes.
 pub fn run(params: &Params, config: &Config, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<StageStats> {
+    pneuservo_runtime::realtime::apply(&params.realtime, pneuservo_core::config::realtime::ChainStage::Observer)?;
     let mut stage = stage::ObserverStage::new(params).following(config);
     let stats = run_stage(&mut stage, params, domain, iceoryx2_config, stop)?;
     tracing::info!(

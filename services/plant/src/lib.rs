@@ -54,7 +54,7 @@ impl ClockBackend for SimBackend {
 
 /// Runs the plant simulator until `stop` is set (by SIGTERM/SIGINT in the service).
 pub fn run(params: &Params, opts: &ClockOptions, domain: &str, iceoryx2_config: Option<&std::path::Path>, stop: &Stop) -> anyhow::Result<ClockReport> {
-    pneuservo_runtime::realtime::apply(&params.realtime)?;
+    pneuservo_runtime::realtime::apply(&params.realtime, pneuservo_core::config::realtime::ChainStage::Clock)?;
     let ports = Ports::new(domain, Role::Plant.name(), iceoryx2_config)?;
     let mut backend = SimBackend::new(params);
     run_clock_master(&mut backend, params, opts, &ports, Role::Plant, stop)

@@ -44,9 +44,9 @@ pub enum Fault {
     /// The logger's file may grow only [`disk_full::ROOM`] more bytes (RLIMIT_FSIZE, set with
     /// prlimit(2): no root needed): its next writes fail as on a full disk.
     DiskFull,
-    /// SIGKILL the controller, and 20 ms later `pneuservo set controller.kind=mss`: the change
-    /// arrives while the controller is being started again.
-    ChangeDuringRestart,
+    /// SIGKILL the service (the controller or the clock master), and 20 ms later `pneuservo set
+    /// controller.kind=mss`: the change arrives while the service is being started again.
+    ChangeDuringRestart(Role),
     /// Two operators' `pneuservo set` started at once (`controller.kind=mss`, `observer.tau_z_per_s=20`).
     SecondOperator,
     /// This many `pneuservo set` started at once (the controller kind, alternately).
@@ -70,7 +70,7 @@ impl Fault {
             Fault::Stop(r, d) => format!("SIGSTOP {} for {} ms", r.name(), d.as_millis()),
             Fault::CpuHog(d) => format!("CPU hog on 2 cores for {} s", d.as_secs()),
             Fault::DiskFull => "logger's disk full (RLIMIT_FSIZE)".to_string(),
-            Fault::ChangeDuringRestart => "live change while the controller restarts".to_string(),
+            Fault::ChangeDuringRestart(r) => format!("live change while the {} restarts", r.name()),
             Fault::SecondOperator => "two operators' live changes at once".to_string(),
             Fault::ChangeBurst(n) => format!("burst of {n} live changes at once"),
         }
@@ -81,7 +81,7 @@ impl Fault {
         match self {
             Fault::Kill(r) | Fault::Stop(r, _) => Some(*r),
             Fault::DiskFull => Some(Role::Logger),
-            Fault::ChangeDuringRestart => Some(Role::Controller),
+            Fault::ChangeDuringRestart(r) => Some(*r),
             Fault::CpuHog(_) | Fault::SecondOperator | Fault::ChangeBurst(_) => None,
         }
     }
@@ -216,8 +216,8 @@ pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> Run {
                 let _ = h.join();
             }
         }
-        Fault::ChangeDuringRestart => {
-            let pid = pid_of_role(Role::Controller);
+        Fault::ChangeDuringRestart(role) => {
+            let pid = pid_of_role(role);
             std::thread::sleep(FAULT_AT);
             signal(pid, libc::SIGKILL);
             std::thread::sleep(Duration::from_millis(20));
@@ -384,7 +384,7 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
     let fault_seq = (FAULT_AT.as_secs_f64() / period_s) as u64;
     let back_from = if safety.longest_gap_cycles > MAX_MISSED { safety.gap_to } else { fault_seq };
     // A row that changes the controller kind is held to the worse of the two kinds' runs.
-    let kinds: &[&str] = if matches!(fault, Fault::ChangeDuringRestart | Fault::SecondOperator | Fault::ChangeBurst(_)) { &["mss", "lugre"] } else { &[kind] };
+    let kinds: &[&str] = if matches!(fault, Fault::ChangeDuringRestart(_) | Fault::SecondOperator | Fault::ChangeBurst(_)) { &["mss", "lugre"] } else { &[kind] };
     let undisturbed_peak_m = kinds
         .iter()
         .map(|k| {
@@ -412,7 +412,7 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
         Fault::Kill(Role::Viewer) => "restarted; the loop unaffected; both .rrd files readable".to_string(),
         Fault::Stop(Role::Viewer, _) => "the loop unaffected; the .rrd readable".to_string(),
         Fault::Kill(_) => "restarted; tracks again within 2 s".to_string(),
-        Fault::ChangeDuringRestart => "restarted; the change taken by every process, the restarted controller included; tracks again within 2 s".to_string(),
+        Fault::ChangeDuringRestart(r) => format!("restarted; the change taken by every process, the restarted {} included; tracks again within 2 s", r.name()),
         Fault::SecondOperator | Fault::ChangeBurst(_) => {
             "one change at a time: each request taken (in the log) or refused with its reason; the set runs the newest; tracks within 2 s".to_string()
         }
@@ -422,13 +422,13 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
         Some(r) if r <= recovery::RECOVERY_WINDOW_S => {}
         other => why_not.push(format!("error not back within max(1 mm, 1.2 × {:.3} mm) 2 s after the fault: recovery {other:?} s", undisturbed_peak_m * 1e3)),
     }
-    if matches!(fault, Fault::Kill(_) | Fault::ChangeDuringRestart) && report.restarts.len() != 1 {
+    if matches!(fault, Fault::Kill(_) | Fault::ChangeDuringRestart(_)) && report.restarts.len() != 1 {
         why_not.push(format!("{} restarts", report.restarts.len()));
     }
     if matches!(fault, Fault::Kill(Role::Plant | Role::Daq)) && log.resumed_cycles().is_empty() {
         why_not.push("no cycle of the log is flagged RESUMED: the new clock master did not pick up the count".into());
     }
-    let changes = matches!(fault, Fault::ChangeDuringRestart | Fault::SecondOperator | Fault::ChangeBurst(_)).then(|| live_changes::judge(&run.requests, &log, &mut why_not));
+    let changes = matches!(fault, Fault::ChangeDuringRestart(_) | Fault::SecondOperator | Fault::ChangeBurst(_)).then(|| live_changes::judge(&run.requests, &log, &mut why_not));
     if fault.role() == Some(Role::Viewer) {
         viewer::check_unaffected(&log, run.injected_seq, &mut why_not);
         let log_dir = report.log_path.parent().unwrap_or(Path::new("."));

@@ -18,6 +18,9 @@ use crate::trajectory::TrajectoryFollower;
 
 /// How often a clock master waiting for its first trajectory looks for one.
 const START_POLL_NS: u64 = 2_000_000;
+/// How often a clock master under SCHED_FIFO looks for its command: what it adds to the
+/// command's latency at most.
+const COMMAND_POLL_NS: u64 = 20_000;
 
 fn failed(what: &str, e: &dyn std::fmt::Debug) -> anyhow::Error {
     anyhow::anyhow!("{what}: {e:?}")
@@ -48,6 +51,8 @@ pub(super) struct ClockPorts {
     changes: Option<ChangeFollower>,
     lifecycle: Notifier,
     events: Vec<usize>,
+    /// The thread runs under a real-time policy: it waits for commands without spinning.
+    realtime: bool,
 }
 
 impl ClockPorts {
@@ -68,6 +73,7 @@ impl ClockPorts {
             changes: config.map(|c| ChangeFollower::new(ports, role, c.clone(), params.clone())).transpose()?,
             lifecycle: ports.lifecycle_notifier()?,
             events: Vec::new(),
+            realtime: crate::realtime::thread_is_realtime(),
         };
         ports.announce_ready(&io.lifecycle, role);
         Ok(io)
@@ -123,7 +129,15 @@ impl ClockPorts {
                 return Ok(Arrival::Stopped);
             }
             let Some(wait) = config.command_wait(monotonic_ns(), deadline_ns) else { return Ok(Arrival::Missing) };
-            ports::wait_events(&self.wake_in, wait, &mut self.events).map_err(|e| anyhow::anyhow!("command listener: {e}"))?;
+            if self.realtime {
+                // iceoryx2's timed wait on a semaphore spins through `sched_yield` first, which
+                // under SCHED_FIFO keeps the core from every normal task and every stage below
+                // us: short sleeps instead.
+                sleep_until_ns(monotonic_ns() + (wait.as_nanos() as u64).min(COMMAND_POLL_NS), stop);
+                ports::poll_events(&self.wake_in, &mut self.events).map_err(|e| anyhow::anyhow!("command listener: {e}"))?;
+            } else {
+                ports::wait_events(&self.wake_in, wait, &mut self.events).map_err(|e| anyhow::anyhow!("command listener: {e}"))?;
+            }
         }
     }
 

@@ -117,31 +117,17 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
     if !io.wait_for_start(stop)? {
         return Ok(ClockReport::default());
     }
-    // Real time: cycle k starts at t0 + (k - first) Ts; a little lead so that the first cycle is
-    // paced as well. A restart stays on the run's grid, past the cycles that went by.
     let period_ns = params.period.ns;
-    let mut opts = opts.clone();
-    let t0 = match opts.first_seq_due_ns.filter(|_| !opts.lockstep) {
-        Some(due_ns) => {
-            let behind = (monotonic_ns() + period_ns).saturating_sub(due_ns).div_ceil(period_ns);
-            opts.first_seq += behind;
-            due_ns + behind * period_ns
-        }
-        None => monotonic_ns() + period_ns,
-    };
-    let opts = &opts;
+    let (opts, t0) = &paced_from(opts, period_ns, role);
     let config = CycleConfig::new(params, opts, backend.simulated());
     let mut cycle = ClockCycle::new(config);
     let ts = params.period.s;
     let mut latency = LatencyStats::default();
     let mut running = (0, 0, 0);
     let mut safety = params.safety;
-    if opts.first_seq > 0 {
-        tracing::warn!(first_seq = opts.first_seq, "{} started again mid-run: picking up at cycle {}", role.name(), opts.first_seq);
-    }
     while !cycle.done() {
         let k = cycle.seq();
-        let start_ns = t0 + (k - opts.first_seq) * period_ns;
+        let start_ns = *t0 + (k - opts.first_seq) * period_ns;
         let mut wake_late_ns = 0;
         if !opts.lockstep {
             sleep_until_ns(start_ns, stop);
@@ -191,4 +177,23 @@ pub fn run_clock_master<B: ClockBackend>(backend: &mut B, params: &Params, opts:
         io.idle_until_stopped(stop)?;
     }
     Ok(report)
+}
+
+/// The options the loop runs with and when its first cycle starts (CLOCK_MONOTONIC): cycle k
+/// starts at t0 + (k - first) Ts, with a little lead so that the first cycle is paced as well. A
+/// restart stays on the run's grid, past the cycles that went by while it started.
+fn paced_from(opts: &ClockOptions, period_ns: u64, role: Role) -> (ClockOptions, u64) {
+    let mut opts = opts.clone();
+    let t0 = match opts.first_seq_due_ns.filter(|_| !opts.lockstep) {
+        Some(due_ns) => {
+            let behind = (monotonic_ns() + period_ns).saturating_sub(due_ns).div_ceil(period_ns);
+            opts.first_seq += behind;
+            due_ns + behind * period_ns
+        }
+        None => monotonic_ns() + period_ns,
+    };
+    if opts.first_seq > 0 {
+        tracing::warn!(first_seq = opts.first_seq, "{} started again mid-run: picking up at cycle {}", role.name(), opts.first_seq);
+    }
+    (opts, t0)
 }
