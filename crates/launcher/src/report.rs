@@ -34,36 +34,35 @@ impl MissedFrom {
     /// Attributes each missed cycle of `statuses` (cumulative `missed_cycles`) by its wake-up.
     pub fn of(statuses: &[pneuservo_interfaces::IoStatus], period_ns: u64) -> MissedFrom {
         let mut m = MissedFrom::default();
-        let mut before = 0;
-        for s in statuses {
-            if s.flags.contains(pneuservo_interfaces::samples::CycleFlags::RESUMED) {
-                before = 0;
+        for (s, missed) in newly_missed(statuses) {
+            if s.wake_late_ns > period_ns / 2 {
+                m.late_wakeup += missed;
+            } else {
+                m.late_stage += missed;
             }
-            if s.missed_cycles > before {
-                if s.wake_late_ns > period_ns / 2 {
-                    m.late_wakeup += s.missed_cycles - before;
-                } else {
-                    m.late_stage += s.missed_cycles - before;
-                }
-            }
-            before = s.missed_cycles;
         }
         m
     }
 }
 
-/// The missed cycles of the run: the clock master's cumulative count, summed over a clock master
-/// started again mid-run (whose count starts from 0).
-fn missed_over_restarts(statuses: &[pneuservo_interfaces::IoStatus]) -> u64 {
-    let (mut total, mut before) = (0, 0);
-    for s in statuses {
+/// Each status with the cycles missed since the one before: the clock master's count is
+/// cumulative, and starts from 0 again in a clock master started again mid-run (its first
+/// cycle is flagged `RESUMED`; a count that drops says so too, should that status be lost).
+fn newly_missed(statuses: &[pneuservo_interfaces::IoStatus]) -> impl Iterator<Item = (&pneuservo_interfaces::IoStatus, u64)> {
+    let mut before = 0;
+    statuses.iter().map(move |s| {
         if s.flags.contains(pneuservo_interfaces::samples::CycleFlags::RESUMED) || s.missed_cycles < before {
             before = 0;
         }
-        total += s.missed_cycles - before;
+        let missed = s.missed_cycles - before;
         before = s.missed_cycles;
-    }
-    total
+        (s, missed)
+    })
+}
+
+/// The missed cycles of the run, summed over a clock master started again mid-run.
+fn missed_over_restarts(statuses: &[pneuservo_interfaces::IoStatus]) -> u64 {
+    newly_missed(statuses).map(|(_, missed)| missed).sum()
 }
 
 #[derive(Debug, Clone, Serialize, PartialEq)]

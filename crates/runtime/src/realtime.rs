@@ -6,21 +6,13 @@
 
 use pneuservo_core::config::realtime::{ChainStage, RealtimeSetup, Scheduling};
 
-/// What the calling thread runs with after [`apply`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Applied {
-    /// SCHED_FIFO at this priority.
-    Fifo(u32),
-    /// The scheduler it inherited (asked for, or FIFO was refused under `auto`).
-    Inherited,
-}
-
-/// Applies `setup` for `stage` to the calling thread (and, for mlockall, the process).
-pub fn apply(setup: &RealtimeSetup, stage: ChainStage) -> anyhow::Result<Applied> {
+/// Applies `setup` for `stage` to the calling thread (and, for mlockall, the process). Whether
+/// the thread ended up real-time is [`thread_is_realtime`]'s to say (it may have inherited it).
+pub fn apply(setup: &RealtimeSetup, stage: ChainStage) -> anyhow::Result<()> {
     if stage == ChainStage::Clock {
         pin_and_lock(setup)?;
     }
-    let Some((priority, key)) = setup.fifo_priority(stage) else { return Ok(Applied::Inherited) };
+    let Some((priority, key)) = setup.fifo_priority(stage) else { return Ok(()) };
     let highest = setup.highest_priority();
     let mut granted = set_fifo(priority).map(|()| priority);
     // A soft RLIMIT_RTPRIO below the asked priorities lowers them all by the same amount, so the
@@ -33,7 +25,7 @@ pub fn apply(setup: &RealtimeSetup, stage: ChainStage) -> anyhow::Result<Applied
     match granted {
         Ok(p) => {
             tracing::info!(priority = p, asked = priority, "SCHED_FIFO");
-            Ok(Applied::Fifo(p))
+            Ok(())
         }
         Err(e) => {
             let how = format!(
@@ -45,7 +37,7 @@ pub fn apply(setup: &RealtimeSetup, stage: ChainStage) -> anyhow::Result<Applied
                 Scheduling::Fifo => anyhow::bail!(how),
                 Scheduling::Auto | Scheduling::Normal => {
                     tracing::warn!("{how}; running on the normal scheduler");
-                    Ok(Applied::Inherited)
+                    Ok(())
                 }
             }
         }

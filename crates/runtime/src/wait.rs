@@ -35,11 +35,7 @@ pub const DEFAULT_EARLY_NS: u64 = 250_000;
 
 impl InputWaiter {
     pub fn new(period_ns: u64) -> InputWaiter {
-        InputWaiter::with_blocking(period_ns, crate::realtime::thread_is_realtime())
-    }
-
-    /// As [`InputWaiter::new`], blocking at once if `block` whatever the thread's policy.
-    pub fn with_blocking(period_ns: u64, block: bool) -> InputWaiter {
+        let block = crate::realtime::thread_is_realtime();
         InputWaiter { period_ns, early_ns: DEFAULT_EARLY_NS.min(period_ns / 2), last_arrival_ns: None, last_gap_ns: period_ns, block }
     }
 

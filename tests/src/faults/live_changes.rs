@@ -52,8 +52,7 @@ pub fn spawn(domain: &str, sets: &[String], dir: &Path, n: usize) -> std::io::Re
     // SAFETY: between fork and exec the child only changes its own scheduling policy.
     unsafe {
         command.pre_exec(|| {
-            let normal = libc::sched_param { sched_priority: 0 };
-            libc::sched_setscheduler(0, libc::SCHED_OTHER, &normal);
+            super::to_normal_scheduler();
             Ok(())
         });
     }

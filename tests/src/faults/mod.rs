@@ -64,6 +64,11 @@ impl Fault {
         }
     }
 
+    /// A row of `pneuservo set` requests, judged by [`live_changes::judge`].
+    pub fn changes_live(&self) -> bool {
+        matches!(self, Fault::ChangeDuringRestart(_) | Fault::SecondOperator | Fault::ChangeBurst(_))
+    }
+
     pub fn name(&self) -> String {
         match self {
             Fault::Kill(r) => format!("SIGKILL {}", r.name()),
@@ -199,11 +204,7 @@ pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> Run {
                     std::thread::spawn(move || {
                         // The normal scheduler even when the suite runs under `chrt -f`: a hog
                         // competes with the set as a build or a browser would.
-                        let normal = libc::sched_param { sched_priority: 0 };
-                        // SAFETY: sched_setscheduler(0, ..) changes this thread's policy only.
-                        unsafe {
-                            libc::sched_setscheduler(0, libc::SCHED_OTHER, &normal);
-                        }
+                        to_normal_scheduler();
                         let until = Instant::now() + length;
                         let mut x = 0u64;
                         while Instant::now() < until {
@@ -235,6 +236,16 @@ pub fn run_with(fault: Fault, kind: &str, test: &str, log_dir: &Path) -> Run {
         }
     }
     Run { report: running.join().expect("up thread"), params, trajectory, injected_seq, requests }
+}
+
+/// Puts the calling thread (or, from `pre_exec`, the child) on the normal scheduler.
+pub(crate) fn to_normal_scheduler() {
+    let normal = libc::sched_param { sched_priority: 0 };
+    // SAFETY: sched_setscheduler(0, ..) changes the caller's own policy only; it is
+    // async-signal-safe, so a child may call it between fork and exec.
+    unsafe {
+        libc::sched_setscheduler(0, libc::SCHED_OTHER, &normal);
+    }
 }
 
 /// Starts one `pneuservo set` per entry of `sets` at once and waits for them all.
@@ -384,7 +395,7 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
     let fault_seq = (FAULT_AT.as_secs_f64() / period_s) as u64;
     let back_from = if safety.longest_gap_cycles > MAX_MISSED { safety.gap_to } else { fault_seq };
     // A row that changes the controller kind is held to the worse of the two kinds' runs.
-    let kinds: &[&str] = if matches!(fault, Fault::ChangeDuringRestart(_) | Fault::SecondOperator | Fault::ChangeBurst(_)) { &["mss", "lugre"] } else { &[kind] };
+    let kinds: &[&str] = if fault.changes_live() { &["mss", "lugre"] } else { &[kind] };
     let undisturbed_peak_m = kinds
         .iter()
         .map(|k| {
@@ -428,7 +439,7 @@ pub fn judge(fault: Fault, kind: &str, report: &UpReport, run: &Run) -> Outcome 
     if matches!(fault, Fault::Kill(Role::Plant | Role::Daq)) && log.resumed_cycles().is_empty() {
         why_not.push("no cycle of the log is flagged RESUMED: the new clock master did not pick up the count".into());
     }
-    let changes = matches!(fault, Fault::ChangeDuringRestart(_) | Fault::SecondOperator | Fault::ChangeBurst(_)).then(|| live_changes::judge(&run.requests, &log, &mut why_not));
+    let changes = fault.changes_live().then(|| live_changes::judge(&run.requests, &log, &mut why_not));
     if fault.role() == Some(Role::Viewer) {
         viewer::check_unaffected(&log, run.injected_seq, &mut why_not);
         let log_dir = report.log_path.parent().unwrap_or(Path::new("."));
