@@ -149,6 +149,9 @@ pub struct ControllerConfig {
     /// s3 compares x3d with the force predicted over the valves' dead time from the commands
     /// already sent (a Smith predictor) instead of the force measured now.
     pub force_prediction: bool,
+    /// Estimate the supply pressure online from the chamber pressures and use it in B(x, p, sign u)
+    /// (the constant B̂ of tuned/paper has no supply in it). auto: true, tuned/paper: false.
+    pub adapt_supply: Option<bool>,
     /// auto: (τ2/θ2) / (M τ1/θ1), the velocity loop's rate over the position loop's.
     pub auto_velocity_ratio: f64,
     /// auto: (τ3/θ3) / (τ1/θ1), the force loop's rate over the position loop's.
@@ -184,6 +187,7 @@ impl Default for ControllerConfig {
             friction_feedforward: None,
             disturbance_compensation: None,
             force_prediction: false,
+            adapt_supply: None,
             auto_velocity_ratio: 4.0,
             auto_force_ratio: 7.0,
             auto_gain_margin: 1.0,

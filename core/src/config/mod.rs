@@ -11,6 +11,7 @@
 //! (`profiles`); the paths stay `pneuservo_core::config::*`.
 
 pub mod daq;
+pub mod drift;
 pub mod overrides;
 pub mod params;
 pub mod realtime;

@@ -66,6 +66,8 @@ pub struct GainDefaults {
     pub friction_bound_factor: Option<f64>,
     pub input_gain: InputGainChoice,
     pub friction_feedforward: bool,
+    /// `controller.adapt_supply`.
+    pub adapt_supply: bool,
     /// `estimator.kind = "auto"` without a velocity sensor: Kalman (else the differentiator).
     pub kalman_estimator: bool,
     pub kalman_friction_model: bool,
@@ -80,6 +82,7 @@ impl GainDefaults {
         friction_bound_factor: Some(2.0),
         input_gain: InputGainChoice::State,
         friction_feedforward: true,
+        adapt_supply: true,
         kalman_estimator: true,
         kalman_friction_model: true,
         disturbance_compensation_with_lugre: true,
@@ -90,6 +93,7 @@ impl GainDefaults {
         friction_bound_factor: None,
         input_gain: InputGainChoice::Constant,
         friction_feedforward: false,
+        adapt_supply: false,
         kalman_estimator: false,
         kalman_friction_model: false,
         disturbance_compensation_with_lugre: false,
@@ -174,6 +178,7 @@ pub fn rows() -> Vec<ProfileRow> {
         }),
         gain("controller.input_gain", "", "", &|d| input_gain_word(d.input_gain).into()),
         gain("controller.friction_feedforward", "", "", &|d| d.friction_feedforward.to_string()),
+        gain("controller.adapt_supply", "", "", &|d| d.adapt_supply.to_string()),
         gain("controller.disturbance_compensation", "", "", &|d| {
             if d.disturbance_compensation_with_lugre { "true with kind \"lugre\"".into() } else { "false".into() }
         }),

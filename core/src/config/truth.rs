@@ -21,6 +21,9 @@ pub struct TruthConfig {
     pub friction: TruthFrictionConfig,
     #[serde(skip_serializing_if = "TruthSensorConfig::is_empty")]
     pub sensors: TruthSensorConfig,
+    /// `[[truth.drift]]`: values that change during the run ([`super::drift`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub drift: Vec<super::drift::DriftConfig>,
 }
 
 /// `[truth.sensors]`: the realism keys of `[sensors]` (valves and converters), so a plant's valve
@@ -192,7 +195,7 @@ mod tests {
         assert_eq!(p.truth.rig, p.rig);
         assert_eq!(p.truth.friction, p.friction);
         let p = params("[truth]\n[truth.rig]\n[truth.friction.extend]\n").expect("valid");
-        assert_eq!(p.truth, PlantModel { rig: p.rig.clone(), friction: p.friction, sensors: p.sensors.clone() });
+        assert_eq!(p.truth, PlantModel { rig: p.rig.clone(), friction: p.friction, sensors: p.sensors.clone(), drift: vec![] });
         let p = params("[sensors]\nprofile = \"rig\"\n[truth.sensors]\n").expect("valid");
         assert_eq!(p.truth.sensors, p.sensors, "an empty [truth.sensors] is the model's, profile defaults included");
     }
@@ -266,7 +269,7 @@ mod tests {
         let mut sections: Vec<(String, Vec<String>)> = Vec::new();
         for line in default_config_toml().lines() {
             let line = line.trim_start_matches('#').trim();
-            let header = line.strip_prefix('[').and_then(|l| l.split_once(']'));
+            let header = line.strip_prefix("[[").and_then(|l| l.split_once("]]")).or_else(|| line.strip_prefix('[').and_then(|l| l.split_once(']')));
             if let Some((header, _)) = header.filter(|(_, rest)| rest.trim().is_empty() || rest.trim_start().starts_with('#')) {
                 sections.push((header.to_string(), Vec::new()));
             } else if let (Some((key, _)), Some((_, keys))) = (line.split_once(" = "), sections.last_mut()) {
@@ -309,6 +312,12 @@ mod tests {
         fields_sorted.sort();
         assert_eq!(documented_sensors, fields_sorted, "[truth.sensors] keys documented vs defined");
         assert!(fields.iter().all(|k| documented("sensors").contains(k)), "every [truth.sensors] key is a [sensors] key");
+        let drift = toml::Value::try_from(crate::config::drift::DriftConfig { key: crate::config::drift::DriftKey::MassKg, to: 1.0, start_s: 0.0, over_s: 1.0 }).expect("serialises");
+        let mut drift_keys: Vec<String> = drift.as_table().expect("a table").keys().cloned().collect();
+        drift_keys.sort();
+        let mut documented_drift = documented("truth.drift");
+        documented_drift.sort();
+        assert_eq!(documented_drift, drift_keys, "[[truth.drift]] keys documented vs defined");
         // And uncommenting them all gives a config that parses and is valid.
         let uncommented: String = default_config_toml()
             .split_once("# [truth]")

@@ -104,6 +104,7 @@ impl ForceLoop {
             x3d1_dot_n_per_s: f_d_rate,
             p_term_n_per_s: p_term,
             input_gain_n_per_s_v: gain,
+            supply_hat_pa: self.input_gain.supply_pa(),
             u_unsat_v: u_unsat,
             u_v: u,
             u1_v: VALVE_NEUTRAL_V + u,

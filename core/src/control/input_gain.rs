@@ -60,6 +60,18 @@ impl InputGain {
         }
     }
 
+    /// The supply pressure B is computed with, Pa absolute.
+    pub fn supply_pa(&self) -> f64 {
+        self.supply_pa
+    }
+
+    /// The same chambers and valves at another supply (an estimate of it): B and B_max change,
+    /// B_min (venting to the atmosphere at the far end) does not.
+    pub fn set_supply_pa(&mut self, supply_pa: f64) {
+        self.max_n_per_s_v *= supply_pa / self.supply_pa;
+        self.supply_pa = supply_pa;
+    }
+
     /// B̂ = sqrt(B_min B_max) of Eq. (20), N/(s V).
     pub fn geometric_mean_n_per_s_v(&self) -> f64 {
         (self.min_n_per_s_v * self.max_n_per_s_v).sqrt()

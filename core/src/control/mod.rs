@@ -10,6 +10,7 @@ pub mod input_gain;
 pub mod law;
 pub mod prediction;
 pub mod safe_command;
+pub mod supply_estimate;
 
 use crate::estimation::estimator::StateEstimate;
 use crate::model::friction::{FrictionEstimate, LugreModel};
@@ -19,6 +20,7 @@ use crate::control::input_gain::InputGain;
 use crate::config::params::{ControlOptions, Params, Rig};
 use crate::control::prediction::ForcePredictor;
 use self::safe_command::CommandLimit;
+use self::supply_estimate::SupplyEstimator;
 use crate::trajectory::{ReferenceSample, Trajectory};
 
 /// Every term of one control step, for the logger and the viewer.
@@ -42,6 +44,8 @@ pub struct ControlOutput {
     pub p_term_n_per_s: f64,
     /// The input gain the command was divided by (B̂, or B(x, p, sign u) of Eq. 15), N/(s V).
     pub input_gain_n_per_s_v: f64,
+    /// The supply pressure B(x, p, sign u) was computed with (p̂_s when adapted), Pa absolute.
+    pub supply_hat_pa: f64,
     /// u before saturation, V.
     pub u_unsat_v: f64,
     /// u after saturation, V.
@@ -78,6 +82,8 @@ pub struct MssController {
     disturbance_compensation: bool,
     /// Some: s3 compares x3d with the force predicted over the dead time.
     predictor: Option<ForcePredictor>,
+    /// Some: B uses the supply estimated online.
+    supply: Option<SupplyEstimator>,
 }
 
 
@@ -92,6 +98,7 @@ impl MssController {
             friction_feedforward: options.friction_feedforward.then_some(*friction),
             disturbance_compensation: options.disturbance_compensation,
             predictor: options.force_prediction.map(ForcePredictor::new),
+            supply: options.supply_adaptation.map(|spec| SupplyEstimator::new(rig, spec)),
         }
     }
 
@@ -105,6 +112,10 @@ impl MssController {
         // The Kalman filter's d̂ is what its copy of the friction model misses: the model's error.
         let disturbance_n = if self.disturbance_compensation { x.disturbance_hat_n } else { 0.0 };
         let friction_hat_n = friction.friction_hat_n + disturbance_n;
+        if let Some(supply) = self.supply.as_mut() {
+            supply.observe(x.x1_m, x.p1_pa, x.p2_pa);
+            self.input_gain.set_supply_pa(supply.estimate().supply_hat_pa);
+        }
         let g = &self.gains;
         let m = self.mass_kg;
         let r1 = g.tau1_m_s / g.theta1_m;
@@ -142,6 +153,9 @@ impl MssController {
         if let Some(p) = self.predictor.as_mut() {
             p.record(u);
         }
+        if let Some(supply) = self.supply.as_mut() {
+            supply.record(u);
+        }
         let [u1_v, u2_v] = valve_pair_v(u);
         ControlOutput {
             s1_m: s1,
@@ -153,6 +167,7 @@ impl MssController {
             x3d1_dot_n_per_s: x3d1_dot,
             p_term_n_per_s: p_term,
             input_gain_n_per_s_v: input_gain,
+            supply_hat_pa: self.input_gain.supply_pa(),
             u_unsat_v: u_unsat,
             u_v: u,
             u1_v,

@@ -6,6 +6,7 @@ use std::collections::VecDeque;
 
 use crate::model::friction::LugreModel;
 use crate::model::gas::{Valve, VALVE_NEUTRAL_V};
+use crate::config::drift::{Drift, DriftKey};
 use crate::config::params::{Params, Rig};
 use crate::control::safe_command::CommandLimit;
 use crate::model::sensor::{SensorReading, Sensors};
@@ -129,6 +130,12 @@ pub struct Plant {
     valve_v: [f64; 2],
     /// Commands waiting out the dead time, oldest first.
     dead_time: VecDeque<[f64; 2]>,
+    /// `[[truth.drift]]`, applied to `base` at the start of each integration.
+    drift: Vec<Drift>,
+    /// The plant before any drift.
+    base: CylinderModel,
+    /// Time integrated so far, s.
+    elapsed_s: f64,
 }
 
 impl Plant {
@@ -136,8 +143,12 @@ impl Plant {
         // The plant is the truth ([rig], [friction] and [sensors] with [truth] on top), not the model.
         let sensors = &params.truth.sensors;
         let delay = sensors.valve_dead_time_cycles as usize;
+        let model = CylinderModel::new(params.truth.rig.clone(), params.truth.friction);
         Plant {
-            model: CylinderModel::new(params.truth.rig.clone(), params.truth.friction),
+            base: model.clone(),
+            model,
+            drift: params.truth.drift.clone(),
+            elapsed_s: 0.0,
             sensors: Sensors::new(sensors.clone(), params.truth.rig.atmosphere_pa),
             substeps: params.plant.substeps,
             state: params.plant.initial,
@@ -145,6 +156,31 @@ impl Plant {
             valve_v: [VALVE_NEUTRAL_V; 2],
             dead_time: std::iter::repeat_n([VALVE_NEUTRAL_V; 2], delay).collect(),
         }
+    }
+
+    /// The plant's values `elapsed_s` into the run: `base` with every drift at that time.
+    fn apply_drift(&mut self) {
+        if self.drift.is_empty() {
+            return;
+        }
+        let mut model = self.base.clone();
+        for d in &self.drift {
+            let value = d.value_at(self.elapsed_s);
+            match d.key {
+                DriftKey::SupplyPressurePa => {
+                    model.rig.supply_pressure_pa = value;
+                    model.valve.supply_pa = value;
+                }
+                DriftKey::MassKg => model.rig.mass_kg = value,
+                DriftKey::FrictionScale => {
+                    for set in [&mut model.friction.extend, &mut model.friction.retract] {
+                        set.static_force_n *= value;
+                        set.coulomb_force_n *= value;
+                    }
+                }
+            }
+        }
+        self.model = model;
     }
 
     pub fn model(&self) -> &CylinderModel {
@@ -176,6 +212,8 @@ impl Plant {
             self.dead_time.push_back(commanded);
             self.dead_time.pop_front().unwrap_or(commanded)
         };
+        self.apply_drift();
+        self.elapsed_s += ts_s;
         let h = ts_s / f64::from(self.substeps);
         let lag = if self.valve_time_constant_s > 0.0 { -(-h / self.valve_time_constant_s).exp_m1() } else { 1.0 };
         for _ in 0..self.substeps {
@@ -194,6 +232,8 @@ impl Plant {
         if !(dt_s > 0.0 && dt_s.is_finite() && max_step_s > 0.0) {
             return;
         }
+        self.apply_drift();
+        self.elapsed_s += dt_s;
         let target = valve_v.map(|u| CommandLimit::VALVE_V.apply(u));
         let steps = (dt_s / max_step_s).ceil().max(1.0);
         let h = dt_s / steps;
@@ -295,6 +335,21 @@ mod tests {
         p.advance(f64::NAN, f64::INFINITY, 1.16e-3);
         neutral.advance(2.5, 2.5, 1.16e-3);
         assert_eq!(p.state(), neutral.state());
+    }
+
+    #[test]
+    fn a_drifting_supply_is_what_the_chambers_charge_to() {
+        let toml = "[[truth.drift]]\nkey = \"rig.supply_pressure_pa\"\nto = 700000.0\nstart_s = 1.0\nover_s = 1.0\n";
+        let p = Params::designed(&Config::from_toml_str(toml).expect("parses")).expect("valid");
+        let mut plant = Plant::new(&p);
+        let mut steady = plant.clone();
+        steady.drift.clear();
+        for _ in 0..(3.0 / 1.16e-3) as usize {
+            plant.advance(5.0, 0.0, 1.16e-3);
+            steady.advance(5.0, 0.0, 1.16e-3);
+        }
+        assert!(plant.state().p1_pa > 6.9e5 && steady.state().p1_pa < 5.01e5, "{} {}", plant.state().p1_pa, steady.state().p1_pa);
+        assert_eq!(plant.model().rig.supply_pressure_pa, 7e5);
     }
 
     #[test]

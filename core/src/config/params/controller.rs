@@ -15,6 +15,19 @@ pub struct PredictionSpec {
     pub period_s: f64,
 }
 
+/// What the supply estimator knows (`crate::control::supply_estimate`): the model's valves and the
+/// range `[design.uncertainty]` allows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SupplyAdaptationSpec {
+    /// Whole periods between a command and its effect on the valves.
+    pub dead_time_cycles: usize,
+    /// Valve first-order lag, s (0: none).
+    pub valve_time_constant_s: f64,
+    pub period_s: f64,
+    /// p̂_s stays within this, Pa absolute.
+    pub supply_range_pa: [f64; 2],
+}
+
 /// Where the law departs from the paper's printed form (both off in the `paper` and `tuned`
 /// profiles, on in `auto`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -32,6 +45,9 @@ pub struct ControlOptions {
     /// Some: s3 uses x3 predicted over the valves' dead time from the commands already sent
     /// (a Smith predictor, [`crate::control::prediction`]) instead of the x3 measured now.
     pub force_prediction: Option<PredictionSpec>,
+    /// Some: B(x, p, sign u) uses the supply estimated online from the pressures
+    /// ([`crate::control::supply_estimate`]) instead of `rig.supply_pressure_pa`.
+    pub supply_adaptation: Option<SupplyAdaptationSpec>,
 }
 
 /// Controller settings; the gains are designed per trajectory by [`crate::control::gains::design`].
@@ -106,6 +122,7 @@ pub(super) fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &
                 .unwrap_or(GainDefaults::of(c.profile).disturbance_compensation_with_lugre && c.kind == crate::config::ControllerKind::Lugre),
             // Filled in by Params::new, which knows the sensors' delays.
             force_prediction: None,
+            supply_adaptation: None,
         },
         auto_shape: super::AutoShape {
             velocity_ratio: positive("controller.auto_velocity_ratio", c.auto_velocity_ratio)?,

@@ -15,6 +15,7 @@ mod rig;
 mod sensors;
 pub mod uncertainty;
 
+use crate::config::drift::{Drift, DriftKey};
 use crate::config::{Config, GainDefaults, SafeState};
 use crate::model::friction::LugreModel;
 
@@ -24,7 +25,7 @@ use self::rig::{plant, validate_friction, validate_rig};
 use self::sensors::sensors;
 use crate::config::validate::{within, within_u32};
 
-pub use self::controller::{ControlOptions, ControllerSetup, PredictionSpec};
+pub use self::controller::{ControlOptions, ControllerSetup, PredictionSpec, SupplyAdaptationSpec};
 pub use self::design::{AutoDesign, AutoShape, LoopRates, ResolvedDesign};
 pub use self::plausibility::{implausible, Implausible};
 pub use self::period::Period;
@@ -89,7 +90,21 @@ impl Params {
         let model_sensors = sensors("sensors", &config.sensors, config, period, atmosphere_pa)?;
         let truth_sensors = sensors("truth.sensors", &config.truth.sensors(&config.sensors), config, period, atmosphere_pa)?;
         let sensors = model_sensors;
-        let truth = PlantModel { rig: truth_rig, friction: truth_friction, sensors: truth_sensors };
+        let drift = config
+            .truth
+            .drift
+            .iter()
+            .enumerate()
+            .map(|(i, d)| {
+                let from = match d.key {
+                    DriftKey::SupplyPressurePa => truth_rig.supply_pressure_pa,
+                    DriftKey::MassKg => truth_rig.mass_kg,
+                    DriftKey::FrictionScale => 1.0,
+                };
+                Drift::new(i, d, from, truth_rig.atmosphere_pa)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let truth = PlantModel { rig: truth_rig, friction: truth_friction, sensors: truth_sensors, drift };
         // The initial state is the plant's: within its stroke, at its atmosphere.
         let plant = plant(config, &truth.rig)?;
         let observer = observer(config)?;
@@ -113,6 +128,15 @@ impl Params {
         }
         let realtime = crate::config::realtime::RealtimeSetup::new(&config.realtime)?;
         let uncertainty = self::uncertainty::UncertaintyBox::new(&config.design.uncertainty, rig.supply_pressure_pa, rig.atmosphere_pa)?;
+        // B(x, p, sign u) is what the estimate feeds; the constant B̂ has no supply in it.
+        if config.controller.adapt_supply.unwrap_or(GainDefaults::of(controller.profile).adapt_supply) && controller.options.state_input_gain {
+            controller.options.supply_adaptation = Some(SupplyAdaptationSpec {
+                dead_time_cycles: sensors.valve_dead_time_cycles as usize,
+                valve_time_constant_s: sensors.valve_time_constant_s,
+                period_s: period.s,
+                supply_range_pa: uncertainty.supply_pa,
+            });
+        }
         Ok(Params {
             rig,
             friction,

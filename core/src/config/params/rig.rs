@@ -113,4 +113,6 @@ pub struct PlantModel {
     pub friction: LugreModel,
     /// The plant's valves and converters (lag, dead time, noise, ...).
     pub sensors: crate::model::sensor::SensorModel,
+    /// `[[truth.drift]]`: how the plant changes during the run.
+    pub drift: Vec<crate::config::drift::Drift>,
 }

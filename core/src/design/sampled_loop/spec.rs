@@ -46,6 +46,9 @@ pub struct LoopSpec {
     pub(super) plant_input_gain: InputGain,
     /// Some(B̂) when the law divides by the constant B̂.
     pub constant_b_hat: Option<f64>,
+    /// The law's B uses the supply it estimates online (`controller.adapt_supply`): on a plant
+    /// of another supply the converged law divides by that plant's B.
+    pub adapts_supply: bool,
     pub lugre: bool,
     pub friction_feedforward: bool,
     /// The law adds the Kalman filter's d̂ to F̂.
@@ -76,6 +79,7 @@ impl LoopSpec {
             input_gain: InputGain::new(&params.rig),
             plant_input_gain: InputGain::new(&params.rig),
             constant_b_hat: (!params.controller.options.state_input_gain).then_some(b_hat_n_per_s_v),
+            adapts_supply: params.controller.options.supply_adaptation.is_some(),
             lugre: params.controller.kind == crate::config::ControllerKind::Lugre,
             friction_feedforward: params.controller.options.friction_feedforward,
             disturbance_compensation: params.controller.options.disturbance_compensation && params.estimator.kind == EstimatorKind::Kalman,
@@ -96,6 +100,9 @@ impl LoopSpec {
         let mut rig = model_rig.clone();
         rig.supply_pressure_pa = v.supply_pa;
         spec.plant_input_gain = InputGain::new(&rig);
+        if self.adapts_supply {
+            spec.input_gain = spec.plant_input_gain;
+        }
         spec
     }
 
