@@ -21,7 +21,8 @@ fn documented() -> Vec<(String, String, Documented)> {
     let mut section = String::new();
     for line in default_config_toml().lines() {
         let bare = line.trim_start_matches('#').trim_start();
-        if let Some(header) = bare.strip_prefix('[') {
+        // `[[truth.drift]]`: an array of tables, its keys set through one inline entry (`refused_key`).
+        if let Some(header) = bare.strip_prefix("[[").or_else(|| bare.strip_prefix('[')) {
             section = header.split(']').next().unwrap_or_default().to_string();
             continue;
         }
@@ -51,7 +52,15 @@ fn documented() -> Vec<(String, String, Documented)> {
 
 /// `Some(key)` of the error if `key = value` is refused, `None` if accepted.
 fn refused_key(key: &str, value: &str) -> Option<String> {
-    let arg = format!("{key}={value}");
+    let arg = match key.strip_prefix("truth.drift.") {
+        // One entry that is valid but for this key.
+        Some(leaf) => {
+            let pairs = [("key", "\"rig.mass_kg\""), ("to", "1.0"), ("over_s", "1.0")];
+            let others: Vec<String> = pairs.iter().filter(|(k, _)| *k != leaf).map(|(k, v)| format!("{k}={v}")).collect();
+            format!("truth.drift=[{{{},{leaf}={value}}}]", others.join(","))
+        }
+        None => format!("{key}={value}"),
+    };
     // The tuned profile: the keys' checks without the auto design's search, many times faster.
     let mut base = Config::default();
     base.controller.profile = pneuservo_core::config::GainProfile::Tuned;
@@ -59,7 +68,7 @@ fn refused_key(key: &str, value: &str) -> Option<String> {
         Err(_) => Some(key.to_string()), // a type error names the argument
         // Two signals on one board channel are refused whatever the range says: that is not
         // the range this test checks.
-        Ok(config) => Params::new(&config).err().filter(|e| !e.allowed.contains("is already")).map(|e| e.key),
+        Ok(config) => Params::new(&config).err().filter(|e| !e.allowed.contains("is already")).map(|e| e.key.replace("truth.drift[0].", "truth.drift.")),
     }
 }
 

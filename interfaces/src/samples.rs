@@ -117,7 +117,7 @@ pub struct ValveCommand {
 /// `pneuservo/controller/trace`: every term of the control law of cycle k.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
 #[repr(C)]
-#[type_name("pneuservo.ControllerTrace.v2")]
+#[type_name("pneuservo.ControllerTrace.v3")]
 pub struct ControllerTrace {
     pub header: CycleHeader,
     /// x1d, m.
@@ -140,6 +140,9 @@ pub struct ControllerTrace {
     pub u_unsat_v: f64,
     /// The F̂ the law used (0 for MSS and for a fallback cycle), N.
     pub friction_hat_n: f64,
+    /// The supply pressure the law's B(x, p, sign u) used: p̂_s where the law adapts it
+    /// (`controller.adapt_supply`), else the model's, Pa absolute.
+    pub supply_hat_pa: f64,
     /// A [`CommandMode`] value.
     pub mode: u32,
     /// Generation of the trajectory the reference came from.

@@ -50,6 +50,7 @@ impl CycleRecord {
             x_true_m: self.truth.state.x_m,
             v_true_m_s: self.truth.state.v_m_s,
             friction_true_n: self.truth.friction_n,
+            supply_hat_pa: self.control.supply_hat_pa,
         }
     }
 

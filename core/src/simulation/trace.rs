@@ -25,15 +25,17 @@ pub struct TraceRow {
     pub x_true_m: f64,
     pub v_true_m_s: f64,
     pub friction_true_n: f64,
+    /// The supply pressure the law's B used (p̂_s when `controller.adapt_supply`), Pa absolute.
+    pub supply_hat_pa: f64,
 }
 
 /// The CSV header, columns in the order [`TraceRow::write_csv`] writes them.
 pub const CSV_HEADER: &str =
-    "t_s,x_ref_m,x_m,v_m_s,p1_pa,p2_pa,u_v,friction_hat_n,x_true_m,v_true_m_s,friction_true_n,u1_v,u2_v,u_unsat_v,s1_m,s2_m_s,s3_n";
+    "t_s,x_ref_m,x_m,v_m_s,p1_pa,p2_pa,u_v,friction_hat_n,x_true_m,v_true_m_s,friction_true_n,u1_v,u2_v,u_unsat_v,s1_m,s2_m_s,s3_n,supply_hat_pa";
 
 /// The names of the columns of [`CSV_HEADER`], in the order of [`TraceRow::values`] (the
 /// Parquet export's float columns).
-pub const COLUMNS: [&str; 17] = [
+pub const COLUMNS: [&str; 18] = [
     "t_s",
     "x_ref_m",
     "x_m",
@@ -51,6 +53,7 @@ pub const COLUMNS: [&str; 17] = [
     "s1_m",
     "s2_m_s",
     "s3_n",
+    "supply_hat_pa",
 ];
 
 /// The CSV text of a run: the header, then one line per row. `pneuservo sim --csv` and
@@ -66,7 +69,7 @@ pub fn to_csv<'a>(rows: impl IntoIterator<Item = &'a TraceRow>) -> String {
 
 impl TraceRow {
     /// The row's values in the order of [`COLUMNS`].
-    pub fn values(&self) -> [f64; 17] {
+    pub fn values(&self) -> [f64; 18] {
         [
             self.t_s,
             self.x_ref_m,
@@ -85,6 +88,7 @@ impl TraceRow {
             self.s1_m,
             self.s2_m_s,
             self.s3_n,
+            self.supply_hat_pa,
         ]
     }
 
@@ -126,6 +130,7 @@ mod tests {
             x_true_m: 0.0,
             v_true_m_s: 0.0,
             friction_true_n: 0.0,
+            supply_hat_pa: 5e5,
         };
         let mut s = String::new();
         row.write_csv(&mut s);

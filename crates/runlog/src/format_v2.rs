@@ -1,14 +1,15 @@
 //! Reading a format-2 log: its records as the current [`Record`]s. Version 2 differs in two
 //! samples only: its `ValveCommand` also carried the valve pair (u1 = 2.5 + u, u2 = 2.5 − u,
-//! dropped since: they follow from u), and its `IoStatus` flags had bits of their own (LOCKSTEP
+//! dropped since: they follow from u), its trace is version 3's ([`TraceV3`]), and its `IoStatus` flags had bits of their own (LOCKSTEP
 //! bit 0, FINISHED bit 1, SIMULATED bit 2) where every sample now shares [`CycleFlags`]. Every
 //! other record decodes as it is.
 
 use pneuservo_interfaces::{
-    CommandFlags, ControllerTrace, CycleFlags, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand,
+    CommandFlags, CycleFlags, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand,
 };
 use serde::Deserialize;
 
+use crate::format_v3::TraceV3;
 use crate::record::{LoggerStats, Record, TrajectoryRecord};
 
 /// The version this module reads.
@@ -34,7 +35,7 @@ enum RecordV2 {
     State(EstimatorState),
     Friction(ObserverFriction),
     Command(Command),
-    Trace(ControllerTrace),
+    Trace(TraceV3),
     Status(IoStatus),
     Trajectory(TrajectoryRecord),
     Stats(LoggerStats),
@@ -54,7 +55,7 @@ impl From<RecordV2> for Record {
                 flags: CommandFlags::from_bits_retain(c.flags),
                 publish_count: c.publish_count,
             }),
-            RecordV2::Trace(s) => Record::Trace(s),
+            RecordV2::Trace(s) => Record::Trace(s.into()),
             RecordV2::Status(s) => Record::Status(IoStatus { flags: CycleFlags::from_io_status_v1(s.flags.bits()), ..s }),
             RecordV2::Trajectory(t) => Record::Trajectory(t),
             RecordV2::Stats(s) => Record::Stats(s),
@@ -91,7 +92,7 @@ mod tests {
         _State(EstimatorState),
         _Friction(ObserverFriction),
         Command(CommandV2),
-        _Trace(ControllerTrace),
+        _Trace(TraceV3),
         Status(IoStatus),
     }
 

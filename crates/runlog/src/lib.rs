@@ -19,6 +19,7 @@
 mod counts;
 mod error;
 mod format_v2;
+mod format_v3;
 mod frame;
 mod header;
 mod join;

@@ -47,6 +47,7 @@ impl JoinedCycle {
             x_true_m,
             v_true_m_s,
             friction_true_n,
+            supply_hat_pa: tr.supply_hat_pa,
         })
     }
 

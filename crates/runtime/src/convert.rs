@@ -155,6 +155,7 @@ impl ControllerTraceExt for ControllerTrace {
             p_term_n_per_s: c.p_term_n_per_s,
             u_unsat_v: c.u_unsat_v,
             friction_hat_n,
+            supply_hat_pa: c.supply_hat_pa,
             mode: mode.into(),
             trajectory_generation,
             publish_count: 0,

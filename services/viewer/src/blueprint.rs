@@ -44,7 +44,7 @@ fn view(name: &str, origin: &str, views: &mut Vec<EntityPath>) -> ContainerLike 
 
 /// The servo-loop layout: tracking on the left (position + reference over velocity and the
 /// tracking error),
-/// the actuator in the middle (pressures, valve commands, friction), the controller on the right
+/// the actuator in the middle (pressures, valve commands, friction, adaptation), the controller on the right
 /// (sliding surfaces, loop timing). Time panel on cycle time.
 ///
 /// `live`: the time panel follows the newest data; otherwise (a file) it starts paused, showing
@@ -65,6 +65,7 @@ pub fn default_layout(live: bool) -> Layout {
         view("Chamber pressures [bar abs]", "/pressure", v),
         view("Valve commands [V]", "/valve", v),
         view("Friction [N]", "/friction", v),
+        view("Adaptation: supply p_s for B [bar abs]", "/adaptation", v),
     ])
     .with_name("Actuator");
 

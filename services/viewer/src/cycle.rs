@@ -42,6 +42,8 @@ pub struct ViewerCycle {
     pub friction_hat_n: f64,
     /// True friction (simulator only), N; NaN if none.
     pub friction_true_n: f64,
+    /// The supply pressure the law's B used (p̂_s where adapted), Pa absolute; NaN if not recorded.
+    pub supply_hat_pa: f64,
     /// Sliding surface s1, m.
     pub s1_m: f64,
     /// Sliding surface s2, m/s.
@@ -72,6 +74,7 @@ impl ViewerCycle {
             u2_v: f64::NAN,
             friction_hat_n: f64::NAN,
             friction_true_n: f64::NAN,
+            supply_hat_pa: f64::NAN,
             s1_m: f64::NAN,
             s2_m_s: f64::NAN,
             s3_n: f64::NAN,
@@ -104,6 +107,7 @@ impl ViewerCycle {
             // What the controller actually used wins over the observer's estimate.
             v.friction_hat_n = t.friction_hat_n;
             (v.s1_m, v.s2_m_s, v.s3_n) = (t.s1_m, t.s2_m_s, t.s3_n);
+            v.supply_hat_pa = t.supply_hat_pa;
         }
         if let Some(s) = &c.status {
             v.latency_us = if s.command_latency_ns == NO_LATENCY { f64::NAN } else { s.command_latency_ns as f64 / 1e3 };

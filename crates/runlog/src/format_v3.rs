@@ -1,0 +1,124 @@
+//! Reading a format-3 log: its records as the current [`Record`]s. Version 3 differs in one
+//! sample: its `ControllerTrace` had no `supply_hat_pa` (the law's B then always used the
+//! model's supply, which the header's config names; the field reads as NaN, "not recorded").
+//! Version 2's trace is the same as version 3's ([`crate::format_v2`] uses [`TraceV3`]).
+
+use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
+use serde::{Deserialize, Serialize};
+
+use crate::record::{ChangeRecord, LoggerStats, Record, TrajectoryRecord};
+
+/// The version this module reads.
+pub const VERSION: u32 = 3;
+
+/// Versions 2 and 3's `ControllerTrace`, field by field.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub(crate) struct TraceV3 {
+    pub header: CycleHeader,
+    pub x1d_m: f64,
+    pub x1d_dot_m_s: f64,
+    pub x1d_ddot_m_s2: f64,
+    pub x1d_dddot_m_s3: f64,
+    pub s1_m: f64,
+    pub s2_m_s: f64,
+    pub s3_n: f64,
+    pub x2d_m_s: f64,
+    pub x2d_dot_m_s2: f64,
+    pub x3d_n: f64,
+    pub x3d1_dot_n_per_s: f64,
+    pub p_term_n_per_s: f64,
+    pub u_unsat_v: f64,
+    pub friction_hat_n: f64,
+    pub mode: u32,
+    pub trajectory_generation: u32,
+    pub publish_count: u64,
+}
+
+impl From<TraceV3> for ControllerTrace {
+    fn from(t: TraceV3) -> ControllerTrace {
+        ControllerTrace {
+            header: t.header,
+            x1d_m: t.x1d_m,
+            x1d_dot_m_s: t.x1d_dot_m_s,
+            x1d_ddot_m_s2: t.x1d_ddot_m_s2,
+            x1d_dddot_m_s3: t.x1d_dddot_m_s3,
+            s1_m: t.s1_m,
+            s2_m_s: t.s2_m_s,
+            s3_n: t.s3_n,
+            x2d_m_s: t.x2d_m_s,
+            x2d_dot_m_s2: t.x2d_dot_m_s2,
+            x3d_n: t.x3d_n,
+            x3d1_dot_n_per_s: t.x3d1_dot_n_per_s,
+            p_term_n_per_s: t.p_term_n_per_s,
+            u_unsat_v: t.u_unsat_v,
+            friction_hat_n: t.friction_hat_n,
+            supply_hat_pa: f64::NAN,
+            mode: t.mode,
+            trajectory_generation: t.trajectory_generation,
+            publish_count: t.publish_count,
+        }
+    }
+}
+
+/// Version 3's `Record`: the same variants in the same order.
+#[derive(Deserialize)]
+enum RecordV3 {
+    Measurement(Measurement),
+    Truth(PlantTruth),
+    State(EstimatorState),
+    Friction(ObserverFriction),
+    Command(ValveCommand),
+    Trace(TraceV3),
+    Status(IoStatus),
+    Trajectory(TrajectoryRecord),
+    Stats(LoggerStats),
+    Change(ChangeRecord),
+}
+
+impl From<RecordV3> for Record {
+    fn from(r: RecordV3) -> Record {
+        match r {
+            RecordV3::Measurement(s) => Record::Measurement(s),
+            RecordV3::Truth(s) => Record::Truth(s),
+            RecordV3::State(s) => Record::State(s),
+            RecordV3::Friction(s) => Record::Friction(s),
+            RecordV3::Command(c) => Record::Command(c),
+            RecordV3::Trace(t) => Record::Trace(t.into()),
+            RecordV3::Status(s) => Record::Status(s),
+            RecordV3::Trajectory(t) => Record::Trajectory(t),
+            RecordV3::Stats(s) => Record::Stats(s),
+            RecordV3::Change(c) => Record::Change(c),
+        }
+    }
+}
+
+/// A version-3 record payload as a current record.
+pub(crate) fn decode(payload: &[u8]) -> Result<Record, String> {
+    crate::reader::decode_exact::<RecordV3>(payload).map(Record::from)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Serialize)]
+    enum WrittenV3 {
+        _Measurement(Measurement),
+        _Truth(PlantTruth),
+        _State(EstimatorState),
+        _Friction(ObserverFriction),
+        _Command(ValveCommand),
+        Trace(TraceV3),
+    }
+
+    #[test]
+    fn a_version_3_trace_reads_with_the_supply_not_recorded() {
+        let trace = TraceV3 { header: CycleHeader::new(9, 5), s1_m: 0.25, friction_hat_n: -3.0, mode: 2, publish_count: 8, ..TraceV3::default() };
+        let bytes = postcard::to_stdvec(&WrittenV3::Trace(trace)).expect("encode");
+        let Ok(Record::Trace(t)) = decode(&bytes) else { panic!("a trace") };
+        assert_eq!((t.header, t.s1_m, t.friction_hat_n, t.mode, t.publish_count), (trace.header, 0.25, -3.0, 2, 8));
+        assert!(t.supply_hat_pa.is_nan());
+        // The current trace is one f64 longer: version 3 bytes are not a current record.
+        assert!(crate::reader::decode_exact::<Record>(&bytes).is_err());
+    }
+}
