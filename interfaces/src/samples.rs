@@ -143,6 +143,8 @@ pub struct ControllerTrace {
     /// The supply pressure the law's B(x, p, sign u) used: p̂_s where the law adapts it
     /// (`controller.adapt_supply`), else the model's, Pa absolute.
     pub supply_hat_pa: f64,
+    /// The law's M: M̂ where the law adapts it (`controller.adapt_mass`), else the model's, kg.
+    pub mass_hat_kg: f64,
     /// A [`CommandMode`] value.
     pub mode: u32,
     /// Generation of the trajectory the reference came from.

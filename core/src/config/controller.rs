@@ -152,6 +152,9 @@ pub struct ControllerConfig {
     /// Estimate the supply pressure online from the chamber pressures and use it in B(x, p, sign u)
     /// (the constant B̂ of tuned/paper has no supply in it). auto: true, tuned/paper: false.
     pub adapt_supply: Option<bool>,
+    /// Estimate the moving mass online from the Kalman filter's d̂ and use it as the law's M
+    /// (needs the Kalman estimator). auto: true, tuned/paper: false.
+    pub adapt_mass: Option<bool>,
     /// auto: (τ2/θ2) / (M τ1/θ1), the velocity loop's rate over the position loop's.
     pub auto_velocity_ratio: f64,
     /// auto: (τ3/θ3) / (τ1/θ1), the force loop's rate over the position loop's.
@@ -188,6 +191,7 @@ impl Default for ControllerConfig {
             disturbance_compensation: None,
             force_prediction: false,
             adapt_supply: None,
+            adapt_mass: None,
             auto_velocity_ratio: 4.0,
             auto_force_ratio: 7.0,
             auto_gain_margin: 1.0,

@@ -68,6 +68,8 @@ pub struct GainDefaults {
     pub friction_feedforward: bool,
     /// `controller.adapt_supply`.
     pub adapt_supply: bool,
+    /// `controller.adapt_mass`.
+    pub adapt_mass: bool,
     /// `estimator.kind = "auto"` without a velocity sensor: Kalman (else the differentiator).
     pub kalman_estimator: bool,
     pub kalman_friction_model: bool,
@@ -83,6 +85,7 @@ impl GainDefaults {
         input_gain: InputGainChoice::State,
         friction_feedforward: true,
         adapt_supply: true,
+        adapt_mass: true,
         kalman_estimator: true,
         kalman_friction_model: true,
         disturbance_compensation_with_lugre: true,
@@ -94,6 +97,7 @@ impl GainDefaults {
         input_gain: InputGainChoice::Constant,
         friction_feedforward: false,
         adapt_supply: false,
+        adapt_mass: false,
         kalman_estimator: false,
         kalman_friction_model: false,
         disturbance_compensation_with_lugre: false,
@@ -179,6 +183,7 @@ pub fn rows() -> Vec<ProfileRow> {
         gain("controller.input_gain", "", "", &|d| input_gain_word(d.input_gain).into()),
         gain("controller.friction_feedforward", "", "", &|d| d.friction_feedforward.to_string()),
         gain("controller.adapt_supply", "", "", &|d| d.adapt_supply.to_string()),
+        gain("controller.adapt_mass", "", "", &|d| d.adapt_mass.to_string()),
         gain("controller.disturbance_compensation", "", "", &|d| {
             if d.disturbance_compensation_with_lugre { "true with kind \"lugre\"".into() } else { "false".into() }
         }),

@@ -45,6 +45,8 @@ pub struct ForceStep {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForceLoop {
     input_gain: InputGain,
+    /// The model's mass (the trace's M; this loop has no inertial term), kg.
+    mass_kg: f64,
     stroke_m: f64,
     u_limit_v: f64,
     period_s: f64,
@@ -57,7 +59,7 @@ pub struct ForceLoop {
 impl ForceLoop {
     pub fn new(rig: &Rig, u_limit_v: f64, period_s: f64) -> ForceLoop {
         let window_len = (VELOCITY_WINDOW_S / period_s).round().max(1.0) as usize;
-        ForceLoop { input_gain: InputGain::new(rig), stroke_m: rig.stroke_m, u_limit_v, period_s, window: VecDeque::with_capacity(window_len + 1), window_len, test: None }
+        ForceLoop { input_gain: InputGain::new(rig), mass_kg: rig.mass_kg, stroke_m: rig.stroke_m, u_limit_v, period_s, window: VecDeque::with_capacity(window_len + 1), window_len, test: None }
     }
 
     /// Every cycle, in force tests or not: the position window of v̂.
@@ -105,6 +107,7 @@ impl ForceLoop {
             p_term_n_per_s: p_term,
             input_gain_n_per_s_v: gain,
             supply_hat_pa: self.input_gain.supply_pa(),
+            mass_hat_kg: self.mass_kg,
             u_unsat_v: u_unsat,
             u_v: u,
             u1_v: VALVE_NEUTRAL_V + u,

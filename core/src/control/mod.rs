@@ -10,6 +10,7 @@ pub mod input_gain;
 pub mod law;
 pub mod prediction;
 pub mod safe_command;
+pub mod mass_estimate;
 pub mod supply_estimate;
 
 use crate::estimation::estimator::StateEstimate;
@@ -20,6 +21,7 @@ use crate::control::input_gain::InputGain;
 use crate::config::params::{ControlOptions, Params, Rig};
 use crate::control::prediction::ForcePredictor;
 use self::safe_command::CommandLimit;
+use self::mass_estimate::MassEstimator;
 use self::supply_estimate::SupplyEstimator;
 use crate::trajectory::{ReferenceSample, Trajectory};
 
@@ -46,6 +48,8 @@ pub struct ControlOutput {
     pub input_gain_n_per_s_v: f64,
     /// The supply pressure B(x, p, sign u) was computed with (p̂_s when adapted), Pa absolute.
     pub supply_hat_pa: f64,
+    /// The law's M (M̂ when adapted), kg.
+    pub mass_hat_kg: f64,
     /// u before saturation, V.
     pub u_unsat_v: f64,
     /// u after saturation, V.
@@ -70,7 +74,10 @@ pub fn position_surface_m(x1_m: f64, reference: &ReferenceSample) -> f64 {
 #[derive(Debug, Clone, PartialEq)]
 pub struct MssController {
     gains: MssGains,
+    /// The law's M: the model's, or M̂ when adapted, kg.
     mass_kg: f64,
+    /// The mass the gains were designed for, kg.
+    model_mass_kg: f64,
     u_limit_v: f64,
     /// The chambers' geometry: P(x, t), and B(x, p, sign u) when `state_input_gain`.
     input_gain: InputGain,
@@ -84,6 +91,8 @@ pub struct MssController {
     predictor: Option<ForcePredictor>,
     /// Some: B uses the supply estimated online.
     supply: Option<SupplyEstimator>,
+    /// Some: M is estimated online.
+    mass: Option<MassEstimator>,
 }
 
 
@@ -92,6 +101,7 @@ impl MssController {
         MssController {
             gains,
             mass_kg: rig.mass_kg,
+            model_mass_kg: rig.mass_kg,
             u_limit_v,
             input_gain: InputGain::new(rig),
             state_input_gain: options.state_input_gain,
@@ -99,6 +109,7 @@ impl MssController {
             disturbance_compensation: options.disturbance_compensation,
             predictor: options.force_prediction.map(ForcePredictor::new),
             supply: options.supply_adaptation.map(|spec| SupplyEstimator::new(rig, spec)),
+            mass: options.mass_adaptation.map(|(range_kg, period_s)| MassEstimator::new(rig.mass_kg, range_kg, period_s)),
         }
     }
 
@@ -112,6 +123,9 @@ impl MssController {
         // The Kalman filter's d̂ is what its copy of the friction model misses: the model's error.
         let disturbance_n = if self.disturbance_compensation { x.disturbance_hat_n } else { 0.0 };
         let friction_hat_n = friction.friction_hat_n + disturbance_n;
+        if let Some(mass) = self.mass.as_mut() {
+            self.mass_kg = mass.step(x.x2_m_s, r.v_m_s, x.disturbance_hat_n);
+        }
         if let Some(supply) = self.supply.as_mut() {
             supply.observe(x.x1_m, x.p1_pa, x.p2_pa);
             self.input_gain.set_supply_pa(supply.estimate().supply_hat_pa);
@@ -119,7 +133,9 @@ impl MssController {
         let g = &self.gains;
         let m = self.mass_kg;
         let r1 = g.tau1_m_s / g.theta1_m;
-        let r2 = g.tau2_n / g.theta2_m_s;
+        // τ2/θ2 is a force per velocity error designed as the velocity loop's rate × the model's
+        // mass: with M̂ the rate, not the force, is kept.
+        let r2 = g.tau2_n / g.theta2_m_s * m / self.model_mass_kg;
         let r3 = g.tau3_n_per_s / g.theta3_n;
 
         let s1 = position_surface_m(x.x1_m, r);
@@ -168,6 +184,7 @@ impl MssController {
             p_term_n_per_s: p_term,
             input_gain_n_per_s_v: input_gain,
             supply_hat_pa: self.input_gain.supply_pa(),
+            mass_hat_kg: m,
             u_unsat_v: u_unsat,
             u_v: u,
             u1_v,

@@ -51,6 +51,7 @@ impl CycleRecord {
             v_true_m_s: self.truth.state.v_m_s,
             friction_true_n: self.truth.friction_n,
             supply_hat_pa: self.control.supply_hat_pa,
+            mass_hat_kg: self.control.mass_hat_kg,
         }
     }
 

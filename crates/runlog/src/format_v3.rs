@@ -1,6 +1,7 @@
 //! Reading a format-3 log: its records as the current [`Record`]s. Version 3 differs in one
-//! sample: its `ControllerTrace` had no `supply_hat_pa` (the law's B then always used the
-//! model's supply, which the header's config names; the field reads as NaN, "not recorded").
+//! sample: its `ControllerTrace` had no `supply_hat_pa` and `mass_hat_kg` (the law then always
+//! used the model's supply and mass, which the header's config names; the fields read as NaN,
+//! "not recorded").
 //! Version 2's trace is the same as version 3's ([`crate::format_v2`] uses [`TraceV3`]).
 
 use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
@@ -53,6 +54,7 @@ impl From<TraceV3> for ControllerTrace {
             u_unsat_v: t.u_unsat_v,
             friction_hat_n: t.friction_hat_n,
             supply_hat_pa: f64::NAN,
+            mass_hat_kg: f64::NAN,
             mode: t.mode,
             trajectory_generation: t.trajectory_generation,
             publish_count: t.publish_count,
@@ -117,8 +119,8 @@ mod tests {
         let bytes = postcard::to_stdvec(&WrittenV3::Trace(trace)).expect("encode");
         let Ok(Record::Trace(t)) = decode(&bytes) else { panic!("a trace") };
         assert_eq!((t.header, t.s1_m, t.friction_hat_n, t.mode, t.publish_count), (trace.header, 0.25, -3.0, 2, 8));
-        assert!(t.supply_hat_pa.is_nan());
-        // The current trace is one f64 longer: version 3 bytes are not a current record.
+        assert!(t.supply_hat_pa.is_nan() && t.mass_hat_kg.is_nan());
+        // The current trace is two f64 longer: version 3 bytes are not a current record.
         assert!(crate::reader::decode_exact::<Record>(&bytes).is_err());
     }
 }

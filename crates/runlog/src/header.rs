@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"PNEULOG\0";
 /// Bumped whenever a byte of the layout or of a logged type changes. 4: the controller's trace
-/// carries the supply its B used (`format_v3` reads version 3). 3: the header carries the run's
+/// carries the supply its B used and the law's mass (`format_v3` reads version 3). 3: the header carries the run's
 /// design, the command carries u alone and the status flags share the measurement's bits;
 /// version 2 logs (no design, the old records: `format_v2`) are still read.
 pub const FORMAT_VERSION: u32 = 4;

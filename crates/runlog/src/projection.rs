@@ -48,6 +48,7 @@ impl JoinedCycle {
             v_true_m_s,
             friction_true_n,
             supply_hat_pa: tr.supply_hat_pa,
+            mass_hat_kg: tr.mass_hat_kg,
         })
     }
 

@@ -156,6 +156,7 @@ impl ControllerTraceExt for ControllerTrace {
             u_unsat_v: c.u_unsat_v,
             friction_hat_n,
             supply_hat_pa: c.supply_hat_pa,
+            mass_hat_kg: c.mass_hat_kg,
             mode: mode.into(),
             trajectory_generation,
             publish_count: 0,

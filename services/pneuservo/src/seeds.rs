@@ -14,13 +14,14 @@ use crate::model::Model;
 
 /// The metric keys of `sim --json`, in the order the table prints them, with the text row's label,
 /// scale and unit.
-const ROWS: [(&str, &str, f64, &str, usize); 7] = [
+const ROWS: [(&str, &str, f64, &str, usize); 8] = [
     ("rise_time_s", "rise time", 1.0, "s", 3),
     ("ss_peak_error_mm", "ss peak error", 1.0, "mm", 3),
     ("ss_rms_error_mm", "ss RMS error", 1.0, "mm", 3),
     ("mean_abs_du_v", "mean |du|", 1.0, "V", 4),
     ("saturated_fraction", "saturated", 100.0, "%", 1),
     ("supply_hat_final_pa", "p_s for B at end", 1e-5, "bar", 3),
+    ("mass_hat_final_kg", "M of law at end", 1.0, "kg", 3),
     ("wall_s", "wall per seed", 1.0, "s", 3),
 ];
 
@@ -75,6 +76,7 @@ pub fn run(model: &Model, seeds: u32, json: bool, out: &mut dyn Write) -> Result
             let wall_s = t.elapsed().as_secs_f64();
             let mut summary = serde_json::to_value(run.metrics.summary(run.metrics.cycles as u64, wall_s))?;
             summary["supply_hat_final_pa"] = crate::sim::final_supply_hat_pa(&run).into();
+            summary["mass_hat_final_kg"] = crate::sim::final_mass_hat_kg(&run).into();
             Ok(summary)
         })
         .collect::<Result<_>>()?;

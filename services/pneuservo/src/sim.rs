@@ -12,6 +12,11 @@ use crate::model::Model;
 use crate::sim_viewer::SimViewer;
 
 /// The trace as CSV text: header and one row per cycle.
+/// The law's M in the run's last cycle (M̂ where adapted), kg.
+pub fn final_mass_hat_kg(run: &Run) -> f64 {
+    run.records.last().map_or(f64::NAN, |r| r.control.mass_hat_kg)
+}
+
 /// The supply the law's B used in the run's last cycle (p̂_s where adapted), Pa absolute.
 pub fn final_supply_hat_pa(run: &Run) -> f64 {
     run.records.last().map_or(f64::NAN, |r| r.control.supply_hat_pa)
@@ -57,6 +62,7 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, viewer: Option<SimView
         let mut object = serde_json::to_value(m.summary(m.cycles as u64, wall_s))?;
         object["gains"] = serde_json::to_value(crate::design::GainsJson::new(&model.params, &run.gains))?;
         object["supply_hat_final_pa"] = final_supply_hat_pa(&run).into();
+        object["mass_hat_final_kg"] = final_mass_hat_kg(&run).into();
         writeln!(out, "{object}")?;
         return Ok(());
     }
@@ -76,6 +82,7 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, viewer: Option<SimView
     writeln!(out, "  mean |du|        {:.4} V", m.mean_abs_du_v)?;
     writeln!(out, "  saturated        {:.1} %", m.saturated_fraction * 100.0)?;
     writeln!(out, "  supply for B     {:.3} bar abs at the end (controller.adapt_supply: {})", final_supply_hat_pa(&run) / 1e5, p.controller.options.supply_adaptation.is_some())?;
+    writeln!(out, "  mass of the law  {:.3} kg at the end (controller.adapt_mass: {})", final_mass_hat_kg(&run), p.controller.options.mass_adaptation.is_some())?;
     writeln!(out, "  wall             {wall_s:.3} s ({:.0}x real time)", model.duration_s / wall_s.max(1e-9))?;
     writeln!(
         out,

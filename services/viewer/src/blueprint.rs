@@ -65,7 +65,8 @@ pub fn default_layout(live: bool) -> Layout {
         view("Chamber pressures [bar abs]", "/pressure", v),
         view("Valve commands [V]", "/valve", v),
         view("Friction [N]", "/friction", v),
-        view("Adaptation: supply p_s for B [bar abs]", "/adaptation", v),
+        view("Adaptation: supply p_s for B [bar abs]", "/adaptation/supply_hat", v),
+        view("Adaptation: mass M of the law [kg]", "/adaptation/mass_hat", v),
     ])
     .with_name("Actuator");
 

@@ -44,6 +44,8 @@ pub struct ViewerCycle {
     pub friction_true_n: f64,
     /// The supply pressure the law's B used (p̂_s where adapted), Pa absolute; NaN if not recorded.
     pub supply_hat_pa: f64,
+    /// The law's M (M̂ where adapted), kg; NaN if not recorded.
+    pub mass_hat_kg: f64,
     /// Sliding surface s1, m.
     pub s1_m: f64,
     /// Sliding surface s2, m/s.
@@ -75,6 +77,7 @@ impl ViewerCycle {
             friction_hat_n: f64::NAN,
             friction_true_n: f64::NAN,
             supply_hat_pa: f64::NAN,
+            mass_hat_kg: f64::NAN,
             s1_m: f64::NAN,
             s2_m_s: f64::NAN,
             s3_n: f64::NAN,
@@ -107,7 +110,7 @@ impl ViewerCycle {
             // What the controller actually used wins over the observer's estimate.
             v.friction_hat_n = t.friction_hat_n;
             (v.s1_m, v.s2_m_s, v.s3_n) = (t.s1_m, t.s2_m_s, t.s3_n);
-            v.supply_hat_pa = t.supply_hat_pa;
+            (v.supply_hat_pa, v.mass_hat_kg) = (t.supply_hat_pa, t.mass_hat_kg);
         }
         if let Some(s) = &c.status {
             v.latency_us = if s.command_latency_ns == NO_LATENCY { f64::NAN } else { s.command_latency_ns as f64 / 1e3 };

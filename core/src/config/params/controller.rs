@@ -48,6 +48,9 @@ pub struct ControlOptions {
     /// Some: B(x, p, sign u) uses the supply estimated online from the pressures
     /// ([`crate::control::supply_estimate`]) instead of `rig.supply_pressure_pa`.
     pub supply_adaptation: Option<SupplyAdaptationSpec>,
+    /// Some((M̂'s range in kg, period s)): the law's M estimated online
+    /// ([`crate::control::mass_estimate`]).
+    pub mass_adaptation: Option<([f64; 2], f64)>,
 }
 
 /// Controller settings; the gains are designed per trajectory by [`crate::control::gains::design`].
@@ -123,6 +126,7 @@ pub(super) fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &
             // Filled in by Params::new, which knows the sensors' delays.
             force_prediction: None,
             supply_adaptation: None,
+            mass_adaptation: None,
         },
         auto_shape: super::AutoShape {
             velocity_ratio: positive("controller.auto_velocity_ratio", c.auto_velocity_ratio)?,

@@ -137,6 +137,11 @@ impl Params {
                 supply_range_pa: uncertainty.supply_pa,
             });
         }
+        // d̂ is what the mass is read from: only the Kalman filter has it.
+        if config.controller.adapt_mass.unwrap_or(GainDefaults::of(controller.profile).adapt_mass) && estimator.kind == EstimatorKind::Kalman {
+            let range_kg = uncertainty.mass_scale.map(|s| s * rig.mass_kg);
+            controller.options.mass_adaptation = Some((range_kg, period.s));
+        }
         Ok(Params {
             rig,
             friction,

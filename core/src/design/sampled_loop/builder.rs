@@ -157,7 +157,8 @@ impl Builder {
         let friction_hat = if spec.disturbance_compensation { friction_hat + d_hat } else { friction_hat };
 
         // The MSS law, regulating to x1d = 0 (reference derivatives zero).
-        let (r1, r2, r3) = (rates.r1_per_s, rates.r2_n_s_per_m, rates.r3_per_s);
+        // As the law: τ2/θ2 keeps the velocity loop's rate with the law's M (M̂ when adapted).
+        let (r1, r2, r3) = (rates.r1_per_s, rates.r2_n_s_per_m * m / spec.model_mass_kg, rates.r3_per_s);
         let s2 = &x2 + &x * r1;
         let x2d_dot = &x2 * (-r1);
         let x3d = &x2d_dot * m + &friction_hat - &s2 * r2;

@@ -27,8 +27,10 @@ pub struct OperatingPoint {
 /// `dead_time_cycles` are the plant's valve (the force predictor keeps the model's in its spec).
 #[derive(Debug, Clone)]
 pub struct LoopSpec {
-    /// The model's mass (the law's M).
+    /// The law's M: the model's, or the plant's where the law adapts it.
     pub mass_kg: f64,
+    /// The model's mass (what the rates are designed for).
+    pub model_mass_kg: f64,
     /// The plant's mass.
     pub plant_mass_kg: f64,
     /// The plant's F_st and F_cl over the model's: its bristles decay 1/this as fast.
@@ -49,6 +51,9 @@ pub struct LoopSpec {
     /// The law's B uses the supply it estimates online (`controller.adapt_supply`): on a plant
     /// of another supply the converged law divides by that plant's B.
     pub adapts_supply: bool,
+    /// The law's M is estimated online (`controller.adapt_mass`): on a plant of another mass the
+    /// converged law uses that plant's M (the Kalman filter keeps the model's).
+    pub adapts_mass: bool,
     pub lugre: bool,
     pub friction_feedforward: bool,
     /// The law adds the Kalman filter's d̂ to F̂.
@@ -67,6 +72,7 @@ impl LoopSpec {
         let f = &params.friction;
         LoopSpec {
             mass_kg: params.rig.mass_kg,
+            model_mass_kg: params.rig.mass_kg,
             plant_mass_kg: params.rig.mass_kg,
             plant_friction_scale: 1.0,
             period_s: ts,
@@ -80,6 +86,7 @@ impl LoopSpec {
             plant_input_gain: InputGain::new(&params.rig),
             constant_b_hat: (!params.controller.options.state_input_gain).then_some(b_hat_n_per_s_v),
             adapts_supply: params.controller.options.supply_adaptation.is_some(),
+            adapts_mass: params.controller.options.mass_adaptation.is_some(),
             lugre: params.controller.kind == crate::config::ControllerKind::Lugre,
             friction_feedforward: params.controller.options.friction_feedforward,
             disturbance_compensation: params.controller.options.disturbance_compensation && params.estimator.kind == EstimatorKind::Kalman,
@@ -102,6 +109,9 @@ impl LoopSpec {
         spec.plant_input_gain = InputGain::new(&rig);
         if self.adapts_supply {
             spec.input_gain = spec.plant_input_gain;
+        }
+        if self.adapts_mass {
+            spec.mass_kg = spec.plant_mass_kg;
         }
         spec
     }

@@ -71,6 +71,7 @@ fn record_of(kind: u8, words: &[u64], text: String, losses: Vec<(String, u64, u6
             u_unsat_v: w.f(),
             friction_hat_n: w.f(),
             supply_hat_pa: w.f(),
+            mass_hat_kg: w.f(),
             mode: w.w(),
             trajectory_generation: w.w(),
             publish_count: w.u(),
