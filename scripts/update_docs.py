@@ -34,10 +34,19 @@ FIGURES = ["fig_rig_tuned_vs_auto.png", "fig_paper_gains.png", "fig5_sine_0.1hz.
 SEEDS = 6
 RIG = ["--sensors", "rig"]
 SINE_01 = "sine:0.15,0.1,0.1"
-FRICTION_X16 = [
-    "truth.friction.extend.static_force_n=48.0", "truth.friction.extend.coulomb_force_n=8.96",
-    "truth.friction.retract.static_force_n=40.0", "truth.friction.retract.coulomb_force_n=9.28",
-]
+# The model's F_st and F_cl (extend, retract), N: the friction rows scale these.
+MODEL_STATIC_MAP = {"extend": (30.0, 5.6), "retract": (25.0, 5.8)}
+
+
+def friction_scaled(scale: float) -> list[str]:
+    return [
+        f"truth.friction.{side}.{key}={round(value * scale, 6)}"
+        for side, (static_n, coulomb_n) in MODEL_STATIC_MAP.items()
+        for key, value in (("static_force_n", static_n), ("coulomb_force_n", coulomb_n))
+    ]
+
+
+FRICTION_X16 = friction_scaled(1.6)
 # (label, trajectory): the rig stand-in's scenarios with both controllers.
 RIG_SCENARIOS = [
     ("step 0.25 m", "step:0.25"),
@@ -57,6 +66,9 @@ RIG_PLANTS = [
     ("mass 2.5 kg", ["truth.rig.mass_kg=2.5"]),
     ("mass 5 kg", ["truth.rig.mass_kg=5.0"]),
     ("friction F_st, F_cl x1.6", FRICTION_X16),
+    ("friction F_st, F_cl x2", friction_scaled(2.0)),
+    ("friction F_st, F_cl x2, no friction estimate", [*friction_scaled(2.0), "controller.adapt_friction=false"]),
+    ("friction F_st, F_cl x0.5", friction_scaled(0.5)),
     ("valve lag x2 (6 ms)", ["truth.sensors.valve_time_constant_s=0.006"]),
     ("one more period of dead time", ["truth.sensors.valve_dead_time_s=0.00232"]),
     ("force prediction on (the model)", ["controller.force_prediction=true"]),

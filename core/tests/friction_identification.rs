@@ -55,6 +55,9 @@ fn the_cycle_recovers_every_parameter_and_tracks_far_better_than_the_defaults() 
             let mut c = config.clone();
             c.friction = friction.clone();
             c.sensors.seed = seed;
+            // The identification's own worth: the friction scale estimated online would mend
+            // part of the defaults' error (their peak is then 3.1 mm, not 30 % of it).
+            c.controller.adapt_friction = Some(false);
             let p = Params::designed(&c).expect("valid");
             let m = simulate(&p, &Trajectory::parse("sine:0.15,0.1,0.1").expect("spec"), None).expect("runs").metrics;
             rms += m.ss_rms_error_m / SEEDS as f64;

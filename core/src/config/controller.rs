@@ -155,6 +155,10 @@ pub struct ControllerConfig {
     /// Estimate the moving mass online from the Kalman filter's d̂ and use it as the law's M
     /// (needs the Kalman estimator). auto: true, tuned/paper: false.
     pub adapt_mass: Option<bool>,
+    /// Estimate the scale of F_st and F_cl online from the Kalman filter's d̂ and run both LuGre
+    /// models (the filter's and the observer's) with it (needs the Kalman estimator and its
+    /// friction model). auto: true, tuned/paper: false.
+    pub adapt_friction: Option<bool>,
     /// auto: (τ2/θ2) / (M τ1/θ1), the velocity loop's rate over the position loop's.
     pub auto_velocity_ratio: f64,
     /// auto: (τ3/θ3) / (τ1/θ1), the force loop's rate over the position loop's.
@@ -192,6 +196,7 @@ impl Default for ControllerConfig {
             force_prediction: false,
             adapt_supply: None,
             adapt_mass: None,
+            adapt_friction: None,
             auto_velocity_ratio: 4.0,
             auto_force_ratio: 7.0,
             auto_gain_margin: 1.0,

@@ -70,6 +70,8 @@ pub struct GainDefaults {
     pub adapt_supply: bool,
     /// `controller.adapt_mass`.
     pub adapt_mass: bool,
+    /// `controller.adapt_friction`.
+    pub adapt_friction: bool,
     /// `estimator.kind = "auto"` without a velocity sensor: Kalman (else the differentiator).
     pub kalman_estimator: bool,
     pub kalman_friction_model: bool,
@@ -86,6 +88,7 @@ impl GainDefaults {
         friction_feedforward: true,
         adapt_supply: true,
         adapt_mass: true,
+        adapt_friction: true,
         kalman_estimator: true,
         kalman_friction_model: true,
         disturbance_compensation_with_lugre: true,
@@ -98,6 +101,7 @@ impl GainDefaults {
         friction_feedforward: false,
         adapt_supply: false,
         adapt_mass: false,
+        adapt_friction: false,
         kalman_estimator: false,
         kalman_friction_model: false,
         disturbance_compensation_with_lugre: false,
@@ -184,6 +188,7 @@ pub fn rows() -> Vec<ProfileRow> {
         gain("controller.friction_feedforward", "", "", &|d| d.friction_feedforward.to_string()),
         gain("controller.adapt_supply", "", "", &|d| d.adapt_supply.to_string()),
         gain("controller.adapt_mass", "", "", &|d| d.adapt_mass.to_string()),
+        gain("controller.adapt_friction", "", "", &|d| d.adapt_friction.to_string()),
         gain("controller.disturbance_compensation", "", "", &|d| {
             if d.disturbance_compensation_with_lugre { "true with kind \"lugre\"".into() } else { "false".into() }
         }),

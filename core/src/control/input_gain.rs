@@ -7,6 +7,12 @@
 
 use crate::config::params::Rig;
 
+/// B_max of Eq. (19) at supply `ps`, N/(s V): areas, dead volumes, valve gains (charge, vent).
+fn max_n_per_s_v_of(gas: crate::model::gas::Gas, [a1, a2]: [f64; 2], [v10, v20]: [f64; 2], [h1, h2]: [f64; 2], ps: f64) -> f64 {
+    // Written as docs/design.md §4 orders the factors, so the bounds are the same bits as before.
+    gas.choked_beta * gas.heat_ratio * gas.sqrt_krt * ps * (h1 * a1 / v10 + h2 * a2 / v20)
+}
+
 /// B as a function of the measured state, with its bounds over the whole stroke (Eq. 19).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InputGain {
@@ -39,8 +45,7 @@ impl InputGain {
         let (ps, patm) = (rig.supply_pressure_pa, rig.atmosphere_pa);
         let scale = k * gas.sqrt_krt;
         let choked = gas.choked_beta;
-        // Written as docs/design.md §4 orders the factors, so the bounds are the same bits as before.
-        let max_n_per_s_v = choked * k * gas.sqrt_krt * ps * (h1 * a1 / v10 + h2 * a2 / v20);
+        let max_n_per_s_v = max_n_per_s_v_of(gas, [a1, a2], [v10, v20], [h1, h2], ps);
         let min_n_per_s_v = choked * k * gas.sqrt_krt * patm * gas.critical_ratio * (h1 * a1 / (v10 + a1 * l) + h2 * a2 / (v20 + a2 * l));
         InputGain {
             heat_ratio: k,
@@ -68,7 +73,8 @@ impl InputGain {
     /// The same chambers and valves at another supply (an estimate of it): B and B_max change,
     /// B_min (venting to the atmosphere at the far end) does not.
     pub fn set_supply_pa(&mut self, supply_pa: f64) {
-        self.max_n_per_s_v *= supply_pa / self.supply_pa;
+        self.max_n_per_s_v = max_n_per_s_v_of(self.gas, [self.area1_m2, self.area2_m2], [self.dead_volume1_m3, self.dead_volume2_m3],
+            [self.charge_gain_m2_per_v, self.vent_gain_m2_per_v], supply_pa);
         self.supply_pa = supply_pa;
     }
 

@@ -12,7 +12,9 @@
 //! update while |â| is below [`MIN_ACCEL_M_S2`] (a dead zone: a hold or a slow move says nothing
 //! of the mass), a memory of [`MEMORY_S`], and M̂ projected onto `[design.uncertainty]`'s mass range where the law reads it.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
+
+use crate::estimation::forgetting_least_squares::ForgettingLeastSquares;
 
 /// The lag of d̂ behind the force it estimates, s (the Kalman filter's disturbance bandwidth).
 pub const LAG_S: f64 = 0.05;
@@ -30,14 +32,11 @@ pub struct MassEstimator {
     model_mass_kg: f64,
     range_kg: [f64; 2],
     period_s: f64,
-    forgetting: f64,
     lagged_accel_m_s2: f64,
     lagged_sign: f64,
     last_velocity_m_s: Option<f64>,
     /// θ = [θ_a, θ_f, θ_0].
-    theta: Vector3<f64>,
-    /// The inverse information P.
-    covariance: Matrix3<f64>,
+    fit: ForgettingLeastSquares<3>,
 }
 
 impl MassEstimator {
@@ -47,18 +46,16 @@ impl MassEstimator {
             model_mass_kg,
             range_kg,
             period_s,
-            forgetting: (-period_s / MEMORY_S).exp(),
             lagged_accel_m_s2: 0.0,
             lagged_sign: 0.0,
             last_velocity_m_s: None,
-            theta: Vector3::zeros(),
-            covariance: Matrix3::identity() / (PRIOR_INFORMATION * period_s),
+            fit: ForgettingLeastSquares::new(PRIOR_INFORMATION * period_s, MEMORY_S, period_s),
         }
     }
 
     /// M̂, kg.
     pub fn mass_kg(&self) -> f64 {
-        (self.model_mass_kg + self.theta[0]).clamp(self.range_kg[0], self.range_kg[1])
+        (self.model_mass_kg + self.fit.theta()[0]).clamp(self.range_kg[0], self.range_kg[1])
     }
 
     /// One cycle on the estimated velocity, the reference's velocity and the Kalman filter's d̂.
@@ -77,26 +74,7 @@ impl MassEstimator {
         if self.lagged_accel_m_s2.abs() < MIN_ACCEL_M_S2 || reference_velocity_m_s.abs() < MIN_SPEED_M_S {
             return self.mass_kg();
         }
-        let x = Vector3::new(self.lagged_accel_m_s2, self.lagged_sign, 1.0);
-        let px = self.covariance * x;
-        let denominator = self.forgetting + (x.transpose() * px)[(0, 0)];
-        let gain = px / denominator;
-        let error = disturbance_hat_n - (x.transpose() * self.theta)[(0, 0)];
-        let theta = self.theta + gain * error;
-        let mut covariance = (self.covariance - gain * px.transpose()) / self.forgetting;
-        // Forgetting inflates P in a direction the regressors do not excite (a long stretch of one
-        // sign of v); kept at the prior's size, the fit cannot wind up.
-        let trace = covariance.trace();
-        let max_trace = 3.0 / (PRIOR_INFORMATION * self.period_s);
-        if trace > max_trace {
-            covariance *= max_trace / trace;
-        }
-        if theta.iter().chain(covariance.iter()).all(|v| v.is_finite()) {
-            // The fit itself is not projected (clamping one parameter of a least-squares fit lets
-            // the others wind up to make up for it); M̂ is, where it is read.
-            self.theta = theta;
-            self.covariance = covariance;
-        }
+        self.fit.update(&Vector3::new(self.lagged_accel_m_s2, self.lagged_sign, 1.0), disturbance_hat_n);
         self.mass_kg()
     }
 }

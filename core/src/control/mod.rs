@@ -12,6 +12,7 @@ pub mod prediction;
 pub mod safe_command;
 pub mod mass_estimate;
 pub mod supply_estimate;
+pub mod valve_lag;
 
 use crate::estimation::estimator::StateEstimate;
 use crate::model::friction::{FrictionEstimate, LugreModel};
@@ -221,7 +222,7 @@ mod tests {
     fn behind_the_reference_it_charges_chamber_1() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.u_v > 0.0 && out.u1_v > 2.5 && out.u2_v < 2.5);
         assert!((out.u1_v + out.u2_v - 5.0).abs() < 1e-12);
@@ -233,7 +234,7 @@ mod tests {
     fn non_finite_inputs_give_a_neutral_command() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.non_finite);
         assert_eq!((out.u_v, out.u1_v, out.u2_v), (0.0, 2.5, 2.5));
@@ -243,7 +244,7 @@ mod tests {
     fn saturation_is_reported_with_the_unsaturated_value() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.3, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0 };
+        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.saturated && out.u_unsat_v > 2.5 && out.u_v == 2.5);
     }

@@ -3,9 +3,7 @@
 //! commands already sent drive the valves, through their first-order lag. The law can compare
 //! x3d with the force those commands will have made instead of the force measured now.
 
-use std::collections::VecDeque;
-
-use crate::control::safe_command;
+use crate::control::valve_lag::CommandsInFlight;
 
 /// Validated with the controller's parameters; the predictor's own type.
 pub use crate::config::params::PredictionSpec;
@@ -30,39 +28,32 @@ impl PredictionSpec {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForcePredictor {
     spec: PredictionSpec,
-    /// Commands sent and not yet acting, newest first, V (u, not u1/u2).
-    in_flight_v: VecDeque<f64>,
-    /// The modelled valve output now, V.
-    valve_v: f64,
+    valves: CommandsInFlight,
 }
 
 impl ForcePredictor {
     pub fn new(spec: PredictionSpec) -> ForcePredictor {
-        ForcePredictor { spec, in_flight_v: VecDeque::from(vec![0.0; spec.dead_time_cycles]), valve_v: 0.0 }
+        ForcePredictor { spec, valves: CommandsInFlight::new(spec.dead_time_cycles, spec.valve_time_constant_s, spec.period_s) }
     }
 
     /// x3 at the time a command sent now starts acting, N: the measured `x3_n` plus what the
     /// commands in flight add through the valve's lag, with P(x, t) (`p_term_n_per_s`) held and
     /// `gain_n_per_s_v(sign)` the input gain for the valve output's sign.
     pub fn predict_n(&self, x3_n: f64, p_term_n_per_s: f64, gain_n_per_s_v: impl Fn(bool) -> f64) -> f64 {
-        let (ts, decay, carry) = (self.spec.period_s, self.spec.lag_decay(), self.spec.lag_carry_s());
+        let ts = self.spec.period_s;
         let mut x3 = x3_n;
-        let mut valve = self.valve_v;
-        for &u in self.in_flight_v.iter().rev() {
-            let integral = ts * u + (valve - u) * carry;
+        let mut valve = self.valves.valve_v();
+        for u in self.valves.next_first() {
+            let integral = self.valves.period_integral_v_s(valve, u);
             x3 += ts * p_term_n_per_s + gain_n_per_s_v(integral > 0.0) * integral;
-            valve = u + (valve - u) * decay;
+            valve = self.valves.after_period_v(valve, u);
         }
         x3
     }
 
     /// Records the command sent this cycle; the oldest in flight acts over the coming period.
     pub fn record(&mut self, u_v: f64) {
-        // The law already applies `safe_command` before recording; a caller that does not gets the same rule.
-        let u_v = if safe_command::is_finite(u_v) { u_v } else { safe_command::SAFE_U_V };
-        self.in_flight_v.push_front(u_v);
-        let acting = self.in_flight_v.pop_back().unwrap_or(u_v);
-        self.valve_v = acting + (self.valve_v - acting) * self.spec.lag_decay();
+        self.valves.record(u_v);
     }
 }
 
@@ -97,7 +88,7 @@ mod tests {
         }
         // The step reached the valve two periods ago: 1 - e^(-2 Ts/τ).
         let expected = 1.0 - (-2e-3f64 / 0.003).exp();
-        assert!((p.valve_v - expected).abs() < 1e-12, "{} vs {expected}", p.valve_v);
+        assert!((p.valves.valve_v() - expected).abs() < 1e-12, "{} vs {expected}", p.valves.valve_v());
         // Over the coming period it moves on toward 1: ∫ = Ts - (1 - v) τ (1 - e^(-Ts/τ)).
         let predicted = p.predict_n(0.0, 0.0, |_| 1.0);
         let integral = 1e-3 - (1.0 - expected) * 0.003 * (1.0 - (-1e-3f64 / 0.003).exp());

@@ -23,9 +23,8 @@
 //! shows up as an effective supply: p̂_s is an input-gain estimate in the supply's units, and
 //! θ_B = B(p̂_s) / B(p_s) is what the trace calls the input-gain scale.
 
-use std::collections::VecDeque;
-
-use crate::control::safe_command;
+use crate::control::input_gain::InputGain;
+use crate::control::valve_lag::CommandsInFlight;
 use crate::model::gas::{valve_pair_v, Gas, Valve};
 use crate::config::params::{Rig, SupplyAdaptationSpec};
 
@@ -68,17 +67,14 @@ pub struct SupplyEstimator {
     gas: Gas,
     valve: Valve,
     area_m2: [f64; 2],
-    dead_volume_m3: [f64; 2],
-    stroke_m: f64,
+    /// The chambers' geometry (their volumes).
+    chambers: InputGain,
     supply_hat_pa: f64,
     information: f64,
     forgetting: f64,
     updates: u64,
-    /// u sent and not yet acting, newest first, V.
-    in_flight_v: VecDeque<f64>,
-    /// The modelled valve output (u) now, V.
-    valve_u_v: f64,
-    /// Its mean over the period that is running, V.
+    valves: CommandsInFlight,
+    /// The modelled valve output's (u) mean over the period that is running, V.
     period_mean_u_v: f64,
     last: Option<Measured>,
     window_start: Option<Measured>,
@@ -100,14 +96,12 @@ impl SupplyEstimator {
                 atmosphere_pa: rig.atmosphere_pa,
             },
             area_m2: [rig.area1_m2, rig.area2_m2],
-            dead_volume_m3: [rig.dead_volume1_m3, rig.dead_volume2_m3],
-            stroke_m: rig.stroke_m,
+            chambers: InputGain::new(rig),
             supply_hat_pa: rig.supply_pressure_pa.clamp(spec.supply_range_pa[0], spec.supply_range_pa[1]),
             information: PRIOR_INFORMATION,
             forgetting: (1.0 - window_s / MEMORY_S).clamp(0.5, 1.0),
             updates: 0,
-            in_flight_v: VecDeque::from(vec![0.0; spec.dead_time_cycles]),
-            valve_u_v: 0.0,
+            valves: CommandsInFlight::new(spec.dead_time_cycles, spec.valve_time_constant_s, spec.period_s),
             period_mean_u_v: 0.0,
             last: None,
             window_start: None,
@@ -122,9 +116,8 @@ impl SupplyEstimator {
     }
 
     fn volume_m3(&self, chamber: usize, x_m: f64) -> f64 {
-        let x = x_m.clamp(0.0, self.stroke_m);
-        let travel = if chamber == 0 { x } else { self.stroke_m - x };
-        self.dead_volume_m3[chamber] + self.area_m2[chamber] * travel
+        let (v1, v2) = self.chambers.volumes_m3(x_m);
+        if chamber == 0 { v1 } else { v2 }
     }
 
     /// k R T ṁ / V, Pa/s: a chamber's pressure rate from the valve's flow at supply `ps`.
@@ -145,13 +138,11 @@ impl SupplyEstimator {
         if let Some(last) = self.last {
             self.accumulate(&last, &now);
         }
-        if self.window_start.is_none() {
-            self.window_start = Some(now);
-            self.window_cycles = 0;
-            self.predicted_pa = [0.0; 2];
-            self.sensitivity = [0.0; 2];
-        } else if self.window_cycles >= WINDOW_CYCLES {
+        let window_full = self.window_cycles >= WINDOW_CYCLES;
+        if window_full {
             self.close_window(&now);
+        }
+        if window_full || self.window_start.is_none() {
             self.window_start = Some(now);
             self.window_cycles = 0;
             self.predicted_pa = [0.0; 2];
@@ -209,20 +200,7 @@ impl SupplyEstimator {
 
     /// Every cycle, after the law: the command sent, which acts after the dead time.
     pub fn record(&mut self, u_v: f64) {
-        let u_v = if safe_command::is_finite(u_v) { u_v } else { safe_command::SAFE_U_V };
-        self.in_flight_v.push_front(u_v);
-        let acting = self.in_flight_v.pop_back().unwrap_or(u_v);
-        let tau = self.spec.valve_time_constant_s;
-        let ts = self.spec.period_s;
-        if tau > 0.0 {
-            let decay = (-ts / tau).exp();
-            // Mean of acting + (v0 - acting) e^(-t/τ) over the period.
-            self.period_mean_u_v = acting + (self.valve_u_v - acting) * tau * (1.0 - decay) / ts;
-            self.valve_u_v = acting + (self.valve_u_v - acting) * decay;
-        } else {
-            self.period_mean_u_v = acting;
-            self.valve_u_v = acting;
-        }
+        self.period_mean_u_v = self.valves.record(u_v);
     }
 }
 

@@ -1,12 +1,13 @@
 //! State estimators: measured position and pressures → x1, x2, x3 = p1 A1 - p2 A2.
 
 use crate::model::friction::LugreObserver;
+use crate::estimation::friction_scale::FrictionScaleEstimator;
 use crate::estimation::kalman::KalmanVelocity;
 use crate::config::params::{EstimatorKind, EstimatorSetup, Rig};
 use crate::model::sensor::SensorReading;
 
 /// The controller's view of the state.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StateEstimate {
     /// x1: position, m.
     pub x1_m: f64,
@@ -19,6 +20,14 @@ pub struct StateEstimate {
     /// The Kalman filter's disturbance d̂ (M v̇ = x3 - F_model - d: friction, or with the filter's
     /// friction model only that model's error), N; 0 from the other estimators.
     pub disturbance_hat_n: f64,
+    /// θ̂_F: the scale of F_st and F_cl the friction models run with (1: the model's).
+    pub friction_scale_hat: f64,
+}
+
+impl Default for StateEstimate {
+    fn default() -> StateEstimate {
+        StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 0.0, p2_pa: 0.0, disturbance_hat_n: 0.0, friction_scale_hat: 1.0 }
+    }
 }
 
 /// A causal 2nd-order Butterworth low-pass, bilinear transform with the cut-off prewarped.
@@ -74,6 +83,8 @@ pub struct Estimator {
     kalman: KalmanVelocity,
     /// The Kalman filter's friction model: a LuGre observer with τz = 0 on the filter's velocity.
     kalman_friction: Option<LugreObserver>,
+    /// Some: F_st and F_cl are scaled online; with the unscaled model the fit measures against.
+    friction_scale: Option<(FrictionScaleEstimator, LugreObserver)>,
     last_position_m: Option<f64>,
     /// The period the filters were discretised for, s: every step is one of these.
     ts_s: f64,
@@ -89,6 +100,9 @@ impl Estimator {
             low_pass: Butterworth2::new(setup.cutoff_hz, ts_s),
             kalman: KalmanVelocity::new(&setup.kalman, rig.mass_kg, ts_s),
             kalman_friction: setup.kalman_friction.map(|f| LugreObserver::new(f.model, 0.0).with_bound(f.bound_n)),
+            friction_scale: setup.kalman_friction.and_then(|f| {
+                f.scale_range.map(|range| (FrictionScaleEstimator::new(range, ts_s), LugreObserver::new(f.model, 0.0).with_bound(f.bound_n)))
+            }),
             last_position_m: None,
             ts_s,
         }
@@ -103,6 +117,7 @@ impl Estimator {
         let ts_s = self.ts_s;
         let x3_n = reading.p1_pa * self.area1_m2 - reading.p2_pa * self.area2_m2;
         let mut disturbance_hat_n = 0.0;
+        let mut friction_scale_hat = 1.0;
         let velocity = match self.kind {
             EstimatorKind::Measured => reading.velocity_m_s,
             EstimatorKind::Differentiator => {
@@ -113,12 +128,21 @@ impl Estimator {
             EstimatorKind::Kalman => {
                 // The friction of the last velocity estimate: the filter's prediction needs the
                 // force over the coming period before it has this cycle's velocity.
+                let last_velocity_m_s = self.kalman.velocity_m_s();
                 let friction_n = match self.kalman_friction.as_mut() {
-                    Some(model) => model.step(self.kalman.velocity_m_s(), 0.0, ts_s).friction_hat_n,
+                    Some(model) => model.step(last_velocity_m_s, 0.0, ts_s).friction_hat_n,
                     None => 0.0,
                 };
                 let kalman = self.kalman.step(reading.position_m, x3_n - friction_n);
                 disturbance_hat_n = kalman.disturbance_n;
+                if let (Some((estimate, unscaled)), Some(scaled)) = (self.friction_scale.as_mut(), self.kalman_friction.as_mut()) {
+                    // σ2 v is not scaled: the fit sees the part that is.
+                    let viscous_n = unscaled.model().set(last_velocity_m_s).viscous_n_s_per_m * last_velocity_m_s;
+                    let model_n = unscaled.step(last_velocity_m_s, 0.0, ts_s).friction_hat_n - viscous_n;
+                    friction_scale_hat = estimate.step(last_velocity_m_s, model_n, friction_n - viscous_n, disturbance_hat_n);
+                    // The next cycle's prediction runs on the scaled map; ŵ is kept.
+                    scaled.set_model(unscaled.model().with_static_map_scaled(friction_scale_hat));
+                }
                 kalman.velocity_m_s
             }
         };
@@ -130,6 +154,7 @@ impl Estimator {
             p1_pa: reading.p1_pa,
             p2_pa: reading.p2_pa,
             disturbance_hat_n,
+            friction_scale_hat,
         }
     }
 }

@@ -2,4 +2,6 @@
 //! velocity filter.
 
 pub mod estimator;
+pub mod forgetting_least_squares;
+pub mod friction_scale;
 pub mod kalman;

@@ -40,6 +40,16 @@ impl LugreModel {
         }
     }
 
+    /// The model with F_st and F_cl of both directions × `scale` (σ0, σ1, v_s, n and σ2 kept).
+    pub fn with_static_map_scaled(&self, scale: f64) -> LugreModel {
+        let mut scaled = *self;
+        for set in [&mut scaled.extend, &mut scaled.retract] {
+            set.static_force_n *= scale;
+            set.coulomb_force_n *= scale;
+        }
+        scaled
+    }
+
     /// The larger break-away force of the two directions, N.
     pub fn max_static_force_n(&self) -> f64 {
         self.extend.static_force_n.max(self.retract.static_force_n)
@@ -118,6 +128,15 @@ impl LugreObserver {
 
     pub fn bristle_hat_m(&self) -> f64 {
         self.bristle_hat_m
+    }
+
+    pub fn model(&self) -> &LugreModel {
+        &self.model
+    }
+
+    /// Runs on another model from now on, its state ŵ kept (a scaled static map).
+    pub fn set_model(&mut self, model: LugreModel) {
+        self.model = model;
     }
 
     /// The observer with its state ŵ carried over from another (a live change of τz or the

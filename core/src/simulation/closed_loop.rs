@@ -52,6 +52,7 @@ impl CycleRecord {
             friction_true_n: self.truth.friction_n,
             supply_hat_pa: self.control.supply_hat_pa,
             mass_hat_kg: self.control.mass_hat_kg,
+            friction_scale_hat: self.estimate.friction_scale_hat,
         }
     }
 

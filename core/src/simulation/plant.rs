@@ -163,7 +163,8 @@ impl Plant {
         if self.drift.is_empty() {
             return;
         }
-        let mut model = self.base.clone();
+        // Each key sets its values from the base's, in place (no copy of the model per period).
+        let model = &mut self.model;
         for d in &self.drift {
             let value = d.value_at(self.elapsed_s);
             match d.key {
@@ -172,15 +173,9 @@ impl Plant {
                     model.valve.supply_pa = value;
                 }
                 DriftKey::MassKg => model.rig.mass_kg = value,
-                DriftKey::FrictionScale => {
-                    for set in [&mut model.friction.extend, &mut model.friction.retract] {
-                        set.static_force_n *= value;
-                        set.coulomb_force_n *= value;
-                    }
-                }
+                DriftKey::FrictionScale => model.friction = self.base.friction.with_static_map_scaled(value),
             }
         }
-        self.model = model;
     }
 
     pub fn model(&self) -> &CylinderModel {

@@ -29,15 +29,17 @@ pub struct TraceRow {
     pub supply_hat_pa: f64,
     /// The law's M (M̂ when `controller.adapt_mass`), kg.
     pub mass_hat_kg: f64,
+    /// The scale of F_st and F_cl the LuGre models ran with (θ̂_F when `controller.adapt_friction`).
+    pub friction_scale_hat: f64,
 }
 
 /// The CSV header, columns in the order [`TraceRow::write_csv`] writes them.
 pub const CSV_HEADER: &str =
-    "t_s,x_ref_m,x_m,v_m_s,p1_pa,p2_pa,u_v,friction_hat_n,x_true_m,v_true_m_s,friction_true_n,u1_v,u2_v,u_unsat_v,s1_m,s2_m_s,s3_n,supply_hat_pa,mass_hat_kg";
+    "t_s,x_ref_m,x_m,v_m_s,p1_pa,p2_pa,u_v,friction_hat_n,x_true_m,v_true_m_s,friction_true_n,u1_v,u2_v,u_unsat_v,s1_m,s2_m_s,s3_n,supply_hat_pa,mass_hat_kg,friction_scale_hat";
 
 /// The names of the columns of [`CSV_HEADER`], in the order of [`TraceRow::values`] (the
 /// Parquet export's float columns).
-pub const COLUMNS: [&str; 19] = [
+pub const COLUMNS: [&str; 20] = [
     "t_s",
     "x_ref_m",
     "x_m",
@@ -57,6 +59,7 @@ pub const COLUMNS: [&str; 19] = [
     "s3_n",
     "supply_hat_pa",
     "mass_hat_kg",
+    "friction_scale_hat",
 ];
 
 /// The CSV text of a run: the header, then one line per row. `pneuservo sim --csv` and
@@ -72,7 +75,7 @@ pub fn to_csv<'a>(rows: impl IntoIterator<Item = &'a TraceRow>) -> String {
 
 impl TraceRow {
     /// The row's values in the order of [`COLUMNS`].
-    pub fn values(&self) -> [f64; 19] {
+    pub fn values(&self) -> [f64; 20] {
         [
             self.t_s,
             self.x_ref_m,
@@ -93,6 +96,7 @@ impl TraceRow {
             self.s3_n,
             self.supply_hat_pa,
             self.mass_hat_kg,
+            self.friction_scale_hat,
         ]
     }
 
@@ -136,6 +140,7 @@ mod tests {
             friction_true_n: 0.0,
             supply_hat_pa: 5e5,
             mass_hat_kg: 0.5,
+            friction_scale_hat: 1.0,
         };
         let mut s = String::new();
         row.write_csv(&mut s);

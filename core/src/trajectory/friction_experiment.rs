@@ -37,7 +37,11 @@ pub enum ExperimentStage {
 /// its delay margin (with the margin the loop is too soft to follow the fast passes steadily).
 /// Stage 2: MSS + LuGre on the configured design (delay margin kept): with a roughly right
 /// friction model it slides steadily on the falling Stribeck branch, where plain MSS cannot.
+/// Both keep the friction's scale fixed (`controller.adapt_friction = false`).
 pub fn experiment_controller(config: &mut crate::config::Config, stage: ExperimentStage) {
+    // The passes measure the friction against the configured map: a scale estimated online
+    // would move the map under the measurement.
+    config.controller.adapt_friction = Some(false);
     match stage {
         ExperimentStage::PassesAndRamps => {
             config.controller.kind = crate::config::ControllerKind::Mss;

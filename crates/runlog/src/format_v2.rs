@@ -5,11 +5,12 @@
 //! other record decodes as it is.
 
 use pneuservo_interfaces::{
-    CommandFlags, CycleFlags, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand,
+    CommandFlags, CycleFlags, CycleHeader, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand,
 };
 use serde::Deserialize;
 
 use crate::format_v3::TraceV3;
+use crate::format_v4::StateV4;
 use crate::record::{LoggerStats, Record, TrajectoryRecord};
 
 /// The version this module reads.
@@ -32,7 +33,7 @@ struct Command {
 enum RecordV2 {
     Measurement(Measurement),
     Truth(PlantTruth),
-    State(EstimatorState),
+    State(StateV4),
     Friction(ObserverFriction),
     Command(Command),
     Trace(TraceV3),
@@ -46,7 +47,7 @@ impl From<RecordV2> for Record {
         match r {
             RecordV2::Measurement(s) => Record::Measurement(s),
             RecordV2::Truth(s) => Record::Truth(s),
-            RecordV2::State(s) => Record::State(s),
+            RecordV2::State(s) => Record::State(s.into()),
             RecordV2::Friction(s) => Record::Friction(s),
             RecordV2::Command(c) => Record::Command(ValveCommand {
                 header: c.header,
@@ -89,7 +90,7 @@ mod tests {
     enum WrittenV2 {
         _Measurement(Measurement),
         _Truth(PlantTruth),
-        _State(EstimatorState),
+        _State(StateV4),
         _Friction(ObserverFriction),
         Command(CommandV2),
         _Trace(TraceV3),

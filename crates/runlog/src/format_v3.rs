@@ -2,11 +2,13 @@
 //! sample: its `ControllerTrace` had no `supply_hat_pa` and `mass_hat_kg` (the law then always
 //! used the model's supply and mass, which the header's config names; the fields read as NaN,
 //! "not recorded").
-//! Version 2's trace is the same as version 3's ([`crate::format_v2`] uses [`TraceV3`]).
+//! Version 2's trace is the same as version 3's ([`crate::format_v2`] uses [`TraceV3`]); both
+//! have version 4's `EstimatorState` ([`StateV4`]).
 
-use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
+use pneuservo_interfaces::{ControllerTrace, CycleHeader, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
 use serde::{Deserialize, Serialize};
 
+use crate::format_v4::StateV4;
 use crate::record::{ChangeRecord, LoggerStats, Record, TrajectoryRecord};
 
 /// The version this module reads.
@@ -67,7 +69,7 @@ impl From<TraceV3> for ControllerTrace {
 enum RecordV3 {
     Measurement(Measurement),
     Truth(PlantTruth),
-    State(EstimatorState),
+    State(StateV4),
     Friction(ObserverFriction),
     Command(ValveCommand),
     Trace(TraceV3),
@@ -82,7 +84,7 @@ impl From<RecordV3> for Record {
         match r {
             RecordV3::Measurement(s) => Record::Measurement(s),
             RecordV3::Truth(s) => Record::Truth(s),
-            RecordV3::State(s) => Record::State(s),
+            RecordV3::State(s) => Record::State(s.into()),
             RecordV3::Friction(s) => Record::Friction(s),
             RecordV3::Command(c) => Record::Command(c),
             RecordV3::Trace(t) => Record::Trace(t.into()),
@@ -107,7 +109,7 @@ mod tests {
     enum WrittenV3 {
         _Measurement(Measurement),
         _Truth(PlantTruth),
-        _State(EstimatorState),
+        _State(StateV4),
         _Friction(ObserverFriction),
         _Command(ValveCommand),
         Trace(TraceV3),

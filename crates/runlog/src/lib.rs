@@ -20,6 +20,7 @@ mod counts;
 mod error;
 mod format_v2;
 mod format_v3;
+mod format_v4;
 mod frame;
 mod header;
 mod join;

@@ -49,6 +49,7 @@ impl JoinedCycle {
             friction_true_n,
             supply_hat_pa: tr.supply_hat_pa,
             mass_hat_kg: tr.mass_hat_kg,
+            friction_scale_hat: s.friction_scale_hat,
         })
     }
 

@@ -14,7 +14,7 @@ use crate::model::Model;
 
 /// The metric keys of `sim --json`, in the order the table prints them, with the text row's label,
 /// scale and unit.
-const ROWS: [(&str, &str, f64, &str, usize); 8] = [
+const ROWS: [(&str, &str, f64, &str, usize); 9] = [
     ("rise_time_s", "rise time", 1.0, "s", 3),
     ("ss_peak_error_mm", "ss peak error", 1.0, "mm", 3),
     ("ss_rms_error_mm", "ss RMS error", 1.0, "mm", 3),
@@ -22,6 +22,7 @@ const ROWS: [(&str, &str, f64, &str, usize); 8] = [
     ("saturated_fraction", "saturated", 100.0, "%", 1),
     ("supply_hat_final_pa", "p_s for B at end", 1e-5, "bar", 3),
     ("mass_hat_final_kg", "M of law at end", 1.0, "kg", 3),
+    ("friction_scale_hat_final", "friction scale", 1.0, "x", 3),
     ("wall_s", "wall per seed", 1.0, "s", 3),
 ];
 
@@ -77,6 +78,7 @@ pub fn run(model: &Model, seeds: u32, json: bool, out: &mut dyn Write) -> Result
             let mut summary = serde_json::to_value(run.metrics.summary(run.metrics.cycles as u64, wall_s))?;
             summary["supply_hat_final_pa"] = crate::sim::final_supply_hat_pa(&run).into();
             summary["mass_hat_final_kg"] = crate::sim::final_mass_hat_kg(&run).into();
+            summary["friction_scale_hat_final"] = crate::sim::final_friction_scale_hat(&run).into();
             Ok(summary)
         })
         .collect::<Result<_>>()?;

@@ -11,7 +11,6 @@ use pneuservo_core::simulation::trace::to_csv;
 use crate::model::Model;
 use crate::sim_viewer::SimViewer;
 
-/// The trace as CSV text: header and one row per cycle.
 /// The law's M in the run's last cycle (M̂ where adapted), kg.
 pub fn final_mass_hat_kg(run: &Run) -> f64 {
     run.records.last().map_or(f64::NAN, |r| r.control.mass_hat_kg)
@@ -22,6 +21,12 @@ pub fn final_supply_hat_pa(run: &Run) -> f64 {
     run.records.last().map_or(f64::NAN, |r| r.control.supply_hat_pa)
 }
 
+/// The scale of F_st and F_cl the LuGre models ran with in the run's last cycle (θ̂_F where adapted).
+pub fn final_friction_scale_hat(run: &Run) -> f64 {
+    run.records.last().map_or(f64::NAN, |r| r.estimate.friction_scale_hat)
+}
+
+/// The trace as CSV text: header and one row per cycle.
 pub fn trace_csv(run: &Run) -> String {
     let rows: Vec<_> = run.records.iter().map(|r| r.trace_row()).collect();
     to_csv(&rows)
@@ -63,6 +68,7 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, viewer: Option<SimView
         object["gains"] = serde_json::to_value(crate::design::GainsJson::new(&model.params, &run.gains))?;
         object["supply_hat_final_pa"] = final_supply_hat_pa(&run).into();
         object["mass_hat_final_kg"] = final_mass_hat_kg(&run).into();
+        object["friction_scale_hat_final"] = final_friction_scale_hat(&run).into();
         writeln!(out, "{object}")?;
         return Ok(());
     }
@@ -83,6 +89,8 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, viewer: Option<SimView
     writeln!(out, "  saturated        {:.1} %", m.saturated_fraction * 100.0)?;
     writeln!(out, "  supply for B     {:.3} bar abs at the end (controller.adapt_supply: {})", final_supply_hat_pa(&run) / 1e5, p.controller.options.supply_adaptation.is_some())?;
     writeln!(out, "  mass of the law  {:.3} kg at the end (controller.adapt_mass: {})", final_mass_hat_kg(&run), p.controller.options.mass_adaptation.is_some())?;
+    let adapts_friction = p.estimator.kalman_friction.is_some_and(|f| f.scale_range.is_some());
+    writeln!(out, "  friction scale   {:.3} x F_st, F_cl at the end (controller.adapt_friction: {adapts_friction})", final_friction_scale_hat(&run))?;
     writeln!(out, "  wall             {wall_s:.3} s ({:.0}x real time)", model.duration_s / wall_s.max(1e-9))?;
     writeln!(
         out,

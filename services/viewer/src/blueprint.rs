@@ -67,6 +67,7 @@ pub fn default_layout(live: bool) -> Layout {
         view("Friction [N]", "/friction", v),
         view("Adaptation: supply p_s for B [bar abs]", "/adaptation/supply_hat", v),
         view("Adaptation: mass M of the law [kg]", "/adaptation/mass_hat", v),
+        view("Adaptation: friction scale of F_st, F_cl", "/adaptation/friction_scale", v),
     ])
     .with_name("Actuator");
 

@@ -46,6 +46,8 @@ pub struct ViewerCycle {
     pub supply_hat_pa: f64,
     /// The law's M (M̂ where adapted), kg; NaN if not recorded.
     pub mass_hat_kg: f64,
+    /// The scale of F_st and F_cl the LuGre models ran with (θ̂_F where adapted); NaN if not recorded.
+    pub friction_scale_hat: f64,
     /// Sliding surface s1, m.
     pub s1_m: f64,
     /// Sliding surface s2, m/s.
@@ -78,6 +80,7 @@ impl ViewerCycle {
             friction_true_n: f64::NAN,
             supply_hat_pa: f64::NAN,
             mass_hat_kg: f64::NAN,
+            friction_scale_hat: f64::NAN,
             s1_m: f64::NAN,
             s2_m_s: f64::NAN,
             s3_n: f64::NAN,
@@ -96,7 +99,7 @@ impl ViewerCycle {
             (v.x_true_m, v.v_true_m_s, v.friction_true_n) = (t.x_m, t.v_m_s, t.friction_n);
         }
         if let Some(s) = &c.state {
-            v.v_hat_m_s = s.x2_m_s;
+            (v.v_hat_m_s, v.friction_scale_hat) = (s.x2_m_s, s.friction_scale_hat);
         }
         if let Some(f) = &c.friction {
             v.friction_hat_n = f.friction_hat_n;

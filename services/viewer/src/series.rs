@@ -62,6 +62,7 @@ pub const SERIES: &[Series] = &[
     Series { path: "friction/true", name: "F true [N]", color: GREEN, unit: "N", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.friction_true_n },
     Series { path: "adaptation/supply_hat", name: "p_s estimated [bar abs]", color: AMBER, unit: "bar", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.supply_hat_pa / PA_PER_BAR },
     Series { path: "adaptation/mass_hat", name: "M estimated [kg]", color: CYAN, unit: "kg", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.mass_hat_kg },
+    Series { path: "adaptation/friction_scale", name: "F_st, F_cl scale estimated [x model]", color: MAGENTA, unit: "x model", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.friction_scale_hat },
     Series { path: "surface/s1", name: "s1 [mm]", color: CYAN, unit: "mm", aggregation: Aggregation::MinMax, peak_over_decimation: false, value: |c| c.s1_m * MM_PER_M },
     Series { path: "surface/s2", name: "s2 [m/s]", color: CYAN, unit: "m/s", aggregation: Aggregation::MinMax, peak_over_decimation: false, value: |c| c.s2_m_s },
     Series { path: "surface/s3", name: "s3 [N]", color: CYAN, unit: "N", aggregation: Aggregation::MinMax, peak_over_decimation: false, value: |c| c.s3_n },

@@ -37,6 +37,7 @@ fn values(contents: &RrdContents, path: &str) -> Vec<f64> {
 }
 
 const OFFLINE_SERIES: &[&str] = &[
+    "adaptation/friction_scale",
     "adaptation/mass_hat",
     "adaptation/supply_hat",
     "error/measured",
@@ -106,6 +107,7 @@ fn the_recording_carries_the_default_blueprint() {
     assert_eq!(
         views,
         [
+            "Adaptation: friction scale of F_st, F_cl",
             "Adaptation: mass M of the law [kg]",
             "Adaptation: supply p_s for B [bar abs]",
             "Chamber pressures [bar abs]",
@@ -237,8 +239,8 @@ fn a_live_blueprint_gives_every_time_series_view_a_trailing_window() {
     let contents = read_rrd(&path).expect("decode");
     assert_eq!(contents.blueprint_stores.len(), 1, "properties go into the layout's own blueprint store");
     assert_eq!(contents.blueprint_activations, vec![(true, true)]);
-    assert_eq!(contents.views.get("TimeSeries").map(Vec::len), Some(13));
-    assert_eq!(contents.view_properties.get("VisibleTimeRanges"), Some(&13));
+    assert_eq!(contents.views.get("TimeSeries").map(Vec::len), Some(14));
+    assert_eq!(contents.view_properties.get("VisibleTimeRanges"), Some(&14));
     let window = trailing_window(Duration::from_millis(2500));
     assert_eq!(window.0.timeline.as_str(), "cycle_time");
 }

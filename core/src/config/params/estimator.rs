@@ -52,6 +52,9 @@ pub struct KalmanFriction {
     pub model: LugreModel,
     /// |F| bound, N: the observer's `friction_bound_n`.
     pub bound_n: f64,
+    /// Some(range): F_st and F_cl are scaled online within this range
+    /// (`controller.adapt_friction`, [`crate::estimation::friction_scale`]).
+    pub scale_range: Option<[f64; 2]>,
 }
 
 /// The friction observer's settings besides τz.
@@ -108,7 +111,7 @@ pub(super) fn estimator(
     let adc_step_m = if sensors.adc_bits == 0 { 0.0 } else { (adc_max_m - adc_min_m) / ((1u64 << sensors.adc_bits) - 1) as f64 };
     let sensor_noise_m = (sensors.position_noise_m.powi(2) + adc_step_m.powi(2) / 12.0).sqrt().max(1e-6);
     let with_friction = e.kalman_friction_model.unwrap_or(GainDefaults::of(config.controller.profile).kalman_friction_model);
-    let kalman_friction = with_friction.then_some(KalmanFriction { model: *friction, bound_n: observer.friction_bound_n });
+    let kalman_friction = with_friction.then_some(KalmanFriction { model: *friction, bound_n: observer.friction_bound_n, scale_range: None });
     // With the friction model d is only the model error and the force is known to the pressure
     // noise; without, d is all the friction and must move as fast as it does at a reversal.
     let (accel_default, disturbance_default) = if with_friction { (0.03, 3.0) } else { (1.0, 300.0) };

@@ -142,6 +142,13 @@ impl Params {
             let range_kg = uncertainty.mass_scale.map(|s| s * rig.mass_kg);
             controller.options.mass_adaptation = Some((range_kg, period.s));
         }
+        let mut estimator = estimator;
+        // d̂ is what the scale is read from, against the filter's own friction model.
+        if config.controller.adapt_friction.unwrap_or(GainDefaults::of(controller.profile).adapt_friction) && estimator.kind == EstimatorKind::Kalman {
+            if let Some(f) = estimator.kalman_friction.as_mut() {
+                f.scale_range = Some(uncertainty.friction_scale);
+            }
+        }
         Ok(Params {
             rig,
             friction,

@@ -235,7 +235,7 @@ fn lugre_observer(
     correction: &DVector<f64>,
     next: &mut Vec<(usize, DVector<f64>)>,
 ) -> (DVector<f64>, DVector<f64>) {
-    let a = point.bristle_decay_per_s;
+    let a = point.bristle_decay_per_s / spec.observer_friction_scale;
     let mut w_hat = DVector::zeros(x2.len());
     w_hat[w] = 1.0;
     let rate = x2 - &w_hat * a - correction;

@@ -54,6 +54,11 @@ pub struct LoopSpec {
     /// The law's M is estimated online (`controller.adapt_mass`): on a plant of another mass the
     /// converged law uses that plant's M (the Kalman filter keeps the model's).
     pub adapts_mass: bool,
+    /// F_st and F_cl are scaled online (`controller.adapt_friction`): on a plant of another
+    /// friction the converged observers run that plant's static map.
+    pub adapts_friction: bool,
+    /// The scale of the static map the observers run (their bristles decay as σ0|v|/(scale q)).
+    pub observer_friction_scale: f64,
     pub lugre: bool,
     pub friction_feedforward: bool,
     /// The law adds the Kalman filter's d̂ to F̂.
@@ -87,6 +92,8 @@ impl LoopSpec {
             constant_b_hat: (!params.controller.options.state_input_gain).then_some(b_hat_n_per_s_v),
             adapts_supply: params.controller.options.supply_adaptation.is_some(),
             adapts_mass: params.controller.options.mass_adaptation.is_some(),
+            adapts_friction: params.estimator.kalman_friction.is_some_and(|f| f.scale_range.is_some()),
+            observer_friction_scale: 1.0,
             lugre: params.controller.kind == crate::config::ControllerKind::Lugre,
             friction_feedforward: params.controller.options.friction_feedforward,
             disturbance_compensation: params.controller.options.disturbance_compensation && params.estimator.kind == EstimatorKind::Kalman,
@@ -112,6 +119,9 @@ impl LoopSpec {
         }
         if self.adapts_mass {
             spec.mass_kg = spec.plant_mass_kg;
+        }
+        if self.adapts_friction {
+            spec.observer_friction_scale = v.friction_scale;
         }
         spec
     }

@@ -33,6 +33,7 @@ fn state(p: &Params, seq: u64, x1_m: f64, x2_m_s: f64) -> EstimatorState {
         p1_pa: 3.0e5,
         p2_pa: 2.9e5,
         disturbance_hat_n: 0.0,
+        friction_scale_hat: 1.0,
         publish_count: seq + 1,
     }
 }
