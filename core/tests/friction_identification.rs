@@ -55,9 +55,12 @@ fn the_cycle_recovers_every_parameter_and_tracks_far_better_than_the_defaults() 
             let mut c = config.clone();
             c.friction = friction.clone();
             c.sensors.seed = seed;
-            // The identification's own worth: the friction scale estimated online would mend
-            // part of the defaults' error (their peak is then 3.1 mm, not 30 % of it).
+            // The identification's own worth, on the law without online estimates: the friction
+            // scale, and the mass estimate's friction regressor, mend part of the defaults' error
+            // (with all three on the defaults' peak is 3.1 mm and the identified 32 % of it).
             c.controller.adapt_friction = Some(false);
+            c.controller.adapt_mass = Some(false);
+            c.controller.adapt_supply = Some(false);
             let p = Params::designed(&c).expect("valid");
             let m = simulate(&p, &Trajectory::parse("sine:0.15,0.1,0.1").expect("spec"), None).expect("runs").metrics;
             rms += m.ss_rms_error_m / SEEDS as f64;

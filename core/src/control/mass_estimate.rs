@@ -24,7 +24,8 @@ pub const MIN_ACCEL_M_S2: f64 = 0.3;
 pub const MIN_SPEED_M_S: f64 = 0.03;
 /// The fit's memory, s.
 pub const MEMORY_S: f64 = 5.0;
-/// The prior's weight per regressor: the model's mass is worth about a second of a 1 m/s² move.
+/// The prior's weight per regressor, × the period, (m/s²)² s: about one cycle of a 1 m/s² move,
+/// so the first moves outside the dead zone decide (the dead zone keeps the start's approach out).
 const PRIOR_INFORMATION: f64 = 1.0;
 
 #[derive(Debug, Clone, PartialEq)]

@@ -35,8 +35,12 @@ pub const WINDOW_CYCLES: usize = 30;
 pub const MIN_SENSITIVITY_SQ: f64 = 1e-5;
 /// The largest change of p̂_s in one window, Pa.
 pub const MAX_STEP_PA: f64 = 20_000.0;
-/// The estimator's memory (forgetting factor λ = 1 − window / memory), s.
-pub const MEMORY_S: f64 = 1.0;
+/// The estimator's memory (forgetting factor λ = 1 − window / memory), s: about fifteen windows.
+/// The fit is nonlinear (β of p/p_s), so a long memory holds on to windows judged at a wrong
+/// p̂_s: with 1 s a 5 → 8 bar start took 3.5 s at 0.5 Hz, with 0.5 s about 2 s; 0.3 s is faster
+/// still but lets the pressure noise into p̂_s on a slow sine (+30 % peak error on a plant with
+/// friction 40 N).
+pub const MEMORY_S: f64 = 0.5;
 /// The prior's weight in P⁻¹ at the start, (Pa/Pa)²: worth about ten windows of a hard charge.
 const PRIOR_INFORMATION: f64 = 0.002;
 /// The step of the secant sensitivity ∂ṁ/∂p_s, × p̂_s: wide enough to see a supply above a

@@ -14,8 +14,9 @@ pub struct ForgettingLeastSquares<const N: usize> {
 }
 
 impl<const N: usize> ForgettingLeastSquares<N> {
-    /// θ = 0 with a prior of `prior_information` per regressor; a memory of `memory_s` at one
-    /// update per `period_s`.
+    /// θ = 0 with a prior of `prior_information` per regressor (in the units of x²: the weight of
+    /// one update with a regressor of that square); a memory of `memory_s` at one update per
+    /// `period_s`.
     pub fn new(prior_information: f64, memory_s: f64, period_s: f64) -> ForgettingLeastSquares<N> {
         let prior = SMatrix::<f64, N, N>::identity() / prior_information;
         ForgettingLeastSquares { theta: SVector::zeros(), max_trace: prior.trace(), covariance: prior, forgetting: (-period_s / memory_s).exp() }

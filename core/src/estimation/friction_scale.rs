@@ -9,10 +9,11 @@
 //! viscous σ2 are kept: a scale of F_st and F_cl is what wear, temperature and a new seal do).
 //!
 //! θ̂_F − 1 is fitted by forgetting least squares: what the unscaled model misses, d̂ plus the
-//! scaled model's difference to it (both through d̂'s lag), against the unscaled model's friction
+//! scaled model's difference to it (both through d̂'s lag), against the unscaled model's non-viscous friction
 //! through the same lag, and a constant (the rod's atmosphere force, a load). Against noise and
 //! drift: no update within [`MIN_SPEED_M_S`] of a reversal (the presliding and Stribeck transients
-//! are not a scale), a memory of [`MEMORY_S`], the covariance kept at the prior's size, and
+//! are not a scale), a prior worth [`PRIOR_S`] of data, a memory of [`MEMORY_S`], the covariance
+//! kept at the prior's size, and
 //! θ̂_F projected onto the box's friction range where it is read.
 
 use nalgebra::Vector2;
@@ -25,8 +26,11 @@ pub const LAG_S: f64 = 0.05;
 pub const MIN_SPEED_M_S: f64 = 0.03;
 /// The fit's memory, s.
 pub const MEMORY_S: f64 = 5.0;
-/// The prior's weight per regressor, N² s: the model is worth about a second of a 1 N regressor.
-const PRIOR_INFORMATION: f64 = 1.0;
+/// The model's scale is worth this long a stretch of a Coulomb-sized regressor, s: the approach
+/// from rest at the start of a run (saturated valves, d̂ settling) cannot move it far.
+const PRIOR_S: f64 = 0.5;
+/// The regressor's size for the prior, N (about F_cl).
+const PRIOR_FORCE_N: f64 = 6.0;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrictionScaleEstimator {
@@ -46,7 +50,7 @@ impl FrictionScaleEstimator {
             period_s,
             lagged_model_n: 0.0,
             lagged_correction_n: 0.0,
-            fit: ForgettingLeastSquares::new(PRIOR_INFORMATION * period_s, MEMORY_S, period_s),
+            fit: ForgettingLeastSquares::new(PRIOR_S / period_s * PRIOR_FORCE_N * PRIOR_FORCE_N, MEMORY_S, period_s),
         }
     }
 
