@@ -74,11 +74,19 @@ impl Butterworth2 {
     }
 }
 
+/// A measured position this close to a stroke end is at the end stop, m (a few ADC steps and
+/// the noise of the rig profile's position channel).
+pub const END_STOP_MARGIN_M: f64 = 2e-4;
+/// Within this distance of a stroke end the friction scale is not fitted, m: the stop's
+/// reaction and the impact are in d̂ there, and they are not friction.
+pub const SCALE_FIT_END_CLEARANCE_M: f64 = 2e-3;
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Estimator {
     kind: EstimatorKind,
     area1_m2: f64,
     area2_m2: f64,
+    stroke_m: f64,
     low_pass: Butterworth2,
     kalman: KalmanVelocity,
     /// The Kalman filter's friction model: a LuGre observer with τz = 0 on the filter's velocity.
@@ -97,6 +105,7 @@ impl Estimator {
             kind: setup.kind,
             area1_m2: rig.area1_m2,
             area2_m2: rig.area2_m2,
+            stroke_m: rig.stroke_m,
             low_pass: Butterworth2::new(setup.cutoff_hz, ts_s),
             kalman: KalmanVelocity::new(&setup.kalman, rig.mass_kg, ts_s),
             kalman_friction: setup.kalman_friction.map(|f| LugreObserver::new(f.model, 0.0).with_bound(f.bound_n)),
@@ -133,13 +142,24 @@ impl Estimator {
                     Some(model) => model.step(last_velocity_m_s, 0.0, ts_s).friction_hat_n,
                     None => 0.0,
                 };
-                let kalman = self.kalman.step(reading.position_m, x3_n - friction_n);
+                let x = reading.position_m;
+                let mut force_n = x3_n - friction_n;
+                // At an end stop the stop carries whatever pushes into it. Left in, d̂ would read
+                // the stop's reaction as a disturbance, the law would compensate it by pushing
+                // harder into the stop, and a target near an end would be a limit cycle.
+                if (x <= END_STOP_MARGIN_M && force_n < 0.0) || (x >= self.stroke_m - END_STOP_MARGIN_M && force_n > 0.0) {
+                    force_n = 0.0;
+                }
+                let kalman = self.kalman.step(x, force_n);
                 disturbance_hat_n = kalman.disturbance_n;
+                let clear_of_the_ends = x > SCALE_FIT_END_CLEARANCE_M && x < self.stroke_m - SCALE_FIT_END_CLEARANCE_M;
                 if let (Some((estimate, unscaled)), Some(scaled)) = (self.friction_scale.as_mut(), self.kalman_friction.as_mut()) {
                     // σ2 v is not scaled: the fit sees the part that is.
                     let viscous_n = unscaled.model().set(last_velocity_m_s).viscous_n_s_per_m * last_velocity_m_s;
                     let model_n = unscaled.step(last_velocity_m_s, 0.0, ts_s).friction_hat_n - viscous_n;
-                    friction_scale_hat = estimate.step(last_velocity_m_s, model_n, friction_n - viscous_n, disturbance_hat_n);
+                    // Near an end the fit only keeps its lags running (a zero speed is its dead zone).
+                    let fit_velocity_m_s = if clear_of_the_ends { last_velocity_m_s } else { 0.0 };
+                    friction_scale_hat = estimate.step(fit_velocity_m_s, model_n, friction_n - viscous_n, disturbance_hat_n);
                     // The next cycle's prediction runs on the scaled map; ŵ is kept.
                     scaled.set_model(unscaled.model().with_static_map_scaled(friction_scale_hat));
                 }
