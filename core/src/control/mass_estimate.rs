@@ -16,8 +16,7 @@ use nalgebra::Vector3;
 
 use crate::estimation::forgetting_least_squares::ForgettingLeastSquares;
 
-/// The lag of d̂ behind the force it estimates, s (the Kalman filter's disturbance bandwidth).
-pub const LAG_S: f64 = 0.05;
+pub use crate::estimation::kalman::DISTURBANCE_LAG_S as LAG_S;
 /// Below this reference acceleration a cycle changes nothing, m/s².
 pub const MIN_ACCEL_M_S2: f64 = 0.3;
 /// Below this reference speed a cycle changes nothing, m/s (three Stribeck velocities).

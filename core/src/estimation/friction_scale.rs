@@ -1,4 +1,4 @@
-//! Online estimate of the friction's scale θ̂_F (`estimator.adapt_friction`): how much stronger
+//! Online estimate of the friction's scale θ̂_F (`controller.adapt_friction`): how much stronger
 //! or weaker the plant's break-away and Coulomb friction are than the model's.
 //!
 //! Why: the Kalman filter's d̂ carries whatever its friction model misses, but through the
@@ -20,8 +20,7 @@ use nalgebra::Vector2;
 
 use crate::estimation::forgetting_least_squares::ForgettingLeastSquares;
 
-/// The lag of d̂ behind the force it estimates, s (the filter's disturbance bandwidth).
-pub const LAG_S: f64 = 0.05;
+pub use crate::estimation::kalman::DISTURBANCE_LAG_S as LAG_S;
 /// Below this estimated speed a cycle changes nothing, m/s (three Stribeck velocities).
 pub const MIN_SPEED_M_S: f64 = 0.03;
 /// The fit's memory, s.

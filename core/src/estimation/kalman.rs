@@ -7,6 +7,10 @@
 
 use nalgebra::{Matrix3, RowVector3, Vector3};
 
+/// The lag of d̂ behind the force it estimates, s (the filter's disturbance bandwidth): the mass
+/// and friction-scale fits pass their regressors through it.
+pub const DISTURBANCE_LAG_S: f64 = 0.05;
+
 /// Validated with the estimator's parameters; the filter's own type.
 pub use crate::config::params::KalmanTuning;
 

@@ -163,8 +163,10 @@ impl Plant {
         if self.drift.is_empty() {
             return;
         }
-        // Each key sets its values from the base's, in place (no copy of the model per period).
+        // Each key sets its values from the base's, in place (no copy of the model per period);
+        // friction scales of several entries multiply.
         let model = &mut self.model;
+        let mut friction_scale = 1.0;
         for d in &self.drift {
             let value = d.value_at(self.elapsed_s);
             match d.key {
@@ -173,9 +175,10 @@ impl Plant {
                     model.valve.supply_pa = value;
                 }
                 DriftKey::MassKg => model.rig.mass_kg = value,
-                DriftKey::FrictionScale => model.friction = self.base.friction.with_static_map_scaled(value),
+                DriftKey::FrictionScale => friction_scale *= value,
             }
         }
+        model.friction = self.base.friction.with_static_map_scaled(friction_scale);
     }
 
     pub fn model(&self) -> &CylinderModel {
@@ -345,6 +348,21 @@ mod tests {
         }
         assert!(plant.state().p1_pa > 6.9e5 && steady.state().p1_pa < 5.01e5, "{} {}", plant.state().p1_pa, steady.state().p1_pa);
         assert_eq!(plant.model().rig.supply_pressure_pa, 7e5);
+    }
+
+    #[test]
+    fn friction_scales_of_several_entries_multiply() {
+        let entry = |to: f64, start_s: f64| format!("[[truth.drift]]\nkey = \"friction.scale\"\nto = {to:?}\nstart_s = {start_s:?}\nover_s = 0.0\n");
+        let toml = entry(1.5, 0.0) + &entry(2.0, 1.0);
+        let p = Params::designed(&Config::from_toml_str(&toml).expect("parses")).expect("valid");
+        let mut plant = Plant::new(&p);
+        let base = plant.base.friction;
+        plant.advance(2.5, 2.5, 0.5);
+        // The second entry has not started: it scales by 1, and the first one stands.
+        assert_eq!(plant.model().friction, base.with_static_map_scaled(1.5));
+        plant.advance(2.5, 2.5, 1.0);
+        plant.advance(2.5, 2.5, 1e-3);
+        assert_eq!(plant.model().friction, base.with_static_map_scaled(3.0));
     }
 
     #[test]

@@ -76,9 +76,7 @@ pub fn run(model: &Model, seeds: u32, json: bool, out: &mut dyn Write) -> Result
             let run = simulate(&params, &model.trajectory, Some(model.duration_s)).with_context(|| format!("seed {seed}"))?;
             let wall_s = t.elapsed().as_secs_f64();
             let mut summary = serde_json::to_value(run.metrics.summary(run.metrics.cycles as u64, wall_s))?;
-            summary["supply_hat_final_pa"] = crate::sim::final_supply_hat_pa(&run).into();
-            summary["mass_hat_final_kg"] = crate::sim::final_mass_hat_kg(&run).into();
-            summary["friction_scale_hat_final"] = crate::sim::final_friction_scale_hat(&run).into();
+            crate::sim::add_final_estimates(&mut summary, &run);
             Ok(summary)
         })
         .collect::<Result<_>>()?;

@@ -26,6 +26,14 @@ pub fn final_friction_scale_hat(run: &Run) -> f64 {
     run.records.last().map_or(f64::NAN, |r| r.estimate.friction_scale_hat)
 }
 
+/// Adds what the online estimates ended at (`supply_hat_final_pa`, `mass_hat_final_kg`,
+/// `friction_scale_hat_final`) to a run's JSON summary.
+pub fn add_final_estimates(summary: &mut serde_json::Value, run: &Run) {
+    summary["supply_hat_final_pa"] = final_supply_hat_pa(run).into();
+    summary["mass_hat_final_kg"] = final_mass_hat_kg(run).into();
+    summary["friction_scale_hat_final"] = final_friction_scale_hat(run).into();
+}
+
 /// The trace as CSV text: header and one row per cycle.
 pub fn trace_csv(run: &Run) -> String {
     let rows: Vec<_> = run.records.iter().map(|r| r.trace_row()).collect();
@@ -66,9 +74,7 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, viewer: Option<SimView
         }
         let mut object = serde_json::to_value(m.summary(m.cycles as u64, wall_s))?;
         object["gains"] = serde_json::to_value(crate::design::GainsJson::new(&model.params, &run.gains))?;
-        object["supply_hat_final_pa"] = final_supply_hat_pa(&run).into();
-        object["mass_hat_final_kg"] = final_mass_hat_kg(&run).into();
-        object["friction_scale_hat_final"] = final_friction_scale_hat(&run).into();
+        add_final_estimates(&mut object, &run);
         writeln!(out, "{object}")?;
         return Ok(());
     }
@@ -89,8 +95,7 @@ pub fn run(model: &Model, csv: Option<&Path>, json: bool, viewer: Option<SimView
     writeln!(out, "  saturated        {:.1} %", m.saturated_fraction * 100.0)?;
     writeln!(out, "  supply for B     {:.3} bar abs at the end (controller.adapt_supply: {})", final_supply_hat_pa(&run) / 1e5, p.controller.options.supply_adaptation.is_some())?;
     writeln!(out, "  mass of the law  {:.3} kg at the end (controller.adapt_mass: {})", final_mass_hat_kg(&run), p.controller.options.mass_adaptation.is_some())?;
-    let adapts_friction = p.estimator.kalman_friction.is_some_and(|f| f.scale_range.is_some());
-    writeln!(out, "  friction scale   {:.3} x F_st, F_cl at the end (controller.adapt_friction: {adapts_friction})", final_friction_scale_hat(&run))?;
+    writeln!(out, "  friction scale   {:.3} x F_st, F_cl at the end (controller.adapt_friction: {})", final_friction_scale_hat(&run), p.estimator.adapts_friction())?;
     writeln!(out, "  wall             {wall_s:.3} s ({:.0}x real time)", model.duration_s / wall_s.max(1e-9))?;
     writeln!(
         out,

@@ -42,7 +42,7 @@ fn sim_json_has_the_documented_keys() {
     let o = pneuservo(&["sim", "--controller", "lugre", "--trajectory", "sine:0.15,0.1,0.5", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
-    for key in ["rise_time_s", "ss_peak_error_mm", "ss_rms_error_mm", "mean_abs_du_v", "saturated_fraction", "cycles", "wall_s", "supply_hat_final_pa", "mass_hat_final_kg"] {
+    for key in ["rise_time_s", "ss_peak_error_mm", "ss_rms_error_mm", "mean_abs_du_v", "saturated_fraction", "cycles", "wall_s", "supply_hat_final_pa", "mass_hat_final_kg", "friction_scale_hat_final"] {
         assert!(v.get(key).is_some(), "missing {key} in {v}");
     }
     assert!(v["rise_time_s"].is_null(), "sines have no rise time");

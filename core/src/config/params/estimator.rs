@@ -46,6 +46,13 @@ pub struct EstimatorSetup {
     pub kalman_friction: Option<KalmanFriction>,
 }
 
+impl EstimatorSetup {
+    /// F_st and F_cl are scaled online (`controller.adapt_friction`).
+    pub fn adapts_friction(&self) -> bool {
+        self.kalman_friction.is_some_and(|f| f.scale_range.is_some())
+    }
+}
+
 /// The friction model inside the Kalman filter (`estimator.kalman_friction_model`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KalmanFriction {

@@ -92,7 +92,7 @@ impl LoopSpec {
             constant_b_hat: (!params.controller.options.state_input_gain).then_some(b_hat_n_per_s_v),
             adapts_supply: params.controller.options.supply_adaptation.is_some(),
             adapts_mass: params.controller.options.mass_adaptation.is_some(),
-            adapts_friction: params.estimator.kalman_friction.is_some_and(|f| f.scale_range.is_some()),
+            adapts_friction: params.estimator.adapts_friction(),
             observer_friction_scale: 1.0,
             lugre: params.controller.kind == crate::config::ControllerKind::Lugre,
             friction_feedforward: params.controller.options.friction_feedforward,
