@@ -46,7 +46,7 @@ impl InputWaiter {
         if !ids.is_empty() {
             return self.arrived();
         }
-        if let Some(last) = self.last_arrival_ns.filter(|_| !self.block) {
+        if let Some(last) = self.last_arrival_ns.filter(|_| !self.block && !self.running_ahead()) {
             let poll_from = (last + self.last_gap_ns.min(self.period_ns)).saturating_sub(self.early_ns);
             sleep_until_ns(poll_from, stop);
             let give_up = monotonic_ns().max(poll_from) + 2 * self.period_ns;
@@ -67,6 +67,14 @@ impl InputWaiter {
         } else {
             self.arrived()
         }
+    }
+
+    /// The inputs come faster than the period (lockstep): nothing is due at a time, so polling
+    /// would only take the cores from the stages that have work, and from the logger, which
+    /// then falls behind and loses samples (measured: 128 per topic with one busy process beside
+    /// a lockstep run). Blocking costs a wake-up per hop instead.
+    fn running_ahead(&self) -> bool {
+        self.last_gap_ns < self.period_ns / 2
     }
 
     fn arrived(&mut self) -> Result<(), PortError> {

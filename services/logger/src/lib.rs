@@ -3,10 +3,15 @@
 //!
 //! It needs no per-cycle wake-up: its subscribers have [`LOGGER_BUFFER`]-sample buffers, which it
 //! drains every [`DRAIN_INTERVAL`]. Sequence gaps are counted per topic, logged and written into
-//! the final [`LoggerStats`] record, never silently skipped.
+//! the final [`LoggerStats`] record, never silently skipped. The disk is written on a thread of
+//! its own ([`disk`]), so a slow disk never holds the drain.
+
+pub mod disk;
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+use anyhow::Context as _;
 
 use pneuservo_interfaces::ports::{Ports, Subscriber};
 use pneuservo_runtime::stop::Stop;
@@ -19,6 +24,7 @@ use pneuservo_interfaces::{Role, ZeroCopySend};
 
 // Readers that predate the log crate name these through the logger.
 pub use pneuservo_runlog::{Log, LogEnd, LogHeader, LogWriter, Record};
+use disk::DiskWriter;
 use pneuservo_runlog::{ChangeRecord, LoggerStats, TopicLoss, TrajectoryRecord, FORMAT_VERSION};
 
 /// How often the buffers are drained. At 30 k cycles/s a 4096-sample buffer lasts 140 ms.
@@ -61,7 +67,7 @@ impl<T: std::fmt::Debug + Copy + ZeroCopySend + 'static> Tracked<T> {
 
     /// Writes every pending sample; returns how many. A cycle flagged resumed goes into
     /// `resumed`, so that the gap before it counts on no topic.
-    fn drain(&mut self, log: &mut LogWriter, resumed: &mut Vec<u64>, seq_of: impl Fn(&T) -> Option<Sequence>, record: impl Fn(&T) -> Record) -> anyhow::Result<usize> {
+    fn drain(&mut self, log: &mut DiskWriter, resumed: &mut Vec<u64>, seq_of: impl Fn(&T) -> Option<Sequence>, record: impl Fn(&T) -> Record) -> anyhow::Result<usize> {
         let mut n = 0;
         while let Some(sample) = self.sub.receive().map_err(|e| anyhow::anyhow!("receive {}: {e:?}", self.name))? {
             let v = *sample.payload();
@@ -84,7 +90,7 @@ impl<T: std::fmt::Debug + Copy + ZeroCopySend + 'static> Tracked<T> {
                 self.last_seq = Some(seq);
             }
             self.received += 1;
-            log.write(&record(&v)).map_err(write_failed)?;
+            log.push(record(&v));
             n += 1;
         }
         Ok(n)
@@ -139,13 +145,13 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
         writer: format!("pneuservo-logger {}", env!("CARGO_PKG_VERSION")),
         design: Some(opts.design),
     };
-    let mut log = LogWriter::create(out, &header)?;
+    let log = LogWriter::create(out, &header)?;
     pneuservo_runtime::file_access::restrict(out, opts.file_mode, opts.group.as_deref())?;
+    let mut log = DiskWriter::spawn(log, opts.flush_interval).context("cannot start the log's writer thread")?;
     let lifecycle = ports.lifecycle_notifier()?;
     ports.announce_ready(&lifecycle, Role::Logger);
     tracing::info!(out = %out.display(), domain, "logger up");
 
-    let mut last_flush = Instant::now();
     // The cycles a restarted clock master picked up at.
     let mut resumed: Vec<u64> = Vec::new();
     loop {
@@ -164,10 +170,7 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
         if stopping {
             break;
         }
-        if last_flush.elapsed() >= opts.flush_interval {
-            log.sync().map_err(write_failed)?;
-            last_flush = Instant::now();
-        }
+        log.send().map_err(write_failed)?;
         if n < LOGGER_BUFFER / 8 {
             std::thread::sleep(DRAIN_INTERVAL);
         }
@@ -187,8 +190,8 @@ pub fn run(opts: &LoggerOptions, out: &Path, domain: &str, iceoryx2_config: Opti
             change.loss(&[]),
         ],
     };
-    log.write(&Record::Stats(stats.clone())).map_err(write_failed)?;
-    log.sync().map_err(write_failed)?;
+    log.push(Record::Stats(stats.clone()));
+    log.finish().map_err(write_failed)?;
     let lost: u64 = stats.topics.iter().map(|t| t.lost).sum();
     tracing::info!(records = stats.records, lost, "logger stopped");
     Ok(stats)
