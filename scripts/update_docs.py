@@ -30,7 +30,7 @@ import tomllib
 from pathlib import Path
 
 DOCS = Path("docs")
-FIGURES = ["fig_rig_tuned_vs_auto.png", "fig_paper_gains.png", "fig5_sine_0.1hz.png"]
+FIGURES = ["fig_rig_tuned_vs_auto.png", "fig_paper_gains.png", "fig5_sine_0.1hz.png", "adaptation-drift.png"]
 SEEDS = 6
 RIG = ["--sensors", "rig"]
 SINE_01 = "sine:0.15,0.1,0.1"
@@ -107,7 +107,8 @@ def report_sections(report: str) -> tuple[str, str]:
     tables = report[report.index("## Auto design"):report.index("## Figures")]
     ident_at = report.find("## Friction identification")
     ident = report[ident_at:] if ident_at >= 0 else "The report has no friction identification section."
-    ident = re.sub(r"!\[([^\]]*)\]\(([^)/]+\.png)\)", r"![\1](figures/\2)", ident)
+    in_figures = lambda s: re.sub(r"!\[([^\]]*)\]\(([^)/]+\.png)\)", r"![\1](figures/\2)", s)
+    tables, ident = in_figures(tables), in_figures(ident)
     demote = lambda s: re.sub(r"^## ", "### ", without_wall_times(without_issue_numbers(s)), flags=re.M)
     return demote(tables), demote(ident)
 

@@ -7,15 +7,14 @@ use std::path::Path;
 use std::time::Instant;
 
 use anyhow::Result;
-use pneuservo_core::simulation::closed_loop::simulate;
 use pneuservo_core::config::{Config, ControllerKind, FrictionConfig, SensorProfile};
 use pneuservo_core::identification::cycle::run_cycle_offline;
-use pneuservo_core::simulation::metrics::Metrics;
 use pneuservo_core::config::params::Params;
 use pneuservo_core::trajectory::Trajectory;
 use rayon::prelude::*;
 
 use crate::identification::Identified;
+use crate::seeds::{SeedMean, SEEDS};
 
 /// The plant of the section (its `[truth]`).
 pub const TRUTH_TOML: &str = include_str!("../../../deploy/friction-truth.toml");
@@ -28,7 +27,7 @@ pub const FIGURE: &str = "friction-identification.png";
 pub struct TrackingRow {
     pub name: &'static str,
     pub friction: FrictionConfig,
-    pub metrics: Metrics,
+    pub metrics: SeedMean,
 }
 
 #[derive(Debug, Clone)]
@@ -52,8 +51,6 @@ fn plant_config(base: &Config, kind: ControllerKind) -> Result<Config> {
     Ok(config)
 }
 
-/// Noise seeds the tracking figures are averaged over (one seed moves them by about ±25 %).
-pub const SEEDS: u64 = 6;
 
 /// Runs the identification cycle offline (the process set in lockstep runs the same steps),
 /// and tracks the sine with each parameter set, mean over [`SEEDS`] noise seeds; draws the
@@ -74,18 +71,9 @@ pub fn run(base: &Config, out: &Path) -> Result<FrictionSection> {
     let rows = sets
         .into_par_iter()
         .map(|(name, friction)| {
-            let runs = (0..SEEDS)
-                .map(|k| {
-                    let mut c = plant_config(base, ControllerKind::Lugre)?;
-                    c.friction = friction.clone();
-                    c.sensors.seed = base.sensors.seed.wrapping_add(k);
-                    Ok(simulate(&Params::designed(&c)?, &reference, None)?.metrics)
-                })
-                .collect::<Result<Vec<Metrics>>>()?;
-            let mean = |f: fn(&Metrics) -> f64| runs.iter().map(f).sum::<f64>() / runs.len() as f64;
-            let mut metrics = runs[0].clone();
-            metrics.ss_peak_error_m = mean(|m| m.ss_peak_error_m);
-            metrics.ss_rms_error_m = mean(|m| m.ss_rms_error_m);
+            let mut c = plant_config(base, ControllerKind::Lugre)?;
+            c.friction = friction.clone();
+            let metrics = crate::seeds::mean(&Params::designed(&c)?, &reference)?;
             Ok(TrackingRow { name, friction, metrics })
         })
         .collect::<Result<Vec<_>>>()?;

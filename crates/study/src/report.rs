@@ -143,7 +143,7 @@ fn literal_gain_facts(r: &Reproduction) -> (f64, f64, f64) {
     (min_sat, min_fhat, ratio)
 }
 
-pub fn markdown(r: &Reproduction, figures: &[Figure], robust: &[crate::robustness::RobustRow], rig_sections: &str) -> String {
+pub fn markdown(r: &Reproduction, figures: &[Figure], robust: &str, rig_sections: &str) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "# pneuservo: reproduction of the paper's scenarios\n");
     let _ = writeln!(
@@ -245,31 +245,11 @@ pub fn markdown(r: &Reproduction, figures: &[Figure], robust: &[crate::robustnes
         mm(k.0),
         k.1
     );
-    let _ = writeln!(out, "## Robustness: the default design on plants that differ from its model\n");
-    let _ = writeln!(
-        out,
-        "Rig stand-in, {}, the auto design planned for the model (mass 0.5 kg, 3 ms valve lag, one period of dead time, Table 1 friction, 5 bar); the simulated plant changed with `--set`.\n",
-        crate::robustness::REFERENCE
-    );
-    let _ = writeln!(out, "| plant | --set | ss peak new [mm] | ss peak MSS [mm] | saturated new / MSS | mean abs du new [V] |\n|---|---|---|---|---|---|");
-    for row in robust {
-        let _ = writeln!(
-            out,
-            "| {} | `{}` | {} | {} | {:.1} % / {:.1} % | {:.3} |",
-            row.plant,
-            row.overrides,
-            mm(row.lugre.ss_peak_error_m),
-            mm(row.mss.ss_peak_error_m),
-            row.lugre.saturated_fraction * 100.0,
-            row.mss.saturated_fraction * 100.0,
-            row.lugre.mean_abs_du_v
-        );
-    }
-    let _ = writeln!(out);
     let _ = writeln!(
         out,
         "The stand-in is harsher than the paper's rig: its velocity comes from a causal filter (the paper filtered offline, acausally), whose ~7 ms group delay at 30 Hz, with the valve lag and dead time, leaves both controllers in a saturated limit cycle. Our Kalman estimator, which uses the measured pressures as the force input instead of differentiating the position, removes most of that delay and brings the stand-in to the paper's experimental figures; the remaining chatter comes from the valve lag and dead time against τ3/θ3 = 1000 /s.\n"
     );
+    out.push_str(robust);
     out.push_str(rig_sections);
     let _ = writeln!(out, "## Amplitude sweep (Fig. 13): 0.15 + A sin(0.2π t), tuned gains\n");
     sweep_table(&mut out, r, Scenario::Amplitude, "A [m]");

@@ -202,12 +202,21 @@ pub fn run_all_from(base: &Config) -> Result<Reproduction> {
     })
 }
 
+/// The sections over the uncertainty box, the drift runs (with their figure in `out`) and the
+/// stability argument's paragraph.
+fn robustness_sections(base: &Config, out: &Path) -> Result<String> {
+    let over_box = crate::box_section::run(base)?;
+    let drift = crate::drift_section::run(base, out)?;
+    let designed = Params::designed(&crate::rig_study::rig(base, ControllerKind::Lugre))?;
+    Ok(crate::box_section::markdown(&over_box) + &crate::drift_section::markdown(&drift) + &crate::adaptation_argument::markdown(&designed))
+}
+
 /// Runs everything from `base` (see [`run_all_from`]) and writes `out/report.md` and the figures.
 pub fn run(out: &Path, base: &Config) -> Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let repro = run_all_from(base)?;
     let figures = crate::figures::draw_all(&repro, out)?;
-    let robust = crate::robustness::run(base)?;
+    let robust = robustness_sections(base, out)?;
     let rig_sections = crate::rig_study::markdown(&crate::rig_study::estimator_steps(base)?, &crate::rig_study::fair_comparison(base)?);
     let friction = crate::friction_section::run(base, out)?;
     let report = crate::report::markdown(&repro, &figures, &robust, &rig_sections) + &crate::friction_section::markdown(&friction);
