@@ -61,7 +61,7 @@ fn controller_commands_are_always_finite_and_within_limits(runner: &mut TestRunn
     let strategy = (proptest::array::uniform5(any_number()), proptest::array::uniform4(any_number()), proptest::array::uniform3(any_number()));
     report(runner.run(&strategy, |(x, r, f)| {
         let mut law = law0.clone();
-        let estimate = StateEstimate { x1_m: x[0], x2_m_s: x[1], x3_n: x[2], p1_pa: x[3], p2_pa: x[4], disturbance_hat_n: r[3], friction_scale_hat: 1.0 };
+        let estimate = StateEstimate { x1_m: x[0], x2_m_s: x[1], x3_n: x[2], p1_pa: x[3], p2_pa: x[4], disturbance_hat_n: r[3], friction_scale_hat: 1.0, mass_hat_kg: 0.0 };
         let reference = ReferenceSample { x_m: r[0], v_m_s: r[1], a_m_s2: r[2], j_m_s3: 0.0 };
         let friction = FrictionEstimate { friction_hat_n: f[0], bristle_hat_m: f[1], bristle_rate_hat_m_s: f[2], stribeck_n: 30.0 };
         let out = law.step(&reference, &estimate, &friction);
@@ -80,12 +80,12 @@ fn estimator_recovers_from_any_reading(runner: &mut TestRunner) -> Result<(), St
     report(runner.run(&strategy, |readings| {
         let mut e = fresh.clone();
         for r in &readings {
-            let _ = e.step(&SensorReading { position_m: r[0], p1_pa: r[1], p2_pa: r[2], velocity_m_s: r[3] });
+            let _ = e.step(&SensorReading { position_m: r[0], p1_pa: r[1], p2_pa: r[2], velocity_m_s: r[3] }, 0.0);
         }
         let sane = SensorReading { position_m: 0.1, p1_pa: 2e5, p2_pa: 2e5, velocity_m_s: f64::NAN };
-        let mut last = e.step(&sane);
+        let mut last = e.step(&sane, 0.0);
         for _ in 0..3 {
-            last = e.step(&sane);
+            last = e.step(&sane, 0.0);
         }
         prop_assert!(last.x1_m.is_finite() && last.x2_m_s.is_finite() && last.x3_n.is_finite() && last.disturbance_hat_n.is_finite(), "{last:?}");
         Ok(())

@@ -38,7 +38,9 @@ fn the_design_is_stable_over_the_part_of_the_box_it_says_it_holds_and_names_the_
 
 #[test]
 fn a_box_no_loop_of_this_kind_can_hold_is_given_up_by_name_with_its_worst_vertex() {
-    let p = rig(&["design.uncertainty.mass_scale_max=100"]);
+    // Without the mass estimate: with it, the filter and the law follow the mass and ×100 is held
+    // (a 50 kg plant tracks the 0.1 Hz sine at 0.12 mm on the rig stand-in).
+    let p = rig(&["design.uncertainty.mass_scale_max=100", "controller.adapt_mass=false"]);
     let auto = p.controller.auto.expect("auto design");
     assert!(auto.stable, "the model still holds: {auto:?}");
     let held = auto.box_held.expect("a box");

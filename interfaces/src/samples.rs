@@ -63,7 +63,7 @@ pub struct PlantTruth {
 /// `pneuservo/estimator/state`: x1, x2, x3 = p1 A1 - p2 A2 and the pressures used.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
 #[repr(C)]
-#[type_name("pneuservo.EstimatorState.v3")]
+#[type_name("pneuservo.EstimatorState.v4")]
 pub struct EstimatorState {
     pub header: CycleHeader,
     pub x1_m: f64,
@@ -76,6 +76,9 @@ pub struct EstimatorState {
     /// θ̂_F, the scale of F_st and F_cl both LuGre models run with (1: the model's; estimated
     /// online with `controller.adapt_friction`).
     pub friction_scale_hat: f64,
+    /// M̂, the mass estimated online with `controller.adapt_mass`, which the law runs, kg (the
+    /// model's when not estimated).
+    pub mass_hat_kg: f64,
     /// Samples this estimator has published, this one included: the logger counts its losses on
     /// this, since a `seq` gap can also be a measurement the estimator itself never received.
     pub publish_count: u64,

@@ -18,8 +18,9 @@ pub const LOGGER_BUFFER: usize = 4096;
 /// Receive buffer of a pipeline stage: it only ever wants the newest sample, but keeps a few so
 /// that a slow cycle shows up as a seq gap rather than a silent overwrite.
 pub const STAGE_BUFFER: usize = 16;
-/// Subscribers per topic: the stages, the logger, the viewer, the launcher and a spare for tools.
-pub const MAX_SUBSCRIBERS: usize = 6;
+/// Subscribers per topic: the stages (four follow `operator/trajectory`), the logger, the viewer,
+/// the launcher and a spare for tools.
+pub const MAX_SUBSCRIBERS: usize = 8;
 /// Nodes per service.
 pub const MAX_NODES: usize = 16;
 /// Notifiers and listeners per event service.

@@ -39,7 +39,7 @@ fn after_a_clock_master_restart_every_stage_follows_a_new_trajectory() {
         h.wait_ready(&[Role::Estimator, Role::Observer, Role::Controller, Role::Plant], Duration::from_secs(30));
         let (ok, out, err) = trajectory(&d, "sine:0.15,0.05,0.5");
         assert!(ok, "the first trajectory: {out}{err}");
-        assert!(out.contains("taken by plant, observer, controller"), "{out}");
+        assert!(out.contains("taken by plant, estimator, observer, controller"), "{out}");
         std::thread::sleep(Duration::from_millis(1500));
 
         // The clock master dies (a board error on a rig) and comes back.
@@ -53,7 +53,7 @@ fn after_a_clock_master_restart_every_stage_follows_a_new_trajectory() {
 
         let (ok, out, err) = trajectory(&d, "step:0.05");
         assert!(ok, "every follower must take the new trajectory: {out}{err}");
-        assert!(out.contains("taken by plant, observer, controller"), "every follower confirms: {out}");
+        assert!(out.contains("taken by plant, estimator, observer, controller"), "every follower confirms: {out}");
         let generation = number_after(&out, "generation");
         assert!(generation >= 2, "the generation must pass the one in force (1): {out}");
         let start_seq = number_after(&out, "starts at cycle");
@@ -83,7 +83,7 @@ fn after_a_clock_master_restart_every_stage_follows_a_new_trajectory() {
         assert!(observer.status.success(), "observer {}", observer.status);
         let (ok, out, err) = trajectory(&d, "step:0.1");
         assert!(!ok, "a trajectory the observer never took must fail: {out}");
-        assert!(err.contains("observer: no answer") && err.contains("taken by: plant, controller"), "{err}");
+        assert!(err.contains("observer: no answer") && err.contains("taken by: plant, estimator, controller"), "{err}");
 
         let statuses = h.stop(&[Role::Plant, Role::Controller, Role::Estimator]);
         for (role, status) in statuses {

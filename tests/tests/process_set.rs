@@ -234,7 +234,7 @@ fn a_second_command_changes_the_reference_of_a_running_set() {
         let new_reference = Trajectory::parse("step:0.2").expect("trajectory");
         // A generous lead: on a loaded machine a service can be off the CPU for tens of ms.
         let retarget = pneuservo_process_tests::retarget_when_up(&domain_name, &new_reference, params.period, Duration::from_millis(1000));
-        assert_eq!(retarget.taken_by, [Role::Plant, Role::Observer, Role::Controller], "every follower takes the change");
+        assert_eq!(retarget.taken_by, [Role::Plant, Role::Estimator, Role::Observer, Role::Controller], "every follower takes the change");
         assert_eq!(retarget.generation, 2);
         let report = running.join().expect("up thread").expect("up");
         let log = Log::read(&report.log_path).expect("log");

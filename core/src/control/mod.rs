@@ -10,7 +10,6 @@ pub mod input_gain;
 pub mod law;
 pub mod prediction;
 pub mod safe_command;
-pub mod mass_estimate;
 pub mod supply_estimate;
 pub mod valve_lag;
 
@@ -22,7 +21,6 @@ use crate::control::input_gain::InputGain;
 use crate::config::params::{ControlOptions, Params, Rig};
 use crate::control::prediction::ForcePredictor;
 use self::safe_command::CommandLimit;
-use self::mass_estimate::MassEstimator;
 use self::supply_estimate::SupplyEstimator;
 use crate::trajectory::{ReferenceSample, Trajectory};
 
@@ -92,8 +90,8 @@ pub struct MssController {
     predictor: Option<ForcePredictor>,
     /// Some: B uses the supply estimated online.
     supply: Option<SupplyEstimator>,
-    /// Some: M is estimated online.
-    mass: Option<MassEstimator>,
+    /// Some: the law runs the estimator's M̂, projected onto this range, kg.
+    mass_range_kg: Option<[f64; 2]>,
 }
 
 
@@ -110,7 +108,7 @@ impl MssController {
             disturbance_compensation: options.disturbance_compensation,
             predictor: options.force_prediction.map(ForcePredictor::new),
             supply: options.supply_adaptation.map(|spec| SupplyEstimator::new(rig, spec)),
-            mass: options.mass_adaptation.map(|(range_kg, period_s)| MassEstimator::new(rig.mass_kg, range_kg, period_s)),
+            mass_range_kg: options.mass_adaptation,
         }
     }
 
@@ -124,8 +122,11 @@ impl MssController {
         // The Kalman filter's d̂ is what its copy of the friction model misses: the model's error.
         let disturbance_n = if self.disturbance_compensation { x.disturbance_hat_n } else { 0.0 };
         let friction_hat_n = friction.friction_hat_n + disturbance_n;
-        if let Some(mass) = self.mass.as_mut() {
-            self.mass_kg = mass.step(x.x2_m_s, r.v_m_s, x.disturbance_hat_n);
+        if let Some([lo, hi]) = self.mass_range_kg {
+            // A sample without the estimate (0, NaN) keeps the mass in force.
+            if x.mass_hat_kg.is_finite() && x.mass_hat_kg > 0.0 {
+                self.mass_kg = x.mass_hat_kg.clamp(lo, hi);
+            }
         }
         if let Some(supply) = self.supply.as_mut() {
             supply.observe(x.x1_m, x.p1_pa, x.p2_pa);
@@ -222,7 +223,7 @@ mod tests {
     fn behind_the_reference_it_charges_chamber_1() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0 };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.u_v > 0.0 && out.u1_v > 2.5 && out.u2_v < 2.5);
         assert!((out.u1_v + out.u2_v - 5.0).abs() < 1e-12);
@@ -234,7 +235,7 @@ mod tests {
     fn non_finite_inputs_give_a_neutral_command() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0 };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.non_finite);
         assert_eq!((out.u_v, out.u1_v, out.u2_v), (0.0, 2.5, 2.5));
@@ -244,7 +245,7 @@ mod tests {
     fn saturation_is_reported_with_the_unsaturated_value() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.3, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0 };
+        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0 };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.saturated && out.u_unsat_v > 2.5 && out.u_v == 2.5);
     }

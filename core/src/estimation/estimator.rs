@@ -3,6 +3,7 @@
 use crate::model::friction::LugreObserver;
 use crate::estimation::friction_scale::FrictionScaleEstimator;
 use crate::estimation::kalman::KalmanVelocity;
+use crate::estimation::mass_estimate::MassEstimator;
 use crate::config::params::{EstimatorKind, EstimatorSetup, Rig};
 use crate::model::sensor::SensorReading;
 
@@ -22,11 +23,14 @@ pub struct StateEstimate {
     pub disturbance_hat_n: f64,
     /// θ̂_F: the scale of F_st and F_cl the friction models run with (1: the model's).
     pub friction_scale_hat: f64,
+    /// M̂: the mass estimated online with `controller.adapt_mass`, which the law runs, kg (the
+    /// model's when not estimated; 0 in a default estimate: none).
+    pub mass_hat_kg: f64,
 }
 
 impl Default for StateEstimate {
     fn default() -> StateEstimate {
-        StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 0.0, p2_pa: 0.0, disturbance_hat_n: 0.0, friction_scale_hat: 1.0 }
+        StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 0.0, p2_pa: 0.0, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0 }
     }
 }
 
@@ -81,6 +85,29 @@ pub const END_STOP_MARGIN_M: f64 = 2e-4;
 /// reaction and the impact are in d̂ there, and they are not friction.
 pub const SCALE_FIT_END_CLEARANCE_M: f64 = 2e-3;
 
+/// `x_m` is farther than [`SCALE_FIT_END_CLEARANCE_M`] from both ends of a `stroke_m` stroke.
+fn clear_of_the_ends_at(x_m: f64, stroke_m: f64) -> bool {
+    x_m > SCALE_FIT_END_CLEARANCE_M && x_m < stroke_m - SCALE_FIT_END_CLEARANCE_M
+}
+
+/// The Kalman filter takes a new mass when the one it should run has moved this far (relative).
+pub const MASS_STEP: f64 = 0.02;
+/// The filter follows M̂ only above the model's mass × (1 + this), by the excess: up to there the
+/// model's filter holds the loop and d̂ takes the difference, beyond it a filter with the
+/// model's mass predicts far too much acceleration (a 5 kg plant: 2.5 mm, 15 % saturated). With
+/// 0.25 the start's violent approach lifted M̂ over the band for a moment on the model itself,
+/// and the filter it ran then made the 0.1 Hz sine 0.72 mm instead of 0.57.
+pub const FILTER_MASS_BAND: f64 = 1.0;
+
+/// The mass the Kalman filter runs for the estimate `mass_hat_kg`, kg.
+pub fn filter_mass_for(mass_hat_kg: f64, model_mass_kg: f64) -> f64 {
+    if mass_hat_kg.is_finite() {
+        model_mass_kg.max(mass_hat_kg - FILTER_MASS_BAND * model_mass_kg)
+    } else {
+        model_mass_kg
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct Estimator {
     kind: EstimatorKind,
@@ -93,6 +120,9 @@ pub struct Estimator {
     kalman_friction: Option<LugreObserver>,
     /// Some: F_st and F_cl are scaled online; with the unscaled model the fit measures against.
     friction_scale: Option<(FrictionScaleEstimator, LugreObserver)>,
+    /// Some: the filter runs the mass it estimates ([`filter_mass_for`]).
+    mass: Option<MassEstimator>,
+    model_mass_kg: f64,
     last_position_m: Option<f64>,
     /// The period the filters were discretised for, s: every step is one of these.
     ts_s: f64,
@@ -112,6 +142,8 @@ impl Estimator {
             friction_scale: setup.kalman_friction.and_then(|f| {
                 f.scale_range.map(|range| (FrictionScaleEstimator::new(range, ts_s), LugreObserver::new(f.model, 0.0).with_bound(f.bound_n)))
             }),
+            mass: setup.mass_range_kg.filter(|_| setup.kind == EstimatorKind::Kalman).map(|range| MassEstimator::new(rig.mass_kg, range, ts_s)),
+            model_mass_kg: rig.mass_kg,
             last_position_m: None,
             ts_s,
         }
@@ -122,11 +154,14 @@ impl Estimator {
     }
 
     /// One cycle (one period after the last) on that cycle's reading.
-    pub fn step(&mut self, reading: &SensorReading) -> StateEstimate {
+    /// `reference_velocity_m_s`: the reference's velocity this cycle (0 before a trajectory), which
+    /// gates the mass fit.
+    pub fn step(&mut self, reading: &SensorReading, reference_velocity_m_s: f64) -> StateEstimate {
         let ts_s = self.ts_s;
         let x3_n = reading.p1_pa * self.area1_m2 - reading.p2_pa * self.area2_m2;
         let mut disturbance_hat_n = 0.0;
         let mut friction_scale_hat = 1.0;
+        let mut mass_hat_kg = self.model_mass_kg;
         let velocity = match self.kind {
             EstimatorKind::Measured => reading.velocity_m_s,
             EstimatorKind::Differentiator => {
@@ -152,7 +187,7 @@ impl Estimator {
                 }
                 let kalman = self.kalman.step(x, force_n);
                 disturbance_hat_n = kalman.disturbance_n;
-                let clear_of_the_ends = x > SCALE_FIT_END_CLEARANCE_M && x < self.stroke_m - SCALE_FIT_END_CLEARANCE_M;
+                let clear_of_the_ends = clear_of_the_ends_at(x, self.stroke_m);
                 if let (Some((estimate, unscaled)), Some(scaled)) = (self.friction_scale.as_mut(), self.kalman_friction.as_mut()) {
                     // σ2 v is not scaled: the fit sees the part that is.
                     let viscous_n = unscaled.model().set(last_velocity_m_s).viscous_n_s_per_m * last_velocity_m_s;
@@ -162,6 +197,15 @@ impl Estimator {
                     friction_scale_hat = estimate.step(fit_velocity_m_s, model_n, friction_n - viscous_n, disturbance_hat_n);
                     // The next cycle's prediction runs on the scaled map; ŵ is kept.
                     scaled.set_model(unscaled.model().with_static_map_scaled(friction_scale_hat));
+                }
+                if let Some(mass) = self.mass.as_mut() {
+                    let filter_mass_kg = self.kalman.mass_kg();
+                    mass_hat_kg = mass.step(kalman.velocity_m_s, reference_velocity_m_s, disturbance_hat_n, filter_mass_kg);
+                    let wanted_kg = filter_mass_for(mass_hat_kg, self.model_mass_kg);
+                    // The gain is solved again for a new mass: only when it moved by a step.
+                    if (wanted_kg / filter_mass_kg - 1.0).abs() > MASS_STEP || (wanted_kg == self.model_mass_kg && filter_mass_kg != wanted_kg) {
+                        self.kalman.set_mass(wanted_kg);
+                    }
                 }
                 kalman.velocity_m_s
             }
@@ -175,6 +219,7 @@ impl Estimator {
             p2_pa: reading.p2_pa,
             disturbance_hat_n,
             friction_scale_hat,
+            mass_hat_kg,
         }
     }
 }
@@ -182,6 +227,14 @@ impl Estimator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_filter_follows_the_mass_estimate_only_beyond_its_band() {
+        assert_eq!(filter_mass_for(0.3, 0.5), 0.5);
+        assert_eq!(filter_mass_for(0.9, 0.5), 0.5);
+        assert_eq!(filter_mass_for(5.0, 0.5), 4.5);
+        assert_eq!(filter_mass_for(f64::NAN, 0.5), 0.5);
+    }
 
     #[test]
     fn butterworth_has_unit_dc_gain_and_minus_3_db_at_cutoff() {
@@ -215,7 +268,7 @@ mod tests {
         let mut v = 0.0;
         for k in 0..1000 {
             let r = SensorReading { position_m: 0.2 * f64::from(k) * ts, p1_pa: 2e5, p2_pa: 1e5, velocity_m_s: f64::NAN };
-            v = e.step(&r).x2_m_s;
+            v = e.step(&r, 0.0).x2_m_s;
         }
         assert!((v - 0.2).abs() < 1e-9, "{v}");
     }

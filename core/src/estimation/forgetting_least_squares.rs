@@ -1,5 +1,5 @@
 //! Recursive least squares with exponential forgetting and a capped covariance: the fit behind
-//! the online mass ([`crate::control::mass_estimate`]) and friction-scale
+//! the online mass ([`crate::estimation::mass_estimate`]) and friction-scale
 //! ([`crate::estimation::friction_scale`]) estimates.
 
 use nalgebra::{SMatrix, SVector};

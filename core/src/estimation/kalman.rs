@@ -21,47 +21,67 @@ pub struct KalmanVelocity {
     a: Matrix3<f64>,
     b: Vector3<f64>,
     gain: Vector3<f64>,
+    /// The steady-state covariance the gain was solved with: where the next solve starts.
+    covariance: Matrix3<f64>,
+    tuning: KalmanTuning,
+    mass_kg: f64,
+    ts_s: f64,
     state: Vector3<f64>,
     last_force_n: Option<f64>,
 }
 
+/// x⁺ = x + t v + t²/2 (F - d)/M, v⁺ = v + t (F - d)/M, d⁺ = d.
+fn motion(mass_kg: f64, t: f64) -> (Matrix3<f64>, Vector3<f64>) {
+    let m = mass_kg;
+    (Matrix3::new(1.0, t, -t * t / (2.0 * m), 0.0, 1.0, -t / m, 0.0, 0.0, 1.0), Vector3::new(t * t / (2.0 * m), t / m, 0.0))
+}
+
+/// The steady-state gain and covariance of the filter with model `a`, iterated from `start`.
+fn steady_state(tuning: &KalmanTuning, a: &Matrix3<f64>, t: f64, start: Matrix3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
+    let qa = tuning.accel_noise_m_s2.powi(2);
+    let qd = tuning.disturbance_rate_n_per_s.powi(2);
+    // Discretised white acceleration noise plus a random-walk disturbance.
+    let q = Matrix3::new(qa * t.powi(3) / 3.0, qa * t * t / 2.0, 0.0, qa * t * t / 2.0, qa * t, 0.0, 0.0, 0.0, qd * t);
+    let h = RowVector3::new(1.0, 0.0, 0.0);
+    let r = tuning.position_noise_m.powi(2);
+    let mut p = start;
+    let mut gain = Vector3::zeros();
+    for _ in 0..100_000 {
+        let predicted = a * p * a.transpose() + q;
+        let innovation = (h * predicted * h.transpose())[(0, 0)] + r;
+        let next_gain = predicted * h.transpose() / innovation;
+        p = (Matrix3::identity() - next_gain * h) * predicted;
+        let converged = (next_gain - gain).norm() <= 1e-14 * next_gain.norm();
+        gain = next_gain;
+        if converged {
+            break;
+        }
+    }
+    (gain, p)
+}
+
 impl KalmanVelocity {
     pub fn new(tuning: &KalmanTuning, mass_kg: f64, ts_s: f64) -> KalmanVelocity {
-        let t = ts_s;
-        let m = mass_kg;
-        // x⁺ = x + t v + t²/2 (F - d)/M, v⁺ = v + t (F - d)/M, d⁺ = d.
-        let a = Matrix3::new(1.0, t, -t * t / (2.0 * m), 0.0, 1.0, -t / m, 0.0, 0.0, 1.0);
-        let b = Vector3::new(t * t / (2.0 * m), t / m, 0.0);
-        let qa = tuning.accel_noise_m_s2.powi(2);
-        let qd = tuning.disturbance_rate_n_per_s.powi(2);
-        // Discretised white acceleration noise plus a random-walk disturbance.
-        let q = Matrix3::new(
-            qa * t.powi(3) / 3.0,
-            qa * t * t / 2.0,
-            0.0,
-            qa * t * t / 2.0,
-            qa * t,
-            0.0,
-            0.0,
-            0.0,
-            qd * t,
-        );
-        let h = RowVector3::new(1.0, 0.0, 0.0);
-        let r = tuning.position_noise_m.powi(2);
-        let mut p = Matrix3::identity() * 1e-2;
-        let mut gain = Vector3::zeros();
-        for _ in 0..100_000 {
-            let predicted = a * p * a.transpose() + q;
-            let innovation = (h * predicted * h.transpose())[(0, 0)] + r;
-            let next_gain = predicted * h.transpose() / innovation;
-            p = (Matrix3::identity() - next_gain * h) * predicted;
-            let converged = (next_gain - gain).norm() <= 1e-14 * next_gain.norm();
-            gain = next_gain;
-            if converged {
-                break;
-            }
+        let (a, b) = motion(mass_kg, ts_s);
+        let (gain, covariance) = steady_state(tuning, &a, ts_s, Matrix3::identity() * 1e-2);
+        KalmanVelocity { a, b, gain, covariance, tuning: *tuning, mass_kg, ts_s, state: Vector3::zeros(), last_force_n: None }
+    }
+
+    /// The mass the filter's model runs, kg.
+    pub fn mass_kg(&self) -> f64 {
+        self.mass_kg
+    }
+
+    /// Runs the model with another mass from the next cycle on (the mass estimate's), keeping the
+    /// state; the gain is solved again, from the last solution (a few iterations for a small
+    /// change).
+    pub fn set_mass(&mut self, mass_kg: f64) {
+        if !(mass_kg.is_finite() && mass_kg > 0.0) || mass_kg == self.mass_kg {
+            return;
         }
-        KalmanVelocity { a, b, gain, state: Vector3::zeros(), last_force_n: None }
+        let (a, b) = motion(mass_kg, self.ts_s);
+        let (gain, covariance) = steady_state(&self.tuning, &a, self.ts_s, self.covariance);
+        (self.a, self.b, self.gain, self.covariance, self.mass_kg) = (a, b, gain, covariance, mass_kg);
     }
 
     /// The model x⁺ = A x + b F (for the linearised loop of `crate::design`).
@@ -111,6 +131,19 @@ pub struct KalmanEstimate {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_filter_given_another_mass_runs_the_filter_of_that_mass() {
+        let tuning = KalmanTuning { position_noise_m: 1e-5, accel_noise_m_s2: 1.0, disturbance_rate_n_per_s: 300.0 };
+        let mut kf = KalmanVelocity::new(&tuning, 0.5, 1e-3);
+        kf.set_mass(5.0);
+        let fresh = KalmanVelocity::new(&tuning, 5.0, 1e-3);
+        assert_eq!(kf.model(), fresh.model());
+        assert!((kf.gain() - fresh.gain()).norm() < 1e-9 * fresh.gain().norm(), "{} vs {}", kf.gain(), fresh.gain());
+        assert_eq!(kf.mass_kg(), 5.0);
+        kf.set_mass(f64::NAN);
+        assert_eq!(kf.mass_kg(), 5.0, "a bad mass changes nothing");
+    }
 
     #[test]
     fn tracks_a_forced_motion_with_a_constant_disturbance() {

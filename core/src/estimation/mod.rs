@@ -5,3 +5,4 @@ pub mod estimator;
 pub mod forgetting_least_squares;
 pub mod friction_scale;
 pub mod kalman;
+pub mod mass_estimate;

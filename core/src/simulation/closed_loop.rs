@@ -103,7 +103,7 @@ impl ClosedLoop {
         let reference = self.trajectory.sample(t_s);
         let truth = self.plant.truth();
         let reading = self.plant.measure();
-        let estimate = self.estimator.step(&reading);
+        let estimate = self.estimator.step(&reading, reference.v_m_s);
         let friction = self.compensator.step(&estimate, &reference, ts);
         let control = self.controller.step(t_s, &reference, &estimate, &friction);
         self.plant.advance(control.u1_v, control.u2_v, ts);

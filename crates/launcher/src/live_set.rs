@@ -146,7 +146,7 @@ pub fn set_live(domain: &str, iceoryx2_config: Option<&Path>, config_file: Optio
         state.rewrite(&file)?;
         state.cache_design(&file);
     }
-    let expected = seen.expected();
+    let expected = seen.expected(&REQUIRED);
     let answers = wait_for_answers(&acks, generation, &expected, &publisher, timeout);
     let answered_after = started.elapsed();
     let (taken_by, problems) = verdicts(&expected, &answers, timeout);

@@ -13,7 +13,7 @@ use std::collections::BTreeMap;
 
 use pneuservo_interfaces::ports::{self, Ports, Publisher, Subscriber};
 use pneuservo_interfaces::samples::AckVerdict;
-use pneuservo_interfaces::topics::{Role, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, OPERATOR_TRAJECTORY, TRAJECTORY_ACK};
+use pneuservo_interfaces::topics::{Role, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, MEASUREMENT, OPERATOR_TRAJECTORY, TRAJECTORY_ACK};
 use pneuservo_interfaces::{ControllerTrace, IoStatus, OperatorTrajectory, TrajectoryAck, ZeroCopySend};
 
 /// What was published, and who took it.
@@ -24,13 +24,15 @@ pub struct Retarget {
     pub start_seq: u64,
     /// The cycle the set was at when we looked.
     pub current_seq: u64,
-    /// The followers that took it (clock master, observer, controller).
+    /// The followers that took it (clock master, estimator, observer, controller).
     pub taken_by: Vec<Role>,
 }
 
-/// The followers of the trajectory (and of a live change) that must answer: the clock master
-/// (either) and these.
+/// The followers of a live change that must answer: the clock master (either) and these.
 pub(crate) const REQUIRED: [Role; 2] = [Role::Observer, Role::Controller];
+/// The followers of the trajectory that must answer besides the clock master: the estimator
+/// follows it too (the reference's velocity gates its mass estimate).
+pub(crate) const TRAJECTORY_REQUIRED: [Role; 3] = [Role::Estimator, Role::Observer, Role::Controller];
 
 /// Publishes `trajectory` to the set running in `domain`, to start `lead` after the cycle the
 /// clock master last reported (at cycle 0 if the clock master waits for its first trajectory,
@@ -46,8 +48,8 @@ pub fn set_trajectory(
     timeout: Duration,
 ) -> anyhow::Result<Retarget> {
     let ports = Ports::new(domain, "operator", iceoryx2_config).with_context(|| format!("cannot join domain `{domain}`"))?;
-    // No subscriber of our own on the trajectory topic: its 6 are taken when a viewer bridge runs
-    // (plant, observer, controller, logger, viewer, launcher); the followers' answers say which
+    // No subscriber of our own on the trajectory topic, whose 8 are for the set (plant, estimator,
+    // observer, controller, logger, viewer, launcher) and a tool; the followers' answers say which
     // generation they hold. The service only for its port counts (an idle set against one still
     // starting).
     let trajectory_service = ports.service(&OPERATOR_TRAJECTORY)?;
@@ -59,9 +61,10 @@ pub fn set_trajectory(
     let acks = ports.subscriber(&TRAJECTORY_ACK, 64)?;
     let publisher = ports.publisher(&OPERATOR_TRAJECTORY)?;
     let wake = ports.wake_notifier(&OPERATOR_TRAJECTORY)?;
-    // An idle stage blocks on its input's wake-up: ringing it makes the observer and the
-    // controller take in (and answer) the trajectory topic at once.
+    // An idle stage blocks on its input's wake-up: ringing it makes the estimator, the observer
+    // and the controller take in (and answer) the trajectory topic at once.
     let nudge = ports.wake_notifier(&ESTIMATOR_STATE)?;
+    let nudge_estimator = ports.wake_notifier(&MEASUREMENT)?;
     let started = Instant::now();
     let mut seen = Seen::default();
     let mut nudged = false;
@@ -70,12 +73,13 @@ pub fn set_trajectory(
     while started.elapsed() < timeout {
         seen.take(&status, &trace, &acks);
         let clock_answered = seen.clock().is_some();
-        if seen.current_seq.is_some() && clock_answered && REQUIRED.iter().all(|r| seen.acks.contains_key(r)) {
+        if seen.current_seq.is_some() && clock_answered && TRAJECTORY_REQUIRED.iter().all(|r| seen.acks.contains_key(r)) {
             break;
         }
         if !nudged && started.elapsed() > NUDGE_AFTER {
             ports::wake(&wake);
             ports::wake(&nudge);
+            ports::wake(&nudge_estimator);
             nudged = true;
         }
         if seen.current_seq.is_none() && started.elapsed() > DISCOVERY && (clock_answered || seen.acks.is_empty()) {
@@ -115,7 +119,7 @@ pub fn set_trajectory(
     publisher.send_copy(sample).map_err(|e| anyhow::anyhow!("publish the trajectory: {e:?}"))?;
     ports::wake(&wake);
     ports::wake(&nudge);
-    let expected = seen.expected();
+    let expected = seen.expected(&TRAJECTORY_REQUIRED);
     let answers = wait_for_answers(&acks, generation, &expected, &publisher, CONFIRM_TIMEOUT.max(lead * 2));
     // Stay connected a moment more, so that the listeners that do not answer (the logger, the
     // viewer bridge) have taken the sample before this publisher and its history go.
@@ -189,12 +193,12 @@ impl Seen {
 
     /// Who must take the new trajectory: every follower that answered, the required stages and
     /// a clock master.
-    pub(crate) fn expected(&self) -> Vec<Role> {
+    pub(crate) fn expected(&self, required: &[Role]) -> Vec<Role> {
         let mut roles: Vec<Role> = self.acks.keys().copied().collect();
         if self.clock().is_none() {
             roles.push(Role::Plant);
         }
-        for r in REQUIRED {
+        for &r in required {
             if !roles.contains(&r) {
                 roles.push(r);
             }

@@ -35,6 +35,7 @@ impl From<StateV4> for EstimatorState {
             p2_pa: s.p2_pa,
             disturbance_hat_n: s.disturbance_hat_n,
             friction_scale_hat: f64::NAN,
+            mass_hat_kg: f64::NAN,
             publish_count: s.publish_count,
         }
     }

@@ -21,6 +21,7 @@ mod error;
 mod format_v2;
 mod format_v3;
 mod format_v4;
+mod format_v5;
 mod frame;
 mod header;
 mod join;

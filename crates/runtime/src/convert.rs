@@ -59,7 +59,7 @@ impl FromCore<CoreTruth> for PlantTruth {
 
 impl FromCore<StateEstimate> for EstimatorState {
     fn from_core(header: CycleHeader, e: &StateEstimate) -> EstimatorState {
-        EstimatorState { header, x1_m: e.x1_m, x2_m_s: e.x2_m_s, x3_n: e.x3_n, p1_pa: e.p1_pa, p2_pa: e.p2_pa, disturbance_hat_n: e.disturbance_hat_n, friction_scale_hat: e.friction_scale_hat, publish_count: 0 }
+        EstimatorState { header, x1_m: e.x1_m, x2_m_s: e.x2_m_s, x3_n: e.x3_n, p1_pa: e.p1_pa, p2_pa: e.p2_pa, disturbance_hat_n: e.disturbance_hat_n, friction_scale_hat: e.friction_scale_hat, mass_hat_kg: e.mass_hat_kg, publish_count: 0 }
     }
 }
 
@@ -70,7 +70,7 @@ pub trait EstimatorStateExt {
 
 impl EstimatorStateExt for EstimatorState {
     fn estimate(&self) -> StateEstimate {
-        StateEstimate { x1_m: self.x1_m, x2_m_s: self.x2_m_s, x3_n: self.x3_n, p1_pa: self.p1_pa, p2_pa: self.p2_pa, disturbance_hat_n: self.disturbance_hat_n, friction_scale_hat: self.friction_scale_hat }
+        StateEstimate { x1_m: self.x1_m, x2_m_s: self.x2_m_s, x3_n: self.x3_n, p1_pa: self.p1_pa, p2_pa: self.p2_pa, disturbance_hat_n: self.disturbance_hat_n, friction_scale_hat: self.friction_scale_hat, mass_hat_kg: self.mass_hat_kg }
     }
 }
 

@@ -4,7 +4,8 @@
 use std::fmt::Write as _;
 
 use pneuservo_core::config::params::Params;
-use pneuservo_core::control::{mass_estimate, supply_estimate};
+use pneuservo_core::control::supply_estimate;
+use pneuservo_core::estimation::mass_estimate;
 use pneuservo_core::estimation::friction_scale;
 
 /// `params`: the rig stand-in's designed MSS + LuGre (the default with rig sensors).

@@ -32,9 +32,14 @@ impl Stage for EstimatorStage {
     const ROLE: Role = Role::Estimator;
     const INPUT: Topic<Measurement> = MEASUREMENT;
     const OUTPUT: Topic<EstimatorState> = ESTIMATOR_STATE;
+    /// The reference's velocity gates the mass estimate's fit.
+    const FOLLOWS_TRAJECTORY: bool = true;
 
     fn step(&mut self, cycle: &Cycle<'_>, m: &Measurement, _: Option<&Never>) -> StepOutput<EstimatorState, Never> {
-        let estimate = self.estimator.step(&m.reading());
+        // Before a trajectory (or between two) nothing moves the mass fit, as in the offline loop's
+        // zero reference velocity of a hold.
+        let reference_velocity_m_s = cycle.trajectory.reference_at(cycle.header.seq).map_or(0.0, |(r, _)| r.v_m_s);
+        let estimate = self.estimator.step(&m.reading(), reference_velocity_m_s);
         StepOutput::Publish { output: EstimatorState::from_core(cycle.header, &estimate), trace: None }
     }
 

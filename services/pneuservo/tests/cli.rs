@@ -113,7 +113,9 @@ fn design_says_yes_to_the_default_and_no_to_tuned_on_the_rig() {
     for key in ["box_stable", "box_max_pole_radius", "box_fast_pole_radius", "box_plants", "box_worst_vertex", "box_given_up"] {
         assert!(auto.get(key).is_some(), "missing {key}: {auto}");
     }
-    let heavy = json(&["design", "--sensors", "rig", "--json", "--set", "design.uncertainty.mass_scale_max=100"]);
+    // Without the mass estimate: with it the filter and the law follow the mass, and ×100 is no
+    // longer the worst vertex.
+    let heavy = json(&["design", "--sensors", "rig", "--json", "--set", "design.uncertainty.mass_scale_max=100", "--set", "controller.adapt_mass=false"]);
     assert_eq!(heavy["box_stable"], false, "{heavy}");
     assert_eq!(heavy["box_worst_vertex"]["mass_scale"], 100.0, "{heavy}");
     let gave_up = heavy["box_given_up"].as_array().expect("list");

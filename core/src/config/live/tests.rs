@@ -55,8 +55,8 @@ fn a_profile_change_that_changes_the_estimator_needs_a_restart() {
     let layer = layer_of(&c, &sets(&["controller.profile=tuned"])).expect("a live key");
     let r = check(&c, &p, &layer).expect_err("estimator changes");
     assert!(r.reason.contains("estimator") && r.reason.contains("restart"), "{r}");
-    // With the estimator pinned the same change is live.
-    let c = Config::from_toml_str("[sensors]\nprofile = \"rig\"\n[estimator]\nkind = \"kalman\"\nkalman_friction_model = false\n").expect("valid");
+    // With the estimator pinned (its filter, and whether it estimates the mass) the same change is live.
+    let c = Config::from_toml_str("[sensors]\nprofile = \"rig\"\n[estimator]\nkind = \"kalman\"\nkalman_friction_model = false\n[controller]\nadapt_mass = false\n").expect("valid");
     let layer = layer_of(&c, &sets(&["controller.profile=tuned"])).expect("a live key");
     let p = Params::new(&c).expect("valid");
     let (config, _) = check(&c, &p, &layer).map_err(|r| r.to_string()).expect("live");

@@ -48,9 +48,9 @@ pub struct ControlOptions {
     /// Some: B(x, p, sign u) uses the supply estimated online from the pressures
     /// ([`crate::control::supply_estimate`]) instead of `rig.supply_pressure_pa`.
     pub supply_adaptation: Option<SupplyAdaptationSpec>,
-    /// Some((M̂'s range in kg, period s)): the law's M estimated online
-    /// ([`crate::control::mass_estimate`]).
-    pub mass_adaptation: Option<([f64; 2], f64)>,
+    /// Some(M̂'s range, kg): the law runs the mass the estimator estimates online
+    /// ([`crate::estimation::mass_estimate`]).
+    pub mass_adaptation: Option<[f64; 2]>,
 }
 
 /// Controller settings; the gains are designed per trajectory by [`crate::control::gains::design`].

@@ -44,6 +44,9 @@ pub struct EstimatorSetup {
     /// Some: the Kalman filter takes this LuGre model's friction (on its own velocity estimate,
     /// bounded like the observer's F̂) as a known force, so its d only carries the model error.
     pub kalman_friction: Option<KalmanFriction>,
+    /// Some(range, kg): the Kalman filter runs the mass it estimates online within this range
+    /// (`controller.adapt_mass`, [`crate::estimation::mass_estimate`]).
+    pub mass_range_kg: Option<[f64; 2]>,
 }
 
 impl EstimatorSetup {
@@ -133,5 +136,5 @@ pub(super) fn estimator(
             e.kalman_disturbance_rate_n_per_s.unwrap_or(disturbance_default),
         )?,
     };
-    Ok(EstimatorSetup { kind, cutoff_hz, kalman, kalman_friction })
+    Ok(EstimatorSetup { kind, cutoff_hz, kalman, kalman_friction, mass_range_kg: None })
 }

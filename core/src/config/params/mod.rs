@@ -137,12 +137,13 @@ impl Params {
                 supply_range_pa: uncertainty.supply_pa,
             });
         }
+        let mut estimator = estimator;
         // d̂ is what the mass is read from: only the Kalman filter has it.
         if config.controller.adapt_mass.unwrap_or(GainDefaults::of(controller.profile).adapt_mass) && estimator.kind == EstimatorKind::Kalman {
             let range_kg = uncertainty.mass_scale.map(|s| s * rig.mass_kg);
-            controller.options.mass_adaptation = Some((range_kg, period.s));
+            controller.options.mass_adaptation = Some(range_kg);
+            estimator.mass_range_kg = Some(range_kg);
         }
-        let mut estimator = estimator;
         // d̂ is what the scale is read from, against the filter's own friction model.
         if config.controller.adapt_friction.unwrap_or(GainDefaults::of(controller.profile).adapt_friction) && estimator.kind == EstimatorKind::Kalman {
             if let Some(f) = estimator.kalman_friction.as_mut() {

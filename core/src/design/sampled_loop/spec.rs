@@ -51,8 +51,8 @@ pub struct LoopSpec {
     /// The law's B uses the supply it estimates online (`controller.adapt_supply`): on a plant
     /// of another supply the converged law divides by that plant's B.
     pub adapts_supply: bool,
-    /// The law's M is estimated online (`controller.adapt_mass`): on a plant of another mass the
-    /// converged law uses that plant's M (the Kalman filter keeps the model's).
+    /// M is estimated online (`controller.adapt_mass`): on a plant of another mass the converged
+    /// law and the Kalman filter run that plant's M.
     pub adapts_mass: bool,
     /// F_st and F_cl are scaled online (`controller.adapt_friction`): on a plant of another
     /// friction the converged observers run that plant's static map.
@@ -119,6 +119,7 @@ impl LoopSpec {
         }
         if self.adapts_mass {
             spec.mass_kg = spec.plant_mass_kg;
+            spec.kalman.set_mass(crate::estimation::estimator::filter_mass_for(spec.plant_mass_kg, self.model_mass_kg));
         }
         if self.adapts_friction {
             spec.observer_friction_scale = v.friction_scale;

@@ -44,6 +44,7 @@ fn record_of(kind: u8, words: &[u64], text: String, losses: Vec<(String, u64, u6
             p2_pa: w.f(),
             disturbance_hat_n: w.f(),
             friction_scale_hat: w.f(),
+            mass_hat_kg: w.f(),
             publish_count: w.u(),
         }),
         3 => Record::Friction(ObserverFriction {

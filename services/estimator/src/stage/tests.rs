@@ -44,7 +44,7 @@ fn every_measurement_gives_the_core_estimate_of_the_same_cycle() {
     for seq in 0..50 {
         let m = measurement(seq, 0.001 * seq as f64);
         let out = step(&mut stage, &schedule, &m);
-        let expected = core.step(&m.reading());
+        let expected = core.step(&m.reading(), 0.0);
         assert_eq!(out.header, m.header);
         assert_eq!(out.estimate(), expected, "seq {seq}: the stage must give the very bits of core");
         assert_eq!(out.publish_count, 0, "the runtime stamps the count, not the stage");

@@ -34,6 +34,7 @@ fn state(p: &Params, seq: u64, x1_m: f64, x2_m_s: f64) -> EstimatorState {
         p2_pa: 2.9e5,
         disturbance_hat_n: 0.0,
         friction_scale_hat: 1.0,
+        mass_hat_kg: 0.0,
         publish_count: seq + 1,
     }
 }

@@ -1,23 +1,25 @@
-//! Online estimate of the moving mass M̂ (`controller.adapt_mass`): the law's M in x3d = M ẋ2d + ...
-//! and in ẋ3d's known part.
+//! Online estimate of the moving mass M̂ (`controller.adapt_mass`): the Kalman filter's M and the
+//! law's (x3d = M ẋ2d + ..., and ẋ3d's known part).
 //!
 //! Why: the velocity loop's feedforward is designed with the model's mass, and a payload of ×5 or
-//! more turns the delay-limited loop into a 3 Hz limit cycle (docs/delay-aware-design.md). The
-//! Kalman filter, which runs M v̇ = x3 − d with the model's M, already measures the error: its d̂
-//! holds (M − M_model) a besides the friction it does not model. So d̂ is fitted by forgetting
-//! recursive least squares on three regressors of the reference, which is noise-free:
-//! d̂ ≈ θ_a â + θ_f sign(v_ref) + θ_0, with â the reference acceleration through the lag d̂ has
-//! (a first-order low-pass of [`LAG_S`]). M̂ = M_model + θ_a. Over a sine, a and sign(v) are
-//! orthogonal, so the friction error does not leak into the mass. Against noise and drift: no
-//! update while |â| is below [`MIN_ACCEL_M_S2`] (a dead zone: a hold or a slow move says nothing
-//! of the mass), a memory of [`MEMORY_S`], and M̂ projected onto `[design.uncertainty]`'s mass range where the law reads it.
+//! more turns the delay-limited loop into a 3 Hz limit cycle (docs/delay-aware-design.md); a
+//! Kalman filter that keeps the model's M then predicts ten times the acceleration the force
+//! gives, and its v̂ is wrong in every transient, which the law alone cannot mend. The filter
+//! measures the error: running M_f v̇ = x3 − d, its d̂ holds (M − M_f) a besides the friction it
+//! does not model. So d̂ + (M_f − M_model) â, what d̂ would be with the model's mass, is fitted by
+//! forgetting recursive least squares: ≈ θ_a â + θ_f sign(v_ref) + θ_0, with â the acceleration of
+//! v̂, and the sign and the correction's (M_f − M_model) a, through the lag d̂ has (a first-order low-pass of [`LAG_S`]), and
+//! M̂ = M_model + θ_a. Over a sine, a and sign(v) are orthogonal, so the friction error does not
+//! leak into the mass. Against noise and drift: no update while |â| is below [`MIN_ACCEL_M_S2`]
+//! or the reference's speed below [`MIN_SPEED_M_S`] (a hold, a step or a slow move says nothing of the mass), a memory of
+//! [`MEMORY_S`], and M̂ projected onto `[design.uncertainty]`'s mass range.
 
 use nalgebra::Vector3;
 
 use crate::estimation::forgetting_least_squares::ForgettingLeastSquares;
 
 pub use crate::estimation::kalman::DISTURBANCE_LAG_S as LAG_S;
-/// Below this reference acceleration a cycle changes nothing, m/s².
+/// Below this acceleration a cycle changes nothing, m/s².
 pub const MIN_ACCEL_M_S2: f64 = 0.3;
 /// Below this reference speed a cycle changes nothing, m/s (three Stribeck velocities).
 pub const MIN_SPEED_M_S: f64 = 0.03;
@@ -34,6 +36,8 @@ pub struct MassEstimator {
     period_s: f64,
     lagged_accel_m_s2: f64,
     lagged_sign: f64,
+    /// (M_f − M_model) a through d̂'s lag: what the filter's own mass took out of d̂.
+    lagged_mass_force_n: f64,
     last_velocity_m_s: Option<f64>,
     /// θ = [θ_a, θ_f, θ_0].
     fit: ForgettingLeastSquares<3>,
@@ -48,6 +52,7 @@ impl MassEstimator {
             period_s,
             lagged_accel_m_s2: 0.0,
             lagged_sign: 0.0,
+            lagged_mass_force_n: 0.0,
             last_velocity_m_s: None,
             fit: ForgettingLeastSquares::new(PRIOR_INFORMATION * period_s, MEMORY_S, period_s),
         }
@@ -58,9 +63,10 @@ impl MassEstimator {
         (self.model_mass_kg + self.fit.theta()[0]).clamp(self.range_kg[0], self.range_kg[1])
     }
 
-    /// One cycle on the estimated velocity, the reference's velocity and the Kalman filter's d̂.
-    pub fn step(&mut self, velocity_hat_m_s: f64, reference_velocity_m_s: f64, disturbance_hat_n: f64) -> f64 {
-        if !(velocity_hat_m_s.is_finite() && reference_velocity_m_s.is_finite() && disturbance_hat_n.is_finite()) {
+    /// One cycle on the Kalman filter's v̂ and d̂, the reference's velocity, and the mass
+    /// `filter_mass_kg` the filter ran.
+    pub fn step(&mut self, velocity_hat_m_s: f64, reference_velocity_m_s: f64, disturbance_hat_n: f64, filter_mass_kg: f64) -> f64 {
+        if !(velocity_hat_m_s.is_finite() && reference_velocity_m_s.is_finite() && disturbance_hat_n.is_finite() && filter_mass_kg.is_finite()) {
             return self.mass_kg();
         }
         let accel_m_s2 = self.last_velocity_m_s.map_or(0.0, |last| (velocity_hat_m_s - last) / self.period_s);
@@ -69,12 +75,17 @@ impl MassEstimator {
         self.lagged_accel_m_s2 = lag * self.lagged_accel_m_s2 + (1.0 - lag) * accel_m_s2;
         let sign = if reference_velocity_m_s == 0.0 { 0.0 } else { reference_velocity_m_s.signum() };
         self.lagged_sign = lag * self.lagged_sign + (1.0 - lag) * sign;
+        // d̂ takes a change of the filter's mass with its own lag: the correction takes the same.
+        self.lagged_mass_force_n = lag * self.lagged_mass_force_n + (1.0 - lag) * (filter_mass_kg - self.model_mass_kg) * accel_m_s2;
         // Near a reversal the friction's own transient (Stribeck, presliding) is in d̂ and in
         // phase with the acceleration: those cycles would read friction as mass.
+        // A hold, a step (its reference does not move) or a slow move says nothing of the mass:
+        // a step's approach ends in the target's overshoot or an end stop's impact, both in d̂.
         if self.lagged_accel_m_s2.abs() < MIN_ACCEL_M_S2 || reference_velocity_m_s.abs() < MIN_SPEED_M_S {
             return self.mass_kg();
         }
-        self.fit.update(&Vector3::new(self.lagged_accel_m_s2, self.lagged_sign, 1.0), disturbance_hat_n);
+        let with_model_mass_n = disturbance_hat_n + self.lagged_mass_force_n;
+        self.fit.update(&Vector3::new(self.lagged_accel_m_s2, self.lagged_sign, 1.0), with_model_mass_n);
         self.mass_kg()
     }
 }
@@ -94,7 +105,7 @@ mod tests {
             let (v, a) = (0.1 * w * (w * t).cos(), -0.1 * w * w * (w * t).sin());
             let lag = (-ts / LAG_S).exp();
             lagged = lag * lagged + (1.0 - lag) * ((mass - 0.5) * a + 2.0 * v.signum());
-            est.step(v, v, lagged);
+            est.step(v, v, lagged, 0.5);
         }
         est.mass_kg()
     }
@@ -111,9 +122,9 @@ mod tests {
     fn at_rest_it_keeps_the_model_and_bad_input_changes_nothing() {
         let mut est = MassEstimator::new(0.5, [0.25, 5.0], 1e-3);
         for _ in 0..10_000 {
-            est.step(0.0, 0.0, 12.0);
+            est.step(0.0, 0.0, 12.0, 0.5);
         }
         assert_eq!(est.mass_kg(), 0.5);
-        assert_eq!(est.step(f64::NAN, 0.0, 1.0), 0.5);
+        assert_eq!(est.step(f64::NAN, 0.0, 1.0, 0.5), 0.5);
     }
 }

@@ -1,0 +1,103 @@
+//! Reading a format-5 log: its records as the current [`Record`]s. Version 5 differs in one
+//! sample: its `EstimatorState` had no `mass_hat_kg` (the Kalman filter then always ran the
+//! model's mass, and the law's M̂ is in the controller's trace; the field reads as NaN, "not
+//! recorded").
+
+use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
+use serde::{Deserialize, Serialize};
+
+use crate::record::{ChangeRecord, LoggerStats, Record, TrajectoryRecord};
+
+/// The version this module reads.
+pub const VERSION: u32 = 5;
+
+/// Version 5's `EstimatorState`, field by field.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub(crate) struct StateV5 {
+    pub header: CycleHeader,
+    pub x1_m: f64,
+    pub x2_m_s: f64,
+    pub x3_n: f64,
+    pub p1_pa: f64,
+    pub p2_pa: f64,
+    pub disturbance_hat_n: f64,
+    pub friction_scale_hat: f64,
+    pub publish_count: u64,
+}
+
+impl From<StateV5> for EstimatorState {
+    fn from(s: StateV5) -> EstimatorState {
+        EstimatorState {
+            header: s.header,
+            x1_m: s.x1_m,
+            x2_m_s: s.x2_m_s,
+            x3_n: s.x3_n,
+            p1_pa: s.p1_pa,
+            p2_pa: s.p2_pa,
+            disturbance_hat_n: s.disturbance_hat_n,
+            friction_scale_hat: s.friction_scale_hat,
+            mass_hat_kg: f64::NAN,
+            publish_count: s.publish_count,
+        }
+    }
+}
+
+/// Version 5's `Record`: the same variants in the same order.
+#[derive(Deserialize)]
+enum RecordV5 {
+    Measurement(Measurement),
+    Truth(PlantTruth),
+    State(StateV5),
+    Friction(ObserverFriction),
+    Command(ValveCommand),
+    Trace(ControllerTrace),
+    Status(IoStatus),
+    Trajectory(TrajectoryRecord),
+    Stats(LoggerStats),
+    Change(ChangeRecord),
+}
+
+impl From<RecordV5> for Record {
+    fn from(r: RecordV5) -> Record {
+        match r {
+            RecordV5::Measurement(s) => Record::Measurement(s),
+            RecordV5::Truth(s) => Record::Truth(s),
+            RecordV5::State(s) => Record::State(s.into()),
+            RecordV5::Friction(s) => Record::Friction(s),
+            RecordV5::Command(c) => Record::Command(c),
+            RecordV5::Trace(t) => Record::Trace(t),
+            RecordV5::Status(s) => Record::Status(s),
+            RecordV5::Trajectory(t) => Record::Trajectory(t),
+            RecordV5::Stats(s) => Record::Stats(s),
+            RecordV5::Change(c) => Record::Change(c),
+        }
+    }
+}
+
+/// A version-5 record payload as a current record.
+pub(crate) fn decode(payload: &[u8]) -> Result<Record, String> {
+    crate::reader::decode_exact::<RecordV5>(payload).map(Record::from)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Serialize)]
+    enum WrittenV5 {
+        _Measurement(Measurement),
+        _Truth(PlantTruth),
+        State(StateV5),
+    }
+
+    #[test]
+    fn a_version_5_state_reads_with_the_mass_not_recorded() {
+        let state = StateV5 { header: CycleHeader::new(9, 5), x2_m_s: 0.25, disturbance_hat_n: -3.0, friction_scale_hat: 1.5, publish_count: 8, ..StateV5::default() };
+        let bytes = postcard::to_stdvec(&WrittenV5::State(state)).expect("encode");
+        let Ok(Record::State(s)) = decode(&bytes) else { panic!("a state") };
+        assert_eq!((s.header, s.x2_m_s, s.disturbance_hat_n, s.friction_scale_hat, s.publish_count), (state.header, 0.25, -3.0, 1.5, 8));
+        assert!(s.mass_hat_kg.is_nan());
+        // The current state is one f64 longer: version 5 bytes are not a current record.
+        assert!(crate::reader::decode_exact::<Record>(&bytes).is_err());
+    }
+}
