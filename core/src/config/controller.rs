@@ -57,12 +57,36 @@ pub struct ObserverConfig {
     /// Bound on |F̂|, N: F̂ is clamped and ŵ stops integrating beyond it (anti-windup).
     /// auto: 2 × (max F_st + max σ2 alpha1_m_s), tuned/paper: none.
     pub friction_bound_n: Option<f64>,
+    /// The velocity the observer runs on: the estimate x̂2 (the paper's), the reference's ẋ1d,
+    /// or a blend of the two. auto: beyond_stribeck, tuned/paper: estimate.
+    pub velocity: Option<ObserverVelocityChoice>,
+    /// b of the blend, m/s: the reference's velocity while |x̂2 − ẋ1d| ≪ b, the estimate's
+    /// once |x̂2 − ẋ1d| ≫ b.
+    pub velocity_blend_m_s: f64,
+    /// The Stribeck force of `beyond_stribeck`, N: ẋ1d where the Stribeck part of the map at
+    /// ẋ1d and x̂2 together is well below it.
+    pub velocity_stribeck_n: f64,
 }
 
 impl Default for ObserverConfig {
     fn default() -> Self {
-        ObserverConfig { tau_z_per_s: None, auto_integral_ratio: 0.05, friction_bound_n: None }
+        ObserverConfig { tau_z_per_s: None, auto_integral_ratio: 0.05, friction_bound_n: None, velocity: None, velocity_blend_m_s: 0.001, velocity_stribeck_n: 0.05 }
     }
+}
+
+/// `observer.velocity`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObserverVelocityChoice {
+    /// x̂2, the estimator's velocity (Eq. 26 as the paper runs it).
+    Estimate,
+    /// The reference's velocity where the estimate agrees with it within `velocity_blend_m_s`.
+    Blend,
+    /// ẋ1d, the reference's velocity.
+    Desired,
+    /// ẋ1d where the friction map is flat at both velocities (beyond its Stribeck part), x̂2
+    /// where it is not.
+    BeyondStribeck,
 }
 
 /// Plain MSS or MSS with the LuGre friction compensator.

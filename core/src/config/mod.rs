@@ -31,7 +31,7 @@ mod truth;
 use serde::{Deserialize, Serialize};
 
 pub use self::controller::{
-    ControllerConfig, ControllerKind, EstimatorChoice, EstimatorConfig, GainDesign, GainProfile, InputGainChoice, ObserverConfig,
+    ControllerConfig, ControllerKind, EstimatorChoice, EstimatorConfig, GainDesign, GainProfile, InputGainChoice, ObserverConfig, ObserverVelocityChoice,
 };
 pub use self::design::{DesignConfig, UncertaintyConfig, DEFAULT_SUPPLY_RANGE_PA};
 pub use self::profiles::{doc_number, rows as profile_rows, GainDefaults, ProfileRow, SensorDefaults};

@@ -4,7 +4,7 @@
 //! [`rows`] lists the table with units and ranges, and a test checks the default config text
 //! (`pneuservo config default`) and the config structs' docs against it key by key.
 
-use super::{GainProfile, InputGainChoice, SensorProfile};
+use super::{GainProfile, InputGainChoice, ObserverVelocityChoice, SensorProfile};
 
 /// What an unset `[sensors]` key takes under one sensor profile.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,6 +77,8 @@ pub struct GainDefaults {
     pub kalman_friction_model: bool,
     /// `controller.disturbance_compensation` with `controller.kind = "lugre"` (plain MSS: false).
     pub disturbance_compensation_with_lugre: bool,
+    /// `observer.velocity`.
+    pub observer_velocity: ObserverVelocityChoice,
 }
 
 impl GainDefaults {
@@ -92,6 +94,7 @@ impl GainDefaults {
         kalman_estimator: true,
         kalman_friction_model: true,
         disturbance_compensation_with_lugre: true,
+        observer_velocity: ObserverVelocityChoice::BeyondStribeck,
     };
     pub const TUNED: GainDefaults = GainDefaults {
         tau_z_per_s: 50.0,
@@ -105,6 +108,7 @@ impl GainDefaults {
         kalman_estimator: false,
         kalman_friction_model: false,
         disturbance_compensation_with_lugre: false,
+        observer_velocity: ObserverVelocityChoice::Estimate,
     };
     pub const PAPER: GainDefaults = GainDefaults { tau_z_per_s: 5000.0, ..GainDefaults::TUNED };
 
@@ -138,6 +142,15 @@ pub fn doc_number(v: f64) -> String {
         format!("{v:e}")
     } else {
         v.to_string()
+    }
+}
+
+fn observer_velocity_word(c: ObserverVelocityChoice) -> &'static str {
+    match c {
+        ObserverVelocityChoice::Estimate => "estimate",
+        ObserverVelocityChoice::Blend => "blend",
+        ObserverVelocityChoice::Desired => "desired",
+        ObserverVelocityChoice::BeyondStribeck => "beyond_stribeck",
     }
 }
 
@@ -184,6 +197,7 @@ pub fn rows() -> Vec<ProfileRow> {
             Some(k) => format!("{} × (max F_st + max σ2 alpha1_m_s)", doc_number(k)),
             None => "none".into(),
         }),
+        gain("observer.velocity", "", "", &|d| observer_velocity_word(d.observer_velocity).into()),
         gain("controller.input_gain", "", "", &|d| input_gain_word(d.input_gain).into()),
         gain("controller.friction_feedforward", "", "", &|d| d.friction_feedforward.to_string()),
         gain("controller.adapt_supply", "", "", &|d| d.adapt_supply.to_string()),

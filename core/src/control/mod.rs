@@ -8,6 +8,7 @@ pub mod force_loop;
 pub mod gains;
 pub mod input_gain;
 pub mod law;
+pub mod observer_velocity;
 pub mod prediction;
 pub mod safe_command;
 pub mod supply_estimate;

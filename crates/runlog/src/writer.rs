@@ -32,6 +32,11 @@ impl LogWriter {
         Ok(LogWriter { out, path: p, scratch: Vec::with_capacity(512), records: 0 })
     }
 
+    /// The file's path, as errors name it.
+    pub fn path(&self) -> &str {
+        &self.path
+    }
+
     pub fn write(&mut self, record: &Record) -> Result<(), LogError> {
         self.scratch.clear();
         // The scratch buffer is reused: no allocation per record.

@@ -71,8 +71,9 @@ impl InputWaiter {
 
     /// The inputs come faster than the period (lockstep): nothing is due at a time, so polling
     /// would only take the cores from the stages that have work, and from the logger, which
-    /// then falls behind and loses samples (measured: 128 per topic with one busy process beside
-    /// a lockstep run). Blocking costs a wake-up per hop instead.
+    /// then falls behind and loses samples (with the logger's disk writes, one of the two causes
+    /// of the 128 per topic a lockstep run lost beside one busy process). Blocking costs a
+    /// wake-up per hop instead.
     fn running_ahead(&self) -> bool {
         self.last_gap_ns < self.period_ns / 2
     }

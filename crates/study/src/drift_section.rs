@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use pneuservo_core::config::params::Params;
 use pneuservo_core::config::{Config, ControllerKind};
-use pneuservo_core::simulation::closed_loop::Run;
+use pneuservo_core::simulation::closed_loop::{CycleRecord, Run};
 use pneuservo_core::simulation::metrics::Metrics;
 use pneuservo_core::trajectory::Trajectory;
 
@@ -79,15 +79,20 @@ fn truth_at(params: &Params, drifted: Drifted, t_s: f64) -> f64 {
     }
 }
 
+/// The estimate of the drifted parameter in `record`.
+fn estimate_in(drifted: Drifted, record: &CycleRecord) -> f64 {
+    match drifted {
+        Drifted::Supply => record.control.supply_hat_pa,
+        Drifted::Friction => record.estimate.friction_scale_hat,
+    }
+}
+
 fn trace(params: &Params, drifted: Drifted, run: &Run) -> Vec<DriftPoint> {
     run.records
         .chunks(BIN)
         .filter_map(|bin| {
             let last = bin.last()?;
-            let estimate = match drifted {
-                Drifted::Supply => last.control.supply_hat_pa,
-                Drifted::Friction => last.estimate.friction_scale_hat,
-            };
+            let estimate = estimate_in(drifted, last);
             let abs_error_max_m = bin.iter().map(|r| (r.truth.state.x_m - r.reference.x_m).abs()).fold(0.0, f64::max);
             Some(DriftPoint { t_s: last.t_s, truth: truth_at(params, drifted, last.t_s), estimate, abs_error_max_m })
         })
@@ -99,9 +104,9 @@ type Kept = (Metrics, f64, Option<Vec<DriftPoint>>);
 
 fn run_seeds(params: &Params, drifted: Drifted, trajectory: &Trajectory) -> Result<Vec<Kept>> {
     crate::seeds::runs(params, trajectory, Some(DURATION_S), |k, run| {
-        let points = trace(params, drifted, &run);
-        let estimate = points.last().map_or(f64::NAN, |p| p.estimate);
-        (run.metrics, estimate, (k == 0).then_some(points))
+        let estimate = run.records.last().map_or(f64::NAN, |r| estimate_in(drifted, r));
+        let points = (k == 0).then(|| trace(params, drifted, &run));
+        (run.metrics, estimate, points)
     })
 }
 

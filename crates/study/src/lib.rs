@@ -11,6 +11,7 @@ pub mod figures;
 pub mod friction_section;
 pub mod identification;
 pub mod identify_plot;
+pub mod observer_velocity_section;
 pub mod plot;
 pub mod report;
 pub mod reproduce;

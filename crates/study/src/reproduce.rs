@@ -202,13 +202,17 @@ pub fn run_all_from(base: &Config) -> Result<Reproduction> {
     })
 }
 
-/// The sections over the uncertainty box, the drift runs (with their figure in `out`) and the
-/// stability argument's paragraph.
+/// The sections over the uncertainty box, the drift runs (with their figure in `out`), the
+/// stability argument's paragraph and what the friction compensation runs on.
 fn robustness_sections(base: &Config, out: &Path) -> Result<String> {
     let over_box = crate::box_section::run(base)?;
     let drift = crate::drift_section::run(base, out)?;
     let designed = Params::designed(&crate::rig_study::rig(base, ControllerKind::Lugre))?;
-    Ok(crate::box_section::markdown(&over_box) + &crate::drift_section::markdown(&drift) + &crate::adaptation_argument::markdown(&designed))
+    let velocity = crate::observer_velocity_section::run(base)?;
+    Ok(crate::box_section::markdown(&over_box)
+        + &crate::drift_section::markdown(&drift)
+        + &crate::adaptation_argument::markdown(&designed)
+        + &crate::observer_velocity_section::markdown(&velocity))
 }
 
 /// Runs everything from `base` (see [`run_all_from`]) and writes `out/report.md` and the figures.

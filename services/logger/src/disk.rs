@@ -21,13 +21,16 @@ pub struct DiskWriter {
     to_disk: Option<Sender<Vec<Record>>>,
     thread: Option<JoinHandle<Result<(), LogError>>>,
     records: u64,
+    /// The log's path, for the errors of a thread that is gone.
+    path: String,
 }
 
 impl DiskWriter {
     pub fn spawn(log: LogWriter, flush_interval: Duration) -> std::io::Result<DiskWriter> {
         let (to_disk, batches) = channel();
+        let path = log.path().to_string();
         let thread = std::thread::Builder::new().name("log-disk".into()).spawn(move || write_batches(log, &batches, flush_interval))?;
-        Ok(DiskWriter { batch: Vec::with_capacity(4096), to_disk: Some(to_disk), thread: Some(thread), records: 0 })
+        Ok(DiskWriter { batch: Vec::with_capacity(4096), to_disk: Some(to_disk), thread: Some(thread), records: 0, path })
     }
 
     pub fn push(&mut self, record: Record) {
@@ -64,8 +67,8 @@ impl DiskWriter {
         self.to_disk = None;
         match self.thread.take().map(JoinHandle::join) {
             Some(Ok(result)) => result,
-            Some(Err(_)) => Err(LogError::Io { path: "(log writer thread)".into(), source: std::io::Error::other("the log's writer thread panicked") }),
-            None => Err(LogError::Io { path: "(log writer thread)".into(), source: std::io::Error::other("the log's writer thread has already stopped") }),
+            Some(Err(_)) => Err(LogError::Io { path: self.path.clone(), source: std::io::Error::other("the log's writer thread panicked") }),
+            None => Err(LogError::Io { path: self.path.clone(), source: std::io::Error::other("the log's writer thread has already stopped") }),
         }
     }
 }

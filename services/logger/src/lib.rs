@@ -65,7 +65,7 @@ impl<T: std::fmt::Debug + Copy + ZeroCopySend + 'static> Tracked<T> {
         Ok(Tracked { name: short, sub: ports.subscriber(topic, LOGGER_BUFFER)?, last_seq: None, received: 0, gaps: Vec::new() })
     }
 
-    /// Writes every pending sample; returns how many. A cycle flagged resumed goes into
+    /// Hands every pending sample to the disk writer; returns how many. A cycle flagged resumed goes into
     /// `resumed`, so that the gap before it counts on no topic.
     fn drain(&mut self, log: &mut DiskWriter, resumed: &mut Vec<u64>, seq_of: impl Fn(&T) -> Option<Sequence>, record: impl Fn(&T) -> Record) -> anyhow::Result<usize> {
         let mut n = 0;

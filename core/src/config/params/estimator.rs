@@ -3,7 +3,7 @@
 
 use crate::config::validate::{non_negative, positive};
 use super::{ParamError, Period, SensorModel};
-use crate::config::{Config, EstimatorChoice, GainDefaults};
+use crate::config::{Config, EstimatorChoice, GainDefaults, ObserverVelocityChoice};
 use crate::model::friction::LugreModel;
 
 
@@ -74,6 +74,26 @@ pub struct ObserverSetup {
     pub friction_bound_n: f64,
     /// `observer.tau_z_per_s` when set, 1/s (None: designed, or the profile's).
     pub explicit_tau_z_per_s: Option<f64>,
+    /// The velocity the observer runs on (`observer.velocity`).
+    pub velocity: ObserverVelocity,
+}
+
+/// `observer.velocity` with its band, validated; what it does is in
+/// [`crate::control::observer_velocity`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ObserverVelocity {
+    /// x̂2, the estimator's velocity: the paper's observer.
+    Estimate,
+    /// ẋ1d + e · e² / (e² + b²) with e = x̂2 − ẋ1d: the reference's velocity while |e| ≪ b, the
+    /// estimate's once |e| ≫ b. `band_m_s` is b, m/s, > 0.
+    Blend { band_m_s: f64 },
+    /// ẋ1d, the reference's velocity, whatever the piston does.
+    Desired,
+    /// ẋ1d where the friction map is flat at both velocities, x̂2 where it is not:
+    /// x̂2 + λ (ẋ1d − x̂2), λ = exp(−(S(ẋ1d) + S(x̂2)) / `force_n`) when both have the same sign
+    /// (0 otherwise), S(v) the Stribeck part of the map, (F_st − F_cl) exp(−(|v|/v_s)^n), N.
+    /// `force_n` > 0, N.
+    BeyondStribeck { force_n: f64 },
 }
 
 pub(super) fn observer(config: &Config) -> Result<ObserverSetup, ParamError> {
@@ -87,7 +107,13 @@ pub(super) fn observer(config: &Config) -> Result<ObserverSetup, ParamError> {
         None => GainDefaults::of(config.controller.profile).friction_bound_factor.map_or(f64::INFINITY, |k| k * physical),
     };
     let explicit_tau_z_per_s = o.tau_z_per_s.map(|v| non_negative("observer.tau_z_per_s", v)).transpose()?;
-    Ok(ObserverSetup { friction_bound_n, explicit_tau_z_per_s })
+    let velocity = match o.velocity.unwrap_or(GainDefaults::of(config.controller.profile).observer_velocity) {
+        ObserverVelocityChoice::Estimate => ObserverVelocity::Estimate,
+        ObserverVelocityChoice::Blend => ObserverVelocity::Blend { band_m_s: positive("observer.velocity_blend_m_s", o.velocity_blend_m_s)? },
+        ObserverVelocityChoice::Desired => ObserverVelocity::Desired,
+        ObserverVelocityChoice::BeyondStribeck => ObserverVelocity::BeyondStribeck { force_n: positive("observer.velocity_stribeck_n", o.velocity_stribeck_n)? },
+    };
+    Ok(ObserverSetup { friction_bound_n, explicit_tau_z_per_s, velocity })
 }
 
 pub(super) fn estimator(

@@ -29,7 +29,7 @@ pub use self::controller::{ControlOptions, ControllerSetup, PredictionSpec, Supp
 pub use self::design::{AutoDesign, AutoShape, LoopRates, ResolvedDesign};
 pub use self::plausibility::{implausible, Implausible};
 pub use self::period::Period;
-pub use self::estimator::{EstimatorKind, EstimatorSetup, KalmanFriction, KalmanTuning, ObserverSetup};
+pub use self::estimator::{EstimatorKind, EstimatorSetup, KalmanFriction, KalmanTuning, ObserverSetup, ObserverVelocity};
 pub use self::rig::{PlantModel, PlantSetup, Rig};
 pub use crate::model::sensor::SensorModel;
 pub use crate::config::validate::ParamError;
