@@ -31,8 +31,9 @@ pub struct UncertaintyConfig {
     /// Valve time constant, × sensors.valve_time_constant_s.
     pub valve_lag_scale_min: f64,
     pub valve_lag_scale_max: f64,
-    /// Periods of dead time beyond the model's (0: none).
-    pub extra_dead_time_periods: u32,
+    /// Periods of dead time beyond the model's (0: none). Default 1, or 0 when the model's
+    /// valves are ideal (no lag, no dead time: the `paper` sensor profile), which no rig has.
+    pub extra_dead_time_periods: Option<u32>,
 }
 
 impl Default for UncertaintyConfig {
@@ -46,7 +47,7 @@ impl Default for UncertaintyConfig {
             friction_scale_max: 2.0,
             valve_lag_scale_min: 0.5,
             valve_lag_scale_max: 2.0,
-            extra_dead_time_periods: 1,
+            extra_dead_time_periods: None,
         }
     }
 }
@@ -63,7 +64,7 @@ impl UncertaintyConfig {
             friction_scale_max: 1.0,
             valve_lag_scale_min: 1.0,
             valve_lag_scale_max: 1.0,
-            extra_dead_time_periods: 0,
+            extra_dead_time_periods: Some(0),
         }
     }
 }

@@ -127,7 +127,8 @@ impl Params {
             });
         }
         let realtime = crate::config::realtime::RealtimeSetup::new(&config.realtime)?;
-        let uncertainty = self::uncertainty::UncertaintyBox::new(&config.design.uncertainty, rig.supply_pressure_pa, rig.atmosphere_pa)?;
+        let ideal_valves = sensors.valve_time_constant_s == 0.0 && sensors.valve_dead_time_cycles == 0;
+        let uncertainty = self::uncertainty::UncertaintyBox::new(&config.design.uncertainty, rig.supply_pressure_pa, rig.atmosphere_pa, ideal_valves)?;
         // B(x, p, sign u) is what the estimate feeds; the constant B̂ has no supply in it.
         if config.controller.adapt_supply.unwrap_or(GainDefaults::of(controller.profile).adapt_supply) && controller.options.state_input_gain {
             controller.options.supply_adaptation = Some(SupplyAdaptationSpec {

@@ -71,8 +71,10 @@ impl Range {
 }
 
 impl UncertaintyBox {
-    /// Checks `c` against the model's supply `model_supply_pa` and atmosphere `atmosphere_pa`.
-    pub fn new(c: &UncertaintyConfig, model_supply_pa: f64, atmosphere_pa: f64) -> Result<UncertaintyBox, ParamError> {
+    /// Checks `c` against the model's supply `model_supply_pa` and atmosphere `atmosphere_pa`;
+    /// `ideal_valves`: the model's valves have no lag and no dead time (the extra dead time's
+    /// default is then 0).
+    pub fn new(c: &UncertaintyConfig, model_supply_pa: f64, atmosphere_pa: f64, ideal_valves: bool) -> Result<UncertaintyBox, ParamError> {
         let key = |leaf: &str| format!("design.uncertainty.{leaf}");
         let supply_min = c.supply_pressure_min_pa.unwrap_or(DEFAULT_SUPPLY_RANGE_PA[0].min(model_supply_pa));
         let supply_max = c.supply_pressure_max_pa.unwrap_or(DEFAULT_SUPPLY_RANGE_PA[1].max(model_supply_pa));
@@ -98,7 +100,7 @@ impl UncertaintyBox {
             mass_scale: [lower("mass_scale_min", c.mass_scale_min, 0.01)?, upper("mass_scale_max", c.mass_scale_max, 1000.0)?],
             friction_scale: [lower("friction_scale_min", c.friction_scale_min, 0.01)?, upper("friction_scale_max", c.friction_scale_max, 100.0)?],
             valve_lag_scale: [lower("valve_lag_scale_min", c.valve_lag_scale_min, 0.0)?, upper("valve_lag_scale_max", c.valve_lag_scale_max, 100.0)?],
-            extra_dead_time_periods: within_u32(&key("extra_dead_time_periods"), c.extra_dead_time_periods, 0, 10)? as usize,
+            extra_dead_time_periods: within_u32(&key("extra_dead_time_periods"), c.extra_dead_time_periods.unwrap_or(if ideal_valves { 0 } else { 1 }), 0, 10)? as usize,
         })
     }
 
@@ -203,7 +205,7 @@ mod tests {
     use crate::config::params::Params;
 
     fn default_box() -> UncertaintyBox {
-        UncertaintyBox::new(&UncertaintyConfig::default(), 5e5, 1e5).expect("valid")
+        UncertaintyBox::new(&UncertaintyConfig::default(), 5e5, 1e5, false).expect("valid")
     }
 
     #[test]
@@ -215,7 +217,7 @@ mod tests {
         assert!(b.plants().len() > 32);
         assert!(!b.is_model_only());
         // A supply outside the default range widens it to contain the model.
-        let high = UncertaintyBox::new(&UncertaintyConfig::default(), 9e5, 1e5).expect("valid");
+        let high = UncertaintyBox::new(&UncertaintyConfig::default(), 9e5, 1e5, false).expect("valid");
         assert_eq!(high.supply_pa, [3e5, 9e5]);
     }
 
@@ -241,7 +243,7 @@ mod tests {
             ("mass min above 1", |c| c.design.uncertainty.mass_scale_min = 1.5, "design.uncertainty.mass_scale_min"),
             ("mass max below 1", |c| c.design.uncertainty.mass_scale_max = 0.9, "design.uncertainty.mass_scale_max"),
             ("friction", |c| c.design.uncertainty.friction_scale_max = f64::NAN, "design.uncertainty.friction_scale_max"),
-            ("dead time", |c| c.design.uncertainty.extra_dead_time_periods = 11, "design.uncertainty.extra_dead_time_periods"),
+            ("dead time", |c| c.design.uncertainty.extra_dead_time_periods = Some(11), "design.uncertainty.extra_dead_time_periods"),
         ];
         for (what, edit, key) in cases {
             let mut c = Config::default();
