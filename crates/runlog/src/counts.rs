@@ -1,10 +1,23 @@
 //! Per-topic sample counts and seq gaps of a log, and the logger's own statistics.
 
 use pneuservo_interfaces::samples::CycleFlags;
-use pneuservo_interfaces::topics::{IO_STATUS, MEASUREMENT, PLANT_TRUTH};
+use pneuservo_interfaces::topics::{CONTROLLER_COMMAND, CONTROLLER_TRACE, ESTIMATOR_STATE, IO_STATUS, MEASUREMENT, OBSERVER_FRICTION, PLANT_TRUTH};
 
 use crate::reader::Log;
 use crate::record::{LoggerStats, Record};
+
+/// The per-cycle topics in the order a cycle passes them, the order `topic_counts` lists them in.
+fn chain_order() -> [&'static str; 7] {
+    [
+        PLANT_TRUTH.short_name(),
+        MEASUREMENT.short_name(),
+        ESTIMATOR_STATE.short_name(),
+        OBSERVER_FRICTION.short_name(),
+        CONTROLLER_TRACE.short_name(),
+        CONTROLLER_COMMAND.short_name(),
+        IO_STATUS.short_name(),
+    ]
+}
 
 /// Per-topic count of samples and of seq gaps, over the records as read.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -17,7 +30,8 @@ pub struct TopicCount {
 }
 
 impl Log {
-    /// Samples and seq gaps per per-cycle topic (topics never seen are left out).
+    /// Samples and seq gaps per per-cycle topic, in the chain's order (topics never seen are left
+    /// out).
     pub fn topic_counts(&self) -> Vec<TopicCount> {
         let mut counts: Vec<TopicCount> = Vec::new();
         let mut seqs: Vec<Vec<u64>> = Vec::new();
@@ -45,6 +59,10 @@ impl Log {
             let by_cycle = [MEASUREMENT.short_name(), PLANT_TRUTH.short_name(), IO_STATUS.short_name()].contains(&c.topic);
             c.lost = s.windows(2).filter(|w| !(by_cycle && resumed.contains(&w[1]))).map(|w| w[1] - w[0] - 1).sum();
         }
+        // The logger's subscribers drain in no fixed order, so the first record of each topic
+        // does not say where it comes in the chain: two identical runs must list the same rows.
+        let order = chain_order();
+        counts.sort_by_key(|c| order.iter().position(|t| *t == c.topic).unwrap_or(order.len()));
         counts
     }
 
@@ -109,5 +127,20 @@ mod tests {
             assert_eq!(c.lost, 1, "{}: only the gap at 502 is a loss", c.topic);
         }
         assert_eq!(log.lost(), 3);
+    }
+
+    #[test]
+    fn topics_are_listed_in_the_chain_order_whatever_the_order_they_were_logged_in() {
+        let header = CycleHeader::new(0, 1_000_000);
+        let status_first = vec![
+            Record::Status(IoStatus { header, ..IoStatus::default() }),
+            Record::Measurement(Measurement { header, ..Measurement::default() }),
+            Record::Truth(PlantTruth { header, ..PlantTruth::default() }),
+        ];
+        let mut truth_first = status_first.clone();
+        truth_first.reverse();
+        let names = |log: Log| log.topic_counts().iter().map(|c| c.topic).collect::<Vec<_>>();
+        assert_eq!(names(log_of(status_first)), vec!["plant/truth", "io/measurement", "io/status"]);
+        assert_eq!(names(log_of(truth_first)), vec!["plant/truth", "io/measurement", "io/status"]);
     }
 }
