@@ -16,6 +16,9 @@ Each generated block of a docs/*.md file sits between `<!-- generated:NAME:begin
   identification  docs/identification.md  the report's friction identification section
   accuracy        docs/identification.md  `identify_sim --markdown` on both truths, 6 seeds,
                                           only with --accuracy FILE (its saved output)
+  supply          docs/delay-aware-design.md  `pneuservo sim --seeds 6 --json`: the supply estimated
+                                          alone and kept near a measured supply (skipped with
+                                          --skip-seeds, as the seeds block)
   table1          docs/design.md          the plant's parameters from `pneuservo config default`
   faults          docs/fault-suite.md     `fault_suite --json` output, only with --faults
 The figures the docs show are copied from DIR into docs/figures/.
@@ -159,6 +162,34 @@ def seeds_block(binary: str) -> str:
     return "\n".join(out)
 
 
+# (label, --set keys, sines): plants for the measured-supply comparison.
+SUPPLY_PLANTS = [
+    ("the model (5 bar)", []),
+    ("supply 7 bar", ["truth.rig.supply_pressure_pa=700000.0"]),
+    ("supply 8 bar", ["truth.rig.supply_pressure_pa=800000.0"]),
+    ("supply 3 bar", ["truth.rig.supply_pressure_pa=300000.0"]),
+    ("valve gains x1.3", ["truth.rig.valve_charge_gain_m2_per_v=6.5e-7", "truth.rig.valve_vent_gain_m2_per_v=7.8e-7"]),
+]
+SUPPLY_SINES = [("0.1 Hz", SINE_01), ("0.5 Hz", "sine:0.15,0.1,0.5")]
+
+
+def supply_block(binary: str) -> str:
+    out = [f"Rig stand-in, MSS + LuGre, means over noise seeds 1-{SEEDS} of the steady-state peak error [mm], "
+           "the supply estimated only / kept near the measured one (`--set sensors.supply_measured=true`).", "",
+           "| plant | --set | " + " | ".join(f"{name} sine" for name, _ in SUPPLY_SINES) + " |",
+           "|---|---|" + "---|" * len(SUPPLY_SINES)]
+    for label, keys in SUPPLY_PLANTS:
+        cells = []
+        for _, traj in SUPPLY_SINES:
+            base = [*RIG, "--controller", "lugre", "--trajectory", traj, *sets(keys)]
+            estimated = sim_seeds(binary, base)
+            measured = sim_seeds(binary, [*base, "--set", "sensors.supply_measured=true"])
+            cells.append(f"{estimated['ss_peak_error_mm_mean']:.2f} / {measured['ss_peak_error_mm_mean']:.2f}")
+        shown = " ".join(f"`{k}`" for k in keys) or "-"
+        out.append(f"| {label} | {shown} | " + " | ".join(cells) + " |")
+    return "\n".join(out)
+
+
 def table1_block(binary: str) -> str:
     done = subprocess.run([binary, "config", "default"], capture_output=True, text=True, check=True)
     cfg = tomllib.loads(done.stdout)
@@ -227,6 +258,7 @@ def main() -> None:
     replace_block(DOCS / "design.md", "table1", table1_block(a.pneuservo))
     if not a.skip_seeds:
         replace_block(DOCS / "results.md", "seeds", seeds_block(a.pneuservo))
+        replace_block(DOCS / "delay-aware-design.md", "supply", supply_block(a.pneuservo))
     if a.faults:
         replace_block(DOCS / "fault-suite.md", "faults", faults_block(a.faults))
     if a.accuracy:

@@ -58,10 +58,10 @@ fn controller_commands_are_always_finite_and_within_limits(runner: &mut TestRunn
     let trajectory = Trajectory::parse("sine:0.15,0.1,0.5").map_err(|e| e.to_string())?;
     let limit = p.controller.u_limit_v;
     let law0 = controller_for(&p, &trajectory);
-    let strategy = (proptest::array::uniform5(any_number()), proptest::array::uniform4(any_number()), proptest::array::uniform3(any_number()));
+    let strategy = (proptest::array::uniform5(any_number()), proptest::array::uniform4(any_number()), proptest::array::uniform4(any_number()));
     report(runner.run(&strategy, |(x, r, f)| {
         let mut law = law0.clone();
-        let estimate = StateEstimate { x1_m: x[0], x2_m_s: x[1], x3_n: x[2], p1_pa: x[3], p2_pa: x[4], disturbance_hat_n: r[3], friction_scale_hat: 1.0, mass_hat_kg: 0.0 };
+        let estimate = StateEstimate { x1_m: x[0], x2_m_s: x[1], x3_n: x[2], p1_pa: x[3], p2_pa: x[4], disturbance_hat_n: r[3], friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f[3] };
         let reference = ReferenceSample { x_m: r[0], v_m_s: r[1], a_m_s2: r[2], j_m_s3: 0.0 };
         let friction = FrictionEstimate { friction_hat_n: f[0], bristle_hat_m: f[1], bristle_rate_hat_m_s: f[2], stribeck_n: 30.0 };
         let out = law.step(&reference, &estimate, &friction);
@@ -76,13 +76,13 @@ fn controller_commands_are_always_finite_and_within_limits(runner: &mut TestRunn
 fn estimator_recovers_from_any_reading(runner: &mut TestRunner) -> Result<(), String> {
     let p = params();
     let fresh = Estimator::new(&p.estimator, &p.rig, p.period.s);
-    let strategy = proptest::collection::vec(proptest::array::uniform4(any_number()), 1..20);
+    let strategy = proptest::collection::vec(proptest::array::uniform5(any_number()), 1..20);
     report(runner.run(&strategy, |readings| {
         let mut e = fresh.clone();
         for r in &readings {
-            let _ = e.step(&SensorReading { position_m: r[0], p1_pa: r[1], p2_pa: r[2], velocity_m_s: r[3] }, 0.0);
+            let _ = e.step(&SensorReading { position_m: r[0], p1_pa: r[1], p2_pa: r[2], velocity_m_s: r[3], supply_pa: r[4] }, 0.0);
         }
-        let sane = SensorReading { position_m: 0.1, p1_pa: 2e5, p2_pa: 2e5, velocity_m_s: f64::NAN };
+        let sane = SensorReading { position_m: 0.1, p1_pa: 2e5, p2_pa: 2e5, velocity_m_s: f64::NAN, supply_pa: 6e5 };
         let mut last = e.step(&sane, 0.0);
         for _ in 0..3 {
             last = e.step(&sane, 0.0);

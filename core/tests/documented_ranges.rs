@@ -64,6 +64,10 @@ fn refused_key(key: &str, value: &str) -> Option<String> {
     // The tuned profile: the keys' checks without the auto design's search, many times faster.
     let mut base = Config::default();
     base.controller.profile = pneuservo_core::config::GainProfile::Tuned;
+    if key.starts_with("daq.supply.") {
+        // The optional table, present, so that one of its keys can be set alone.
+        base.daq.supply = Some(pneuservo_core::config::daq::ChannelConfig { subdevice: None, channel: 3, range_v: [-10.0, 10.0], gain: 1.0e5, offset: 1.0e5 });
+    }
     match base.with_override(&arg) {
         Err(_) => Some(key.to_string()), // a type error names the argument
         // Two signals on one board channel are refused whatever the range says: that is not

@@ -29,7 +29,7 @@ impl CycleHeader {
 /// `pneuservo/io/measurement`: what the DAQ board (or the simulated sensors) read at t = k Ts.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
 #[repr(C)]
-#[type_name("pneuservo.Measurement.v1")]
+#[type_name("pneuservo.Measurement.v2")]
 pub struct Measurement {
     pub header: CycleHeader,
     pub position_m: f64,
@@ -39,6 +39,8 @@ pub struct Measurement {
     pub p2_pa: f64,
     /// Measured velocity, m/s; NaN where none is measured.
     pub velocity_m_s: f64,
+    /// Supply pressure, Pa absolute; NaN where none is measured (no `[daq] supply` channel).
+    pub supply_pa: f64,
     /// SIMULATED, LOCKSTEP, COMMAND_MISSED, SAFE_STATE of [`CycleFlags`].
     pub status: CycleFlags,
     pub reserved: u32,
@@ -63,7 +65,7 @@ pub struct PlantTruth {
 /// `pneuservo/estimator/state`: x1, x2, x3 = p1 A1 - p2 A2 and the pressures used.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
 #[repr(C)]
-#[type_name("pneuservo.EstimatorState.v4")]
+#[type_name("pneuservo.EstimatorState.v5")]
 pub struct EstimatorState {
     pub header: CycleHeader,
     pub x1_m: f64,
@@ -79,6 +81,8 @@ pub struct EstimatorState {
     /// M̂, the mass estimated online with `controller.adapt_mass`, which the law runs, kg (the
     /// model's when not estimated).
     pub mass_hat_kg: f64,
+    /// The measured supply pressure the law's B runs on, Pa absolute (NaN: none measured).
+    pub supply_pa: f64,
     /// Samples this estimator has published, this one included: the logger counts its losses on
     /// this, since a `seq` gap can also be a measurement the estimator itself never received.
     pub publish_count: u64,

@@ -90,6 +90,19 @@ fn daqnavi_a_missing_device_is_named() {
     refused_on("usb4711a", "dn-nodev", &["daq.device=\"USB-4704,BID#0\""], &["USB-4704,BID#0", "ErrorDeviceNotExist"]);
 }
 
+/// The set piece by piece, ready: the logger writing `log_path`, the chain, and the DAQ bridge
+/// for `cycles` cycles on the simulated board `sim_board_path` configures (its stderr captured).
+fn board_chain(name: &str, dir: &std::path::Path, config: &Config, log_path: &std::path::Path, cycles: u32, sim_board_path: &std::path::Path) -> Harness {
+    let mut h = Harness::new(&domain(name), dir, &config.to_toml_string());
+    h.spawn(Role::Logger, &["--out", log_path.to_str().expect("utf8")]);
+    h.spawn(Role::Estimator, &[]);
+    h.spawn(Role::Observer, &[]);
+    h.spawn(Role::Controller, &[]);
+    h.spawn_captured(Role::Daq, &["--cycles", &cycles.to_string()], &[("PNEUSERVO_SIM_BOARD", sim_board_path)]);
+    h.wait_ready(&[Role::Logger, Role::Estimator, Role::Observer, Role::Controller, Role::Daq], Duration::from_secs(60));
+    h
+}
+
 /// Runs the set piece by piece with a fault injected by the simulated board's config and checks:
 /// the DAQ bridge exits non-zero with `expect` in its stderr, the log is clean and its last
 /// cycle has the valves in the safe state.
@@ -100,14 +113,8 @@ fn fault(board: &'static str, name: &'static str, sim_board: &'static str, expec
         let sim_board_path = dir.join("sim-board.toml");
         std::fs::write(&sim_board_path, sim_board).expect("write the simulated board's config");
         let log_path = dir.join("run.pnlog");
-        let mut h = Harness::new(&domain(name), &dir, &config.to_toml_string());
-        h.spawn(Role::Logger, &["--out", log_path.to_str().expect("utf8")]);
-        h.spawn(Role::Estimator, &[]);
-        h.spawn(Role::Observer, &[]);
-        h.spawn(Role::Controller, &[]);
         // 3 s of cycles; the faults start after 1 s.
-        h.spawn_captured(Role::Daq, &["--cycles", "2586"], &[("PNEUSERVO_SIM_BOARD", &sim_board_path)]);
-        h.wait_ready(&[Role::Logger, Role::Estimator, Role::Observer, Role::Controller, Role::Daq], Duration::from_secs(60));
+        let mut h = board_chain(name, &dir, &config, &log_path, 2586, &sim_board_path);
         h.start("step:0.1", 1_160_000);
         h.wait_event(lifecycle::SAFE_STATE, Duration::from_secs(60));
         // A fatal fault ends the DAQ bridge by itself; a held one at the end of its cycles.
@@ -124,6 +131,55 @@ fn fault(board: &'static str, name: &'static str, sim_board: &'static str, expec
         let rows = pneuservo_launcher::run_rows(&log).expect("rows");
         let last = rows.statuses.last().expect("statuses");
         assert_eq!(last.watchdog(), Ok(Watchdog::SafeState), "the last cycle has the valves safe: {last:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    });
+}
+
+/// A rig with a supply transducer on AI3 and a supply of 7 bar where the model says 5: the DAQ
+/// bridge reads it every cycle, the estimator passes it on and the law's p̂_s is within its band
+/// of it from the first cycle (the estimate alone starts at the model's 5 bar).
+#[test]
+fn a_supply_channel_is_read_every_cycle_and_the_law_runs_on_it() {
+    with_watchdog(WATCHDOG, move || {
+        let name = "daq-supply";
+        let dir = temp_dir(name);
+        let mut config = example_config("comedi", &[]);
+        config.daq.supply = Some(pneuservo_core::config::daq::ChannelConfig { subdevice: None, channel: 3, range_v: [-10.0, 10.0], gain: 1.0e5, offset: 1.0e5 });
+        let plant_path = dir.join("plant.toml");
+        std::fs::write(&plant_path, "[sensors]\nprofile = \"rig\"\n\n[truth.rig]\nsupply_pressure_pa = 700000.0\n").expect("write the plant's config");
+        let sim_board_path = dir.join("sim-board.toml");
+        std::fs::write(&sim_board_path, format!("config = \"{}\"\n", plant_path.display())).expect("write the simulated board's config");
+        let log_path = dir.join("run.pnlog");
+        let mut h = board_chain(name, &dir, &config, &log_path, 1724, &sim_board_path);
+        h.start("sine:0.15,0.05,0.5", 1_160_000);
+        let out = h.finish(Role::Daq, Duration::from_secs(30));
+        let statuses = h.stop(&[Role::Controller, Role::Observer, Role::Estimator, Role::Logger]);
+        assert!(statuses.iter().all(|(_, s)| s.success()), "{statuses:?}");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let log = Log::read(&log_path).expect("a readable log");
+        let mut supplies = std::collections::HashMap::new();
+        let (mut measured, mut traced) = (0, 0);
+        for r in &log.records {
+            match r {
+                pneuservo_logger::Record::Measurement(m) => {
+                    // 7 bar through a 12-bit ±10 V input at 1 bar/V: within a few codes.
+                    assert!((m.supply_pa - 7.0e5).abs() < 3_000.0, "seq {}: supply {} Pa", m.header.seq, m.supply_pa);
+                    measured += 1;
+                }
+                pneuservo_logger::Record::State(s) => {
+                    supplies.insert(s.header.seq, s.supply_pa);
+                }
+                pneuservo_logger::Record::Trace(t) => {
+                    if let Some(&supply_pa) = supplies.get(&t.header.seq) {
+                        let band = pneuservo_core::control::supply_estimate::MEASURED_BAND;
+                        assert!((t.supply_hat_pa / supply_pa - 1.0).abs() <= band + 1e-9, "seq {}: p̂_s {} Pa, measured {supply_pa} Pa", t.header.seq, t.supply_hat_pa);
+                        traced += 1;
+                    }
+                }
+                _ => {}
+            }
+        }
+        assert!(measured > 1_000 && traced > 1_000, "{measured} measurements, {traced} traces with their state");
         let _ = std::fs::remove_dir_all(&dir);
     });
 }

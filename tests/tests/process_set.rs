@@ -250,8 +250,10 @@ fn a_second_command_changes_the_reference_of_a_running_set() {
 /// Runs the set with `--viewer save=live.rrd`, turns its log into a second recording with
 /// `log to-rrd`, and returns (report, live, to-rrd).
 fn viewer_run(name: &str, lockstep: bool, duration_s: f64) -> (UpReport, pneuservo_viewer::rrd::RrdContents, pneuservo_viewer::rrd::RrdContents) {
-    let toml = config_toml(ControllerKind::Lugre);
-    let config = Config::from_toml_str(&toml).expect("config");
+    let mut config = Config::from_toml_str(&config_toml(ControllerKind::Lugre)).expect("config");
+    // The simulated supply channel too, so that every series of the viewer has data.
+    config.sensors.supply_measured = Some(true);
+    let toml = config.to_toml_string();
     let dir = temp_dir(name);
     let live_rrd = dir.join("live.rrd");
     let mut opts = UpOptions::new(config, toml, Trajectory::parse("sine:0.15,0.1,0.5").expect("trajectory"));

@@ -81,7 +81,8 @@ pub struct DaqConfig {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub device: Option<String>,
     /// comedi: read the three inputs with one `comedi_do_insnlist` per cycle instead of three
-    /// `comedi_data_read` (one system call instead of three on a real board).
+    /// `comedi_data_read` (one system call instead of three on a real board; the supply, where
+    /// configured, is a read of its own).
     pub comedi_insnlist: bool,
     /// Position sensor input: volts to m.
     pub position: ChannelConfig,
@@ -89,6 +90,10 @@ pub struct DaqConfig {
     pub p1: ChannelConfig,
     /// Chamber 2 pressure input: volts to Pa absolute.
     pub p2: ChannelConfig,
+    /// Supply pressure input, volts to Pa absolute (optional, `[daq.supply]`): the law's B then
+    /// runs on the measured supply instead of `rig.supply_pressure_pa` or its estimate.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub supply: Option<ChannelConfig>,
     /// Valve 1 output: valve volts (0-5) to output volts.
     pub valve1: ChannelConfig,
     /// Valve 2 output: valve volts (0-5) to output volts.
@@ -118,6 +123,7 @@ impl Default for DaqConfig {
             position: input(0, 0.03, 0.0),
             p1: input(1, 1.0e5, 1.0e5),
             p2: input(2, 1.0e5, 1.0e5),
+            supply: None,
             valve1: output(0),
             valve2: output(1),
             position_valid_m: [-0.005, 0.305],
@@ -126,17 +132,20 @@ impl Default for DaqConfig {
     }
 }
 
-/// Which of the five channels.
+/// Which of the channels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ChannelRole {
     Position,
     P1,
     P2,
+    /// The optional fourth input.
+    Supply,
     Valve1,
     Valve2,
 }
 
 impl ChannelRole {
+    /// The inputs every rig has (the supply is optional).
     pub const INPUTS: [ChannelRole; 3] = [ChannelRole::Position, ChannelRole::P1, ChannelRole::P2];
     pub const OUTPUTS: [ChannelRole; 2] = [ChannelRole::Valve1, ChannelRole::Valve2];
 
@@ -146,15 +155,20 @@ impl ChannelRole {
             ChannelRole::Position => "daq.position",
             ChannelRole::P1 => "daq.p1",
             ChannelRole::P2 => "daq.p2",
+            ChannelRole::Supply => "daq.supply",
             ChannelRole::Valve1 => "daq.valve1",
             ChannelRole::Valve2 => "daq.valve2",
         }
     }
 
+    pub fn is_input(self) -> bool {
+        !matches!(self, ChannelRole::Valve1 | ChannelRole::Valve2)
+    }
+
     pub fn unit(self) -> &'static str {
         match self {
             ChannelRole::Position => "m",
-            ChannelRole::P1 | ChannelRole::P2 => "Pa",
+            ChannelRole::P1 | ChannelRole::P2 | ChannelRole::Supply => "Pa",
             ChannelRole::Valve1 | ChannelRole::Valve2 => "V",
         }
     }
@@ -199,6 +213,8 @@ pub struct DaqSetup {
     pub device: String,
     pub comedi_insnlist: bool,
     pub inputs: [Channel; 3],
+    /// The supply pressure input, if the rig has one.
+    pub supply: Option<Channel>,
     pub outputs: [Channel; 2],
 }
 
@@ -240,7 +256,7 @@ fn distinct_channels(channels: &[Channel]) -> Result<(), ParamError> {
     for (i, a) in channels.iter().enumerate() {
         for b in &channels[..i] {
             if a.subdevice == b.subdevice && a.channel == b.channel {
-                let kind = if ChannelRole::INPUTS.contains(&a.role) { "analog input" } else { "analog output" };
+                let kind = if a.role.is_input() { "analog input" } else { "analog output" };
                 let subdevice = a.subdevice.map(|s| format!(" on subdevice {s}")).unwrap_or_default();
                 return Err(ParamError::new(
                     &format!("{}.channel", a.role.key()),
@@ -267,6 +283,7 @@ impl DaqSetup {
             channel(ChannelRole::P1, &d.p1, pressure_valid)?,
             channel(ChannelRole::P2, &d.p2, pressure_valid)?,
         ];
+        let supply = d.supply.as_ref().map(|c| channel(ChannelRole::Supply, c, pressure_valid)).transpose()?;
         let no_limit = [f64::NEG_INFINITY, f64::INFINITY];
         let outputs = [channel(ChannelRole::Valve1, &d.valve1, no_limit)?, channel(ChannelRole::Valve2, &d.valve2, no_limit)?];
         let pick = |v: &Option<String>, default: &str, key: &str| -> Result<String, ParamError> {
@@ -276,7 +293,7 @@ impl DaqSetup {
                 None => Ok(default.to_string()),
             }
         };
-        distinct_channels(&inputs)?;
+        distinct_channels(&inputs.iter().chain(&supply).copied().collect::<Vec<_>>())?;
         distinct_channels(&outputs)?;
         let (library, _) = d.backend.default_library();
         Ok(DaqSetup {
@@ -285,13 +302,14 @@ impl DaqSetup {
             device: pick(&d.device, d.backend.default_device(), "daq.device")?,
             comedi_insnlist: d.comedi_insnlist,
             inputs,
+            supply,
             outputs,
         })
     }
 
-    /// The five channels, inputs first.
+    /// The channels, inputs first (the supply after the chambers).
     pub fn channels(&self) -> impl Iterator<Item = &Channel> {
-        self.inputs.iter().chain(self.outputs.iter())
+        self.inputs.iter().chain(&self.supply).chain(self.outputs.iter())
     }
 }
 
@@ -322,6 +340,25 @@ mod tests {
         let mut c = DaqConfig::default();
         c.device = Some(" ".into());
         assert_eq!(DaqSetup::new(&c).expect_err("device").key, "daq.device");
+    }
+
+    #[test]
+    fn a_supply_channel_is_optional_checked_like_the_others_and_needs_its_own_input() {
+        assert_eq!(DaqSetup::new(&DaqConfig::default()).expect("defaults").supply, None);
+        let mut c = DaqConfig::default();
+        c.supply = Some(input(3, 1.0e5, 1.0e5));
+        let s = DaqSetup::new(&c).expect("a supply on AI3");
+        let supply = s.supply.expect("supply");
+        assert_eq!((supply.role, supply.channel, supply.to_units(6.0)), (ChannelRole::Supply, 3, 7.0e5));
+        assert_eq!(s.channels().count(), 6);
+        c.supply = Some(input(2, 1.0e5, 1.0e5));
+        let e = DaqSetup::new(&c).expect_err("the supply on p2's input");
+        assert_eq!(e.key, "daq.supply.channel");
+        assert!(e.allowed.contains("daq.p2.channel"), "{e}");
+        c.supply = Some(input(3, f64::NAN, 1.0e5));
+        assert_eq!(DaqSetup::new(&c).expect_err("gain NaN").key, "daq.supply.gain");
+        let parsed: DaqConfig = toml::from_str("[supply]\nchannel = 3\nrange_v = [-10.0, 10.0]\ngain = 1e5\noffset = 1e5\n").expect("a [daq.supply] table");
+        assert_eq!(parsed.supply, Some(input(3, 1.0e5, 1.0e5)));
     }
 
     #[test]

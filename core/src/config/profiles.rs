@@ -145,19 +145,12 @@ pub fn doc_number(v: f64) -> String {
     }
 }
 
-fn observer_velocity_word(c: ObserverVelocityChoice) -> &'static str {
-    match c {
-        ObserverVelocityChoice::Estimate => "estimate",
-        ObserverVelocityChoice::Blend => "blend",
-        ObserverVelocityChoice::Desired => "desired",
-        ObserverVelocityChoice::BeyondStribeck => "beyond_stribeck",
-    }
-}
-
-fn input_gain_word(c: InputGainChoice) -> &'static str {
-    match c {
-        InputGainChoice::State => "state",
-        InputGainChoice::Constant => "constant",
+/// How the config spells a value of one of its enums: its serde name, so a renamed variant
+/// cannot leave the documentation behind.
+fn config_word<T: serde::Serialize>(value: T) -> String {
+    match toml::Value::try_from(value) {
+        Ok(toml::Value::String(word)) => word,
+        other => format!("{other:?}"),
     }
 }
 
@@ -197,8 +190,8 @@ pub fn rows() -> Vec<ProfileRow> {
             Some(k) => format!("{} × (max F_st + max σ2 alpha1_m_s)", doc_number(k)),
             None => "none".into(),
         }),
-        gain("observer.velocity", "", "", &|d| observer_velocity_word(d.observer_velocity).into()),
-        gain("controller.input_gain", "", "", &|d| input_gain_word(d.input_gain).into()),
+        gain("observer.velocity", "", "", &|d| config_word(d.observer_velocity)),
+        gain("controller.input_gain", "", "", &|d| config_word(d.input_gain)),
         gain("controller.friction_feedforward", "", "", &|d| d.friction_feedforward.to_string()),
         gain("controller.adapt_supply", "", "", &|d| d.adapt_supply.to_string()),
         gain("controller.adapt_mass", "", "", &|d| d.adapt_mass.to_string()),

@@ -19,6 +19,10 @@ pub struct SensorConfig {
     pub profile: SensorProfile,
     /// Whether a velocity is measured (the simulator reports the true one). paper: true, rig: false.
     pub velocity_measured: Option<bool>,
+    /// Whether the supply pressure is read too, as a `[daq] supply` channel reads it (through
+    /// the pressure ADC, its noise and offset); the law's B then runs on it. Default: whether
+    /// `[daq]` names a board with a `supply` channel.
+    pub supply_measured: Option<bool>,
     /// Valve first-order lag time constant, s (0 = none). paper: 0, rig: 0.003.
     pub valve_time_constant_s: Option<f64>,
     /// Valve dead time, s, rounded to whole periods (0 = none). paper: 0, rig: 0.00116.
@@ -50,6 +54,7 @@ impl Default for SensorConfig {
         SensorConfig {
             profile: SensorProfile::Paper,
             velocity_measured: None,
+            supply_measured: None,
             valve_time_constant_s: None,
             valve_dead_time_s: None,
             adc_bits: None,

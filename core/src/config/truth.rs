@@ -29,7 +29,8 @@ pub struct TruthConfig {
 /// `[truth.sensors]`: the realism keys of `[sensors]` (valves and converters), so a plant's valve
 /// lag, dead time, noise or offset may differ from what the controller was designed for. Not here:
 /// `profile` (it only chooses the defaults), `velocity_measured` (the estimator's choice follows
-/// it, so plant and controller must agree), the converters' spans (the board's, known to both)
+/// it, so plant and controller must agree), `supply_measured` (a channel the plant's sensors and
+/// the controller share), the converters' spans (the board's, known to both)
 /// and `seed` (one noise seed per run, `sensors.seed`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
@@ -346,8 +347,9 @@ mod tests {
             .map(|(a, b)| (a.truth.state.x_m - b.truth.state.x_m).abs())
             .fold(0.0, f64::max);
         assert!(max_diff > 1e-4, "a plant twice as heavy moves differently: {max_diff}");
-        // The estimate of the first cycle is the same (same sensors, same initial state).
-        assert_eq!(heavy.records[0].estimate, model.records[0].estimate);
+        // The estimate of the first cycle is the same (same sensors, same initial state; the
+        // unmeasured supply is NaN in both, so compared as printed).
+        assert_eq!(format!("{:?}", heavy.records[0].estimate), format!("{:?}", model.records[0].estimate));
     }
 
     /// A slower valve in the plant: the design and the estimator keep the model's lag, the plant

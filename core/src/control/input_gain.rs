@@ -70,6 +70,11 @@ impl InputGain {
         self.supply_pa
     }
 
+    /// The atmosphere the chambers vent to, Pa absolute.
+    pub fn atmosphere_pa(&self) -> f64 {
+        self.atmosphere_pa
+    }
+
     /// The same chambers and valves at another supply (an estimate of it): B and B_max change,
     /// B_min (venting to the atmosphere at the far end) does not.
     pub fn set_supply_pa(&mut self, supply_pa: f64) {

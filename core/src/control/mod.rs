@@ -129,9 +129,16 @@ impl MssController {
                 self.mass_kg = x.mass_hat_kg.clamp(lo, hi);
             }
         }
+        // One at or below the atmosphere charges nothing (B = 0 would divide u by zero).
+        let measured_supply_pa = if x.supply_pa > self.input_gain.atmosphere_pa() { x.supply_pa } else { f64::NAN };
         if let Some(supply) = self.supply.as_mut() {
+            supply.measured(measured_supply_pa);
             supply.observe(x.x1_m, x.p1_pa, x.p2_pa);
             self.input_gain.set_supply_pa(supply.estimate().supply_hat_pa);
+        } else if measured_supply_pa.is_finite() {
+            // Not estimated: B runs on the measurement itself; a channel that fails keeps the
+            // last usable one.
+            self.input_gain.set_supply_pa(measured_supply_pa);
         }
         let g = &self.gains;
         let m = self.mass_kg;
@@ -224,7 +231,7 @@ mod tests {
     fn behind_the_reference_it_charges_chamber_1() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0 };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.u_v > 0.0 && out.u1_v > 2.5 && out.u2_v < 2.5);
         assert!((out.u1_v + out.u2_v - 5.0).abs() < 1e-12);
@@ -236,7 +243,7 @@ mod tests {
     fn non_finite_inputs_give_a_neutral_command() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0 };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.non_finite);
         assert_eq!((out.u_v, out.u1_v, out.u2_v), (0.0, 2.5, 2.5));
@@ -246,8 +253,28 @@ mod tests {
     fn saturation_is_reported_with_the_unsaturated_value() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.3, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0 };
+        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.saturated && out.u_unsat_v > 2.5 && out.u_v == 2.5);
+    }
+
+    #[test]
+    fn a_measured_supply_sets_b_and_one_at_the_atmosphere_keeps_the_last() {
+        let p = Params::designed(&Config::default()).expect("defaults");
+        let t = Trajectory::parse("step:0.1").expect("ok");
+        let options = ControlOptions { state_input_gain: true, ..ControlOptions::default() };
+        let mut c = MssController::new(design(&p.controller, &p.rig, &p.friction, &t.bounds()), &p.rig, &p.friction, 2.5, options);
+        let r = ReferenceSample { x_m: 0.1, ..Default::default() };
+        let x = StateEstimate { x1_m: 0.05, p1_pa: 2e5, p2_pa: 2e5, ..StateEstimate::default() };
+        let model = c.clone().step(&r, &x, &FrictionEstimate::default());
+        assert_eq!(model.supply_hat_pa, p.rig.supply_pressure_pa);
+        let measured = c.step(&r, &StateEstimate { supply_pa: 7e5, ..x }, &FrictionEstimate::default());
+        assert_eq!(measured.supply_hat_pa, 7e5);
+        // Charging chamber 1 from a higher supply: more force rate per volt.
+        assert!(measured.input_gain_n_per_s_v > model.input_gain_n_per_s_v, "{measured:?} {model:?}");
+        for broken in [f64::NAN, p.rig.atmosphere_pa, 0.0, -1e5] {
+            let out = c.step(&r, &StateEstimate { supply_pa: broken, ..x }, &FrictionEstimate::default());
+            assert_eq!(out.supply_hat_pa, 7e5, "{broken}");
+        }
     }
 }

@@ -1,9 +1,11 @@
 //! The velocity the LuGre observer runs on (`observer.velocity`): the estimate (the paper's
-//! x2), the reference's, or a blend that takes the reference's where the two agree, as Yao's
+//! x2), the reference's, a blend that takes the reference's where the two agree (as Yao's
 //! desired-compensation adaptive robust control evaluates its regressor on the desired
-//! trajectory. The estimate carries the Kalman filter's velocity noise (about 3 mm/s RMS on the
-//! rig stand-in, against a Stribeck velocity of 10 mm/s); the reference has none, but it is not
-//! what the piston does when the piston lags.
+//! trajectory), or, auto's default, the reference's only where the map's Stribeck part is spent
+//! at both velocities (`beyond_stribeck`). The estimate carries the Kalman filter's velocity
+//! noise (about 3 mm/s RMS on the rig stand-in, against the map's Stribeck velocities); the
+//! reference has none, but it is not what the piston does when the piston lags, and within the
+//! Stribeck part, where the map is steep, that difference is worth more than the noise.
 
 pub use crate::config::params::ObserverVelocity;
 use crate::model::friction::LugreModel;

@@ -50,6 +50,14 @@ const SENSITIVITY_STEP: f64 = 0.05;
 /// higher, Pa (about ten times the noise of a window's telescoped change).
 const PROOF_RISE_PA: f64 = 3_000.0;
 
+/// The relative band around a measured supply that p̂_s is kept in. The measurement moves the
+/// estimate to the right supply at once (at 8 bar the 0.5 Hz sine tracked 0.55 mm instead of the
+/// 1.47 of the estimate's slow climb from 5 bar), but p̂_s is also the valve's gain: with the
+/// valve 30 % stronger than the model's the estimate settles at 6 bar on a 5 bar supply, and a
+/// band of 5 % or 10 % made that plant's 0.5 Hz sine 3.9 / 3.5 mm instead of 2.9 (rig stand-in,
+/// 6 seeds).
+pub const MEASURED_BAND: f64 = 0.2;
+
 /// What the estimate is at a cycle, for the trace.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SupplyEstimate {
@@ -85,6 +93,9 @@ pub struct SupplyEstimator {
     window_cycles: usize,
     predicted_pa: [f64; 2],
     sensitivity: [f64; 2],
+    /// The range p̂_s is projected onto: the box's supply range, or the band around a measured
+    /// supply ([`SupplyEstimator::measured`]), Pa absolute.
+    range_pa: [f64; 2],
 }
 
 impl SupplyEstimator {
@@ -112,7 +123,21 @@ impl SupplyEstimator {
             window_cycles: 0,
             predicted_pa: [0.0; 2],
             sensitivity: [0.0; 2],
+            range_pa: spec.supply_range_pa,
         }
+    }
+
+    /// Every cycle, before [`SupplyEstimator::observe`]: the measured supply (NaN: none). A
+    /// measurement leaves the estimate only the band of [`MEASURED_BAND`] around it: what the
+    /// estimate still finds there is the valve's and the model's difference, in the supply's
+    /// units.
+    pub fn measured(&mut self, supply_pa: f64) {
+        self.range_pa = if supply_pa.is_finite() && supply_pa > 0.0 {
+            [supply_pa * (1.0 - MEASURED_BAND), supply_pa * (1.0 + MEASURED_BAND)]
+        } else {
+            self.spec.supply_range_pa
+        };
+        self.supply_hat_pa = self.supply_hat_pa.clamp(self.range_pa[0], self.range_pa[1]);
     }
 
     pub fn estimate(&self) -> SupplyEstimate {
@@ -180,7 +205,7 @@ impl SupplyEstimator {
         let Some(start) = self.window_start else { return };
         let mut info = 0.0;
         let mut correlation = 0.0;
-        let [lo, hi] = self.spec.supply_range_pa;
+        let [lo, hi] = self.range_pa;
         for chamber in 0..2 {
             let error = now.p_pa[chamber] - start.p_pa[chamber] - self.predicted_pa[chamber];
             // A chamber cannot be charged above the supply: one that rose beyond p̂_s while its
@@ -261,5 +286,18 @@ mod tests {
         est.observe(f64::NAN, 2e5, 2e5);
         est.record(f64::NAN);
         assert!(est.estimate().supply_hat_pa.is_finite());
+    }
+
+    #[test]
+    fn a_measured_supply_keeps_the_estimate_in_its_band_and_none_gives_the_box_back() {
+        let p = Params::new(&Config::default()).expect("defaults");
+        let mut est = SupplyEstimator::new(&p.rig, spec(&p));
+        est.measured(7.5e5);
+        assert_eq!(est.estimate().supply_hat_pa, 7.5e5 * (1.0 - MEASURED_BAND));
+        est.measured(f64::NAN);
+        assert_eq!(est.estimate().supply_hat_pa, 7.5e5 * (1.0 - MEASURED_BAND), "no measurement: the estimate stays where it was");
+        assert_eq!(est.range_pa, [3e5, 8e5]);
+        est.measured(3e5);
+        assert_eq!(est.estimate().supply_hat_pa, 3e5 * (1.0 + MEASURED_BAND));
     }
 }

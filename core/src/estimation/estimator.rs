@@ -26,11 +26,13 @@ pub struct StateEstimate {
     /// M̂: the mass estimated online with `controller.adapt_mass`, which the law runs, kg (the
     /// model's when not estimated; 0 in a default estimate: none).
     pub mass_hat_kg: f64,
+    /// The measured supply pressure, Pa absolute; NaN where none is measured.
+    pub supply_pa: f64,
 }
 
 impl Default for StateEstimate {
     fn default() -> StateEstimate {
-        StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 0.0, p2_pa: 0.0, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0 }
+        StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 0.0, p2_pa: 0.0, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN }
     }
 }
 
@@ -220,6 +222,7 @@ impl Estimator {
             disturbance_hat_n,
             friction_scale_hat,
             mass_hat_kg,
+            supply_pa: reading.supply_pa,
         }
     }
 }
@@ -267,7 +270,7 @@ mod tests {
         let mut e = Estimator::new(&setup, &rig, ts);
         let mut v = 0.0;
         for k in 0..1000 {
-            let r = SensorReading { position_m: 0.2 * f64::from(k) * ts, p1_pa: 2e5, p2_pa: 1e5, velocity_m_s: f64::NAN };
+            let r = SensorReading { position_m: 0.2 * f64::from(k) * ts, p1_pa: 2e5, p2_pa: 1e5, velocity_m_s: f64::NAN, supply_pa: f64::NAN };
             v = e.step(&r, 0.0).x2_m_s;
         }
         assert!((v - 0.2).abs() < 1e-9, "{v}");

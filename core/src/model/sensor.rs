@@ -8,6 +8,9 @@ use crate::model::plant_state::PlantState;
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorModel {
     pub velocity_measured: bool,
+    /// Whether the supply pressure is read too (a `[daq] supply` channel), through the pressure
+    /// ADC's span, noise and offset.
+    pub supply_measured: bool,
     pub valve_time_constant_s: f64,
     /// Dead time in whole control periods.
     pub valve_dead_time_cycles: u32,
@@ -36,6 +39,8 @@ pub struct SensorReading {
     pub p2_pa: f64,
     /// NaN where no velocity is measured.
     pub velocity_m_s: f64,
+    /// The supply pressure, Pa absolute; NaN where it is not measured.
+    pub supply_pa: f64,
 }
 
 /// Rounds `value` to the nearest of `2^bits` levels over [0, full_scale], clamped to the range.
@@ -63,12 +68,19 @@ pub struct Sensors {
     model: SensorModel,
     atmosphere_pa: f64,
     noise: GaussianNoise,
+    /// The supply sensor's own stream, so the other sensors draw the same noise with the supply
+    /// read or not (a comparison of the two then differs by the measurement alone).
+    supply_noise: GaussianNoise,
 }
+
+/// Mixed into `seed` for the supply sensor's stream (any constant far from small seeds).
+const SUPPLY_NOISE_STREAM: u64 = 0x5EED_5A11_u64 << 20;
 
 impl Sensors {
     pub fn new(model: SensorModel, atmosphere_pa: f64) -> Sensors {
         let noise = GaussianNoise::new(model.seed);
-        Sensors { model, atmosphere_pa, noise }
+        let supply_noise = GaussianNoise::new(model.seed ^ SUPPLY_NOISE_STREAM);
+        Sensors { model, atmosphere_pa, noise, supply_noise }
     }
 
     pub fn model(&self) -> &SensorModel {
@@ -83,17 +95,28 @@ impl Sensors {
         }
     }
 
-    /// Reads the true state through the sensors.
-    pub fn read(&mut self, s: &PlantState) -> SensorReading {
+    /// Reads the true state, and the plant's supply pressure `supply_pa` (Pa absolute), through
+    /// the sensors.
+    pub fn read(&mut self, s: &PlantState, supply_pa: f64) -> SensorReading {
         let m = self.model.clone();
         let position = s.x_m + m.position_offset_m + self.noisy(m.position_noise_m);
         let gauge1 = s.p1_pa - self.atmosphere_pa + m.pressure_offset_pa + self.noisy(m.pressure_noise_pa);
         let gauge2 = s.p2_pa - self.atmosphere_pa + m.pressure_offset_pa + self.noisy(m.pressure_noise_pa);
+        let pressure = |gauge: f64| quantize_span(gauge, m.pressure_adc_gauge_pa, m.adc_bits) + self.atmosphere_pa;
+        let (p1_pa, p2_pa) = (pressure(gauge1), pressure(gauge2));
+        let supply_pa = if m.supply_measured {
+            let noise = if m.pressure_noise_pa > 0.0 { m.pressure_noise_pa * self.supply_noise.standard_normal() } else { 0.0 };
+            let gauge = supply_pa - self.atmosphere_pa + m.pressure_offset_pa + noise;
+            quantize_span(gauge, m.pressure_adc_gauge_pa, m.adc_bits) + self.atmosphere_pa
+        } else {
+            f64::NAN
+        };
         SensorReading {
             position_m: quantize_span(position, m.position_adc_m, m.adc_bits),
-            p1_pa: quantize_span(gauge1, m.pressure_adc_gauge_pa, m.adc_bits) + self.atmosphere_pa,
-            p2_pa: quantize_span(gauge2, m.pressure_adc_gauge_pa, m.adc_bits) + self.atmosphere_pa,
+            p1_pa,
+            p2_pa,
             velocity_m_s: if m.velocity_measured { s.v_m_s } else { f64::NAN },
+            supply_pa,
         }
     }
 
@@ -130,5 +153,42 @@ mod tests {
         assert!((code - code.round()).abs() < 1e-9, "{code}");
         assert_eq!(quantize_span(-1.0, span, 12), -0.3);
         assert_eq!(quantize_span(0.1, span, 0), 0.1);
+    }
+
+    fn rig_sensors(supply_measured: bool) -> Sensors {
+        let model = SensorModel {
+            velocity_measured: false,
+            supply_measured,
+            valve_time_constant_s: 0.0,
+            valve_dead_time_cycles: 0,
+            adc_bits: 12,
+            dac_bits: 12,
+            position_adc_m: [0.0, 0.3],
+            pressure_adc_gauge_pa: [0.0, 1e6],
+            position_noise_m: 2e-5,
+            pressure_noise_pa: 300.0,
+            position_offset_m: 0.0,
+            pressure_offset_pa: 0.0,
+            seed: 3,
+        };
+        Sensors::new(model, 1e5)
+    }
+
+    #[test]
+    fn the_supply_is_read_through_the_pressure_adc_and_leaves_the_other_readings_as_they_were() {
+        let state = PlantState { x_m: 0.1, v_m_s: 0.0, p1_pa: 3e5, p2_pa: 2e5, w_m: 0.0 };
+        let (mut with, mut without) = (rig_sensors(true), rig_sensors(false));
+        let (a, b) = (with.read(&state, 6e5), without.read(&state, 6e5));
+        assert!(b.supply_pa.is_nan());
+        assert!((a.supply_pa - 6e5).abs() < 2_000.0, "{}", a.supply_pa);
+        // Its noise is a stream of its own: the other readings are the same with it or without.
+        assert_eq!((a.position_m, a.p1_pa, a.p2_pa), (b.position_m, b.p1_pa, b.p2_pa));
+        for _ in 0..10 {
+            let (a, b) = (with.read(&state, 6e5), without.read(&state, 6e5));
+            assert_eq!((a.position_m, a.p1_pa, a.p2_pa), (b.position_m, b.p1_pa, b.p2_pa));
+        }
+        let mut supply = rig_sensors(true);
+        let mean = (0..1000).map(|_| supply.read(&state, 6e5).supply_pa).sum::<f64>() / 1000.0;
+        assert!((mean - 6e5).abs() < 100.0, "{mean}");
     }
 }

@@ -195,7 +195,7 @@ impl Plant {
 
     /// Reads the sensors at the current state.
     pub fn measure(&mut self) -> SensorReading {
-        self.sensors.read(&self.state)
+        self.sensors.read(&self.state, self.model.rig.supply_pressure_pa)
     }
 
     /// Applies the valve commands over one period of `ts_s` seconds. Commands are clamped to the

@@ -5,12 +5,13 @@
 //! other record decodes as it is.
 
 use pneuservo_interfaces::{
-    CommandFlags, CycleFlags, CycleHeader, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand,
+    CommandFlags, CycleFlags, CycleHeader, IoStatus, ObserverFriction, PlantTruth, ValveCommand,
 };
 use serde::Deserialize;
 
 use crate::format_v3::TraceV3;
 use crate::format_v4::StateV4;
+use crate::format_v6::MeasurementV6;
 use crate::record::{LoggerStats, Record, TrajectoryRecord};
 
 /// The version this module reads.
@@ -31,7 +32,7 @@ struct Command {
 /// Version 2's `Record`: the same variants in the same order.
 #[derive(Deserialize)]
 enum RecordV2 {
-    Measurement(Measurement),
+    Measurement(MeasurementV6),
     Truth(PlantTruth),
     State(StateV4),
     Friction(ObserverFriction),
@@ -45,7 +46,7 @@ enum RecordV2 {
 impl From<RecordV2> for Record {
     fn from(r: RecordV2) -> Record {
         match r {
-            RecordV2::Measurement(s) => Record::Measurement(s),
+            RecordV2::Measurement(s) => Record::Measurement(s.into()),
             RecordV2::Truth(s) => Record::Truth(s),
             RecordV2::State(s) => Record::State(s.into()),
             RecordV2::Friction(s) => Record::Friction(s),
@@ -88,7 +89,7 @@ mod tests {
 
     #[derive(Serialize)]
     enum WrittenV2 {
-        _Measurement(Measurement),
+        _Measurement(MeasurementV6),
         _Truth(PlantTruth),
         _State(StateV4),
         _Friction(ObserverFriction),

@@ -5,11 +5,11 @@
 //! Version 2's trace is the same as version 3's ([`crate::format_v2`] uses [`TraceV3`]); both
 //! have version 4's `EstimatorState` ([`StateV4`]).
 
-use pneuservo_interfaces::{ControllerTrace, CycleHeader, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
+use pneuservo_interfaces::{ControllerTrace, CycleHeader};
 use serde::{Deserialize, Serialize};
 
 use crate::format_v4::StateV4;
-use crate::record::{ChangeRecord, LoggerStats, Record, TrajectoryRecord};
+use crate::format_v6::MeasurementV6;
 
 /// The version this module reads.
 pub const VERSION: u32 = 3;
@@ -64,50 +64,17 @@ impl From<TraceV3> for ControllerTrace {
     }
 }
 
-/// Version 3's `Record`: the same variants in the same order.
-#[derive(Deserialize)]
-enum RecordV3 {
-    Measurement(Measurement),
-    Truth(PlantTruth),
-    State(StateV4),
-    Friction(ObserverFriction),
-    Command(ValveCommand),
-    Trace(TraceV3),
-    Status(IoStatus),
-    Trajectory(TrajectoryRecord),
-    Stats(LoggerStats),
-    Change(ChangeRecord),
-}
-
-impl From<RecordV3> for Record {
-    fn from(r: RecordV3) -> Record {
-        match r {
-            RecordV3::Measurement(s) => Record::Measurement(s),
-            RecordV3::Truth(s) => Record::Truth(s),
-            RecordV3::State(s) => Record::State(s.into()),
-            RecordV3::Friction(s) => Record::Friction(s),
-            RecordV3::Command(c) => Record::Command(c),
-            RecordV3::Trace(t) => Record::Trace(t.into()),
-            RecordV3::Status(s) => Record::Status(s),
-            RecordV3::Trajectory(t) => Record::Trajectory(t),
-            RecordV3::Stats(s) => Record::Stats(s),
-            RecordV3::Change(c) => Record::Change(c),
-        }
-    }
-}
-
-/// A version-3 record payload as a current record.
-pub(crate) fn decode(payload: &[u8]) -> Result<Record, String> {
-    crate::reader::decode_exact::<RecordV3>(payload).map(Record::from)
-}
+crate::old_record::old_record!(RecordV3 { Measurement: MeasurementV6, State: StateV4, Trace: TraceV3 });
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::record::Record;
+    use pneuservo_interfaces::{ObserverFriction, PlantTruth, ValveCommand};
 
     #[derive(Serialize)]
     enum WrittenV3 {
-        _Measurement(Measurement),
+        _Measurement(MeasurementV6),
         _Truth(PlantTruth),
         _State(StateV4),
         _Friction(ObserverFriction),

@@ -3,10 +3,10 @@
 //! the model's F_st and F_cl, which the header's config names; the field reads as NaN, "not
 //! recorded"). Versions 2 and 3 share this state ([`StateV4`]).
 
-use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
+use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState};
 use serde::{Deserialize, Serialize};
 
-use crate::record::{ChangeRecord, LoggerStats, Record, TrajectoryRecord};
+use crate::format_v6::MeasurementV6;
 
 /// The version this module reads.
 pub const VERSION: u32 = 4;
@@ -36,55 +36,23 @@ impl From<StateV4> for EstimatorState {
             disturbance_hat_n: s.disturbance_hat_n,
             friction_scale_hat: f64::NAN,
             mass_hat_kg: f64::NAN,
+            supply_pa: f64::NAN,
             publish_count: s.publish_count,
         }
     }
 }
 
-/// Version 4's `Record`: the same variants in the same order.
-#[derive(Deserialize)]
-enum RecordV4 {
-    Measurement(Measurement),
-    Truth(PlantTruth),
-    State(StateV4),
-    Friction(ObserverFriction),
-    Command(ValveCommand),
-    Trace(ControllerTrace),
-    Status(IoStatus),
-    Trajectory(TrajectoryRecord),
-    Stats(LoggerStats),
-    Change(ChangeRecord),
-}
-
-impl From<RecordV4> for Record {
-    fn from(r: RecordV4) -> Record {
-        match r {
-            RecordV4::Measurement(s) => Record::Measurement(s),
-            RecordV4::Truth(s) => Record::Truth(s),
-            RecordV4::State(s) => Record::State(s.into()),
-            RecordV4::Friction(s) => Record::Friction(s),
-            RecordV4::Command(c) => Record::Command(c),
-            RecordV4::Trace(t) => Record::Trace(t),
-            RecordV4::Status(s) => Record::Status(s),
-            RecordV4::Trajectory(t) => Record::Trajectory(t),
-            RecordV4::Stats(s) => Record::Stats(s),
-            RecordV4::Change(c) => Record::Change(c),
-        }
-    }
-}
-
-/// A version-4 record payload as a current record.
-pub(crate) fn decode(payload: &[u8]) -> Result<Record, String> {
-    crate::reader::decode_exact::<RecordV4>(payload).map(Record::from)
-}
+crate::old_record::old_record!(RecordV4 { Measurement: MeasurementV6, State: StateV4, Trace: ControllerTrace });
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::record::Record;
+    use pneuservo_interfaces::PlantTruth;
 
     #[derive(Serialize)]
     enum WrittenV4 {
-        _Measurement(Measurement),
+        _Measurement(MeasurementV6),
         _Truth(PlantTruth),
         State(StateV4),
     }

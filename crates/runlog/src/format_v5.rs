@@ -3,10 +3,10 @@
 //! model's mass, and the law's M̂ is in the controller's trace; the field reads as NaN, "not
 //! recorded").
 
-use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState, IoStatus, Measurement, ObserverFriction, PlantTruth, ValveCommand};
+use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState};
 use serde::{Deserialize, Serialize};
 
-use crate::record::{ChangeRecord, LoggerStats, Record, TrajectoryRecord};
+use crate::format_v6::MeasurementV6;
 
 /// The version this module reads.
 pub const VERSION: u32 = 5;
@@ -37,55 +37,23 @@ impl From<StateV5> for EstimatorState {
             disturbance_hat_n: s.disturbance_hat_n,
             friction_scale_hat: s.friction_scale_hat,
             mass_hat_kg: f64::NAN,
+            supply_pa: f64::NAN,
             publish_count: s.publish_count,
         }
     }
 }
 
-/// Version 5's `Record`: the same variants in the same order.
-#[derive(Deserialize)]
-enum RecordV5 {
-    Measurement(Measurement),
-    Truth(PlantTruth),
-    State(StateV5),
-    Friction(ObserverFriction),
-    Command(ValveCommand),
-    Trace(ControllerTrace),
-    Status(IoStatus),
-    Trajectory(TrajectoryRecord),
-    Stats(LoggerStats),
-    Change(ChangeRecord),
-}
-
-impl From<RecordV5> for Record {
-    fn from(r: RecordV5) -> Record {
-        match r {
-            RecordV5::Measurement(s) => Record::Measurement(s),
-            RecordV5::Truth(s) => Record::Truth(s),
-            RecordV5::State(s) => Record::State(s.into()),
-            RecordV5::Friction(s) => Record::Friction(s),
-            RecordV5::Command(c) => Record::Command(c),
-            RecordV5::Trace(t) => Record::Trace(t),
-            RecordV5::Status(s) => Record::Status(s),
-            RecordV5::Trajectory(t) => Record::Trajectory(t),
-            RecordV5::Stats(s) => Record::Stats(s),
-            RecordV5::Change(c) => Record::Change(c),
-        }
-    }
-}
-
-/// A version-5 record payload as a current record.
-pub(crate) fn decode(payload: &[u8]) -> Result<Record, String> {
-    crate::reader::decode_exact::<RecordV5>(payload).map(Record::from)
-}
+crate::old_record::old_record!(RecordV5 { Measurement: MeasurementV6, State: StateV5, Trace: ControllerTrace });
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::record::Record;
+    use pneuservo_interfaces::PlantTruth;
 
     #[derive(Serialize)]
     enum WrittenV5 {
-        _Measurement(Measurement),
+        _Measurement(MeasurementV6),
         _Truth(PlantTruth),
         State(StateV5),
     }

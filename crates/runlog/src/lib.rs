@@ -19,9 +19,11 @@
 mod counts;
 mod error;
 mod format_v2;
+mod old_record;
 mod format_v3;
 mod format_v4;
 mod format_v5;
+mod format_v6;
 mod frame;
 mod header;
 mod join;

@@ -5,7 +5,7 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 
 use crate::error::{HeaderDamage, LogError};
-use crate::{format_v2, format_v3, format_v4, format_v5};
+use crate::{format_v2, format_v3, format_v4, format_v5, format_v6};
 use crate::frame::{read_frame, FrameError, FRAME_HEAD_LEN, MAX_RECORD_LEN};
 use crate::header::{preamble_version, LogHeader, LogHeaderWithoutDesign, PreambleError, FORMAT_VERSION, FORMAT_VERSION_WITHOUT_DESIGN, PREAMBLE_LEN};
 use crate::record::Record;
@@ -60,6 +60,7 @@ impl Log {
         })?;
         let decode_record = match version {
             FORMAT_VERSION => decode_exact::<Record>,
+            format_v6::VERSION => format_v6::decode,
             format_v5::VERSION => format_v5::decode,
             format_v4::VERSION => format_v4::decode,
             format_v3::VERSION => format_v3::decode,
@@ -186,8 +187,8 @@ mod tests {
         assert!(err(b"GIF89a..........").contains("bad magic"));
         assert!(err(b"PNEU").contains("4 bytes, shorter"));
         let mut v = MAGIC.to_vec();
-        v.extend_from_slice(&7u32.to_le_bytes());
-        assert!(err(&v).contains("version 7"));
+        v.extend_from_slice(&99u32.to_le_bytes());
+        assert!(err(&v).contains("version 99"));
         let mut v = MAGIC.to_vec();
         v.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
         v.extend_from_slice(&100u32.to_le_bytes());

@@ -33,13 +33,14 @@ impl MeasurementExt for Measurement {
             p1_pa: r.p1_pa,
             p2_pa: r.p2_pa,
             velocity_m_s: r.velocity_m_s,
+            supply_pa: r.supply_pa,
             status,
             reserved: 0,
         }
     }
 
     fn reading(&self) -> SensorReading {
-        SensorReading { position_m: self.position_m, p1_pa: self.p1_pa, p2_pa: self.p2_pa, velocity_m_s: self.velocity_m_s }
+        SensorReading { position_m: self.position_m, p1_pa: self.p1_pa, p2_pa: self.p2_pa, velocity_m_s: self.velocity_m_s, supply_pa: self.supply_pa }
     }
 }
 
@@ -59,7 +60,7 @@ impl FromCore<CoreTruth> for PlantTruth {
 
 impl FromCore<StateEstimate> for EstimatorState {
     fn from_core(header: CycleHeader, e: &StateEstimate) -> EstimatorState {
-        EstimatorState { header, x1_m: e.x1_m, x2_m_s: e.x2_m_s, x3_n: e.x3_n, p1_pa: e.p1_pa, p2_pa: e.p2_pa, disturbance_hat_n: e.disturbance_hat_n, friction_scale_hat: e.friction_scale_hat, mass_hat_kg: e.mass_hat_kg, publish_count: 0 }
+        EstimatorState { header, x1_m: e.x1_m, x2_m_s: e.x2_m_s, x3_n: e.x3_n, p1_pa: e.p1_pa, p2_pa: e.p2_pa, disturbance_hat_n: e.disturbance_hat_n, friction_scale_hat: e.friction_scale_hat, mass_hat_kg: e.mass_hat_kg, supply_pa: e.supply_pa, publish_count: 0 }
     }
 }
 
@@ -70,7 +71,7 @@ pub trait EstimatorStateExt {
 
 impl EstimatorStateExt for EstimatorState {
     fn estimate(&self) -> StateEstimate {
-        StateEstimate { x1_m: self.x1_m, x2_m_s: self.x2_m_s, x3_n: self.x3_n, p1_pa: self.p1_pa, p2_pa: self.p2_pa, disturbance_hat_n: self.disturbance_hat_n, friction_scale_hat: self.friction_scale_hat, mass_hat_kg: self.mass_hat_kg }
+        StateEstimate { x1_m: self.x1_m, x2_m_s: self.x2_m_s, x3_n: self.x3_n, p1_pa: self.p1_pa, p2_pa: self.p2_pa, disturbance_hat_n: self.disturbance_hat_n, friction_scale_hat: self.friction_scale_hat, mass_hat_kg: self.mass_hat_kg, supply_pa: self.supply_pa }
     }
 }
 

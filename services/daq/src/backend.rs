@@ -22,14 +22,40 @@ pub struct BoardBackend {
     /// Consecutive out-of-range cycles that put the valves into the safe state.
     max_out_of_range: u32,
     out_of_range: [u32; 3],
+    /// The supply channel read in range last cycle (an out-of-range supply is not a failure:
+    /// the law runs on the supply's estimate meanwhile).
+    supply_in_range: bool,
     failure: Option<Failure>,
 }
 
-const NAN_READING: SensorReading = SensorReading { position_m: f64::NAN, p1_pa: f64::NAN, p2_pa: f64::NAN, velocity_m_s: f64::NAN };
+const NAN_READING: SensorReading = SensorReading { position_m: f64::NAN, p1_pa: f64::NAN, p2_pa: f64::NAN, velocity_m_s: f64::NAN, supply_pa: f64::NAN };
 
 impl BoardBackend {
     pub fn new(board: DaqBoard, max_out_of_range: u32) -> BoardBackend {
-        BoardBackend { board, max_out_of_range, out_of_range: [0; 3], failure: None }
+        BoardBackend { board, max_out_of_range, out_of_range: [0; 3], supply_in_range: true, failure: None }
+    }
+
+    /// Says once when the supply channel leaves its range, and once when it is back.
+    fn check_supply(&mut self, r: &BoardReading) {
+        let (Some(s), Some(c)) = (r.supply, self.board.supply()) else { return };
+        if s.in_range == self.supply_in_range {
+            return;
+        }
+        self.supply_in_range = s.in_range;
+        if s.in_range {
+            tracing::info!("{}: reads {:.0} Pa again: B runs on the measured supply", c.role.key(), s.pa);
+        } else {
+            tracing::warn!(
+                "{}: reads {:.0} Pa ({:.4} V, code {} of {}) outside [{}, {}] Pa or at a rail: B runs on the supply's estimate (or rig.supply_pressure_pa) until it reads in range",
+                c.role.key(),
+                s.pa,
+                s.raw.volts,
+                s.raw.code,
+                s.raw.maxdata,
+                c.valid_min,
+                c.valid_max
+            );
+        }
     }
 
     pub fn failure(self) -> Option<Failure> {
@@ -83,6 +109,7 @@ impl ClockBackend for BoardBackend {
         match self.board.read() {
             Ok(r) => {
                 self.check_ranges(&r);
+                self.check_supply(&r);
                 (r.sensors, None)
             }
             Err(e) => {

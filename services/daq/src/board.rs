@@ -65,8 +65,18 @@ impl BoardError {
     }
 }
 
+/// Input `index` of a backend's resolved channels: 0-2 position, p1, p2, and 3 the supply
+/// (an error naming `daq.supply` where the setup has none).
+pub fn input_of<R: Copy>(inputs: &[R; 3], supply: Option<R>, index: usize) -> Result<R, BoardError> {
+    match index {
+        0..=2 => Ok(inputs[index]),
+        3 => supply.ok_or_else(|| BoardError::Channel { key: "daq.supply".into(), value: None, text: "not configured: this setup reads no supply pressure".into() }),
+        _ => Err(BoardError::Channel { key: format!("input {index}"), value: None, text: "no such input (allowed: 0 to 3)".into() }),
+    }
+}
+
 /// A backend: volts in and out on the channels of a [`DaqSetup`], by index (inputs: position,
-/// p1, p2; outputs: valve 1, valve 2).
+/// p1, p2 and, where configured, the supply; outputs: valve 1, valve 2).
 pub trait AnalogIo {
     /// E.g. `comedi /dev/comedi0 via libcomedi.so.0`.
     fn describe(&self) -> String;
@@ -79,19 +89,33 @@ pub trait AnalogIo {
     fn write_output(&mut self, index: usize, volts: f64) -> Result<(), BoardError>;
 }
 
-/// A reading of the three inputs, calibrated, with the raw samples.
+/// The supply input of a reading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SupplyInput {
+    pub raw: RawSample,
+    /// Calibrated, Pa absolute (also when out of range; the reading's `supply_pa` is NaN then).
+    pub pa: f64,
+    /// Within `daq.pressure_valid_pa` and not at a rail.
+    pub in_range: bool,
+}
+
+/// A reading of the inputs, calibrated, with the raw samples.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoardReading {
+    /// The supply is NaN where there is no supply channel or it reads out of range: the law
+    /// then runs on the supply's estimate or the model's, as without the channel.
     pub sensors: SensorReading,
     pub raw: [RawSample; 3],
     /// Per input: within its valid range and not at a rail.
     pub in_range: [bool; 3],
+    pub supply: Option<SupplyInput>,
 }
 
 /// A backend with the `[daq]` calibration.
 pub struct DaqBoard {
     io: Box<dyn AnalogIo>,
     inputs: [Channel; 3],
+    supply: Option<Channel>,
     outputs: [Channel; 2],
 }
 
@@ -106,7 +130,7 @@ pub use pneuservo_core::model::gas::VALVE_NEUTRAL_V;
 
 impl DaqBoard {
     pub fn new(io: Box<dyn AnalogIo>, setup: &DaqSetup) -> DaqBoard {
-        DaqBoard { io, inputs: setup.inputs, outputs: setup.outputs }
+        DaqBoard { io, inputs: setup.inputs, supply: setup.supply, outputs: setup.outputs }
     }
 
     pub fn describe(&self) -> String {
@@ -117,7 +141,12 @@ impl DaqBoard {
         &self.inputs
     }
 
-    /// Reads position, p1, p2 now (velocity NaN: the rig has no velocity sensor).
+    pub fn supply(&self) -> Option<&Channel> {
+        self.supply.as_ref()
+    }
+
+    /// Reads position, p1, p2 and the supply where configured, now (velocity NaN: the rig has no
+    /// velocity sensor).
     pub fn read(&mut self) -> Result<BoardReading, BoardError> {
         let raw = self.io.read_inputs()?;
         let mut units = [0.0; 3];
@@ -126,8 +155,17 @@ impl DaqBoard {
             units[i] = c.to_units(raw[i].volts);
             in_range[i] = c.in_valid_range(units[i]) && !raw[i].at_rail();
         }
-        let sensors = SensorReading { position_m: units[0], p1_pa: units[1], p2_pa: units[2], velocity_m_s: f64::NAN };
-        Ok(BoardReading { sensors, raw, in_range })
+        let supply = match &self.supply {
+            Some(c) => {
+                let raw = self.io.read_input(3)?;
+                let pa = c.to_units(raw.volts);
+                Some(SupplyInput { raw, pa, in_range: c.in_valid_range(pa) && !raw.at_rail() })
+            }
+            None => None,
+        };
+        let supply_pa = supply.filter(|s| s.in_range).map_or(f64::NAN, |s| s.pa);
+        let sensors = SensorReading { position_m: units[0], p1_pa: units[1], p2_pa: units[2], velocity_m_s: f64::NAN, supply_pa };
+        Ok(BoardReading { sensors, raw, in_range, supply })
     }
 
     /// Sets the valve voltages, V (0-5; a non-finite one is neutral), held until the next write.

@@ -98,11 +98,14 @@ fn measure(board: &mut DaqBoard, params: &Params, seconds: f64, move_valves: boo
     tighten_timer_slack();
     let period_ns = params.period.ns;
     let cycles = ((seconds * 1e9) as u64 / period_ns).max(2);
-    let mut units: [Vec<f64>; 3] = Default::default();
-    let mut codes: [Vec<f64>; 3] = Default::default();
-    let mut raw_min = [u32::MAX; 3];
-    let mut raw_max = [0u32; 3];
-    let mut maxdata = [0u32; 3];
+    // Position, p1, p2 and the supply where there is a channel for it.
+    let inputs: Vec<_> = board.inputs().iter().chain(board.supply()).copied().collect();
+    let n = inputs.len();
+    let mut units = vec![Vec::new(); n];
+    let mut codes = vec![Vec::new(); n];
+    let mut raw_min = vec![u32::MAX; n];
+    let mut raw_max = vec![0u32; n];
+    let mut maxdata = vec![0u32; n];
     let mut late = Vec::with_capacity(cycles as usize);
     let t0 = monotonic_ns() + period_ns;
     for k in 0..cycles {
@@ -110,17 +113,23 @@ fn measure(board: &mut DaqBoard, params: &Params, seconds: f64, move_valves: boo
         sleep_until_ns(deadline, stop);
         late.push(monotonic_ns().saturating_sub(deadline));
         let r = board.read()?;
-        let values = [r.sensors.position_m, r.sensors.p1_pa, r.sensors.p2_pa];
-        for i in 0..3 {
+        // The supply's calibrated value also when out of range (the reading's is NaN then).
+        let mut values = vec![r.sensors.position_m, r.sensors.p1_pa, r.sensors.p2_pa];
+        let mut raws = r.raw.to_vec();
+        if let Some(s) = r.supply {
+            values.push(s.pa);
+            raws.push(s.raw);
+        }
+        for i in 0..n.min(values.len()) {
             units[i].push(values[i]);
-            codes[i].push(f64::from(r.raw[i].code));
-            raw_min[i] = raw_min[i].min(r.raw[i].code);
-            raw_max[i] = raw_max[i].max(r.raw[i].code);
-            maxdata[i] = r.raw[i].maxdata;
+            codes[i].push(f64::from(raws[i].code));
+            raw_min[i] = raw_min[i].min(raws[i].code);
+            raw_max[i] = raw_max[i].max(raws[i].code);
+            maxdata[i] = raws[i].maxdata;
         }
     }
     let mut channels = Vec::new();
-    for (i, c) in board.inputs().iter().enumerate() {
+    for (i, c) in inputs.iter().enumerate() {
         let (mean, std, min, max) = stats(&units[i]);
         let (counts_mean, counts_std, _, _) = stats(&codes[i]);
         let mut flags = Vec::new();

@@ -32,6 +32,8 @@ pub struct ViewerCycle {
     pub p1_pa: f64,
     /// Chamber 2 pressure, Pa absolute.
     pub p2_pa: f64,
+    /// Supply pressure, Pa absolute; NaN where none is measured.
+    pub supply_pa: f64,
     /// Control signal u (after saturation), V, in [-2.5, 2.5].
     pub u_v: f64,
     /// Valve 1 command, V, in [0, 5].
@@ -73,6 +75,7 @@ impl ViewerCycle {
             v_true_m_s: f64::NAN,
             p1_pa: f64::NAN,
             p2_pa: f64::NAN,
+            supply_pa: f64::NAN,
             u_v: f64::NAN,
             u1_v: f64::NAN,
             u2_v: f64::NAN,
@@ -93,7 +96,7 @@ impl ViewerCycle {
     pub fn from_joined(c: &JoinedCycle, period_ns: u64) -> ViewerCycle {
         let mut v = ViewerCycle::empty(c.seq, c.seq.saturating_mul(period_ns));
         if let Some(m) = &c.measurement {
-            (v.x_m, v.p1_pa, v.p2_pa) = (m.position_m, m.p1_pa, m.p2_pa);
+            (v.x_m, v.p1_pa, v.p2_pa, v.supply_pa) = (m.position_m, m.p1_pa, m.p2_pa, m.supply_pa);
         }
         if let Some(t) = &c.truth {
             (v.x_true_m, v.v_true_m_s, v.friction_true_n) = (t.x_m, t.v_m_s, t.friction_n);

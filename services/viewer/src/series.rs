@@ -55,6 +55,7 @@ pub const SERIES: &[Series] = &[
     Series { path: "error/true", name: "x - x_ref true [mm]", color: GREEN, unit: "mm", aggregation: Aggregation::MinMax, peak_over_decimation: false, value: |c| (c.x_true_m - c.x_ref_m) * MM_PER_M },
     Series { path: "pressure/p1", name: "p1 [bar abs]", color: RED, unit: "bar", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.p1_pa / PA_PER_BAR },
     Series { path: "pressure/p2", name: "p2 [bar abs]", color: BLUE, unit: "bar", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.p2_pa / PA_PER_BAR },
+    Series { path: "pressure/supply", name: "supply measured [bar abs]", color: AMBER, unit: "bar", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.supply_pa / PA_PER_BAR },
     Series { path: "valve/u", name: "u [V]", color: AMBER, unit: "V", aggregation: Aggregation::MinMax, peak_over_decimation: false, value: |c| c.u_v },
     Series { path: "valve/u1", name: "u1 [V]", color: RED, unit: "V", aggregation: Aggregation::MinMax, peak_over_decimation: false, value: |c| c.u1_v },
     Series { path: "valve/u2", name: "u2 [V]", color: BLUE, unit: "V", aggregation: Aggregation::MinMax, peak_over_decimation: false, value: |c| c.u2_v },

@@ -3,8 +3,9 @@
 //! dead time, and the injected faults.
 //!
 //! Wiring (the default `[daq]` channel map): AI0 position, 0-10 V over 0-0.3 m; AI1/AI2 chamber
-//! pressures, 0-10 V over 0-10 bar gauge; AO0/AO1 valves 1 and 2, valve volts = output volts.
-//! Other inputs read 0 V (plus noise).
+//! pressures, 0-10 V over 0-10 bar gauge; AI3 the supply pressure, the same transducer (for a
+//! `[daq.supply]` on channel 3); AO0/AO1 valves 1 and 2, valve volts = output volts. Other
+//! inputs read 0 V (plus noise).
 
 use std::collections::VecDeque;
 
@@ -75,6 +76,8 @@ impl SimRig {
         params.truth.sensors.adc_bits = 0;
         params.truth.sensors.dac_bits = 0;
         params.truth.sensors.valve_dead_time_cycles = 0;
+        // The supply transducer on AI3 is wired whether or not a config reads it.
+        params.truth.sensors.supply_measured = true;
         let now = monotonic_ns();
         let io_log = setup.io_log.as_ref().and_then(|p| std::fs::OpenOptions::new().create(true).append(true).open(p).ok());
         let mut rig = SimRig {
@@ -154,6 +157,7 @@ impl SimRig {
             0 => reading.position_m / POSITION_M_PER_V,
             1 => (reading.p1_pa - self.atmosphere_pa) / PRESSURE_PA_PER_V,
             2 => (reading.p2_pa - self.atmosphere_pa) / PRESSURE_PA_PER_V,
+            3 => (reading.supply_pa - self.atmosphere_pa) / PRESSURE_PA_PER_V,
             _ => 0.0,
         };
         self.log(now, "read", channel, volts);
@@ -256,5 +260,13 @@ mod tests {
         let mut r = rig(FaultConfig { kind: FaultKind::Stuck, after_s: 0.0, channel: 2, stuck_v: 9.5 });
         assert_eq!(r.read_input_v(2), Ok(9.5));
         assert!(r.read_input_v(1).expect("p1") < 1.0);
+    }
+
+    #[test]
+    fn input_3_reads_the_plants_supply_through_a_pressure_transducer() {
+        let mut r = rig(FaultConfig::default());
+        let expected_v = (r.plant.model().rig.supply_pressure_pa - r.atmosphere_pa) / PRESSURE_PA_PER_V;
+        let v = r.read_input_v(3).expect("read");
+        assert!(expected_v > 1.0 && (v - expected_v).abs() < 0.05, "{v} V, expected {expected_v} V");
     }
 }

@@ -36,6 +36,7 @@ pub(super) fn sensors(section: &str, s: &SensorConfig, config: &Config, period: 
     let dead_time_s = within(&key("valve_dead_time_s"), s.valve_dead_time_s.unwrap_or(d.valve_dead_time_s), 0.0, 1.0)?;
     Ok(SensorModel {
         velocity_measured: s.velocity_measured.unwrap_or(d.velocity_measured),
+        supply_measured: s.supply_measured.unwrap_or(config.daq.backend != DaqBackend::None && config.daq.supply.is_some()),
         valve_time_constant_s: within(&key("valve_time_constant_s"), s.valve_time_constant_s.unwrap_or(d.valve_time_constant_s), 0.0, 10.0)?,
         valve_dead_time_cycles: (dead_time_s / period.s).round() as u32,
         adc_bits: bits(&key("adc_bits"), s.adc_bits, d.adc_bits)?,

@@ -33,7 +33,7 @@ fn word() -> impl Strategy<Value = u64> {
 fn record_of(kind: u8, words: &[u64], text: String, losses: Vec<(String, u64, u64)>) -> Record {
     let mut w = Words(words.iter());
     match kind {
-        0 => Record::Measurement(Measurement { header: w.header(), position_m: w.f(), p1_pa: w.f(), p2_pa: w.f(), velocity_m_s: w.f(), status: CycleFlags::from_bits_retain(w.w()), reserved: w.w() }),
+        0 => Record::Measurement(Measurement { header: w.header(), position_m: w.f(), p1_pa: w.f(), p2_pa: w.f(), velocity_m_s: w.f(), supply_pa: w.f(), status: CycleFlags::from_bits_retain(w.w()), reserved: w.w() }),
         1 => Record::Truth(PlantTruth { header: w.header(), x_m: w.f(), v_m_s: w.f(), p1_pa: w.f(), p2_pa: w.f(), w_m: w.f(), friction_n: w.f() }),
         2 => Record::State(EstimatorState {
             header: w.header(),
@@ -45,6 +45,7 @@ fn record_of(kind: u8, words: &[u64], text: String, losses: Vec<(String, u64, u6
             disturbance_hat_n: w.f(),
             friction_scale_hat: w.f(),
             mass_hat_kg: w.f(),
+            supply_pa: w.f(),
             publish_count: w.u(),
         }),
         3 => Record::Friction(ObserverFriction {

@@ -34,6 +34,8 @@ pub struct ComediIo {
     name: String,
     library: String,
     inputs: [Resolved; 3],
+    /// Input 3, `[daq.supply]`: read on its own, after the list of the three.
+    supply: Option<Resolved>,
     outputs: [Resolved; 2],
     insnlist: bool,
 }
@@ -90,9 +92,10 @@ impl ComediIo {
         let device = lib.open(&setup.device).map_err(|(_, text)| BoardError::Device { backend: BACKEND, device: setup.device.clone(), text })?;
         let [p, p1, p2] = &setup.inputs;
         let inputs = [resolve(&device, p, ffi::SUBD_AI)?, resolve(&device, p1, ffi::SUBD_AI)?, resolve(&device, p2, ffi::SUBD_AI)?];
+        let supply = setup.supply.as_ref().map(|s| resolve(&device, s, ffi::SUBD_AI)).transpose()?;
         let [v1, v2] = &setup.outputs;
         let outputs = [resolve(&device, v1, ffi::SUBD_AO)?, resolve(&device, v2, ffi::SUBD_AO)?];
-        Ok(ComediIo { device, name: setup.device.clone(), library, inputs, outputs, insnlist: setup.comedi_insnlist })
+        Ok(ComediIo { device, name: setup.device.clone(), library, inputs, supply, outputs, insnlist: setup.comedi_insnlist })
     }
 
     fn io_error(&self, op: String, text: String) -> BoardError {
@@ -106,7 +109,7 @@ impl AnalogIo for ComediIo {
     }
 
     fn read_input(&mut self, index: usize) -> Result<RawSample, BoardError> {
-        let r = self.inputs[index.min(2)];
+        let r = crate::board::input_of(&self.inputs, self.supply, index)?;
         let code = self.device.data_read(r.subdevice, r.channel, r.range).map_err(|t| self.io_error(format!("comedi_data_read of {}", r.key), t))?;
         Ok(RawSample { volts: r.volts(code), code, maxdata: r.maxdata })
     }

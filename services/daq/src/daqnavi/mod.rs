@@ -46,6 +46,8 @@ pub struct DaqNaviIo {
     library: String,
     ai_maxdata: u32,
     inputs: [Resolved; 3],
+    /// Input 3, `[daq.supply]`.
+    supply: Option<Resolved>,
     outputs: [Resolved; 2],
 }
 
@@ -75,10 +77,11 @@ impl DaqNaviIo {
         ao.select_device(&setup.device).map_err(device_error)?;
         let [p, p1, p2] = &setup.inputs;
         let inputs = [resolve(&ai, p)?, resolve(&ai, p1)?, resolve(&ai, p2)?];
+        let supply = setup.supply.as_ref().map(|s| resolve(&ai, s)).transpose()?;
         let [v1, v2] = &setup.outputs;
         let outputs = [resolve(&ao, v1)?, resolve(&ao, v2)?];
         let bits = ai.resolution_bits().clamp(1, 24) as u32;
-        Ok(DaqNaviIo { ai, ao, device: setup.device.clone(), library, ai_maxdata: (1u32 << bits) - 1, inputs, outputs })
+        Ok(DaqNaviIo { ai, ao, device: setup.device.clone(), library, ai_maxdata: (1u32 << bits) - 1, inputs, supply, outputs })
     }
 
     fn io_error(&self, op: String, text: String) -> BoardError {
@@ -92,7 +95,7 @@ impl AnalogIo for DaqNaviIo {
     }
 
     fn read_input(&mut self, index: usize) -> Result<RawSample, BoardError> {
-        let r = self.inputs[index.min(2)];
+        let r = crate::board::input_of(&self.inputs, self.supply, index)?;
         let volts = self.ai.read_scaled(r.channel).map_err(|t| self.io_error(format!("InstantAiCtrl_ReadAny of {}", r.key), t))?;
         // DAQNavi scales itself; the code is the one the converter had for this voltage.
         let code = code_of(volts, r.min_v, r.max_v, self.ai_maxdata);

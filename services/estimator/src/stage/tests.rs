@@ -22,6 +22,7 @@ fn measurement(seq: u64, position_m: f64) -> Measurement {
         p1_pa: 3.0e5,
         p2_pa: 2.5e5,
         velocity_m_s: 0.0,
+        supply_pa: 6.0e5,
         status: Default::default(),
         reserved: 0,
     }

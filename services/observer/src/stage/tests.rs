@@ -35,6 +35,7 @@ fn state(p: &Params, seq: u64, x1_m: f64, x2_m_s: f64) -> EstimatorState {
         disturbance_hat_n: 0.0,
         friction_scale_hat: 1.0,
         mass_hat_kg: 0.0,
+        supply_pa: f64::NAN,
         publish_count: seq + 1,
     }
 }
