@@ -145,10 +145,6 @@ pub enum ChannelRole {
 }
 
 impl ChannelRole {
-    /// The inputs every rig has (the supply is optional).
-    pub const INPUTS: [ChannelRole; 3] = [ChannelRole::Position, ChannelRole::P1, ChannelRole::P2];
-    pub const OUTPUTS: [ChannelRole; 2] = [ChannelRole::Valve1, ChannelRole::Valve2];
-
     /// The config key of the channel, e.g. `daq.p1`.
     pub fn key(self) -> &'static str {
         match self {
@@ -161,6 +157,7 @@ impl ChannelRole {
         }
     }
 
+    /// An analog input (the valves are the outputs).
     pub fn is_input(self) -> bool {
         !matches!(self, ChannelRole::Valve1 | ChannelRole::Valve2)
     }

@@ -129,16 +129,17 @@ impl MssController {
                 self.mass_kg = x.mass_hat_kg.clamp(lo, hi);
             }
         }
-        // One at or below the atmosphere charges nothing (B = 0 would divide u by zero).
-        let measured_supply_pa = if x.supply_pa > self.input_gain.atmosphere_pa() { x.supply_pa } else { f64::NAN };
+        // None measured (NaN), or one at or below the atmosphere: that charges nothing (B = 0
+        // would divide u by zero).
+        let measured_supply_pa = (x.supply_pa > self.input_gain.atmosphere_pa()).then_some(x.supply_pa);
         if let Some(supply) = self.supply.as_mut() {
             supply.measured(measured_supply_pa);
             supply.observe(x.x1_m, x.p1_pa, x.p2_pa);
             self.input_gain.set_supply_pa(supply.estimate().supply_hat_pa);
-        } else if measured_supply_pa.is_finite() {
+        } else if let Some(supply_pa) = measured_supply_pa {
             // Not estimated: B runs on the measurement itself; a channel that fails keeps the
             // last usable one.
-            self.input_gain.set_supply_pa(measured_supply_pa);
+            self.input_gain.set_supply_pa(supply_pa);
         }
         let g = &self.gains;
         let m = self.mass_kg;

@@ -127,15 +127,14 @@ impl SupplyEstimator {
         }
     }
 
-    /// Every cycle, before [`SupplyEstimator::observe`]: the measured supply (NaN: none). A
-    /// measurement leaves the estimate only the band of [`MEASURED_BAND`] around it: what the
-    /// estimate still finds there is the valve's and the model's difference, in the supply's
+    /// Every cycle, before [`SupplyEstimator::observe`]: the measured supply, if there is a usable
+    /// one. A measurement leaves the estimate only the band of [`MEASURED_BAND`] around it: what
+    /// the estimate still finds there is the valve's and the model's difference, in the supply's
     /// units.
-    pub fn measured(&mut self, supply_pa: f64) {
-        self.range_pa = if supply_pa.is_finite() && supply_pa > 0.0 {
-            [supply_pa * (1.0 - MEASURED_BAND), supply_pa * (1.0 + MEASURED_BAND)]
-        } else {
-            self.spec.supply_range_pa
+    pub fn measured(&mut self, supply_pa: Option<f64>) {
+        self.range_pa = match supply_pa {
+            Some(p) => [p * (1.0 - MEASURED_BAND), p * (1.0 + MEASURED_BAND)],
+            None => self.spec.supply_range_pa,
         };
         self.supply_hat_pa = self.supply_hat_pa.clamp(self.range_pa[0], self.range_pa[1]);
     }
@@ -292,12 +291,12 @@ mod tests {
     fn a_measured_supply_keeps_the_estimate_in_its_band_and_none_gives_the_box_back() {
         let p = Params::new(&Config::default()).expect("defaults");
         let mut est = SupplyEstimator::new(&p.rig, spec(&p));
-        est.measured(7.5e5);
+        est.measured(Some(7.5e5));
         assert_eq!(est.estimate().supply_hat_pa, 7.5e5 * (1.0 - MEASURED_BAND));
-        est.measured(f64::NAN);
+        est.measured(None);
         assert_eq!(est.estimate().supply_hat_pa, 7.5e5 * (1.0 - MEASURED_BAND), "no measurement: the estimate stays where it was");
         assert_eq!(est.range_pa, [3e5, 8e5]);
-        est.measured(3e5);
+        est.measured(Some(3e5));
         assert_eq!(est.estimate().supply_hat_pa, 3e5 * (1.0 + MEASURED_BAND));
     }
 }

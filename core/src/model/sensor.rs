@@ -60,6 +60,15 @@ pub fn quantize_span(value: f64, [min, max]: [f64; 2], bits: u32) -> f64 {
     code / levels * span + min
 }
 
+/// A draw of `noise` scaled to `std` (none drawn for an ideal sensor, `std` 0).
+fn noisy(noise: &mut GaussianNoise, std: f64) -> f64 {
+    if std > 0.0 {
+        std * noise.standard_normal()
+    } else {
+        0.0
+    }
+}
+
 /// Full scale of the valve DAC, V.
 pub const DAC_FULL_SCALE_V: f64 = 5.0;
 
@@ -87,36 +96,22 @@ impl Sensors {
         &self.model
     }
 
-    fn noisy(&mut self, std: f64) -> f64 {
-        if std > 0.0 {
-            std * self.noise.standard_normal()
-        } else {
-            0.0
-        }
-    }
-
     /// Reads the true state, and the plant's supply pressure `supply_pa` (Pa absolute), through
     /// the sensors.
     pub fn read(&mut self, s: &PlantState, supply_pa: f64) -> SensorReading {
         let m = self.model.clone();
-        let position = s.x_m + m.position_offset_m + self.noisy(m.position_noise_m);
-        let gauge1 = s.p1_pa - self.atmosphere_pa + m.pressure_offset_pa + self.noisy(m.pressure_noise_pa);
-        let gauge2 = s.p2_pa - self.atmosphere_pa + m.pressure_offset_pa + self.noisy(m.pressure_noise_pa);
-        let pressure = |gauge: f64| quantize_span(gauge, m.pressure_adc_gauge_pa, m.adc_bits) + self.atmosphere_pa;
-        let (p1_pa, p2_pa) = (pressure(gauge1), pressure(gauge2));
-        let supply_pa = if m.supply_measured {
-            let noise = if m.pressure_noise_pa > 0.0 { m.pressure_noise_pa * self.supply_noise.standard_normal() } else { 0.0 };
-            let gauge = supply_pa - self.atmosphere_pa + m.pressure_offset_pa + noise;
-            quantize_span(gauge, m.pressure_adc_gauge_pa, m.adc_bits) + self.atmosphere_pa
-        } else {
-            f64::NAN
-        };
+        let atmosphere_pa = self.atmosphere_pa;
+        let position = s.x_m + m.position_offset_m + noisy(&mut self.noise, m.position_noise_m);
+        let gauge1 = s.p1_pa - atmosphere_pa + m.pressure_offset_pa + noisy(&mut self.noise, m.pressure_noise_pa);
+        let gauge2 = s.p2_pa - atmosphere_pa + m.pressure_offset_pa + noisy(&mut self.noise, m.pressure_noise_pa);
+        let supply_gauge = m.supply_measured.then(|| supply_pa - atmosphere_pa + m.pressure_offset_pa + noisy(&mut self.supply_noise, m.pressure_noise_pa));
+        let pressure = |gauge: f64| quantize_span(gauge, m.pressure_adc_gauge_pa, m.adc_bits) + atmosphere_pa;
         SensorReading {
             position_m: quantize_span(position, m.position_adc_m, m.adc_bits),
-            p1_pa,
-            p2_pa,
+            p1_pa: pressure(gauge1),
+            p2_pa: pressure(gauge2),
             velocity_m_s: if m.velocity_measured { s.v_m_s } else { f64::NAN },
-            supply_pa,
+            supply_pa: supply_gauge.map_or(f64::NAN, pressure),
         }
     }
 

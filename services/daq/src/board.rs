@@ -111,6 +111,21 @@ pub struct BoardReading {
     pub supply: Option<SupplyInput>,
 }
 
+impl BoardReading {
+    /// Each input's calibrated value with its raw sample: position, p1, p2, and the supply where
+    /// there is a channel (its value also when out of range).
+    pub fn samples(&self) -> impl Iterator<Item = (f64, RawSample)> + '_ {
+        let s = &self.sensors;
+        [s.position_m, s.p1_pa, s.p2_pa].into_iter().zip(self.raw).chain(self.supply.map(|supply| (supply.pa, supply.raw)))
+    }
+}
+
+/// An input's value in its units, and whether it is within its valid range and off the rails.
+fn calibrated(c: &Channel, raw: &RawSample) -> (f64, bool) {
+    let units = c.to_units(raw.volts);
+    (units, c.in_valid_range(units) && !raw.at_rail())
+}
+
 /// A backend with the `[daq]` calibration.
 pub struct DaqBoard {
     io: Box<dyn AnalogIo>,
@@ -152,14 +167,13 @@ impl DaqBoard {
         let mut units = [0.0; 3];
         let mut in_range = [false; 3];
         for (i, c) in self.inputs.iter().enumerate() {
-            units[i] = c.to_units(raw[i].volts);
-            in_range[i] = c.in_valid_range(units[i]) && !raw[i].at_rail();
+            (units[i], in_range[i]) = calibrated(c, &raw[i]);
         }
         let supply = match &self.supply {
             Some(c) => {
                 let raw = self.io.read_input(3)?;
-                let pa = c.to_units(raw.volts);
-                Some(SupplyInput { raw, pa, in_range: c.in_valid_range(pa) && !raw.at_rail() })
+                let (pa, in_range) = calibrated(c, &raw);
+                Some(SupplyInput { raw, pa, in_range })
             }
             None => None,
         };

@@ -113,19 +113,12 @@ fn measure(board: &mut DaqBoard, params: &Params, seconds: f64, move_valves: boo
         sleep_until_ns(deadline, stop);
         late.push(monotonic_ns().saturating_sub(deadline));
         let r = board.read()?;
-        // The supply's calibrated value also when out of range (the reading's is NaN then).
-        let mut values = vec![r.sensors.position_m, r.sensors.p1_pa, r.sensors.p2_pa];
-        let mut raws = r.raw.to_vec();
-        if let Some(s) = r.supply {
-            values.push(s.pa);
-            raws.push(s.raw);
-        }
-        for i in 0..n.min(values.len()) {
-            units[i].push(values[i]);
-            codes[i].push(f64::from(raws[i].code));
-            raw_min[i] = raw_min[i].min(raws[i].code);
-            raw_max[i] = raw_max[i].max(raws[i].code);
-            maxdata[i] = raws[i].maxdata;
+        for (i, (value, raw)) in r.samples().enumerate() {
+            units[i].push(value);
+            codes[i].push(f64::from(raw.code));
+            raw_min[i] = raw_min[i].min(raw.code);
+            raw_max[i] = raw_max[i].max(raw.code);
+            maxdata[i] = raw.maxdata;
         }
     }
     let mut channels = Vec::new();
