@@ -156,8 +156,8 @@ impl Estimator {
     }
 
     /// One cycle (one period after the last) on that cycle's reading.
-    /// `reference_velocity_m_s`: the reference's velocity this cycle (0 before a trajectory), which
-    /// gates the mass fit.
+    /// `reference_velocity_m_s`: the reference's velocity this cycle (0 before a trajectory and
+    /// for a step), which gates the mass fit.
     pub fn step(&mut self, reading: &SensorReading, reference_velocity_m_s: f64) -> StateEstimate {
         let ts_s = self.ts_s;
         let x3_n = reading.p1_pa * self.area1_m2 - reading.p2_pa * self.area2_m2;
@@ -202,7 +202,7 @@ impl Estimator {
                 }
                 if let Some(mass) = self.mass.as_mut() {
                     let filter_mass_kg = self.kalman.mass_kg();
-                    mass_hat_kg = mass.step(kalman.velocity_m_s, reference_velocity_m_s, disturbance_hat_n, filter_mass_kg);
+                    mass_hat_kg = mass.step(kalman.velocity_m_s, reference_velocity_m_s, disturbance_hat_n, filter_mass_kg, clear_of_the_ends);
                     let wanted_kg = filter_mass_for(mass_hat_kg, self.model_mass_kg);
                     // The gain is solved again for a new mass: only when it moved by a step.
                     if (wanted_kg / filter_mass_kg - 1.0).abs() > MASS_STEP || (wanted_kg == self.model_mass_kg && filter_mass_kg != wanted_kg) {
