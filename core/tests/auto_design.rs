@@ -89,10 +89,10 @@ fn the_design_slows_down_as_the_delays_grow() {
 
 #[test]
 fn a_dead_time_too_long_for_the_delay_margin_keeps_the_fastest_design_stable_for_it() {
-    // Two periods of dead time: no scale is stable with a third (the margin), so the design gives
-    // the margin up rather than fall back to the slowest, unstable, scale.
+    // Three periods of dead time: only a parked loop (ω = 1, below OMEGA_USEFUL) is stable with
+    // a fourth (the margin), so the design gives the margin up rather than park the piston.
     let mut c = config(ControllerKind::Lugre, GainProfile::Auto, SensorProfile::Rig);
-    c.sensors.valve_dead_time_s = Some(0.00232);
+    c.sensors.valve_dead_time_s = Some(0.00348);
     let p = Params::designed(&c).expect("valid");
     let auto = p.controller.auto.expect("auto design");
     assert!(auto.stable && auto.delay_margin_cycles == 0, "{auto:?}");
@@ -101,5 +101,7 @@ fn a_dead_time_too_long_for_the_delay_margin_keeps_the_fastest_design_stable_for
     let checked = check(&loop_spec(&p), &rates_of(&p), &operating_points(&p), &kept);
     assert!(checked.stable, "{checked:?}");
     let m = run(&c, "sine:0.15,0.1,0.1").metrics;
-    assert!(mm(m.ss_peak_error_m) <= 3.0 && m.saturated_fraction < 0.05, "{m:?}");
+    assert!(mm(m.ss_peak_error_m) <= 1.5 && m.saturated_fraction < 0.05, "{m:?}");
+    let step = run(&c, "step:0.25").metrics;
+    assert!(mm(step.ss_peak_error_m) <= 0.5, "{step:?}");
 }

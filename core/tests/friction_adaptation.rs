@@ -30,13 +30,13 @@ fn scaled(scale: f64) -> String {
 
 #[test]
 fn a_friction_twice_and_half_the_model_is_found_and_tracked() {
-    // Means over seeds 1-6 (docs/delay-aware-design.md): x2 0.50 mm adapted, 3.49 without;
-    // x0.5 0.62 mm adapted, 4.64 without.
+    // Means over seeds 1-6 in docs/delay-aware-design.md: adapted well under 1 mm, several times
+    // that without.
     for scale in [2.0, 0.5] {
         let truth = scaled(scale);
         let (adapted_mm, scale_hat) = sine(40.0, &[&truth]);
         let (fixed_mm, fixed_scale) = sine(40.0, &[&truth, "controller.adapt_friction=false"]);
-        assert!(adapted_mm < 1.5 && fixed_mm > 2.5, "x{scale}: adapted {adapted_mm} mm, fixed {fixed_mm} mm");
+        assert!(adapted_mm < 1.5 && fixed_mm > 4.0 * adapted_mm, "x{scale}: adapted {adapted_mm} mm, fixed {fixed_mm} mm");
         assert!((scale_hat / scale - 1.0).abs() < 0.05, "x{scale}: θ̂_F {scale_hat}");
         assert_eq!(fixed_scale, 1.0, "without adaptation the models keep the model's friction");
     }

@@ -76,14 +76,16 @@ fn the_kalman_friction_model_and_its_disturbance_each_lower_the_slow_sine_error(
     let model = with(&["controller.disturbance_compensation=false"]);
     let default = with(&[]);
     assert!(default < model && default < plain, "no model {} mm, model {} mm, model + d̂ {} mm", mm(plain), mm(model), mm(default));
-    // Without the friction model the filter is too slow for the delay margin: its design gives
-    // the margin up, where the default keeps it.
+    // With the compression cancelled mostly at x2d (`controller.pneumatic_estimate_weight`) both
+    // keep the delay margin; at x̂2, the filter without the friction model was too slow for it.
     let margin_kept = |sets: &[&str]| {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
         let p = Params::designed(&rig(ControllerKind::Lugre).with_overrides(&sets).expect("valid")).expect("params");
         p.controller.auto.expect("auto design").delay_margin_cycles
     };
-    assert_eq!((margin_kept(&no_model), margin_kept(&[])), (0, 1));
+    assert_eq!((margin_kept(&no_model), margin_kept(&[])), (1, 1));
+    let at_estimate = ["controller.pneumatic_estimate_weight=1"];
+    assert_eq!(margin_kept(&[&no_model[..], &at_estimate[..]].concat()), 0);
     // The force prediction, as the mean over seeds 1-6 (one seed's peak varies by ±25 %): with
     // the box-limited design (ω 14.50 /s) the default came down to 0.56 mm and the prediction is
     // 0.66 mm (before, at ω 14.58: 0.72 and 0.63), so it is no longer a gain here; with the

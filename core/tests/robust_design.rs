@@ -34,12 +34,19 @@ fn the_design_is_stable_over_the_part_of_the_box_it_says_it_holds_and_names_the_
     if !on_asked.stable {
         assert!(on_asked.fast_pole_radius >= 1.0 && on_asked.worst != p.uncertainty.model(), "{on_asked:?}");
     }
+    // The rig stand-in's default holds the whole default box, every one of its 32 corners: with
+    // the compression cancelled at x̂2 (`controller.pneumatic_estimate_weight = 1`) it gave up
+    // nine ranges (a stroke end's air spring at 8 bar with a light payload, a fast valve and one
+    // more period, 150 Hz; a light payload's presliding at 1 Hz).
+    assert!(on_asked.stable && lost.is_empty(), "{on_asked:?} {lost:?}");
+    let at_estimate = rig(&["controller.pneumatic_estimate_weight=1"]).controller.auto.expect("auto design");
+    assert!(at_estimate.box_held != Some(p.uncertainty), "{at_estimate:?}");
 }
 
 #[test]
 fn a_box_no_loop_of_this_kind_can_hold_is_given_up_by_name_with_its_worst_vertex() {
     // Without the mass estimate: with it, the filter and the law follow the mass and ×100 is held
-    // (a 50 kg plant tracks the 0.1 Hz sine at 0.12 mm on the rig stand-in).
+    // (a 50 kg plant tracks the 0.1 Hz sine at 0.22 mm on the rig stand-in, 6 seeds).
     let p = rig(&["design.uncertainty.mass_scale_max=100", "controller.adapt_mass=false"]);
     let auto = p.controller.auto.expect("auto design");
     assert!(auto.stable, "the model still holds: {auto:?}");
@@ -75,9 +82,11 @@ fn a_box_that_is_the_model_alone_is_the_nominal_design() {
 
 #[test]
 fn with_nothing_stable_at_the_stroke_ends_the_design_keeps_the_interior_never_a_parked_loop() {
-    // Ten periods of dead time and a 20 ms valve: no ω holds the dead-volume ends (the old design
-    // fell back to ω = 1 there); the interior positions hold a real loop, and it says what it gave up.
-    let p = rig(&["sensors.valve_dead_time_s=0.0116", "sensors.valve_time_constant_s=0.02"]);
+    // Four periods of dead time behind the rig stand-in's 3 ms valve: no useful ω holds the
+    // dead-volume ends (only ω = 1, a parked piston, below OMEGA_USEFUL); the interior positions
+    // hold a real loop, and it says what it gave up. (Ten periods behind a 20 ms valve, the case
+    // this test had before the compression was cancelled mostly at x2d, now hold the ends.)
+    let p = rig(&["sensors.valve_dead_time_s=0.00464"]);
     let auto = p.controller.auto.expect("auto design");
     assert!(auto.ends_given_up && auto.stable, "{auto:?}");
     assert!(auto.omega_per_s > 5.0 * OMEGA_MIN, "a loop, not a parked piston: {auto:?}");

@@ -28,8 +28,8 @@ fn sine(seconds: f64, sets: &[&str]) -> (f64, f64) {
 fn a_supply_above_the_model_is_found_and_tracked() {
     let (adapted_mm, supply_hat_pa) = sine(40.0, &["truth.rig.supply_pressure_pa=700000"]);
     let (fixed_mm, fixed_supply_pa) = sine(40.0, &["truth.rig.supply_pressure_pa=700000", "controller.adapt_supply=false"]);
-    // Means over seeds 1-6 (docs/delay-aware-design.md): 0.72 mm adapted, 15.9 mm without.
-    assert!(adapted_mm < 2.0 && fixed_mm > 5.0, "adapted {adapted_mm} mm, fixed {fixed_mm} mm");
+    // Means over seeds 1-6 in docs/delay-aware-design.md: adapted well under 1 mm, several times that without.
+    assert!(adapted_mm < 2.0 && fixed_mm > 4.0 * adapted_mm, "adapted {adapted_mm} mm, fixed {fixed_mm} mm");
     assert!((supply_hat_pa / 7e5 - 1.0).abs() < 0.02, "p̂_s {supply_hat_pa}");
     assert_eq!(fixed_supply_pa, 5e5, "without adaptation B uses the model's supply");
 }

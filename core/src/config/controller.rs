@@ -173,6 +173,10 @@ pub struct ControllerConfig {
     /// s3 compares x3d with the force predicted over the valves' dead time from the commands
     /// already sent (a Smith predictor) instead of the force measured now.
     pub force_prediction: bool,
+    /// λ, in [0, 1]: the law cancels the chambers' compression P(x, p, v) at the velocity
+    /// v = λ x̂2 + (1 − λ) x2d (x2d within θ2 of x̂2), the estimate's share against the first
+    /// surface's desired velocity. auto: 0.2 with valve lag or dead time, else 1, tuned/paper: 1.
+    pub pneumatic_estimate_weight: Option<f64>,
     /// Estimate the supply pressure online from the chamber pressures and use it in B(x, p, sign u)
     /// (the constant B̂ of tuned/paper has no supply in it). auto: true, tuned/paper: false.
     pub adapt_supply: Option<bool>,
@@ -218,6 +222,7 @@ impl Default for ControllerConfig {
             friction_feedforward: None,
             disturbance_compensation: None,
             force_prediction: false,
+            pneumatic_estimate_weight: None,
             adapt_supply: None,
             adapt_mass: None,
             adapt_friction: None,

@@ -66,6 +66,9 @@ pub struct GainDefaults {
     pub friction_bound_factor: Option<f64>,
     pub input_gain: InputGainChoice,
     pub friction_feedforward: bool,
+    /// `controller.pneumatic_estimate_weight` when the model's valves have a lag or a dead time
+    /// (without either, the estimate's: 1).
+    pub pneumatic_estimate_weight_delayed: f64,
     /// `controller.adapt_supply`.
     pub adapt_supply: bool,
     /// `controller.adapt_mass`.
@@ -88,6 +91,7 @@ impl GainDefaults {
         friction_bound_factor: Some(2.0),
         input_gain: InputGainChoice::State,
         friction_feedforward: true,
+        pneumatic_estimate_weight_delayed: 0.2,
         adapt_supply: true,
         adapt_mass: true,
         adapt_friction: true,
@@ -102,6 +106,7 @@ impl GainDefaults {
         friction_bound_factor: None,
         input_gain: InputGainChoice::Constant,
         friction_feedforward: false,
+        pneumatic_estimate_weight_delayed: 1.0,
         adapt_supply: false,
         adapt_mass: false,
         adapt_friction: false,
@@ -193,6 +198,10 @@ pub fn rows() -> Vec<ProfileRow> {
         gain("observer.velocity", "", "", &|d| config_word(d.observer_velocity)),
         gain("controller.input_gain", "", "", &|d| config_word(d.input_gain)),
         gain("controller.friction_feedforward", "", "", &|d| d.friction_feedforward.to_string()),
+        gain("controller.pneumatic_estimate_weight", "", "0 to 1", &|d| match d.pneumatic_estimate_weight_delayed {
+            w if w == 1.0 => "1".into(),
+            w => format!("{} with valve lag or dead time, else 1", doc_number(w)),
+        }),
         gain("controller.adapt_supply", "", "", &|d| d.adapt_supply.to_string()),
         gain("controller.adapt_mass", "", "", &|d| d.adapt_mass.to_string()),
         gain("controller.adapt_friction", "", "", &|d| d.adapt_friction.to_string()),

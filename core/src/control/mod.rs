@@ -42,7 +42,8 @@ pub struct ControlOutput {
     pub x3d_n: f64,
     /// Known part of ẋ3d, N/s.
     pub x3d1_dot_n_per_s: f64,
-    /// P(x, t), N/s.
+    /// P(x, p, v), N/s: the compression the law cancelled, at v = λ x̂2 + (1 − λ) x2d
+    /// (`controller.pneumatic_estimate_weight`; λ = 1: the paper's P(x, t)).
     pub p_term_n_per_s: f64,
     /// The input gain the command was divided by (B̂, or B(x, p, sign u) of Eq. 15), N/(s V).
     pub input_gain_n_per_s_v: f64,
@@ -93,6 +94,8 @@ pub struct MssController {
     supply: Option<SupplyEstimator>,
     /// Some: the law runs the estimator's M̂, projected onto this range, kg.
     mass_range_kg: Option<[f64; 2]>,
+    /// λ: P(x, p, v) is cancelled at v = λ x̂2 + (1 − λ) x2d (see [`ControlOptions`]).
+    pneumatic_estimate_weight: f64,
 }
 
 
@@ -110,6 +113,7 @@ impl MssController {
             predictor: options.force_prediction.map(ForcePredictor::new),
             supply: options.supply_adaptation.map(|spec| SupplyEstimator::new(rig, spec)),
             mass_range_kg: options.mass_adaptation,
+            pneumatic_estimate_weight: options.pneumatic_estimate_weight,
         }
     }
 
@@ -166,7 +170,20 @@ impl MssController {
             let friction_rate = model.sigma0_n_per_m * friction.bristle_rate_hat_m_s + model.set(x.x2_m_s).viscous_n_s_per_m * x2d_dot;
             x3d1_dot += (m * r1 + r2) * friction_hat_n / m + friction_rate;
         }
-        let numerator = x3d1_dot - p_term - r3 * s3;
+        // The compression the law cancels: at x̂2 it feeds the estimate's noise and, through the
+        // valves' delay, a stroke end's air spring (100-150 Hz with a light payload) back as a
+        // force; at x2d = x̂2 − s2 the rest, kp s2, is the air spring damping the velocity
+        // surface (docs/delay-aware-design.md, "The compression term"). Beyond the surface's
+        // boundary layer θ2 (a step's approach: x2d of metres per second, the piston at rest)
+        // x2d is no velocity the piston has, and cancelling it read as mass in d̂.
+        let lambda = self.pneumatic_estimate_weight;
+        let p_cancelled = if lambda == 1.0 {
+            p_term
+        } else {
+            let s2_within = s2.clamp(-g.theta2_m_s, g.theta2_m_s);
+            self.input_gain.pneumatic_term_n_per_s(x.x1_m, x.p1_pa, x.p2_pa, x.x2_m_s - (1.0 - lambda) * s2_within)
+        };
+        let numerator = x3d1_dot - p_cancelled - r3 * s3;
         // sign u = sign of the numerator, since B > 0: the direction is known before B is.
         let input_gain = if self.state_input_gain {
             self.input_gain.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, numerator > 0.0)
@@ -192,7 +209,7 @@ impl MssController {
             x2d_dot_m_s2: x2d_dot,
             x3d_n: x3d,
             x3d1_dot_n_per_s: x3d1_dot,
-            p_term_n_per_s: p_term,
+            p_term_n_per_s: p_cancelled,
             input_gain_n_per_s_v: input_gain,
             supply_hat_pa: self.input_gain.supply_pa(),
             mass_hat_kg: m,
@@ -257,6 +274,39 @@ mod tests {
         let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.saturated && out.u_unsat_v > 2.5 && out.u_v == 2.5);
+    }
+
+    #[test]
+    fn the_compression_is_cancelled_at_the_weighted_velocity() {
+        let p = Params::designed(&Config::default()).expect("defaults");
+        let t = Trajectory::parse("step:0.1").expect("ok");
+        let gains = design(&p.controller, &p.rig, &p.friction, &t.bounds());
+        let r = ReferenceSample { x_m: 0.1, v_m_s: 0.05, ..Default::default() };
+        let x = StateEstimate { x1_m: 0.09, p1_pa: 3e5, p2_pa: 2.5e5, ..StateEstimate::default() };
+        // x2d = ẋ1d − τ1/θ1 s1 does not depend on x̂2: the estimate 50 mm/s off it, within θ2.
+        let x2d_m_s = MssController::new(gains, &p.rig, &p.friction, 2.5, ControlOptions::default()).step(&r, &x, &FrictionEstimate::default()).x2d_m_s;
+        let x = StateEstimate { x2_m_s: x2d_m_s + 0.05, ..x };
+        let at = |lambda: f64| {
+            let options = ControlOptions { state_input_gain: true, pneumatic_estimate_weight: lambda, ..ControlOptions::default() };
+            MssController::new(gains, &p.rig, &p.friction, 2.5, options).step(&r, &x, &FrictionEstimate::default())
+        };
+        let g = InputGain::new(&p.rig);
+        let compression = |v: f64| g.pneumatic_term_n_per_s(x.x1_m, x.p1_pa, x.p2_pa, v);
+        let paper = at(1.0);
+        assert_eq!(paper.p_term_n_per_s, compression(x.x2_m_s));
+        let desired = at(0.0);
+        assert!(desired.x2d_m_s != x.x2_m_s);
+        assert!((desired.p_term_n_per_s - compression(desired.x2d_m_s)).abs() < 1e-9 * compression(desired.x2d_m_s).abs());
+        let blend = at(0.2);
+        let expected = 0.2 * compression(x.x2_m_s) + 0.8 * compression(desired.x2d_m_s);
+        assert!((blend.p_term_n_per_s - expected).abs() < 1e-9 * expected.abs(), "{} vs {expected}", blend.p_term_n_per_s);
+        assert!(blend.u_unsat_v != paper.u_unsat_v);
+        // Far outside the velocity surface's boundary layer θ2 the correction stops at θ2.
+        let fast = StateEstimate { x2_m_s: 1.5, ..x };
+        let far = MssController::new(gains, &p.rig, &p.friction, 2.5, ControlOptions { state_input_gain: true, pneumatic_estimate_weight: 0.2, ..ControlOptions::default() })
+            .step(&r, &fast, &FrictionEstimate::default());
+        let bounded = compression(1.5 - 0.8 * gains.theta2_m_s);
+        assert!((far.p_term_n_per_s - bounded).abs() < 1e-9 * bounded.abs(), "{} vs {bounded}", far.p_term_n_per_s);
     }
 
     #[test]

@@ -151,8 +151,10 @@ fn nominal_design(params: &Params, spec: &LoopSpec, shape: &AutoShape, fixed_tau
     let points = operating_points(params);
     for kept in (0..=shape.delay_margin_cycles).rev() {
         let trial = AutoShape { delay_margin_cycles: kept, ..*shape };
-        if let Some(design) = largest_stable(params, spec, &points, &trial, fixed_tau_z_per_s) {
-            return design;
+        match largest_stable(params, spec, &points, &trial, fixed_tau_z_per_s) {
+            // A margin held only by a loop slower than OMEGA_USEFUL is not worth its price.
+            Some(design) if design.omega_per_s >= OMEGA_USEFUL => return design,
+            _ => {}
         }
     }
     // Nothing holds the whole stroke: the stroke ends (dead-volume chambers, the stiffest and
@@ -161,21 +163,23 @@ fn nominal_design(params: &Params, spec: &LoopSpec, shape: &AutoShape, fixed_tau
     let interior: Vec<OperatingPoint> = points.iter().filter(|p| p.x_m > 0.0 && p.x_m < params.rig.stroke_m).copied().collect();
     for kept in (0..=shape.delay_margin_cycles).rev() {
         let trial = AutoShape { delay_margin_cycles: kept, ..*shape };
-        if let Some(design) = largest_stable(params, spec, &interior, &trial, fixed_tau_z_per_s) {
-            return AutoDesign { ends_given_up: true, ..design };
+        match largest_stable(params, spec, &interior, &trial, fixed_tau_z_per_s) {
+            Some(design) if design.omega_per_s >= OMEGA_USEFUL => return AutoDesign { ends_given_up: true, ..design },
+            _ => {}
         }
     }
-    // Not even ω = OMEGA_MIN: the least-unstable scale of the grid (without a delay margin),
-    // never a parked loop.
+    // No useful scale is stable: the least-unstable one of the grid from OMEGA_USEFUL up
+    // (without a delay margin), never a parked loop.
     let worst = |omega: f64| {
         let rates = rates_at(params, shape, fixed_tau_z_per_s, omega);
         points.iter().map(|p| spec.pole_radius(&rates, p, 1.0)).fold(0.0, f64::max)
     };
     let omega = (0..=GRID)
         .map(|i| OMEGA_MIN * (OMEGA_MAX / OMEGA_MIN).powf(i as f64 / GRID as f64))
+        .filter(|&w| w >= OMEGA_USEFUL)
         .map(|w| (w, worst(w)))
         .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map_or(OMEGA_MIN, |(w, _)| w);
+        .map_or(OMEGA_USEFUL, |(w, _)| w);
     let rates = rates_at(params, shape, fixed_tau_z_per_s, omega);
     AutoDesign { rates, omega_per_s: omega, stable: false, delay_margin_cycles: 0, box_held: None, ends_given_up: false }
 }
@@ -241,6 +245,11 @@ const GRID: usize = 40;
 
 /// Bounds of the scale searched, 1/s.
 pub const OMEGA_MIN: f64 = 1.0;
+/// The slowest scale a design keeps a delay margin or a box at, 1/s: a loop whose position
+/// surface converges over more than 1/3 s is a parked piston for a step, not a design. Three
+/// periods of dead time on the rig stand-in hold the delay margin only at ω = 1: the 0.25 m step
+/// rose in 2.2 s and ended 34 mm short; without the margin, ω = 6.7 and 0.15 mm.
+pub const OMEGA_USEFUL: f64 = 3.0;
 pub const OMEGA_MAX: f64 = 1000.0;
 
 /// B̂ = sqrt(B_min B_max) (Eq. 20), or the configured one.

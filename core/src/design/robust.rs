@@ -14,7 +14,7 @@
 //! ranges kept cannot be held together, all of them alike; the design says what it gave up.
 //! Where not even the model holds, the nominal design's least-unstable ω.
 
-use super::{operating_points_at, AutoDesign, AutoShape, OMEGA_MAX, OMEGA_MIN};
+use super::{operating_points_at, AutoDesign, AutoShape, OMEGA_MAX, OMEGA_MIN, OMEGA_USEFUL};
 use crate::config::params::Params;
 use crate::design::sampled_loop::{LoopRates, LoopSpec, OperatingPoint};
 use crate::design::uncertainty::{PlantVariant, Range, UncertaintyBox};
@@ -142,8 +142,10 @@ pub fn design(params: &Params, spec: &LoopSpec, shape: &AutoShape, nominal: Auto
     let try_box = |b: &UncertaintyBox| -> Option<f64> {
         let cases = cases(params, spec, b);
         let mut order: Vec<usize> = (0..cases.len()).collect();
-        // No faster than the model's own design: the model is one of the box's plants.
+        // No faster than the model's own design: the model is one of the box's plants; and no
+        // box is held by a parked loop.
         largest(nominal.omega_per_s, |w| stable_over(&cases, &rates_at(w), &mut order) && nominal_ok(w))
+            .filter(|&w| w >= OMEGA_USEFUL.min(nominal.omega_per_s))
     };
     let held = |omega: f64, b: UncertaintyBox| AutoDesign { rates: rates_at(omega), omega_per_s: omega, box_held: Some(b), ..nominal };
     if let Some(w) = try_box(&asked) {

@@ -108,6 +108,7 @@ fn design_says_yes_to_the_default_and_no_to_tuned_on_the_rig() {
     assert_eq!(sim["gains"]["tau1_m_s"], auto["gains"]["tau1_m_s"], "sim --json shows the designed gains");
     // The box figures: the fast modes' margin moves with the loop's speed, the box is judged, and a
     // box no loop of this kind can hold is named with its worst vertex.
+    assert_eq!(auto["box_stable"], true, "the default box, held: {auto}");
     let fast = auto["fast_pole_radius"].as_f64().expect("number");
     assert!(fast < 1.0 && fast < auto["max_pole_radius"].as_f64().expect("number"), "{auto}");
     for key in ["box_stable", "box_max_pole_radius", "box_fast_pole_radius", "box_plants", "box_worst_vertex", "box_given_up"] {

@@ -28,9 +28,9 @@ pub struct SupplyAdaptationSpec {
     pub supply_range_pa: [f64; 2],
 }
 
-/// Where the law departs from the paper's printed form (both off in the `paper` and `tuned`
-/// profiles, on in `auto`).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// Where the law departs from the paper's printed form (off in the `paper` and `tuned`
+/// profiles, and in `Default`; on in `auto`).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControlOptions {
     /// Divide by B(x, p1, p2, sign u) of Eq. (15) rather than by the constant B̂.
     pub state_input_gain: bool,
@@ -51,6 +51,24 @@ pub struct ControlOptions {
     /// Some(M̂'s range, kg): the law runs the mass the estimator estimates online
     /// ([`crate::estimation::mass_estimate`]).
     pub mass_adaptation: Option<[f64; 2]>,
+    /// λ of `controller.pneumatic_estimate_weight`: P(x, p, v) is cancelled at
+    /// v = λ x̂2 + (1 − λ) x2d (1: the paper's x2).
+    pub pneumatic_estimate_weight: f64,
+}
+
+impl Default for ControlOptions {
+    /// The paper's law.
+    fn default() -> Self {
+        ControlOptions {
+            state_input_gain: false,
+            friction_feedforward: false,
+            disturbance_compensation: false,
+            force_prediction: None,
+            supply_adaptation: None,
+            mass_adaptation: None,
+            pneumatic_estimate_weight: 1.0,
+        }
+    }
 }
 
 /// Controller settings; the gains are designed per trajectory by [`crate::control::gains::design`].
@@ -127,6 +145,7 @@ pub(super) fn controller(c: &ControllerConfig, observer: &ObserverConfig, rig: &
             force_prediction: None,
             supply_adaptation: None,
             mass_adaptation: None,
+            pneumatic_estimate_weight: 1.0,
         },
         auto_shape: super::AutoShape {
             velocity_ratio: positive("controller.auto_velocity_ratio", c.auto_velocity_ratio)?,

@@ -128,6 +128,9 @@ impl Params {
         }
         let realtime = crate::config::realtime::RealtimeSetup::new(&config.realtime)?;
         let ideal_valves = sensors.valve_time_constant_s == 0.0 && sensors.valve_dead_time_cycles == 0;
+        let delayed_weight = if ideal_valves { 1.0 } else { GainDefaults::of(controller.profile).pneumatic_estimate_weight_delayed };
+        controller.options.pneumatic_estimate_weight =
+            within("controller.pneumatic_estimate_weight", config.controller.pneumatic_estimate_weight.unwrap_or(delayed_weight), 0.0, 1.0)?;
         let uncertainty = self::uncertainty::UncertaintyBox::new(&config.design.uncertainty, rig.supply_pressure_pa, rig.atmosphere_pa, ideal_valves)?;
         // B(x, p, sign u) is what the estimate feeds; the constant B̂ has no supply in it.
         if config.controller.adapt_supply.unwrap_or(GainDefaults::of(controller.profile).adapt_supply) && controller.options.state_input_gain {

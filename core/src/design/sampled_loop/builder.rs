@@ -188,7 +188,10 @@ impl Builder {
         if spec.friction_feedforward && self.observer.is_some() {
             x3d1 += &friction_hat * ((m * r1 + r2) / m) + friction_rate + &x2d_dot * spec.sigma2_n_s_per_m;
         }
-        let u = (x3d1 - &p_term - s3 * r3) / b_model;
+        // The compression the law cancels, at λ x2 + (1 − λ) x2d with x2d = −r1 x here.
+        let lambda = spec.pneumatic_estimate_weight;
+        let p_cancelled = &x2 * (-kp * lambda) + &x * (kp * r1 * (1.0 - lambda));
+        let u = (x3d1 - &p_cancelled - s3 * r3) / b_model;
 
         // The command enters the dead-time queue; the oldest one drives the valve.
         let applied = match self.queue.clone().last() {

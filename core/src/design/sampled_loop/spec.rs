@@ -63,6 +63,8 @@ pub struct LoopSpec {
     pub friction_feedforward: bool,
     /// The law adds the Kalman filter's d̂ to F̂.
     pub disturbance_compensation: bool,
+    /// λ of `controller.pneumatic_estimate_weight`: the law cancels P at λ x̂2 + (1 − λ) x2d.
+    pub pneumatic_estimate_weight: f64,
     /// The law's force prediction over the dead time (`controller.force_prediction`).
     pub force_prediction: Option<crate::control::prediction::PredictionSpec>,
     pub sigma0_n_per_m: f64,
@@ -97,6 +99,7 @@ impl LoopSpec {
             lugre: params.controller.kind == crate::config::ControllerKind::Lugre,
             friction_feedforward: params.controller.options.friction_feedforward,
             disturbance_compensation: params.controller.options.disturbance_compensation && params.estimator.kind == EstimatorKind::Kalman,
+            pneumatic_estimate_weight: params.controller.options.pneumatic_estimate_weight,
             force_prediction: params.controller.options.force_prediction,
             sigma0_n_per_m: f.sigma0_n_per_m,
             sigma1_n_s_per_m: f.sigma1_n_s_per_m,
