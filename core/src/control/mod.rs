@@ -158,9 +158,22 @@ impl MssController {
         let s2 = x.x2_m_s - x2d;
         let x2d_dot = r.a_m_s2 - r1 * (x.x2_m_s - r.v_m_s);
         let x3d = m * x2d_dot + friction_hat_n - r2 * s2;
-        let p_term = self.input_gain.pneumatic_term_n_per_s(x.x1_m, x.p1_pa, x.p2_pa, x.x2_m_s);
+        let compression = |v_m_s: f64| self.input_gain.pneumatic_term_n_per_s(x.x1_m, x.p1_pa, x.p2_pa, v_m_s);
+        // The compression the law cancels: at x̂2 it feeds the estimate's noise and, through the
+        // valves' delay, a stroke end's air spring (100-150 Hz with a light payload) back as a
+        // force; at x2d = x̂2 − s2 the rest, kp s2, is the air spring damping the velocity
+        // surface (docs/delay-aware-design.md, "The compression term"). Beyond the surface's
+        // boundary layer θ2 (a step's approach: x2d of metres per second, the piston at rest)
+        // x2d is no velocity the piston has, and cancelling it read as mass in d̂.
+        let lambda = self.pneumatic_estimate_weight;
+        let compression_velocity_m_s = if lambda == 1.0 { x.x2_m_s } else { x.x2_m_s - (1.0 - lambda) * s2.clamp(-g.theta2_m_s, g.theta2_m_s) };
+        let p_cancelled = compression(compression_velocity_m_s);
         let x3_n = match &self.predictor {
-            Some(p) => p.predict_n(x.x3_n, p_term, |up| self.input_gain.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, up)),
+            // The predictor integrates the plant's force rate: the compression at x̂2.
+            Some(p) => {
+                let p_term = if lambda == 1.0 { p_cancelled } else { compression(x.x2_m_s) };
+                p.predict_n(x.x3_n, p_term, |up| self.input_gain.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, up))
+            }
             None => x.x3_n,
         };
         let s3 = x3_n - x3d;
@@ -170,19 +183,6 @@ impl MssController {
             let friction_rate = model.sigma0_n_per_m * friction.bristle_rate_hat_m_s + model.set(x.x2_m_s).viscous_n_s_per_m * x2d_dot;
             x3d1_dot += (m * r1 + r2) * friction_hat_n / m + friction_rate;
         }
-        // The compression the law cancels: at x̂2 it feeds the estimate's noise and, through the
-        // valves' delay, a stroke end's air spring (100-150 Hz with a light payload) back as a
-        // force; at x2d = x̂2 − s2 the rest, kp s2, is the air spring damping the velocity
-        // surface (docs/delay-aware-design.md, "The compression term"). Beyond the surface's
-        // boundary layer θ2 (a step's approach: x2d of metres per second, the piston at rest)
-        // x2d is no velocity the piston has, and cancelling it read as mass in d̂.
-        let lambda = self.pneumatic_estimate_weight;
-        let p_cancelled = if lambda == 1.0 {
-            p_term
-        } else {
-            let s2_within = s2.clamp(-g.theta2_m_s, g.theta2_m_s);
-            self.input_gain.pneumatic_term_n_per_s(x.x1_m, x.p1_pa, x.p2_pa, x.x2_m_s - (1.0 - lambda) * s2_within)
-        };
         let numerator = x3d1_dot - p_cancelled - r3 * s3;
         // sign u = sign of the numerator, since B > 0: the direction is known before B is.
         let input_gain = if self.state_input_gain {

@@ -149,24 +149,23 @@ pub fn auto_design(params: &Params, shape: &AutoShape, fixed_tau_z_per_s: Option
 fn nominal_design(params: &Params, spec: &LoopSpec, shape: &AutoShape, fixed_tau_z_per_s: Option<f64>) -> AutoDesign {
     // The loop and its operating points do not depend on the margin: built once for every trial.
     let points = operating_points(params);
-    for kept in (0..=shape.delay_margin_cycles).rev() {
-        let trial = AutoShape { delay_margin_cycles: kept, ..*shape };
-        match largest_stable(params, spec, &points, &trial, fixed_tau_z_per_s) {
-            // A margin held only by a loop slower than OMEGA_USEFUL is not worth its price.
-            Some(design) if design.omega_per_s >= OMEGA_USEFUL => return design,
-            _ => {}
-        }
+    // The most delay margin some useful ω holds at `points`: a margin held only by a loop slower
+    // than OMEGA_USEFUL is not worth its price.
+    let with_most_margin = |points: &[OperatingPoint]| {
+        (0..=shape.delay_margin_cycles).rev().find_map(|kept| {
+            let trial = AutoShape { delay_margin_cycles: kept, ..*shape };
+            largest_stable(params, spec, points, &trial, fixed_tau_z_per_s).filter(|design| design.omega_per_s >= OMEGA_USEFUL)
+        })
+    };
+    if let Some(design) = with_most_margin(&points) {
+        return design;
     }
     // Nothing holds the whole stroke: the stroke ends (dead-volume chambers, the stiffest and
     // most delay-sensitive points) given up, the interior positions kept, as a trajectory that
     // stays a few centimetres from the stops sees it.
     let interior: Vec<OperatingPoint> = points.iter().filter(|p| p.x_m > 0.0 && p.x_m < params.rig.stroke_m).copied().collect();
-    for kept in (0..=shape.delay_margin_cycles).rev() {
-        let trial = AutoShape { delay_margin_cycles: kept, ..*shape };
-        match largest_stable(params, spec, &interior, &trial, fixed_tau_z_per_s) {
-            Some(design) if design.omega_per_s >= OMEGA_USEFUL => return AutoDesign { ends_given_up: true, ..design },
-            _ => {}
-        }
+    if let Some(design) = with_most_margin(&interior) {
+        return AutoDesign { ends_given_up: true, ..design };
     }
     // No useful scale is stable: the least-unstable one of the grid from OMEGA_USEFUL up
     // (without a delay margin), never a parked loop.

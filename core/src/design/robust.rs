@@ -142,10 +142,9 @@ pub fn design(params: &Params, spec: &LoopSpec, shape: &AutoShape, nominal: Auto
     let try_box = |b: &UncertaintyBox| -> Option<f64> {
         let cases = cases(params, spec, b);
         let mut order: Vec<usize> = (0..cases.len()).collect();
-        // No faster than the model's own design: the model is one of the box's plants; and no
-        // box is held by a parked loop.
-        largest(nominal.omega_per_s, |w| stable_over(&cases, &rates_at(w), &mut order) && nominal_ok(w))
-            .filter(|&w| w >= OMEGA_USEFUL.min(nominal.omega_per_s))
+        // No faster than the model's own design: the model is one of the box's plants (a stable
+        // nominal design is at least OMEGA_USEFUL); and no box is held by a parked loop.
+        largest(nominal.omega_per_s, |w| stable_over(&cases, &rates_at(w), &mut order) && nominal_ok(w)).filter(|&w| w >= OMEGA_USEFUL)
     };
     let held = |omega: f64, b: UncertaintyBox| AutoDesign { rates: rates_at(omega), omega_per_s: omega, box_held: Some(b), ..nominal };
     if let Some(w) = try_box(&asked) {
