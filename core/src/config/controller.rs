@@ -23,15 +23,26 @@ pub struct EstimatorConfig {
     pub cutoff_hz: f64,
     /// Kalman: position measurement noise (1σ), m (default: the sensor noise and ADC step combined, at least 1 µm).
     pub kalman_position_noise_m: Option<f64>,
-    /// Kalman: unmodelled acceleration, m/s² per sqrt(Hz) (default 0.03 with the friction
-    /// model, about twice what the rig stand-in's pressure noise puts on M v̇; 1.0 without).
+    /// Kalman: unmodelled acceleration, m/s² per sqrt(Hz) (default 0.003 with the bristle
+    /// state, 0.03 with the friction model alone, about twice what the rig stand-in's pressure
+    /// noise puts on M v̇; 1.0 without).
     pub kalman_accel_noise_m_s2: Option<f64>,
-    /// Kalman: rate of change of the disturbance force, N/s per sqrt(Hz) (default 3 with the
-    /// friction model, where d is only the model error; 300 without, where d is all the friction).
+    /// Kalman: rate of change of the disturbance force, N/s per sqrt(Hz) (default 1 with the
+    /// bristle state, 3 with the friction model alone, where d is only the model error; 300
+    /// without, where d is all the friction).
     pub kalman_disturbance_rate_n_per_s: Option<f64>,
     /// Kalman: take the LuGre model's friction, on the filter's own velocity, as a known force,
     /// so d carries only the model error. auto: true, tuned/paper: false.
     pub kalman_friction_model: Option<bool>,
+    /// Kalman: carry the friction model's bristle state w in the filter (an extended Kalman
+    /// filter on [x, v, w, d], `crate::estimation::lugre_kalman`), corrected by the position
+    /// like the rest, instead of running the model open-loop on the filter's velocity; the
+    /// compensator then runs on that filter's friction below the Stribeck velocity. Needs the
+    /// friction model. Off in every profile for now (docs/delay-aware-design.md, "The bristle
+    /// state": the mass fit on a step and the identified model's tracking are not yet right).
+    pub kalman_bristle_state: bool,
+    /// Kalman with the bristle state: the bristle rate's unmodelled part, m/s per sqrt(Hz), > 0.
+    pub kalman_bristle_noise_m_s: f64,
 }
 
 impl Default for EstimatorConfig {
@@ -43,6 +54,8 @@ impl Default for EstimatorConfig {
             kalman_accel_noise_m_s2: None,
             kalman_disturbance_rate_n_per_s: None,
             kalman_friction_model: None,
+            kalman_bristle_state: false,
+            kalman_bristle_noise_m_s: 1e-5,
         }
     }
 }

@@ -1,10 +1,18 @@
 //! The friction compensator's stage of a cycle, shared by the offline loop and the observer
 //! service: the LuGre observer for `controller.kind = "lugre"`, nothing for `mss`.
+//!
+//! With `estimator.kalman_bristle_state` the estimator's filter carries the bristle state, and
+//! its friction is what the compensator takes wherever the observer would run on x̂2 (the
+//! Stribeck part of the map; the observer on ẋ1d beyond it). The compensator runs its own copy
+//! of that filter on the estimate's x1 and x3 with the estimate's M̂ and θ̂_F, so the state
+//! sample needs no more fields: the two agree to the bit (a test checks it), and a restarted
+//! observer's copy starts again from the measured position, as a restarted estimator's does.
 
 use crate::config::ControllerKind;
 use crate::control::observer_velocity::ObserverVelocity;
 use crate::control::position_surface_m;
-use crate::estimation::estimator::StateEstimate;
+use crate::estimation::estimator::{bristle_filter, filter_mass_for, StateEstimate};
+use crate::estimation::lugre_kalman::LugreKalman;
 use crate::model::friction::{FrictionEstimate, LugreModel, LugreObserver};
 use crate::config::params::Params;
 use crate::trajectory::ReferenceSample;
@@ -13,9 +21,18 @@ use crate::trajectory::ReferenceSample;
 #[derive(Debug, Clone, PartialEq)]
 pub enum Compensator {
     None,
-    /// The observer, with the model its static map is scaled from, the scale in force and the
-    /// velocity it runs on.
-    Lugre { observer: LugreObserver, model: LugreModel, scale: f64, velocity: ObserverVelocity },
+    /// The observer, with the model its static map is scaled from, the scale in force, the
+    /// velocity it runs on and the copy of the estimator's bristle-state filter, if it has one.
+    Lugre { observer: LugreObserver, model: LugreModel, scale: f64, velocity: ObserverVelocity, filter: Option<BristleFilter> },
+}
+
+/// The compensator's copy of the estimator's bristle-state filter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BristleFilter {
+    filter: LugreKalman,
+    /// The model's mass, kg: the filter runs [`filter_mass_for`] the estimate's M̂, as the
+    /// estimator's does.
+    model_mass_kg: f64,
 }
 
 impl Compensator {
@@ -27,6 +44,8 @@ impl Compensator {
                 model: params.friction,
                 scale: 1.0,
                 velocity: params.observer.velocity,
+                filter: bristle_filter(&params.estimator, params.rig.mass_kg, params.period.s)
+                    .map(|filter| BristleFilter { filter, model_mass_kg: params.rig.mass_kg }),
             },
         }
     }
@@ -35,17 +54,30 @@ impl Compensator {
     /// run the observer: a new τz or bound acts on what was learnt, so F̂ does not jump.
     pub fn retuned(&self, params: &Params) -> Compensator {
         match (self, Compensator::new(params)) {
-            (Compensator::Lugre { observer: old, .. }, Compensator::Lugre { observer, model, scale, velocity }) => {
-                Compensator::Lugre { observer: observer.with_bristle_hat_m(old.bristle_hat_m()), model, scale, velocity }
+            (Compensator::Lugre { observer: old, filter: old_filter, .. }, Compensator::Lugre { observer, model, scale, velocity, filter }) => {
+                // The filter's state is the estimator's: kept while both run one.
+                let filter = match (old_filter, filter) {
+                    (Some(old), Some(_)) => Some(old.clone()),
+                    (_, new) => new,
+                };
+                Compensator::Lugre { observer: observer.with_bristle_hat_m(old.bristle_hat_m()), model, scale, velocity, filter }
             }
             (_, new) => new,
+        }
+    }
+
+    /// The friction of its copy of the estimator's bristle-state filter, N (None without one).
+    pub fn bristle_filter_friction_n(&self) -> Option<f64> {
+        match self {
+            Compensator::Lugre { filter: Some(copy), .. } => Some(copy.filter.friction_n()),
+            _ => None,
         }
     }
 
     pub fn step(&mut self, estimate: &StateEstimate, reference: &ReferenceSample, ts_s: f64) -> FrictionEstimate {
         match self {
             Compensator::None => FrictionEstimate::default(),
-            Compensator::Lugre { observer, model, scale, velocity } => {
+            Compensator::Lugre { observer, model, scale, velocity, filter } => {
                 // θ̂_F from the estimator scales the static map; ŵ is kept, so F̂ does not jump.
                 let wanted = estimate.friction_scale_hat;
                 // A sample without the field (zero) or a damaged one keeps the scale in force.
@@ -54,7 +86,25 @@ impl Compensator {
                     observer.set_model(model.with_static_map_scaled(wanted));
                 }
                 let v_m_s = velocity.velocity_m_s(estimate.x2_m_s, reference.v_m_s, observer.model());
-                observer.step(v_m_s, position_surface_m(estimate.x1_m, reference), ts_s)
+                let observed = observer.step(v_m_s, position_surface_m(estimate.x1_m, reference), ts_s);
+                let Some(copy) = filter.as_mut() else { return observed };
+                let filtered = copy.filter.step(estimate.x1_m, estimate.x3_n);
+                // The estimator applies this cycle's M̂ and θ̂_F after its filter's step: so here.
+                copy.filter.set_mass(filter_mass_for(estimate.mass_hat_kg, copy.model_mass_kg));
+                if wanted.is_finite() && wanted > 0.0 {
+                    copy.filter.set_model(model.with_static_map_scaled(wanted));
+                }
+                let weight = velocity.desired_weight(estimate.x2_m_s, reference.v_m_s, observer.model());
+                let mix = |observed: f64, filtered: f64| weight * observed + (1.0 - weight) * filtered;
+                // Both parts are within the observer's bound, and so is their mix; a NaN weight
+                // (a non-finite velocity) must not reach the law either.
+                let friction_hat_n = mix(observed.friction_hat_n, filtered.friction_n);
+                FrictionEstimate {
+                    friction_hat_n: if friction_hat_n.is_finite() { friction_hat_n } else { observed.friction_hat_n },
+                    bristle_hat_m: mix(observed.bristle_hat_m, filtered.bristle_m),
+                    bristle_rate_hat_m_s: mix(observed.bristle_rate_hat_m_s, filtered.bristle_rate_m_s),
+                    stribeck_n: observed.stribeck_n,
+                }
             }
         }
     }
@@ -92,6 +142,40 @@ mod tests {
         // e = -48 mm/s, 48 times the band: the blend is all but the estimate.
         let blend = friction_at(&["controller.kind=lugre", "observer.velocity=blend", "observer.velocity_blend_m_s=0.001"]);
         assert!((blend - alone(0.002)).abs() < 0.05 * (alone(0.05) - alone(0.002)).abs(), "{blend}");
+    }
+
+    #[test]
+    fn the_copy_of_the_bristle_state_filter_agrees_with_the_estimators_to_the_bit() {
+        use crate::estimation::estimator::Estimator;
+        use crate::model::sensor::SensorReading;
+        let (mut c, p) = compensator(&["controller.kind=lugre", "sensors.profile=rig", "estimator.kalman_bristle_state=true"]);
+        assert!(p.estimator.bristle_noise_m_s.is_some() && p.estimator.adapts_friction(), "auto on the rig runs the filter and the fit");
+        let ts = p.period.s;
+        let mut e = Estimator::new(&p.estimator, &p.rig, ts);
+        let mut last = None;
+        // A 1 Hz, 50 mm sine driven by a force that does not match it: the fits of θ̂_F and M̂
+        // move, and the copy must follow them a cycle late, as the estimator's filter does.
+        for k in 0..5000 {
+            let t = f64::from(k) * ts;
+            let x = 0.15 + 0.05 * (std::f64::consts::TAU * t).sin();
+            let v = 0.05 * std::f64::consts::TAU * (std::f64::consts::TAU * t).cos();
+            let reading = SensorReading { position_m: x, p1_pa: 3e5 + 2e4 * (3.0 * t).sin(), p2_pa: 2.5e5, velocity_m_s: f64::NAN, supply_pa: f64::NAN };
+            let estimate = e.step(&reading, v);
+            let reference = ReferenceSample { x_m: x, v_m_s: v, a_m_s2: 0.0, j_m_s3: 0.0 };
+            c.step(&estimate, &reference, ts);
+            assert_eq!(c.bristle_filter_friction_n().map(f64::to_bits), e.bristle_filter_friction_n().map(f64::to_bits), "cycle {k}");
+            last = Some(estimate);
+        }
+        let last = last.expect("cycles ran");
+        assert!(last.friction_scale_hat != 1.0 && last.mass_hat_kg != p.rig.mass_kg, "the fits moved: θ̂_F {}, M̂ {}", last.friction_scale_hat, last.mass_hat_kg);
+    }
+
+    #[test]
+    fn the_bristle_state_without_the_friction_model_is_refused_by_name() {
+        let sets = ["estimator.kalman_bristle_state=true", "estimator.kalman_friction_model=false"].map(String::from);
+        let config = Config::default().with_overrides(&sets).expect("types");
+        let err = Params::new(&config).expect_err("no friction model");
+        assert!(err.to_string().contains("estimator.kalman_bristle_state"), "{err}");
     }
 
     #[test]

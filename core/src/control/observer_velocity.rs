@@ -11,18 +11,37 @@ pub use crate::config::params::ObserverVelocity;
 use crate::model::friction::LugreModel;
 
 impl ObserverVelocity {
+    /// How much of the reference's velocity [`Self::velocity_m_s`] takes, 0 (the estimate) to 1
+    /// (the reference's): where it is below 1 the map is steep, and a compensator that has the
+    /// bristle-state filter's friction takes that instead, by the rest.
+    pub fn desired_weight(self, estimate_m_s: f64, desired_m_s: f64, model: &LugreModel) -> f64 {
+        match self {
+            ObserverVelocity::BeyondStribeck { force_n } => {
+                if estimate_m_s * desired_m_s <= 0.0 {
+                    return 0.0;
+                }
+                let stribeck_n = |v: f64| model.stribeck_n(v) - model.set(v).coulomb_force_n;
+                (-(stribeck_n(desired_m_s) + stribeck_n(estimate_m_s)) / force_n).exp()
+            }
+            ObserverVelocity::Estimate => 0.0,
+            ObserverVelocity::Desired => 1.0,
+            ObserverVelocity::Blend { band_m_s } => {
+                let e = estimate_m_s - desired_m_s;
+                band_m_s * band_m_s / (e * e + band_m_s * band_m_s)
+            }
+        }
+    }
+
     /// The velocity of this cycle, m/s, from the estimate and the reference's velocity, with
     /// the friction map the observer runs.
     pub fn velocity_m_s(self, estimate_m_s: f64, desired_m_s: f64, model: &LugreModel) -> f64 {
         match self {
-            ObserverVelocity::BeyondStribeck { force_n } => {
+            ObserverVelocity::BeyondStribeck { .. } => {
                 // Across a reversal the two differ in sign, and the map in its steepest part.
                 if estimate_m_s * desired_m_s <= 0.0 {
                     return estimate_m_s;
                 }
-                let stribeck_n = |v: f64| model.stribeck_n(v) - model.set(v).coulomb_force_n;
-                let weight = (-(stribeck_n(desired_m_s) + stribeck_n(estimate_m_s)) / force_n).exp();
-                estimate_m_s + weight * (desired_m_s - estimate_m_s)
+                estimate_m_s + self.desired_weight(estimate_m_s, desired_m_s, model) * (desired_m_s - estimate_m_s)
             }
             ObserverVelocity::Estimate => estimate_m_s,
             ObserverVelocity::Desired => desired_m_s,

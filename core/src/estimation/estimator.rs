@@ -1,8 +1,9 @@
 //! State estimators: measured position and pressures → x1, x2, x3 = p1 A1 - p2 A2.
 
 use crate::model::friction::LugreObserver;
-use crate::estimation::friction_scale::FrictionScaleEstimator;
+use crate::estimation::friction_scale::{FrictionScaleEstimator, MIN_SPEED_M_S};
 use crate::estimation::kalman::KalmanVelocity;
+use crate::estimation::lugre_kalman::LugreKalman;
 use crate::estimation::mass_estimate::MassEstimator;
 use crate::config::params::{EstimatorKind, EstimatorSetup, Rig};
 use crate::model::sensor::SensorReading;
@@ -101,6 +102,17 @@ pub const MASS_STEP: f64 = 0.02;
 /// and the filter it ran then made the 0.1 Hz sine 0.72 mm instead of 0.57.
 pub const FILTER_MASS_BAND: f64 = 1.0;
 
+/// The bristle-state filter of `setup`, if it asks for one (the Kalman estimator with its
+/// friction model and `estimator.kalman_bristle_state`).
+pub fn bristle_filter(setup: &EstimatorSetup, mass_kg: f64, ts_s: f64) -> Option<LugreKalman> {
+    match (setup.kind, setup.kalman_friction, setup.bristle_noise_m_s) {
+        (EstimatorKind::Kalman, Some(friction), Some(noise)) => {
+            Some(LugreKalman::new(friction.model, &setup.kalman, noise, mass_kg, ts_s).with_bound(friction.bound_n))
+        }
+        _ => None,
+    }
+}
+
 /// The mass the Kalman filter runs for the estimate `mass_hat_kg`, kg.
 pub fn filter_mass_for(mass_hat_kg: f64, model_mass_kg: f64) -> f64 {
     if mass_hat_kg.is_finite() {
@@ -128,6 +140,9 @@ pub struct Estimator {
     last_position_m: Option<f64>,
     /// The period the filters were discretised for, s: every step is one of these.
     ts_s: f64,
+    /// Some: the Kalman filter carries the bristle state (`estimator.kalman_bristle_state`) and
+    /// runs instead of `kalman` and `kalman_friction`.
+    bristle_filter: Option<LugreKalman>,
 }
 
 impl Estimator {
@@ -148,11 +163,52 @@ impl Estimator {
             model_mass_kg: rig.mass_kg,
             last_position_m: None,
             ts_s,
+            bristle_filter: bristle_filter(setup, rig.mass_kg, ts_s),
         }
     }
 
     pub fn kind(&self) -> EstimatorKind {
         self.kind
+    }
+
+    /// The friction the bristle-state filter subtracts, N (None without that filter): the
+    /// compensator's copy of the filter must agree with it.
+    pub fn bristle_filter_friction_n(&self) -> Option<f64> {
+        self.bristle_filter.as_ref().map(LugreKalman::friction_n)
+    }
+
+    /// A cycle of the bristle-state filter and the fits that ride on its d̂; returns v̂.
+    fn step_bristle_filter(
+        &mut self,
+        position_m: f64,
+        x3_n: f64,
+        reference_velocity_m_s: f64,
+        disturbance_hat_n: &mut f64,
+        friction_scale_hat: &mut f64,
+        mass_hat_kg: &mut f64,
+    ) -> f64 {
+        let ts_s = self.ts_s;
+        let Some(filter) = self.bristle_filter.as_mut() else { return 0.0 };
+        let last_velocity_m_s = filter.velocity_m_s();
+        let estimate = filter.step(position_m, x3_n);
+        *disturbance_hat_n = estimate.disturbance_n;
+        let clear_of_the_ends = clear_of_the_ends_at(position_m, self.stroke_m);
+        if let Some((fit, unscaled)) = self.friction_scale.as_mut() {
+            let viscous = |model: &crate::model::friction::LugreModel, v: f64| model.set(v).viscous_n_s_per_m * v;
+            let model_n = unscaled.step(last_velocity_m_s, 0.0, ts_s).friction_hat_n - viscous(unscaled.model(), last_velocity_m_s);
+            let scaled_n = estimate.friction_n - viscous(filter.model(), estimate.velocity_m_s);
+            // A slow move's break-away is the Stribeck transient, not a scale: with the
+            // filter's slower d̂ a fit on it took θ̂_F to 0.5 on a 1 mm/s trapezoid.
+            let slow_move = reference_velocity_m_s != 0.0 && reference_velocity_m_s.abs() < MIN_SPEED_M_S;
+            let fit_velocity_m_s = if clear_of_the_ends && !slow_move { last_velocity_m_s } else { 0.0 };
+            *friction_scale_hat = fit.step(fit_velocity_m_s, model_n, scaled_n, estimate.disturbance_n);
+            filter.set_model(unscaled.model().with_static_map_scaled(*friction_scale_hat));
+        }
+        if let Some(mass) = self.mass.as_mut() {
+            *mass_hat_kg = mass.step(estimate.velocity_m_s, reference_velocity_m_s, estimate.disturbance_n, filter.mass_kg(), clear_of_the_ends);
+            filter.set_mass(filter_mass_for(*mass_hat_kg, self.model_mass_kg));
+        }
+        estimate.velocity_m_s
     }
 
     /// One cycle (one period after the last) on that cycle's reading.
@@ -170,6 +226,9 @@ impl Estimator {
                 // The first cycle has no previous sample: call it at rest.
                 let raw = self.last_position_m.map_or(0.0, |last| (reading.position_m - last) / ts_s);
                 self.low_pass.filter(raw)
+            }
+            EstimatorKind::Kalman if self.bristle_filter.is_some() => {
+                self.step_bristle_filter(reading.position_m, x3_n, reference_velocity_m_s, &mut disturbance_hat_n, &mut friction_scale_hat, &mut mass_hat_kg)
             }
             EstimatorKind::Kalman => {
                 // The friction of the last velocity estimate: the filter's prediction needs the

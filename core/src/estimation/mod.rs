@@ -5,4 +5,5 @@ pub mod estimator;
 pub mod forgetting_least_squares;
 pub mod friction_scale;
 pub mod kalman;
+pub mod lugre_kalman;
 pub mod mass_estimate;

@@ -47,6 +47,10 @@ pub struct EstimatorSetup {
     /// Some(range, kg): the Kalman filter runs the mass it estimates online within this range
     /// (`controller.adapt_mass`, [`crate::estimation::mass_estimate`]).
     pub mass_range_kg: Option<[f64; 2]>,
+    /// Some(noise, m/s per sqrt(Hz)): the Kalman filter carries the friction model's bristle
+    /// state (`estimator.kalman_bristle_state`, [`crate::estimation::lugre_kalman`]); only with
+    /// the Kalman estimator and its friction model.
+    pub bristle_noise_m_s: Option<f64>,
 }
 
 impl EstimatorSetup {
@@ -148,9 +152,26 @@ pub(super) fn estimator(
     let sensor_noise_m = (sensors.position_noise_m.powi(2) + adc_step_m.powi(2) / 12.0).sqrt().max(1e-6);
     let with_friction = e.kalman_friction_model.unwrap_or(GainDefaults::of(config.controller.profile).kalman_friction_model);
     let kalman_friction = with_friction.then_some(KalmanFriction { model: *friction, bound_n: observer.friction_bound_n, scale_range: None });
+    let with_bristle = e.kalman_bristle_state;
+    if with_bristle && !with_friction {
+        return Err(ParamError::new(
+            "estimator.kalman_bristle_state",
+            "true",
+            "needs the filter's friction model: set estimator.kalman_friction_model = true (or leave it to the profile auto)",
+        ));
+    }
+    let bristle_noise_m_s = positive("estimator.kalman_bristle_noise_m_s", e.kalman_bristle_noise_m_s)?;
+    let bristle_noise_m_s = (with_bristle && kind == EstimatorKind::Kalman).then_some(bristle_noise_m_s);
     // With the friction model d is only the model error and the force is known to the pressure
     // noise; without, d is all the friction and must move as fast as it does at a reversal.
-    let (accel_default, disturbance_default) = if with_friction { (0.03, 3.0) } else { (1.0, 300.0) };
+    // With the bristle state the model's friction follows the measured motion, so the filter
+    // can trust its model more: a slower d̂ and less unmodelled acceleration measured best on
+    // the slow moves (a 2 mm/s trapezoid 1.0 mm against 1.5-5 mm for 3× either).
+    let (accel_default, disturbance_default) = match (with_friction, bristle_noise_m_s.is_some()) {
+        (true, true) => (0.003, 1.0),
+        (true, false) => (0.03, 3.0),
+        (false, _) => (1.0, 300.0),
+    };
     let kalman = KalmanTuning {
         position_noise_m: match e.kalman_position_noise_m {
             Some(v) => positive("estimator.kalman_position_noise_m", v)?,
@@ -162,5 +183,5 @@ pub(super) fn estimator(
             e.kalman_disturbance_rate_n_per_s.unwrap_or(disturbance_default),
         )?,
     };
-    Ok(EstimatorSetup { kind, cutoff_hz, kalman, kalman_friction, mass_range_kg: None })
+    Ok(EstimatorSetup { kind, cutoff_hz, kalman, kalman_friction, mass_range_kg: None, bristle_noise_m_s })
 }

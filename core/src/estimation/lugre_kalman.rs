@@ -1,0 +1,268 @@
+//! An extended Kalman filter on [x, v, w, d] that carries the LuGre bristle state w
+//! (`estimator.kalman_bristle_state`), driven by the measured pneumatic force.
+//!
+//! Why: the linear filter of [`crate::estimation::kalman`] subtracts a LuGre model run open-loop
+//! on its own velocity estimate. Below the Stribeck velocity that estimate's noise (about 3 mm/s
+//! RMS on the rig stand-in, as large as a slow move) makes the model's ŵ decay by |v̂|, which
+//! is larger than |v| on average, so its friction reads low (17 N for the 23 N of a 2 mm/s
+//! creep), and only the slow d̂ takes the difference. When the piston breaks away, the model's
+//! share drops at once and d̂'s does not: the excess force throws the piston 3-4 mm ahead. Here
+//! w is a state that the position innovations correct, so the friction the filter subtracts
+//! agrees with the measured motion (within 0.1 N in creep), and the compensator can run on it.
+//!
+//! M v̇ = F − F_fr(v, w) − d, ẇ = v − σ0 |v| w / q(v), F_fr = σ0 w + σ1 ẇ + σ2 v, d a random
+//! walk. The model is the one the observer runs (its static map scaled by θ̂_F when the friction
+//! adapts); the Jacobian is taken by central differences, since |v| and the direction switch
+//! make the analytic one piecewise.
+
+use crate::model::friction::{bristle_step_s, LugreModel};
+use nalgebra::{Matrix4, RowVector4, Vector4};
+
+pub use crate::config::params::KalmanTuning;
+
+/// Central-difference steps of the Jacobian, in each state's unit (x m, v m/s, w m, d N).
+const JACOBIAN_STEPS: [f64; 4] = [1e-7, 1e-5, 1e-7, 1e-3];
+
+/// Beyond this squared innovation over its variance (3σ) the covariance is inflated to the
+/// innovation for the cycle. 9 measured best of 4-25 on the slow trapezoids (2 mm/s: 0.93 mm
+/// mean over seeds 1-6, against 1.3 at 6, 1.2 at 12, 1.7 at 25 and 2.6 without).
+const INNOVATION_GATE: f64 = 9.0;
+
+/// What the filter reports after a cycle.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LugreKalmanEstimate {
+    /// x̂, m.
+    pub position_m: f64,
+    /// v̂, m/s.
+    pub velocity_m_s: f64,
+    /// d̂: the force the LuGre model does not explain, N.
+    pub disturbance_n: f64,
+    /// F_fr at the estimate, N.
+    pub friction_n: f64,
+    /// ŵ, m.
+    pub bristle_m: f64,
+    /// dŵ/dt, m/s.
+    pub bristle_rate_m_s: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct LugreKalman {
+    model: LugreModel,
+    tuning: KalmanTuning,
+    bristle_noise_m_s: f64,
+    mass_kg: f64,
+    ts_s: f64,
+    state: Vector4<f64>,
+    covariance: Matrix4<f64>,
+    last_force_n: Option<f64>,
+    /// |F_fr| never exceeds this, N, nor ŵ this over σ0 (the observer's bound; infinite: none).
+    friction_bound_n: f64,
+}
+
+/// The covariance a filter starts from: the position to a few µm, the velocity to 10 mm/s, no
+/// bristle deflection to a tenth of a millimetre, the disturbance to 1 N.
+fn initial_covariance() -> Matrix4<f64> {
+    Matrix4::from_diagonal(&Vector4::new(1e-8, 1e-4, 1e-8, 1.0))
+}
+
+impl LugreKalman {
+    /// `bristle_noise_m_s`: the bristle rate's unmodelled part, m/s per sqrt(Hz).
+    pub fn new(model: LugreModel, tuning: &KalmanTuning, bristle_noise_m_s: f64, mass_kg: f64, ts_s: f64) -> LugreKalman {
+        LugreKalman {
+            model,
+            tuning: *tuning,
+            bristle_noise_m_s,
+            mass_kg,
+            ts_s,
+            state: Vector4::zeros(),
+            covariance: initial_covariance(),
+            last_force_n: None,
+            friction_bound_n: f64::INFINITY,
+        }
+    }
+
+    /// Anti-windup as the observer's: F_fr is clamped to ±`friction_bound_n` and ŵ to
+    /// ±`friction_bound_n`/σ0, so a stuck piston or saturated valves cannot wind ŵ up.
+    pub fn with_bound(mut self, friction_bound_n: f64) -> LugreKalman {
+        self.friction_bound_n = friction_bound_n;
+        self
+    }
+
+    pub fn model(&self) -> &LugreModel {
+        &self.model
+    }
+
+    /// Runs another model (a scaled static map) from the next cycle on, the state kept.
+    pub fn set_model(&mut self, model: LugreModel) {
+        self.model = model;
+    }
+
+    /// The mass the model runs, kg.
+    pub fn mass_kg(&self) -> f64 {
+        self.mass_kg
+    }
+
+    /// Runs another mass from the next cycle on (a bad one changes nothing).
+    pub fn set_mass(&mut self, mass_kg: f64) {
+        if mass_kg.is_finite() && mass_kg > 0.0 {
+            self.mass_kg = mass_kg;
+        }
+    }
+
+    /// F_fr at the last cycle's estimate, N.
+    pub fn friction_n(&self) -> f64 {
+        self.friction(&self.state).0
+    }
+
+    /// v̂ of the last cycle, m/s (0 before the first).
+    pub fn velocity_m_s(&self) -> f64 {
+        self.state[1]
+    }
+
+    /// F_fr and ẇ at state `s`.
+    fn friction(&self, s: &Vector4<f64>) -> (f64, f64) {
+        let rate = self.model.bristle_rate_m_s(s[1], s[2]);
+        let bound = self.friction_bound_n;
+        (self.model.force_n(s[1], s[2], rate).clamp(-bound, bound), rate)
+    }
+
+    /// The state one period after `s` under the pneumatic force `force_n` (w stepped exactly
+    /// with v frozen, as the observer steps it).
+    fn propagate(&self, s: &Vector4<f64>, force_n: f64) -> Vector4<f64> {
+        let t = self.ts_s;
+        let (friction_n, _) = self.friction(s);
+        let acc = (force_n - friction_n - s[3]) / self.mass_kg;
+        let v = s[1];
+        let decay_per_s = self.model.sigma0_n_per_m * v.abs() / self.model.stribeck_n(v);
+        let w = s[2] + bristle_step_s(decay_per_s, t) * (v - decay_per_s * s[2]);
+        Vector4::new(s[0] + t * v + 0.5 * t * t * acc, v + t * acc, w, s[3])
+    }
+
+    fn estimate(&self) -> LugreKalmanEstimate {
+        let (friction_n, bristle_rate_m_s) = self.friction(&self.state);
+        LugreKalmanEstimate {
+            position_m: self.state[0],
+            velocity_m_s: self.state[1],
+            disturbance_n: self.state[3],
+            friction_n,
+            bristle_m: self.state[2],
+            bristle_rate_m_s,
+        }
+    }
+
+    /// One cycle on the measured position and pneumatic force.
+    pub fn step(&mut self, position_m: f64, force_n: f64) -> LugreKalmanEstimate {
+        let Some(last) = self.last_force_n else {
+            self.state = Vector4::new(position_m, 0.0, 0.0, 0.0);
+            self.last_force_n = Some(force_n);
+            return self.estimate();
+        };
+        // The force over the last period, taken as the mean of its ends (as the linear filter).
+        let mean_force_n = 0.5 * (last + force_n);
+        let s = self.state;
+        let predicted = self.propagate(&s, mean_force_n);
+        let mut jacobian = Matrix4::zeros();
+        for (j, h) in JACOBIAN_STEPS.iter().enumerate() {
+            let (mut up, mut down) = (s, s);
+            up[j] += h;
+            down[j] -= h;
+            jacobian.set_column(j, &((self.propagate(&up, mean_force_n) - self.propagate(&down, mean_force_n)) / (2.0 * h)));
+        }
+        let t = self.ts_s;
+        let qa = self.tuning.accel_noise_m_s2.powi(2);
+        let mut q = Matrix4::zeros();
+        q[(0, 0)] = qa * t.powi(3) / 3.0;
+        q[(0, 1)] = qa * t * t / 2.0;
+        q[(1, 0)] = qa * t * t / 2.0;
+        q[(1, 1)] = qa * t;
+        q[(2, 2)] = self.bristle_noise_m_s.powi(2) * t;
+        q[(3, 3)] = self.tuning.disturbance_rate_n_per_s.powi(2) * t;
+        let mut p = jacobian * self.covariance * jacobian.transpose() + q;
+        let h = RowVector4::new(1.0, 0.0, 0.0, 0.0);
+        let r = self.tuning.position_noise_m.powi(2);
+        let innovation_m = position_m - predicted[0];
+        // A break-away the model did not see coming (its ŵ a few newtons off) is an innovation
+        // far beyond the covariance: without this the filter kept trusting its model and its
+        // v̂ swung to +550 mm/s in a slip of 100 mm/s (a 10.8 mm error on one seed of a 2 mm/s
+        // trapezoid). Inflating the covariance to the innovation lets the position lead.
+        let normalised = innovation_m * innovation_m / (p[(0, 0)] + r);
+        if normalised > INNOVATION_GATE {
+            p *= normalised / INNOVATION_GATE;
+        }
+        let gain = p * h.transpose() / (p[(0, 0)] + r);
+        let next = predicted + gain * innovation_m;
+        let next_p = (Matrix4::identity() - gain * h) * p;
+        if next.iter().chain(next_p.iter()).all(|v| v.is_finite()) {
+            let w_bound = self.friction_bound_n / self.model.sigma0_n_per_m;
+            self.state = next;
+            self.state[2] = next[2].clamp(-w_bound, w_bound);
+            // Kept symmetric, so rounding cannot grow an asymmetric part over a long run.
+            self.covariance = 0.5 * (next_p + next_p.transpose());
+        } else {
+            // A non-finite input must not poison every later cycle.
+            self.state = Vector4::new(position_m, 0.0, 0.0, 0.0);
+            self.covariance = initial_covariance();
+        }
+        self.last_force_n = Some(force_n);
+        self.estimate()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::params::Params;
+    use crate::config::Config;
+
+    fn model() -> LugreModel {
+        Params::designed(&Config::default()).expect("defaults").friction
+    }
+
+    const TUNING: KalmanTuning = KalmanTuning { position_noise_m: 2e-5, accel_noise_m_s2: 0.003, disturbance_rate_n_per_s: 1.0 };
+
+    /// The plant the filter models, stepped finely: (x, v, w) after one period under `force_n`.
+    fn plant_step(m: &LugreModel, mass_kg: f64, ts: f64, (x, v, w): (f64, f64, f64), force_n: f64, d_n: f64) -> (f64, f64, f64) {
+        let (mut x, mut v, mut w) = (x, v, w);
+        let h = ts / 50.0;
+        for _ in 0..50 {
+            let rate = m.bristle_rate_m_s(v, w);
+            let acc = (force_n - m.force_n(v, w, rate) - d_n) / mass_kg;
+            x += h * v;
+            v += h * acc;
+            w += h * rate;
+        }
+        (x, v, w)
+    }
+
+    #[test]
+    fn the_filter_follows_a_slow_creep_with_the_true_friction_and_finds_a_constant_load() {
+        let m = model();
+        let (mass, ts) = (0.5, 1e-3);
+        let mut filter = LugreKalman::new(m, &TUNING, 1e-5, mass, ts);
+        let mut truth = (0.1, 0.0, 0.0);
+        let mut last = LugreKalmanEstimate::default();
+        // A force that holds about 2 mm/s of creep against the Stribeck map, plus a 2 N load.
+        let load_n = 2.0;
+        let force_n = m.steady_force_n(0.002) + load_n;
+        for _ in 0..20_000 {
+            last = filter.step(truth.0, force_n);
+            truth = plant_step(&m, mass, ts, truth, force_n, load_n);
+        }
+        let rate = m.bristle_rate_m_s(truth.1, truth.2);
+        let true_friction_n = m.force_n(truth.1, truth.2, rate);
+        assert!((last.velocity_m_s - truth.1).abs() < 2e-4, "v̂ {} vs {}", last.velocity_m_s, truth.1);
+        assert!((last.friction_n - true_friction_n).abs() < 0.5, "F̂ {} vs {true_friction_n}", last.friction_n);
+        assert!((last.disturbance_n - load_n).abs() < 0.5, "d̂ {} vs {load_n}", last.disturbance_n);
+    }
+
+    #[test]
+    fn a_non_finite_input_restarts_the_filter_at_the_next_finite_position() {
+        let mut filter = LugreKalman::new(model(), &TUNING, 1e-5, 0.5, 1e-3);
+        filter.step(0.1, 10.0);
+        filter.step(0.1, f64::NAN);
+        let after = filter.step(0.1, 10.0);
+        assert!(after.velocity_m_s.is_finite() && after.friction_n.is_finite() && after.disturbance_n.is_finite(), "{after:?}");
+        filter.set_mass(f64::NAN);
+        assert_eq!(filter.mass_kg(), 0.5, "a bad mass changes nothing");
+    }
+}
