@@ -1,5 +1,5 @@
 //! Slow moves through the Stribeck part of the map on the rig stand-in: the Kalman filter that
-//! carries the bristle state (`estimator.kalman_bristle_state`, opt-in) against the
+//! carries the bristle state (`estimator.kalman_bristle_state`, auto's default) against the
 //! friction model run open-loop on the filter's velocity, which lets the piston stick and slip.
 
 mod common;
@@ -25,9 +25,9 @@ fn mean_peak_mm(spec: &str, sets: &[&str]) -> f64 {
 #[test]
 fn the_bristle_state_filter_holds_a_2_mm_per_s_trapezoid_that_the_open_loop_model_lets_slip() {
     let spec = "trapezoid:0.1,0.2,0.002";
-    let with_state = mean_peak_mm(spec, &["estimator.kalman_bristle_state=true"]);
-    let open_loop = mean_peak_mm(spec, &[]);
-    // Measured: 0.93 mm against 3.39 mm.
+    let with_state = mean_peak_mm(spec, &[]);
+    let open_loop = mean_peak_mm(spec, &["estimator.kalman_bristle_state=false"]);
+    // Measured: 0.99 mm against 3.39 mm (means of seeds 1-6).
     assert!(with_state <= 1.5, "with the bristle state {with_state} mm");
     assert!(open_loop >= 2.0 * with_state, "open-loop model {open_loop} mm, with the bristle state {with_state} mm");
 }

@@ -38,9 +38,8 @@ pub struct EstimatorConfig {
     /// filter on [x, v, w, d], `crate::estimation::lugre_kalman`), corrected by the position
     /// like the rest, instead of running the model open-loop on the filter's velocity; the
     /// compensator then runs on that filter's friction below the Stribeck velocity. Needs the
-    /// friction model. Off in every profile for now (docs/delay-aware-design.md, "The bristle
-    /// state": the mass fit on a step and the identified model's tracking are not yet right).
-    pub kalman_bristle_state: bool,
+    /// friction model. auto: true with the friction model, tuned/paper: false.
+    pub kalman_bristle_state: Option<bool>,
     /// Kalman with the bristle state: the bristle rate's unmodelled part, m/s per sqrt(Hz), > 0.
     pub kalman_bristle_noise_m_s: f64,
 }
@@ -54,7 +53,7 @@ impl Default for EstimatorConfig {
             kalman_accel_noise_m_s2: None,
             kalman_disturbance_rate_n_per_s: None,
             kalman_friction_model: None,
-            kalman_bristle_state: false,
+            kalman_bristle_state: None,
             kalman_bristle_noise_m_s: 1e-5,
         }
     }

@@ -78,6 +78,8 @@ pub struct GainDefaults {
     /// `estimator.kind = "auto"` without a velocity sensor: Kalman (else the differentiator).
     pub kalman_estimator: bool,
     pub kalman_friction_model: bool,
+    /// `estimator.kalman_bristle_state` (with the friction model).
+    pub kalman_bristle_state: bool,
     /// `controller.disturbance_compensation` with `controller.kind = "lugre"` (plain MSS: false).
     pub disturbance_compensation_with_lugre: bool,
     /// `observer.velocity`.
@@ -97,6 +99,7 @@ impl GainDefaults {
         adapt_friction: true,
         kalman_estimator: true,
         kalman_friction_model: true,
+        kalman_bristle_state: true,
         disturbance_compensation_with_lugre: true,
         observer_velocity: ObserverVelocityChoice::BeyondStribeck,
     };
@@ -112,6 +115,7 @@ impl GainDefaults {
         adapt_friction: false,
         kalman_estimator: false,
         kalman_friction_model: false,
+        kalman_bristle_state: false,
         disturbance_compensation_with_lugre: false,
         observer_velocity: ObserverVelocityChoice::Estimate,
     };
@@ -209,6 +213,9 @@ pub fn rows() -> Vec<ProfileRow> {
             if d.disturbance_compensation_with_lugre { "true with kind \"lugre\"".into() } else { "false".into() }
         }),
         gain("estimator.kalman_friction_model", "", "", &|d| d.kalman_friction_model.to_string()),
+        gain("estimator.kalman_bristle_state", "", "", &|d| {
+            if d.kalman_bristle_state { "true with the friction model".into() } else { "false".into() }
+        }),
     ]
 }
 

@@ -85,16 +85,20 @@ impl Compensator {
                     *scale = wanted;
                     observer.set_model(model.with_static_map_scaled(wanted));
                 }
-                let v_m_s = velocity.velocity_m_s(estimate.x2_m_s, reference.v_m_s, observer.model());
-                let observed = observer.step(v_m_s, position_surface_m(estimate.x1_m, reference), ts_s);
-                let Some(copy) = filter.as_mut() else { return observed };
+                let s1_m = position_surface_m(estimate.x1_m, reference);
+                let Some(copy) = filter.as_mut() else {
+                    let v_m_s = velocity.velocity_m_s(estimate.x2_m_s, reference.v_m_s, observer.model());
+                    return observer.step(v_m_s, s1_m, ts_s);
+                };
+                // The weight once (two evaluations of the map), the observer's velocity from it.
+                let weight = velocity.desired_weight(estimate.x2_m_s, reference.v_m_s, observer.model());
+                let observed = observer.step(estimate.x2_m_s + weight * (reference.v_m_s - estimate.x2_m_s), s1_m, ts_s);
                 let filtered = copy.filter.step(estimate.x1_m, estimate.x3_n);
                 // The estimator applies this cycle's M̂ and θ̂_F after its filter's step: so here.
                 copy.filter.set_mass(filter_mass_for(estimate.mass_hat_kg, copy.model_mass_kg));
                 if wanted.is_finite() && wanted > 0.0 {
                     copy.filter.set_model(model.with_static_map_scaled(wanted));
                 }
-                let weight = velocity.desired_weight(estimate.x2_m_s, reference.v_m_s, observer.model());
                 let mix = |observed: f64, filtered: f64| weight * observed + (1.0 - weight) * filtered;
                 // Both parts are within the observer's bound, and so is their mix; a NaN weight
                 // (a non-finite velocity) must not reach the law either.

@@ -12,21 +12,24 @@
 //!
 //! M v̇ = F − F_fr(v, w) − d, ẇ = v − σ0 |v| w / q(v), F_fr = σ0 w + σ1 ẇ + σ2 v, d a random
 //! walk. The model is the one the observer runs (its static map scaled by θ̂_F when the friction
-//! adapts); the Jacobian is taken by central differences, since |v| and the direction switch
-//! make the analytic one piecewise.
+//! adapts); the Jacobian's velocity column is a forward difference, since |v| and the
+//! direction switch make the analytic one piecewise, the others are exact.
 
 use crate::model::friction::{bristle_step_s, LugreModel};
-use nalgebra::{Matrix4, RowVector4, Vector4};
+use nalgebra::{Matrix4, Vector4};
 
 pub use crate::config::params::KalmanTuning;
 
-/// Central-difference steps of the Jacobian, in each state's unit (x m, v m/s, w m, d N).
-const JACOBIAN_STEPS: [f64; 4] = [1e-7, 1e-5, 1e-7, 1e-3];
+/// The forward-difference step of the Jacobian's velocity column, m/s (the other columns are
+/// exact: the step is affine in x, w and d at a given v).
+const VELOCITY_STEP_M_S: f64 = 1e-5;
 
 /// Beyond this squared innovation over its variance (3σ) the covariance is inflated to the
 /// innovation for the cycle. 9 measured best of 4-25 on the slow trapezoids (2 mm/s: 0.93 mm
 /// mean over seeds 1-6, against 1.3 at 6, 1.2 at 12, 1.7 at 25 and 2.6 without).
 const INNOVATION_GATE: f64 = 9.0;
+/// The gate acts only while |v̂| is below this, m/s (ten Stribeck velocities of the stand-in).
+const INNOVATION_GATE_BELOW_M_S: f64 = 0.1;
 
 /// What the filter reports after a cycle.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -57,6 +60,8 @@ pub struct LugreKalman {
     last_force_n: Option<f64>,
     /// |F_fr| never exceeds this, N, nor ŵ this over σ0 (the observer's bound; infinite: none).
     friction_bound_n: f64,
+    /// q(v̂) of the state, N (NaN: not known, after a new model): the next step starts there.
+    stribeck_at_state_n: f64,
 }
 
 /// The covariance a filter starts from: the position to a few µm, the velocity to 10 mm/s, no
@@ -78,6 +83,7 @@ impl LugreKalman {
             covariance: initial_covariance(),
             last_force_n: None,
             friction_bound_n: f64::INFINITY,
+            stribeck_at_state_n: f64::NAN,
         }
     }
 
@@ -94,7 +100,10 @@ impl LugreKalman {
 
     /// Runs another model (a scaled static map) from the next cycle on, the state kept.
     pub fn set_model(&mut self, model: LugreModel) {
-        self.model = model;
+        if model != self.model {
+            self.model = model;
+            self.stribeck_at_state_n = f64::NAN;
+        }
     }
 
     /// The mass the model runs, kg.
@@ -121,25 +130,37 @@ impl LugreKalman {
 
     /// F_fr and ẇ at state `s`.
     fn friction(&self, s: &Vector4<f64>) -> (f64, f64) {
-        let rate = self.model.bristle_rate_m_s(s[1], s[2]);
+        self.friction_with(s, self.model.stribeck_n(s[1]))
+    }
+
+    /// F_fr and ẇ at state `s` with q(v) given.
+    fn friction_with(&self, s: &Vector4<f64>, stribeck_n: f64) -> (f64, f64) {
+        let m = &self.model;
+        let rate = s[1] - m.sigma0_n_per_m * s[1].abs() * s[2] / stribeck_n;
         let bound = self.friction_bound_n;
-        (self.model.force_n(s[1], s[2], rate).clamp(-bound, bound), rate)
+        (m.force_n(s[1], s[2], rate).clamp(-bound, bound), rate)
     }
 
     /// The state one period after `s` under the pneumatic force `force_n` (w stepped exactly
-    /// with v frozen, as the observer steps it).
-    fn propagate(&self, s: &Vector4<f64>, force_n: f64) -> Vector4<f64> {
-        let t = self.ts_s;
-        let (friction_n, _) = self.friction(s);
-        let acc = (force_n - friction_n - s[3]) / self.mass_kg;
+    /// with v frozen, as the observer steps it), with the bristle's decay a = σ0|v|/q(v) and
+    /// its step φ(a) there.
+    /// `stribeck_n`: q(v) at `s` (the caller has it, or computes it once).
+    fn propagate(&self, s: &Vector4<f64>, force_n: f64, stribeck_n: f64) -> (Vector4<f64>, f64, f64) {
+        let (t, m) = (self.ts_s, &self.model);
         let v = s[1];
-        let decay_per_s = self.model.sigma0_n_per_m * v.abs() / self.model.stribeck_n(v);
-        let w = s[2] + bristle_step_s(decay_per_s, t) * (v - decay_per_s * s[2]);
-        Vector4::new(s[0] + t * v + 0.5 * t * t * acc, v + t * acc, w, s[3])
+        let decay_per_s = m.sigma0_n_per_m * v.abs() / stribeck_n;
+        let rate = v - decay_per_s * s[2];
+        let bound = self.friction_bound_n;
+        let friction_n = (m.sigma0_n_per_m * s[2] + m.sigma1_n_s_per_m * rate + m.set(v).viscous_n_s_per_m * v).clamp(-bound, bound);
+        let acc = (force_n - friction_n - s[3]) / self.mass_kg;
+        let phi = bristle_step_s(decay_per_s, t);
+        (Vector4::new(s[0] + t * v + 0.5 * t * t * acc, v + t * acc, s[2] + phi * rate, s[3]), decay_per_s, phi)
     }
 
-    fn estimate(&self) -> LugreKalmanEstimate {
-        let (friction_n, bristle_rate_m_s) = self.friction(&self.state);
+    /// The report of the state; q(v̂) kept for the next step.
+    fn estimate(&mut self) -> LugreKalmanEstimate {
+        self.stribeck_at_state_n = self.model.stribeck_n(self.state[1]);
+        let (friction_n, bristle_rate_m_s) = self.friction_with(&self.state, self.stribeck_at_state_n);
         LugreKalmanEstimate {
             position_m: self.state[0],
             velocity_m_s: self.state[1],
@@ -160,15 +181,20 @@ impl LugreKalman {
         // The force over the last period, taken as the mean of its ends (as the linear filter).
         let mean_force_n = 0.5 * (last + force_n);
         let s = self.state;
-        let predicted = self.propagate(&s, mean_force_n);
-        let mut jacobian = Matrix4::zeros();
-        for (j, h) in JACOBIAN_STEPS.iter().enumerate() {
-            let (mut up, mut down) = (s, s);
-            up[j] += h;
-            down[j] -= h;
-            jacobian.set_column(j, &((self.propagate(&up, mean_force_n) - self.propagate(&down, mean_force_n)) / (2.0 * h)));
-        }
+        let stribeck_n = if self.stribeck_at_state_n.is_nan() { self.model.stribeck_n(s[1]) } else { self.stribeck_at_state_n };
+        let (predicted, decay_per_s, phi) = self.propagate(&s, mean_force_n, stribeck_n);
         let t = self.ts_s;
+        // Exact columns for x, w and d; the velocity's by a forward difference (|v| and the
+        // direction switch make it piecewise; one more step of the model, not two).
+        let m = &self.model;
+        let per_w_n = m.sigma0_n_per_m - m.sigma1_n_s_per_m * decay_per_s;
+        let mut jacobian = Matrix4::identity();
+        jacobian.set_column(2, &Vector4::new(-0.5 * t * t * per_w_n / self.mass_kg, -t * per_w_n / self.mass_kg, 1.0 - phi * decay_per_s, 0.0));
+        jacobian.set_column(3, &Vector4::new(-0.5 * t * t / self.mass_kg, -t / self.mass_kg, 0.0, 1.0));
+        let mut up = s;
+        up[1] += VELOCITY_STEP_M_S;
+        let velocity_column = (self.propagate(&up, mean_force_n, self.model.stribeck_n(up[1])).0 - predicted) / VELOCITY_STEP_M_S;
+        jacobian.set_column(1, &velocity_column);
         let qa = self.tuning.accel_noise_m_s2.powi(2);
         let mut q = Matrix4::zeros();
         q[(0, 0)] = qa * t.powi(3) / 3.0;
@@ -178,20 +204,22 @@ impl LugreKalman {
         q[(2, 2)] = self.bristle_noise_m_s.powi(2) * t;
         q[(3, 3)] = self.tuning.disturbance_rate_n_per_s.powi(2) * t;
         let mut p = jacobian * self.covariance * jacobian.transpose() + q;
-        let h = RowVector4::new(1.0, 0.0, 0.0, 0.0);
         let r = self.tuning.position_noise_m.powi(2);
         let innovation_m = position_m - predicted[0];
         // A break-away the model did not see coming (its ŵ a few newtons off) is an innovation
         // far beyond the covariance: without this the filter kept trusting its model and its
         // v̂ swung to +550 mm/s in a slip of 100 mm/s (a 10.8 mm error on one seed of a 2 mm/s
-        // trapezoid). Inflating the covariance to the innovation lets the position lead.
+        // trapezoid). Inflating the covariance to the innovation lets the position lead. Only
+        // from slow motion, where break-aways start: on a fast approach the inflation hid a
+        // heavy payload's inertia from d̂, and the mass fit found 2.9 kg of 5.
         let normalised = innovation_m * innovation_m / (p[(0, 0)] + r);
-        if normalised > INNOVATION_GATE {
+        if normalised > INNOVATION_GATE && s[1].abs() < INNOVATION_GATE_BELOW_M_S {
             p *= normalised / INNOVATION_GATE;
         }
-        let gain = p * h.transpose() / (p[(0, 0)] + r);
+        let gain = p.column(0) / (p[(0, 0)] + r);
         let next = predicted + gain * innovation_m;
-        let next_p = (Matrix4::identity() - gain * h) * p;
+        // (I − K H) P with H = [1 0 0 0]: P − K P's first row.
+        let next_p = p - gain * p.row(0);
         if next.iter().chain(next_p.iter()).all(|v| v.is_finite()) {
             let w_bound = self.friction_bound_n / self.model.sigma0_n_per_m;
             self.state = next;

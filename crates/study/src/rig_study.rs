@@ -16,13 +16,17 @@ pub const SCENARIOS: [&str; 4] = ["step:0.25", "sine:0.15,0.1,0.1", "sine:0.15,0
 
 /// The estimator steps, each on top of the previous one's absence: `--set` overrides of the
 /// default auto design on the rig stand-in (the design is redone for each: it models the estimator).
-pub const ESTIMATOR_STEPS: [(&str, &[&str]); 4] = [
+pub const ESTIMATOR_STEPS: [(&str, &[&str]); 5] = [
     (
         "Kalman without a friction model (d is all the friction; Q_d 300, a 1.0)",
         &["estimator.kalman_friction_model=false", "controller.disturbance_compensation=false"],
     ),
-    ("Kalman with the LuGre model as a known force (Q_d 3, a 0.03)", &["controller.disturbance_compensation=false"]),
-    ("... and its d̂ (the model's error) added to F̂: the default", &[]),
+    (
+        "Kalman with the LuGre model as a known force (Q_d 3, a 0.03)",
+        &["estimator.kalman_bristle_state=false", "controller.disturbance_compensation=false"],
+    ),
+    ("... and its d̂ (the model's error) added to F̂", &["estimator.kalman_bristle_state=false"]),
+    ("... and the model's bristle state in the filter, its friction in F̂ (Q_d 1, a 0.003): the default", &[]),
     ("... and s3 on the force predicted over the dead time from the commands in flight", &["controller.force_prediction=true"]),
 ];
 

@@ -152,14 +152,17 @@ pub(super) fn estimator(
     let sensor_noise_m = (sensors.position_noise_m.powi(2) + adc_step_m.powi(2) / 12.0).sqrt().max(1e-6);
     let with_friction = e.kalman_friction_model.unwrap_or(GainDefaults::of(config.controller.profile).kalman_friction_model);
     let kalman_friction = with_friction.then_some(KalmanFriction { model: *friction, bound_n: observer.friction_bound_n, scale_range: None });
-    let with_bristle = e.kalman_bristle_state;
-    if with_bristle && !with_friction {
-        return Err(ParamError::new(
-            "estimator.kalman_bristle_state",
-            "true",
-            "needs the filter's friction model: set estimator.kalman_friction_model = true (or leave it to the profile auto)",
-        ));
-    }
+    let with_bristle = match e.kalman_bristle_state {
+        Some(true) if !with_friction => {
+            return Err(ParamError::new(
+                "estimator.kalman_bristle_state",
+                "true",
+                "needs the filter's friction model: set estimator.kalman_friction_model = true (or leave it to the profile auto)",
+            ))
+        }
+        Some(on) => on,
+        None => with_friction && GainDefaults::of(config.controller.profile).kalman_bristle_state,
+    };
     let bristle_noise_m_s = positive("estimator.kalman_bristle_noise_m_s", e.kalman_bristle_noise_m_s)?;
     let bristle_noise_m_s = (with_bristle && kind == EstimatorKind::Kalman).then_some(bristle_noise_m_s);
     // With the friction model d is only the model error and the force is known to the pressure
