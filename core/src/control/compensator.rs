@@ -81,7 +81,8 @@ impl Compensator {
                 // θ̂_F from the estimator scales the static map; ŵ is kept, so F̂ does not jump.
                 let wanted = estimate.friction_scale_hat;
                 // A sample without the field (zero) or a damaged one keeps the scale in force.
-                if wanted != *scale && wanted.is_finite() && wanted > 0.0 {
+                let rescaled = wanted != *scale && wanted.is_finite() && wanted > 0.0;
+                if rescaled {
                     *scale = wanted;
                     observer.set_model(model.with_static_map_scaled(wanted));
                 }
@@ -96,7 +97,7 @@ impl Compensator {
                 let filtered = copy.filter.step(estimate.x1_m, estimate.x3_n);
                 // The estimator applies this cycle's M̂ and θ̂_F after its filter's step: so here.
                 copy.filter.set_mass(filter_mass_for(estimate.mass_hat_kg, copy.model_mass_kg));
-                if wanted.is_finite() && wanted > 0.0 {
+                if rescaled {
                     copy.filter.set_model(model.with_static_map_scaled(wanted));
                 }
                 let mix = |observed: f64, filtered: f64| weight * observed + (1.0 - weight) * filtered;

@@ -135,10 +135,14 @@ impl LugreKalman {
 
     /// F_fr and ẇ at state `s` with q(v) given.
     fn friction_with(&self, s: &Vector4<f64>, stribeck_n: f64) -> (f64, f64) {
-        let m = &self.model;
-        let rate = s[1] - m.sigma0_n_per_m * s[1].abs() * s[2] / stribeck_n;
+        let rate = s[1] - self.model.sigma0_n_per_m * s[1].abs() * s[2] / stribeck_n;
+        (self.bounded_force_n(s[1], s[2], rate), rate)
+    }
+
+    /// F_fr = σ0 w + σ1 ẇ + σ2 v within the bound, N.
+    fn bounded_force_n(&self, v_m_s: f64, w_m: f64, w_rate_m_s: f64) -> f64 {
         let bound = self.friction_bound_n;
-        (m.force_n(s[1], s[2], rate).clamp(-bound, bound), rate)
+        self.model.force_n(v_m_s, w_m, w_rate_m_s).clamp(-bound, bound)
     }
 
     /// The state one period after `s` under the pneumatic force `force_n` (w stepped exactly
@@ -150,8 +154,7 @@ impl LugreKalman {
         let v = s[1];
         let decay_per_s = m.sigma0_n_per_m * v.abs() / stribeck_n;
         let rate = v - decay_per_s * s[2];
-        let bound = self.friction_bound_n;
-        let friction_n = (m.sigma0_n_per_m * s[2] + m.sigma1_n_s_per_m * rate + m.set(v).viscous_n_s_per_m * v).clamp(-bound, bound);
+        let friction_n = self.bounded_force_n(v, s[2], rate);
         let acc = (force_n - friction_n - s[3]) / self.mass_kg;
         let phi = bristle_step_s(decay_per_s, t);
         (Vector4::new(s[0] + t * v + 0.5 * t * t * acc, v + t * acc, s[2] + phi * rate, s[3]), decay_per_s, phi)
