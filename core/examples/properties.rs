@@ -61,7 +61,7 @@ fn controller_commands_are_always_finite_and_within_limits(runner: &mut TestRunn
     let strategy = (proptest::array::uniform5(any_number()), proptest::array::uniform4(any_number()), proptest::array::uniform4(any_number()));
     report(runner.run(&strategy, |(x, r, f)| {
         let mut law = law0.clone();
-        let estimate = StateEstimate { x1_m: x[0], x2_m_s: x[1], x3_n: x[2], p1_pa: x[3], p2_pa: x[4], disturbance_hat_n: r[3], friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f[3] };
+        let estimate = StateEstimate { x1_m: x[0], x2_m_s: x[1], x3_n: x[2], p1_pa: x[3], p2_pa: x[4], disturbance_hat_n: r[3], friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f[3], filter_friction: None };
         let reference = ReferenceSample { x_m: r[0], v_m_s: r[1], a_m_s2: r[2], j_m_s3: 0.0 };
         let friction = FrictionEstimate { friction_hat_n: f[0], bristle_hat_m: f[1], bristle_rate_hat_m_s: f[2], stribeck_n: 30.0 };
         let out = law.step(&reference, &estimate, &friction);

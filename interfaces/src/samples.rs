@@ -65,7 +65,7 @@ pub struct PlantTruth {
 /// `pneuservo/estimator/state`: x1, x2, x3 = p1 A1 - p2 A2 and the pressures used.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ZeroCopySend)]
 #[repr(C)]
-#[type_name("pneuservo.EstimatorState.v5")]
+#[type_name("pneuservo.EstimatorState.v6")]
 pub struct EstimatorState {
     pub header: CycleHeader,
     pub x1_m: f64,
@@ -83,6 +83,13 @@ pub struct EstimatorState {
     pub mass_hat_kg: f64,
     /// The measured supply pressure the law's B runs on, Pa absolute (NaN: none measured).
     pub supply_pa: f64,
+    /// The bristle-state filter's friction F_fr(v̂, ŵ), N (`estimator.kalman_bristle_state`;
+    /// NaN without that filter): the observer stage mixes it into F̂ where the map is steep.
+    pub filter_friction_hat_n: f64,
+    /// That filter's ŵ, m (NaN without it).
+    pub filter_bristle_hat_m: f64,
+    /// That filter's dŵ/dt, m/s (NaN without it).
+    pub filter_bristle_rate_hat_m_s: f64,
     /// Samples this estimator has published, this one included: the logger counts its losses on
     /// this, since a `seq` gap can also be a measurement the estimator itself never received.
     pub publish_count: u64,

@@ -2,17 +2,15 @@
 //! service: the LuGre observer for `controller.kind = "lugre"`, nothing for `mss`.
 //!
 //! With `estimator.kalman_bristle_state` the estimator's filter carries the bristle state, and
-//! its friction is what the compensator takes wherever the observer would run on x̂2 (the
-//! Stribeck part of the map; the observer on ẋ1d beyond it). The compensator runs its own copy
-//! of that filter on the estimate's x1 and x3 with the estimate's M̂ and θ̂_F, so the state
-//! sample needs no more fields: the two agree to the bit (a test checks it), and a restarted
-//! observer's copy starts again from the measured position, as a restarted estimator's does.
+//! its friction (in the state estimate, and so in the state sample) is what the compensator
+//! takes wherever the observer would run on x̂2 (the Stribeck part of the map; the observer on
+//! ẋ1d beyond it). A restarted observer stage has nothing of it to rebuild: the filter's state
+//! lives in the estimator.
 
 use crate::config::ControllerKind;
 use crate::control::observer_velocity::ObserverVelocity;
 use crate::control::position_surface_m;
-use crate::estimation::estimator::{bristle_filter, filter_mass_for, StateEstimate};
-use crate::estimation::lugre_kalman::LugreKalman;
+use crate::estimation::estimator::StateEstimate;
 use crate::model::friction::{FrictionEstimate, LugreModel, LugreObserver};
 use crate::config::params::Params;
 use crate::trajectory::ReferenceSample;
@@ -21,18 +19,9 @@ use crate::trajectory::ReferenceSample;
 #[derive(Debug, Clone, PartialEq)]
 pub enum Compensator {
     None,
-    /// The observer, with the model its static map is scaled from, the scale in force, the
-    /// velocity it runs on and the copy of the estimator's bristle-state filter, if it has one.
-    Lugre { observer: LugreObserver, model: LugreModel, scale: f64, velocity: ObserverVelocity, filter: Option<BristleFilter> },
-}
-
-/// The compensator's copy of the estimator's bristle-state filter.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BristleFilter {
-    filter: LugreKalman,
-    /// The model's mass, kg: the filter runs [`filter_mass_for`] the estimate's M̂, as the
-    /// estimator's does.
-    model_mass_kg: f64,
+    /// The observer, with the model its static map is scaled from, the scale in force and the
+    /// velocity it runs on.
+    Lugre { observer: LugreObserver, model: LugreModel, scale: f64, velocity: ObserverVelocity },
 }
 
 impl Compensator {
@@ -44,8 +33,6 @@ impl Compensator {
                 model: params.friction,
                 scale: 1.0,
                 velocity: params.observer.velocity,
-                filter: bristle_filter(&params.estimator, params.rig.mass_kg, params.period.s)
-                    .map(|filter| BristleFilter { filter, model_mass_kg: params.rig.mass_kg }),
             },
         }
     }
@@ -54,52 +41,32 @@ impl Compensator {
     /// run the observer: a new τz or bound acts on what was learnt, so F̂ does not jump.
     pub fn retuned(&self, params: &Params) -> Compensator {
         match (self, Compensator::new(params)) {
-            (Compensator::Lugre { observer: old, filter: old_filter, .. }, Compensator::Lugre { observer, model, scale, velocity, filter }) => {
-                // The filter's state is the estimator's: kept while both run one.
-                let filter = match (old_filter, filter) {
-                    (Some(old), Some(_)) => Some(old.clone()),
-                    (_, new) => new,
-                };
-                Compensator::Lugre { observer: observer.with_bristle_hat_m(old.bristle_hat_m()), model, scale, velocity, filter }
+            (Compensator::Lugre { observer: old, .. }, Compensator::Lugre { observer, model, scale, velocity }) => {
+                Compensator::Lugre { observer: observer.with_bristle_hat_m(old.bristle_hat_m()), model, scale, velocity }
             }
             (_, new) => new,
-        }
-    }
-
-    /// The friction of its copy of the estimator's bristle-state filter, N (None without one).
-    pub fn bristle_filter_friction_n(&self) -> Option<f64> {
-        match self {
-            Compensator::Lugre { filter: Some(copy), .. } => Some(copy.filter.friction_n()),
-            _ => None,
         }
     }
 
     pub fn step(&mut self, estimate: &StateEstimate, reference: &ReferenceSample, ts_s: f64) -> FrictionEstimate {
         match self {
             Compensator::None => FrictionEstimate::default(),
-            Compensator::Lugre { observer, model, scale, velocity, filter } => {
+            Compensator::Lugre { observer, model, scale, velocity } => {
                 // θ̂_F from the estimator scales the static map; ŵ is kept, so F̂ does not jump.
                 let wanted = estimate.friction_scale_hat;
                 // A sample without the field (zero) or a damaged one keeps the scale in force.
-                let rescaled = wanted != *scale && wanted.is_finite() && wanted > 0.0;
-                if rescaled {
+                if wanted != *scale && wanted.is_finite() && wanted > 0.0 {
                     *scale = wanted;
                     observer.set_model(model.with_static_map_scaled(wanted));
                 }
                 let s1_m = position_surface_m(estimate.x1_m, reference);
-                let Some(copy) = filter.as_mut() else {
+                let Some(filtered) = estimate.filter_friction else {
                     let v_m_s = velocity.velocity_m_s(estimate.x2_m_s, reference.v_m_s, observer.model());
                     return observer.step(v_m_s, s1_m, ts_s);
                 };
                 // The weight once (two evaluations of the map), the observer's velocity from it.
                 let weight = velocity.desired_weight(estimate.x2_m_s, reference.v_m_s, observer.model());
                 let observed = observer.step(estimate.x2_m_s + weight * (reference.v_m_s - estimate.x2_m_s), s1_m, ts_s);
-                let filtered = copy.filter.step(estimate.x1_m, estimate.x3_n);
-                // The estimator applies this cycle's M̂ and θ̂_F after its filter's step: so here.
-                copy.filter.set_mass(filter_mass_for(estimate.mass_hat_kg, copy.model_mass_kg));
-                if rescaled {
-                    copy.filter.set_model(model.with_static_map_scaled(wanted));
-                }
                 let mix = |observed: f64, filtered: f64| weight * observed + (1.0 - weight) * filtered;
                 // Both parts are within the observer's bound, and so is their mix; a NaN weight
                 // (a non-finite velocity) must not reach the law either.
@@ -119,6 +86,7 @@ impl Compensator {
 mod tests {
     use super::*;
     use crate::config::Config;
+    use crate::estimation::estimator::FilterFriction;
 
     fn compensator(sets: &[&str]) -> (Compensator, Params) {
         let config = Config::default().with_overrides(&sets.iter().map(|s| s.to_string()).collect::<Vec<_>>()).expect("overrides");
@@ -150,29 +118,20 @@ mod tests {
     }
 
     #[test]
-    fn the_copy_of_the_bristle_state_filter_agrees_with_the_estimators_to_the_bit() {
-        use crate::estimation::estimator::Estimator;
-        use crate::model::sensor::SensorReading;
-        let (mut c, p) = compensator(&["controller.kind=lugre", "sensors.profile=rig", "estimator.kalman_bristle_state=true"]);
-        assert!(p.estimator.bristle_noise_m_s.is_some() && p.estimator.adapts_friction(), "auto on the rig runs the filter and the fit");
-        let ts = p.period.s;
-        let mut e = Estimator::new(&p.estimator, &p.rig, ts);
-        let mut last = None;
-        // A 1 Hz, 50 mm sine driven by a force that does not match it: the fits of θ̂_F and M̂
-        // move, and the copy must follow them a cycle late, as the estimator's filter does.
-        for k in 0..5000 {
-            let t = f64::from(k) * ts;
-            let x = 0.15 + 0.05 * (std::f64::consts::TAU * t).sin();
-            let v = 0.05 * std::f64::consts::TAU * (std::f64::consts::TAU * t).cos();
-            let reading = SensorReading { position_m: x, p1_pa: 3e5 + 2e4 * (3.0 * t).sin(), p2_pa: 2.5e5, velocity_m_s: f64::NAN, supply_pa: f64::NAN };
-            let estimate = e.step(&reading, v);
-            let reference = ReferenceSample { x_m: x, v_m_s: v, a_m_s2: 0.0, j_m_s3: 0.0 };
-            c.step(&estimate, &reference, ts);
-            assert_eq!(c.bristle_filter_friction_n().map(f64::to_bits), e.bristle_filter_friction_n().map(f64::to_bits), "cycle {k}");
-            last = Some(estimate);
-        }
-        let last = last.expect("cycles ran");
-        assert!(last.friction_scale_hat != 1.0 && last.mass_hat_kg != p.rig.mass_kg, "the fits moved: θ̂_F {}, M̂ {}", last.friction_scale_hat, last.mass_hat_kg);
+    fn the_filters_friction_is_taken_where_the_map_is_steep_and_the_observer_beyond() {
+        let (_, p) = compensator(&["controller.kind=lugre", "sensors.profile=rig", "estimator.kalman_bristle_state=true"]);
+        let filtered = FilterFriction { friction_n: 17.0, bristle_m: 2e-5, bristle_rate_m_s: 1e-4 };
+        let at = |x2_m_s: f64, v_ref_m_s: f64, filter: Option<FilterFriction>| {
+            let mut c = Compensator::new(&p);
+            let estimate = StateEstimate { x1_m: 0.1, x2_m_s, filter_friction: filter, ..StateEstimate::default() };
+            let reference = ReferenceSample { x_m: 0.1, v_m_s: v_ref_m_s, a_m_s2: 0.0, j_m_s3: 0.0 };
+            c.step(&estimate, &reference, p.period.s).friction_hat_n
+        };
+        // A slow creep: the map is steep, the observer's weight is 0 and F̂ is the filter's.
+        assert_eq!(at(0.002, 0.002, Some(filtered)), 17.0);
+        // A fast pass: the observer on ẋ1d alone, as without the filter.
+        assert_eq!(at(0.3, 0.3, Some(filtered)), at(0.3, 0.3, None));
+        assert_ne!(at(0.3, 0.3, None), 17.0);
     }
 
     #[test]

@@ -135,7 +135,7 @@ mod tests {
         let rig = Params::new(&Config::default()).expect("defaults").rig;
         let mut fl = ForceLoop::new(&rig, 2.5, 1e-3);
         let r = ReferenceSample { x_m: 0.15, ..Default::default() };
-        let at_rest = StateEstimate { x1_m: 0.15, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 3e5, p2_pa: 3e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN };
+        let at_rest = StateEstimate { x1_m: 0.15, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 3e5, p2_pa: 3e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN, filter_friction: None };
         for _ in 0..100 {
             fl.observe(0.15);
         }
@@ -165,7 +165,7 @@ mod tests {
         let rig = Params::new(&Config::default()).expect("defaults").rig;
         let mut fl = ForceLoop::new(&rig, 2.5, 1e-3);
         let r = ReferenceSample { x_m: 0.15, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.15, x2_m_s: 0.0, x3_n: f64::NAN, p1_pa: 3e5, p2_pa: 3e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN };
+        let x = StateEstimate { x1_m: 0.15, x2_m_s: 0.0, x3_n: f64::NAN, p1_pa: 3e5, p2_pa: 3e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN, filter_friction: None };
         let s = fl.step(&test_at(2.0), &r, &x);
         assert!(s.control.non_finite && s.control.u_v == 0.0, "{s:?}");
     }

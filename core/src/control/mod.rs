@@ -249,7 +249,7 @@ mod tests {
     fn behind_the_reference_it_charges_chamber_1() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN, filter_friction: None };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.u_v > 0.0 && out.u1_v > 2.5 && out.u2_v < 2.5);
         assert!((out.u1_v + out.u2_v - 5.0).abs() < 1e-12);
@@ -261,7 +261,7 @@ mod tests {
     fn non_finite_inputs_give_a_neutral_command() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.1, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN };
+        let x = StateEstimate { x1_m: 0.05, x2_m_s: f64::NAN, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN, filter_friction: None };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.non_finite);
         assert_eq!((out.u_v, out.u1_v, out.u2_v), (0.0, 2.5, 2.5));
@@ -271,7 +271,7 @@ mod tests {
     fn saturation_is_reported_with_the_unsaturated_value() {
         let mut c = controller();
         let r = ReferenceSample { x_m: 0.3, ..Default::default() };
-        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN };
+        let x = StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 1e5, p2_pa: 1e5, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN, filter_friction: None };
         let out = c.step(&r, &x, &FrictionEstimate::default());
         assert!(out.saturated && out.u_unsat_v > 2.5 && out.u_v == 2.5);
     }

@@ -3,7 +3,7 @@
 use crate::model::friction::LugreObserver;
 use crate::estimation::friction_scale::{FrictionScaleEstimator, MIN_SPEED_M_S};
 use crate::estimation::kalman::KalmanVelocity;
-use crate::estimation::lugre_kalman::LugreKalman;
+use crate::estimation::lugre_kalman::{LugreKalman, LugreKalmanEstimate};
 use crate::estimation::mass_estimate::MassEstimator;
 use crate::config::params::{EstimatorKind, EstimatorSetup, Rig};
 use crate::model::sensor::SensorReading;
@@ -29,11 +29,49 @@ pub struct StateEstimate {
     pub mass_hat_kg: f64,
     /// The measured supply pressure, Pa absolute; NaN where none is measured.
     pub supply_pa: f64,
+    /// The bristle-state filter's friction (`estimator.kalman_bristle_state`), which the
+    /// compensator takes where the map is steep; None without that filter.
+    pub filter_friction: Option<FilterFriction>,
+}
+
+/// The friction of the estimator's bristle-state filter at its estimate, before this cycle's
+/// θ̂_F and M̂ are applied to it (they act from the next cycle on).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterFriction {
+    /// F_fr(v̂, ŵ), N.
+    pub friction_n: f64,
+    /// ŵ, m.
+    pub bristle_m: f64,
+    /// dŵ/dt, m/s.
+    pub bristle_rate_m_s: f64,
+}
+
+impl FilterFriction {
+    /// The three values as they travel in a sample (NaN: no filter), and back: None unless
+    /// F_fr is finite, in the offline loop as after a sample, so the two take the same path.
+    pub fn to_fields(filter: Option<FilterFriction>) -> [f64; 3] {
+        filter.map_or([f64::NAN; 3], |f| [f.friction_n, f.bristle_m, f.bristle_rate_m_s])
+    }
+
+    pub fn from_fields([friction_n, bristle_m, bristle_rate_m_s]: [f64; 3]) -> Option<FilterFriction> {
+        friction_n.is_finite().then_some(FilterFriction { friction_n, bristle_m, bristle_rate_m_s })
+    }
 }
 
 impl Default for StateEstimate {
     fn default() -> StateEstimate {
-        StateEstimate { x1_m: 0.0, x2_m_s: 0.0, x3_n: 0.0, p1_pa: 0.0, p2_pa: 0.0, disturbance_hat_n: 0.0, friction_scale_hat: 1.0, mass_hat_kg: 0.0, supply_pa: f64::NAN }
+        StateEstimate {
+            x1_m: 0.0,
+            x2_m_s: 0.0,
+            x3_n: 0.0,
+            p1_pa: 0.0,
+            p2_pa: 0.0,
+            disturbance_hat_n: 0.0,
+            friction_scale_hat: 1.0,
+            mass_hat_kg: 0.0,
+            supply_pa: f64::NAN,
+            filter_friction: None,
+        }
     }
 }
 
@@ -171,27 +209,20 @@ impl Estimator {
         self.kind
     }
 
-    /// The friction the bristle-state filter subtracts, N (None without that filter): the
-    /// compensator's copy of the filter must agree with it.
-    pub fn bristle_filter_friction_n(&self) -> Option<f64> {
-        self.bristle_filter.as_ref().map(LugreKalman::friction_n)
-    }
-
-    /// A cycle of the bristle-state filter and the fits that ride on its d̂; returns v̂.
+    /// A cycle of the bristle-state filter and the fits that ride on its d̂; returns its
+    /// estimate (None without the filter).
     fn step_bristle_filter(
         &mut self,
         position_m: f64,
         x3_n: f64,
         reference_velocity_m_s: f64,
-        disturbance_hat_n: &mut f64,
         friction_scale_hat: &mut f64,
         mass_hat_kg: &mut f64,
-    ) -> f64 {
+    ) -> Option<LugreKalmanEstimate> {
         let ts_s = self.ts_s;
-        let Some(filter) = self.bristle_filter.as_mut() else { return 0.0 };
+        let filter = self.bristle_filter.as_mut()?;
         let last_velocity_m_s = filter.velocity_m_s();
         let estimate = filter.step(position_m, x3_n);
-        *disturbance_hat_n = estimate.disturbance_n;
         let clear_of_the_ends = clear_of_the_ends_at(position_m, self.stroke_m);
         if let Some((fit, unscaled)) = self.friction_scale.as_mut() {
             let viscous = |model: &crate::model::friction::LugreModel, v: f64| model.set(v).viscous_n_s_per_m * v;
@@ -208,7 +239,7 @@ impl Estimator {
             *mass_hat_kg = mass.step(estimate.velocity_m_s, reference_velocity_m_s, estimate.disturbance_n, filter.mass_kg(), clear_of_the_ends);
             filter.set_mass(filter_mass_for(*mass_hat_kg, self.model_mass_kg));
         }
-        estimate.velocity_m_s
+        Some(estimate)
     }
 
     /// One cycle (one period after the last) on that cycle's reading.
@@ -220,6 +251,7 @@ impl Estimator {
         let mut disturbance_hat_n = 0.0;
         let mut friction_scale_hat = 1.0;
         let mut mass_hat_kg = self.model_mass_kg;
+        let mut filter_friction = None;
         let velocity = match self.kind {
             EstimatorKind::Measured => reading.velocity_m_s,
             EstimatorKind::Differentiator => {
@@ -228,7 +260,11 @@ impl Estimator {
                 self.low_pass.filter(raw)
             }
             EstimatorKind::Kalman if self.bristle_filter.is_some() => {
-                self.step_bristle_filter(reading.position_m, x3_n, reference_velocity_m_s, &mut disturbance_hat_n, &mut friction_scale_hat, &mut mass_hat_kg)
+                let filtered = self.step_bristle_filter(reading.position_m, x3_n, reference_velocity_m_s, &mut friction_scale_hat, &mut mass_hat_kg);
+                let filtered = filtered.unwrap_or_default();
+                disturbance_hat_n = filtered.disturbance_n;
+                filter_friction = FilterFriction::from_fields([filtered.friction_n, filtered.bristle_m, filtered.bristle_rate_m_s]);
+                filtered.velocity_m_s
             }
             EstimatorKind::Kalman => {
                 // The friction of the last velocity estimate: the filter's prediction needs the
@@ -282,6 +318,7 @@ impl Estimator {
             friction_scale_hat,
             mass_hat_kg,
             supply_pa: reading.supply_pa,
+            filter_friction,
         }
     }
 }

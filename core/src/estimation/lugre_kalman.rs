@@ -12,17 +12,17 @@
 //!
 //! M v̇ = F − F_fr(v, w) − d, ẇ = v − σ0 |v| w / q(v), F_fr = σ0 w + σ1 ẇ + σ2 v, d a random
 //! walk. The model is the one the observer runs (its static map scaled by θ̂_F when the friction
-//! adapts); the Jacobian's velocity column is a forward difference, since |v| and the
-//! direction switch make the analytic one piecewise, the others are exact.
+//! adapts); the Jacobian is exact on each direction's branch, with |v|'s kink at 0 smoothed
+//! over 10 µm/s.
 
-use crate::model::friction::{bristle_step_s, LugreModel};
+use crate::model::friction::{bristle_step_s, bristle_step_slope_s2, LugreModel};
 use nalgebra::{Matrix4, Vector4};
 
 pub use crate::config::params::KalmanTuning;
 
-/// The forward-difference step of the Jacobian's velocity column, m/s (the other columns are
-/// exact: the step is affine in x, w and d at a given v).
-const VELOCITY_STEP_M_S: f64 = 1e-5;
+/// The width of the velocity below 0 over which the Jacobian passes from |v|'s slope −1 to +1,
+/// m/s (a forward difference's step of 1e-5 m/s measured best; see `propagate`).
+const KINK_M_S: f64 = 1e-5;
 
 /// Beyond this squared innovation over its variance (3σ) the covariance is inflated to the
 /// innovation for the cycle. 9 measured best of 4-25 on the slow trapezoids (2 mm/s: 0.93 mm
@@ -60,8 +60,9 @@ pub struct LugreKalman {
     last_force_n: Option<f64>,
     /// |F_fr| never exceeds this, N, nor ŵ this over σ0 (the observer's bound; infinite: none).
     friction_bound_n: f64,
-    /// q(v̂) of the state, N (NaN: not known, after a new model): the next step starts there.
-    stribeck_at_state_n: f64,
+    /// q(v̂) of the state and its slope, N and N s/m (NaN: not known, after a new model): the
+    /// next step starts there.
+    stribeck_at_state: (f64, f64),
 }
 
 /// The covariance a filter starts from: the position to a few µm, the velocity to 10 mm/s, no
@@ -83,7 +84,7 @@ impl LugreKalman {
             covariance: initial_covariance(),
             last_force_n: None,
             friction_bound_n: f64::INFINITY,
-            stribeck_at_state_n: f64::NAN,
+            stribeck_at_state: (f64::NAN, f64::NAN),
         }
     }
 
@@ -102,7 +103,7 @@ impl LugreKalman {
     pub fn set_model(&mut self, model: LugreModel) {
         if model != self.model {
             self.model = model;
-            self.stribeck_at_state_n = f64::NAN;
+            self.stribeck_at_state = (f64::NAN, f64::NAN);
         }
     }
 
@@ -118,19 +119,9 @@ impl LugreKalman {
         }
     }
 
-    /// F_fr at the last cycle's estimate, N.
-    pub fn friction_n(&self) -> f64 {
-        self.friction(&self.state).0
-    }
-
     /// v̂ of the last cycle, m/s (0 before the first).
     pub fn velocity_m_s(&self) -> f64 {
         self.state[1]
-    }
-
-    /// F_fr and ẇ at state `s`.
-    fn friction(&self, s: &Vector4<f64>) -> (f64, f64) {
-        self.friction_with(s, self.model.stribeck_n(s[1]))
     }
 
     /// F_fr and ẇ at state `s` with q(v) given.
@@ -146,24 +137,43 @@ impl LugreKalman {
     }
 
     /// The state one period after `s` under the pneumatic force `force_n` (w stepped exactly
-    /// with v frozen, as the observer steps it), with the bristle's decay a = σ0|v|/q(v) and
-    /// its step φ(a) there.
-    /// `stribeck_n`: q(v) at `s` (the caller has it, or computes it once).
-    fn propagate(&self, s: &Vector4<f64>, force_n: f64, stribeck_n: f64) -> (Vector4<f64>, f64, f64) {
+    /// with v frozen, as the observer steps it), and the Jacobian of that step.
+    /// `(stribeck_n, stribeck_slope)`: q(v) and dq/dv at `s`.
+    fn propagate(&self, s: &Vector4<f64>, force_n: f64, (stribeck_n, stribeck_slope): (f64, f64)) -> (Vector4<f64>, Matrix4<f64>) {
         let (t, m) = (self.ts_s, &self.model);
-        let v = s[1];
+        let (v, w, inv_mass) = (s[1], s[2], 1.0 / self.mass_kg);
         let decay_per_s = m.sigma0_n_per_m * v.abs() / stribeck_n;
-        let rate = v - decay_per_s * s[2];
-        let friction_n = self.bounded_force_n(v, s[2], rate);
-        let acc = (force_n - friction_n - s[3]) / self.mass_kg;
+        let rate = v - decay_per_s * w;
+        let unbounded_n = m.force_n(v, w, rate);
+        let bound = self.friction_bound_n;
+        let friction_n = unbounded_n.clamp(-bound, bound);
+        let acc = (force_n - friction_n - s[3]) * inv_mass;
         let phi = bristle_step_s(decay_per_s, t);
-        (Vector4::new(s[0] + t * v + 0.5 * t * t * acc, v + t * acc, s[2] + phi * rate, s[3]), decay_per_s, phi)
+        let next = Vector4::new(s[0] + t * v + 0.5 * t * t * acc, v + t * acc, w + phi * rate, s[3]);
+
+        // d/dv of a = σ0|v|/q(v), with |v|'s kink smoothed over the last KINK_M_S below 0, as
+        // the forward difference of |v| is (the exact ±1 flips the covariance whenever v̂ of a
+        // stuck piston, a few µm/s, changes sign: the slow trapezoids 0.31 → 0.53 mm at 1 mm/s).
+        let sign = if v >= 0.0 { 1.0 } else { (1.0 + 2.0 * v / KINK_M_S).max(-1.0) };
+        let decay_slope = m.sigma0_n_per_m * (sign * stribeck_n - v.abs() * stribeck_slope) / (stribeck_n * stribeck_n);
+        let rate_slope = 1.0 - w * decay_slope;
+        // The bound holds F_fr still: no slope in v there. (The w column keeps the unbounded
+        // slope, as it always had: ŵ itself is clamped to the bound over σ0.)
+        let friction_slope = if unbounded_n.abs() > bound { 0.0 } else { m.sigma1_n_s_per_m * rate_slope + m.set(v).viscous_n_s_per_m };
+        let acc_slope = -friction_slope * inv_mass;
+        let phi_slope = bristle_step_slope_s2(decay_per_s, t, phi) * decay_slope;
+        let per_w_n = m.sigma0_n_per_m - m.sigma1_n_s_per_m * decay_per_s;
+        let mut jacobian = Matrix4::identity();
+        jacobian.set_column(1, &Vector4::new(t + 0.5 * t * t * acc_slope, 1.0 + t * acc_slope, phi_slope * rate + phi * rate_slope, 0.0));
+        jacobian.set_column(2, &Vector4::new(-0.5 * t * t * per_w_n * inv_mass, -t * per_w_n * inv_mass, 1.0 - phi * decay_per_s, 0.0));
+        jacobian.set_column(3, &Vector4::new(-0.5 * t * t * inv_mass, -t * inv_mass, 0.0, 1.0));
+        (next, jacobian)
     }
 
-    /// The report of the state; q(v̂) kept for the next step.
+    /// The report of the state; q(v̂) and its slope kept for the next step.
     fn estimate(&mut self) -> LugreKalmanEstimate {
-        self.stribeck_at_state_n = self.model.stribeck_n(self.state[1]);
-        let (friction_n, bristle_rate_m_s) = self.friction_with(&self.state, self.stribeck_at_state_n);
+        self.stribeck_at_state = self.model.stribeck_and_slope(self.state[1]);
+        let (friction_n, bristle_rate_m_s) = self.friction_with(&self.state, self.stribeck_at_state.0);
         LugreKalmanEstimate {
             position_m: self.state[0],
             velocity_m_s: self.state[1],
@@ -184,20 +194,9 @@ impl LugreKalman {
         // The force over the last period, taken as the mean of its ends (as the linear filter).
         let mean_force_n = 0.5 * (last + force_n);
         let s = self.state;
-        let stribeck_n = if self.stribeck_at_state_n.is_nan() { self.model.stribeck_n(s[1]) } else { self.stribeck_at_state_n };
-        let (predicted, decay_per_s, phi) = self.propagate(&s, mean_force_n, stribeck_n);
+        let stribeck = if self.stribeck_at_state.0.is_nan() { self.model.stribeck_and_slope(s[1]) } else { self.stribeck_at_state };
+        let (predicted, jacobian) = self.propagate(&s, mean_force_n, stribeck);
         let t = self.ts_s;
-        // Exact columns for x, w and d; the velocity's by a forward difference (|v| and the
-        // direction switch make it piecewise; one more step of the model, not two).
-        let m = &self.model;
-        let per_w_n = m.sigma0_n_per_m - m.sigma1_n_s_per_m * decay_per_s;
-        let mut jacobian = Matrix4::identity();
-        jacobian.set_column(2, &Vector4::new(-0.5 * t * t * per_w_n / self.mass_kg, -t * per_w_n / self.mass_kg, 1.0 - phi * decay_per_s, 0.0));
-        jacobian.set_column(3, &Vector4::new(-0.5 * t * t / self.mass_kg, -t / self.mass_kg, 0.0, 1.0));
-        let mut up = s;
-        up[1] += VELOCITY_STEP_M_S;
-        let velocity_column = (self.propagate(&up, mean_force_n, self.model.stribeck_n(up[1])).0 - predicted) / VELOCITY_STEP_M_S;
-        jacobian.set_column(1, &velocity_column);
         let qa = self.tuning.accel_noise_m_s2.powi(2);
         let mut q = Matrix4::zeros();
         q[(0, 0)] = qa * t.powi(3) / 3.0;
@@ -284,6 +283,27 @@ mod tests {
         assert!((last.velocity_m_s - truth.1).abs() < 2e-4, "v̂ {} vs {}", last.velocity_m_s, truth.1);
         assert!((last.friction_n - true_friction_n).abs() < 0.5, "F̂ {} vs {true_friction_n}", last.friction_n);
         assert!((last.disturbance_n - load_n).abs() < 0.5, "d̂ {} vs {load_n}", last.disturbance_n);
+    }
+
+    #[test]
+    fn the_jacobian_is_the_derivative_of_the_step() {
+        // Against central differences, away from the kink at v = 0 and the bound.
+        let filter = LugreKalman::new(model(), &TUNING, 1e-5, 0.5, 1.16e-3).with_bound(60.0);
+        for (v, w) in [(0.002, 3e-5), (-0.002, -2e-5), (0.012, 1e-4), (-0.3, -1.5e-4), (4e-5, -1e-5), (0.5, 2e-4)] {
+            let state = Vector4::new(0.1, v, w, 1.5);
+            let at = |s: &Vector4<f64>| filter.propagate(s, 12.0, filter.model.stribeck_and_slope(s[1])).0;
+            let jacobian = filter.propagate(&state, 12.0, filter.model.stribeck_and_slope(v)).1;
+            for (column, step) in [(1, 1e-7), (2, 1e-9), (3, 1e-4)] {
+                let (mut up, mut down) = (state, state);
+                up[column] += step;
+                down[column] -= step;
+                let numeric = (at(&up) - at(&down)) / (2.0 * step);
+                for row in 0..4 {
+                    let (a, n) = (jacobian[(row, column)], numeric[row]);
+                    assert!((a - n).abs() <= 1e-6 * n.abs().max(1e-3), "v {v} w {w}: d{row}/d{column} {a} vs {n}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -62,6 +62,17 @@ impl LugreModel {
             + (s.static_force_n - s.coulomb_force_n) * (-(v_m_s / s.stribeck_velocity_m_s).abs().powf(s.stribeck_exponent)).exp()
     }
 
+    /// q(v) as [`Self::stribeck_n`] (to the bit) and its slope dq/dv on v's branch, N and N s/m
+    /// (0 at v = 0, where the two directions' branches meet).
+    pub fn stribeck_and_slope(&self, v_m_s: f64) -> (f64, f64) {
+        let s = self.set(v_m_s);
+        let ratio_pow = (v_m_s / s.stribeck_velocity_m_s).abs().powf(s.stribeck_exponent);
+        let excess_n = (s.static_force_n - s.coulomb_force_n) * (-ratio_pow).exp();
+        // d/dv |v/v_s|^n = n |v/v_s|^n / v.
+        let slope = if v_m_s == 0.0 { 0.0 } else { -excess_n * s.stribeck_exponent * ratio_pow / v_m_s };
+        (s.coulomb_force_n + excess_n, slope)
+    }
+
     /// Bristle dynamics ẇ = v - σ0 |v| w / q(v), m/s.
     pub fn bristle_rate_m_s(&self, v_m_s: f64, w_m: f64) -> f64 {
         v_m_s - self.sigma0_n_per_m * v_m_s.abs() * w_m / self.stribeck_n(v_m_s)
@@ -100,6 +111,17 @@ pub fn bristle_step_s(decay_per_s: f64, ts_s: f64) -> f64 {
         -(-a_ts).exp_m1() / decay_per_s
     } else {
         ts_s
+    }
+}
+
+/// dφ/da of [`bristle_step_s`], s² (−Ts²/2 at a = 0): (Ts e^(−a Ts) − φ)/a, with e^(−a Ts) = 1 − aφ,
+/// and its series where that difference would cancel.
+pub fn bristle_step_slope_s2(decay_per_s: f64, ts_s: f64, phi_s: f64) -> f64 {
+    let a_ts = decay_per_s * ts_s;
+    if a_ts > 1e-4 {
+        (ts_s * (1.0 - decay_per_s * phi_s) - phi_s) / decay_per_s
+    } else {
+        ts_s * ts_s * (-0.5 + a_ts / 3.0)
     }
 }
 

@@ -13,7 +13,7 @@ pub enum LogError {
     Magic { path: String },
     #[error("{path}: {len} bytes, shorter than a log's {PREAMBLE_LEN}-byte preamble (magic and version)")]
     Short { path: String, len: usize },
-    #[error("{path}: log format version {found}, this build reads {FORMAT_VERSION}, 5, 4, 3 and 2")]
+    #[error("{path}: log format version {found}, this build reads {FORMAT_VERSION} and 7 to 2")]
     Version { path: String, found: u32 },
     #[error("{path}: the header at offset {PREAMBLE_LEN} is damaged ({why})")]
     Header { path: String, why: HeaderDamage },

@@ -3,6 +3,7 @@
 //! the model's F_st and F_cl, which the header's config names; the field reads as NaN, "not
 //! recorded"). Versions 2 and 3 share this state ([`StateV4`]).
 
+use crate::format_v7::StateV7;
 use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState};
 use serde::{Deserialize, Serialize};
 
@@ -26,7 +27,7 @@ pub(crate) struct StateV4 {
 
 impl From<StateV4> for EstimatorState {
     fn from(s: StateV4) -> EstimatorState {
-        EstimatorState {
+        StateV7 {
             header: s.header,
             x1_m: s.x1_m,
             x2_m_s: s.x2_m_s,
@@ -39,6 +40,7 @@ impl From<StateV4> for EstimatorState {
             supply_pa: f64::NAN,
             publish_count: s.publish_count,
         }
+        .into()
     }
 }
 

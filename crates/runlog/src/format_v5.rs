@@ -3,6 +3,7 @@
 //! model's mass, and the law's M̂ is in the controller's trace; the field reads as NaN, "not
 //! recorded").
 
+use crate::format_v7::StateV7;
 use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState};
 use serde::{Deserialize, Serialize};
 
@@ -27,7 +28,7 @@ pub(crate) struct StateV5 {
 
 impl From<StateV5> for EstimatorState {
     fn from(s: StateV5) -> EstimatorState {
-        EstimatorState {
+        StateV7 {
             header: s.header,
             x1_m: s.x1_m,
             x2_m_s: s.x2_m_s,
@@ -40,6 +41,7 @@ impl From<StateV5> for EstimatorState {
             supply_pa: f64::NAN,
             publish_count: s.publish_count,
         }
+        .into()
     }
 }
 

@@ -3,6 +3,7 @@
 //! was read then; the field reads as NaN, "not measured"). Versions 2 to 5 share this
 //! measurement ([`MeasurementV6`]).
 
+use crate::format_v7::StateV7;
 use pneuservo_interfaces::samples::CycleFlags;
 use pneuservo_interfaces::{ControllerTrace, CycleHeader, EstimatorState, Measurement};
 use serde::{Deserialize, Serialize};
@@ -55,7 +56,7 @@ pub(crate) struct StateV6 {
 
 impl From<StateV6> for EstimatorState {
     fn from(s: StateV6) -> EstimatorState {
-        EstimatorState {
+        StateV7 {
             header: s.header,
             x1_m: s.x1_m,
             x2_m_s: s.x2_m_s,
@@ -68,6 +69,7 @@ impl From<StateV6> for EstimatorState {
             supply_pa: f64::NAN,
             publish_count: s.publish_count,
         }
+        .into()
     }
 }
 

@@ -3,12 +3,13 @@
 use serde::{Deserialize, Serialize};
 
 pub const MAGIC: &[u8; 8] = b"PNEULOG\0";
-/// Bumped whenever a byte of the layout or of a logged type changes. 7: the measurement and the
+/// Bumped whenever a byte of the layout or of a logged type changes. 8: the estimator's state
+/// carries the bristle-state filter's friction (`format_v7` reads version 7). 7: the measurement and the
 /// estimator's state carry the measured supply (`format_v6` reads version 6). 4: the controller's trace
 /// carries the supply its B used and the law's mass (`format_v3` reads version 3). 3: the header carries the run's
 /// design, the command carries u alone and the status flags share the measurement's bits;
 /// version 2 logs (no design, the old records: `format_v2`) are still read.
-pub const FORMAT_VERSION: u32 = 7;
+pub const FORMAT_VERSION: u32 = 8;
 /// The version before the design was in the header: read as a header without one.
 pub const FORMAT_VERSION_WITHOUT_DESIGN: u32 = 2;
 /// Magic and version, before the header frame.

@@ -24,6 +24,7 @@ mod format_v3;
 mod format_v4;
 mod format_v5;
 mod format_v6;
+mod format_v7;
 mod frame;
 mod header;
 mod join;

@@ -5,7 +5,7 @@ use std::path::Path;
 use serde::de::DeserializeOwned;
 
 use crate::error::{HeaderDamage, LogError};
-use crate::{format_v2, format_v3, format_v4, format_v5, format_v6};
+use crate::{format_v2, format_v3, format_v4, format_v5, format_v6, format_v7};
 use crate::frame::{read_frame, FrameError, FRAME_HEAD_LEN, MAX_RECORD_LEN};
 use crate::header::{preamble_version, LogHeader, LogHeaderWithoutDesign, PreambleError, FORMAT_VERSION, FORMAT_VERSION_WITHOUT_DESIGN, PREAMBLE_LEN};
 use crate::record::Record;
@@ -60,6 +60,7 @@ impl Log {
         })?;
         let decode_record = match version {
             FORMAT_VERSION => decode_exact::<Record>,
+            format_v7::VERSION => format_v7::decode,
             format_v6::VERSION => format_v6::decode,
             format_v5::VERSION => format_v5::decode,
             format_v4::VERSION => format_v4::decode,

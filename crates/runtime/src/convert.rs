@@ -3,7 +3,7 @@
 //! the offline simulation).
 
 use pneuservo_core::control::ControlOutput;
-use pneuservo_core::estimation::estimator::StateEstimate;
+use pneuservo_core::estimation::estimator::{FilterFriction, StateEstimate};
 use pneuservo_core::model::friction::FrictionEstimate;
 use pneuservo_core::simulation::plant::PlantTruth as CoreTruth;
 use pneuservo_core::model::gas::valve_pair_v;
@@ -60,7 +60,23 @@ impl FromCore<CoreTruth> for PlantTruth {
 
 impl FromCore<StateEstimate> for EstimatorState {
     fn from_core(header: CycleHeader, e: &StateEstimate) -> EstimatorState {
-        EstimatorState { header, x1_m: e.x1_m, x2_m_s: e.x2_m_s, x3_n: e.x3_n, p1_pa: e.p1_pa, p2_pa: e.p2_pa, disturbance_hat_n: e.disturbance_hat_n, friction_scale_hat: e.friction_scale_hat, mass_hat_kg: e.mass_hat_kg, supply_pa: e.supply_pa, publish_count: 0 }
+        let [filter_friction_hat_n, filter_bristle_hat_m, filter_bristle_rate_hat_m_s] = FilterFriction::to_fields(e.filter_friction);
+        EstimatorState {
+            header,
+            x1_m: e.x1_m,
+            x2_m_s: e.x2_m_s,
+            x3_n: e.x3_n,
+            p1_pa: e.p1_pa,
+            p2_pa: e.p2_pa,
+            disturbance_hat_n: e.disturbance_hat_n,
+            friction_scale_hat: e.friction_scale_hat,
+            mass_hat_kg: e.mass_hat_kg,
+            supply_pa: e.supply_pa,
+            filter_friction_hat_n,
+            filter_bristle_hat_m,
+            filter_bristle_rate_hat_m_s,
+            publish_count: 0,
+        }
     }
 }
 
@@ -71,7 +87,18 @@ pub trait EstimatorStateExt {
 
 impl EstimatorStateExt for EstimatorState {
     fn estimate(&self) -> StateEstimate {
-        StateEstimate { x1_m: self.x1_m, x2_m_s: self.x2_m_s, x3_n: self.x3_n, p1_pa: self.p1_pa, p2_pa: self.p2_pa, disturbance_hat_n: self.disturbance_hat_n, friction_scale_hat: self.friction_scale_hat, mass_hat_kg: self.mass_hat_kg, supply_pa: self.supply_pa }
+        StateEstimate {
+            x1_m: self.x1_m,
+            x2_m_s: self.x2_m_s,
+            x3_n: self.x3_n,
+            p1_pa: self.p1_pa,
+            p2_pa: self.p2_pa,
+            disturbance_hat_n: self.disturbance_hat_n,
+            friction_scale_hat: self.friction_scale_hat,
+            mass_hat_kg: self.mass_hat_kg,
+            supply_pa: self.supply_pa,
+            filter_friction: FilterFriction::from_fields([self.filter_friction_hat_n, self.filter_bristle_hat_m, self.filter_bristle_rate_hat_m_s]),
+        }
     }
 }
 

@@ -46,6 +46,9 @@ fn record_of(kind: u8, words: &[u64], text: String, losses: Vec<(String, u64, u6
             friction_scale_hat: w.f(),
             mass_hat_kg: w.f(),
             supply_pa: w.f(),
+            filter_friction_hat_n: w.f(),
+            filter_bristle_hat_m: w.f(),
+            filter_bristle_rate_hat_m_s: w.f(),
             publish_count: w.u(),
         }),
         3 => Record::Friction(ObserverFriction {

@@ -36,6 +36,9 @@ fn state(p: &Params, seq: u64, x1_m: f64, x2_m_s: f64) -> EstimatorState {
         friction_scale_hat: 1.0,
         mass_hat_kg: 0.0,
         supply_pa: f64::NAN,
+        filter_friction_hat_n: f64::NAN,
+        filter_bristle_hat_m: f64::NAN,
+        filter_bristle_rate_hat_m_s: f64::NAN,
         publish_count: seq + 1,
     }
 }
