@@ -165,6 +165,17 @@ impl MssController {
         // surface (docs/delay-aware-design.md, "The compression term"). Beyond the surface's
         // boundary layer θ2 (a step's approach: x2d of metres per second, the piston at rest)
         // x2d is no velocity the piston has, and cancelling it read as mass in d̂.
+        // B at this cycle's x and p for each sign of the valve output, each worked out once
+        // (the predictor asks for one per command in flight, the law for one more).
+        let gain_by_sign = [std::cell::Cell::new(None), std::cell::Cell::new(None)];
+        let gain_n_per_s_v = |extending: bool| {
+            let cached = &gain_by_sign[usize::from(extending)];
+            cached.get().unwrap_or_else(|| {
+                let gain = self.input_gain.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, extending);
+                cached.set(Some(gain));
+                gain
+            })
+        };
         let lambda = self.pneumatic_estimate_weight;
         let compression_velocity_m_s = if lambda == 1.0 { x.x2_m_s } else { x.x2_m_s - (1.0 - lambda) * s2.clamp(-g.theta2_m_s, g.theta2_m_s) };
         let p_cancelled = compression(compression_velocity_m_s);
@@ -172,7 +183,7 @@ impl MssController {
             // The predictor integrates the plant's force rate: the compression at x̂2.
             Some(p) => {
                 let p_term = if lambda == 1.0 { p_cancelled } else { compression(x.x2_m_s) };
-                p.predict_n(x.x3_n, p_term, |up| self.input_gain.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, up))
+                p.predict_n(x.x3_n, p_term, gain_n_per_s_v)
             }
             None => x.x3_n,
         };
@@ -186,7 +197,7 @@ impl MssController {
         let numerator = x3d1_dot - p_cancelled - r3 * s3;
         // sign u = sign of the numerator, since B > 0: the direction is known before B is.
         let input_gain = if self.state_input_gain {
-            self.input_gain.n_per_s_v(x.x1_m, x.p1_pa, x.p2_pa, numerator > 0.0)
+            gain_n_per_s_v(numerator > 0.0)
         } else {
             g.b_hat_n_per_s_v
         };

@@ -25,7 +25,7 @@
 
 use crate::control::input_gain::InputGain;
 use crate::control::valve_lag::CommandsInFlight;
-use crate::model::gas::{valve_pair_v, Gas, Valve};
+use crate::model::gas::{valve_pair_v, Gas, Valve, VALVE_NEUTRAL_V};
 use crate::config::params::{Rig, SupplyAdaptationSpec};
 
 /// Cycles per estimation window (about 35 ms at the default period): long enough for the
@@ -193,7 +193,9 @@ impl SupplyEstimator {
             let compression = if chamber == 0 { -k * p_mid * self.area_m2[0] * dx / volume } else { k * p_mid * self.area_m2[1] * dx / volume };
             let flow = self.flow_rate_pa_s(chamber, valve_v[chamber], p_mid, x_mid, self.supply_hat_pa);
             let step_pa = SENSITIVITY_STEP * self.supply_hat_pa;
-            let flow_up = self.flow_rate_pa_s(chamber, valve_v[chamber], p_mid, x_mid, self.supply_hat_pa + step_pa);
+            // A venting valve's flow does not depend on the supply: no second evaluation.
+            let venting = valve_v[chamber] < VALVE_NEUTRAL_V;
+            let flow_up = if venting { flow } else { self.flow_rate_pa_s(chamber, valve_v[chamber], p_mid, x_mid, self.supply_hat_pa + step_pa) };
             self.predicted_pa[chamber] += compression + ts * flow;
             self.sensitivity[chamber] += ts * (flow_up - flow) / step_pa;
         }
