@@ -15,7 +15,7 @@
 //! adapts); the Jacobian is exact on each direction's branch, with |v|'s kink at 0 smoothed
 //! over 10 µm/s.
 
-use crate::model::friction::{bristle_step_s, bristle_step_slope_s2, LugreModel};
+use crate::model::friction::{bristle_step_s, bristle_step_slope_s2, LugreModel, StribeckShape};
 use nalgebra::{Matrix4, Vector4};
 
 pub use crate::config::params::KalmanTuning;
@@ -60,9 +60,9 @@ pub struct LugreKalman {
     last_force_n: Option<f64>,
     /// |F_fr| never exceeds this, N, nor ŵ this over σ0 (the observer's bound; infinite: none).
     friction_bound_n: f64,
-    /// q(v̂) of the state and its slope, N and N s/m (NaN: not known, after a new model): the
-    /// next step starts there.
-    stribeck_at_state: (f64, f64),
+    /// The Stribeck shape at the state's v̂ (None: not known): the next step starts there, and
+    /// a scaled map keeps it (θ̂_F moves the map nearly every cycle).
+    shape_at_state: Option<StribeckShape>,
 }
 
 /// The covariance a filter starts from: the position to a few µm, the velocity to 10 mm/s, no
@@ -84,7 +84,7 @@ impl LugreKalman {
             covariance: initial_covariance(),
             last_force_n: None,
             friction_bound_n: f64::INFINITY,
-            stribeck_at_state: (f64::NAN, f64::NAN),
+            shape_at_state: None,
         }
     }
 
@@ -102,8 +102,10 @@ impl LugreKalman {
     /// Runs another model (a scaled static map) from the next cycle on, the state kept.
     pub fn set_model(&mut self, model: LugreModel) {
         if model != self.model {
+            if !model.same_stribeck_shape(&self.model) {
+                self.shape_at_state = None;
+            }
             self.model = model;
-            self.stribeck_at_state = (f64::NAN, f64::NAN);
         }
     }
 
@@ -172,8 +174,10 @@ impl LugreKalman {
 
     /// The report of the state; q(v̂) and its slope kept for the next step.
     fn estimate(&mut self) -> LugreKalmanEstimate {
-        self.stribeck_at_state = self.model.stribeck_and_slope(self.state[1]);
-        let (friction_n, bristle_rate_m_s) = self.friction_with(&self.state, self.stribeck_at_state.0);
+        let shape = self.model.stribeck_shape(self.state[1]);
+        self.shape_at_state = Some(shape);
+        let (stribeck_n, _) = self.model.stribeck_from_shape(self.state[1], shape);
+        let (friction_n, bristle_rate_m_s) = self.friction_with(&self.state, stribeck_n);
         LugreKalmanEstimate {
             position_m: self.state[0],
             velocity_m_s: self.state[1],
@@ -194,7 +198,8 @@ impl LugreKalman {
         // The force over the last period, taken as the mean of its ends (as the linear filter).
         let mean_force_n = 0.5 * (last + force_n);
         let s = self.state;
-        let stribeck = if self.stribeck_at_state.0.is_nan() { self.model.stribeck_and_slope(s[1]) } else { self.stribeck_at_state };
+        let shape = self.shape_at_state.unwrap_or_else(|| self.model.stribeck_shape(s[1]));
+        let stribeck = self.model.stribeck_from_shape(s[1], shape);
         let (predicted, jacobian) = self.propagate(&s, mean_force_n, stribeck);
         let t = self.ts_s;
         let qa = self.tuning.accel_noise_m_s2.powi(2);

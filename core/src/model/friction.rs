@@ -65,12 +65,30 @@ impl LugreModel {
     /// q(v) as [`Self::stribeck_n`] (to the bit) and its slope dq/dv on v's branch, N and N s/m
     /// (0 at v = 0, where the two directions' branches meet).
     pub fn stribeck_and_slope(&self, v_m_s: f64) -> (f64, f64) {
+        self.stribeck_from_shape(v_m_s, self.stribeck_shape(v_m_s))
+    }
+
+    /// The part of q(v) that does not depend on F_st and F_cl, so a scaled map
+    /// ([`Self::with_static_map_scaled`]) keeps it.
+    pub fn stribeck_shape(&self, v_m_s: f64) -> StribeckShape {
         let s = self.set(v_m_s);
         let ratio_pow = (v_m_s / s.stribeck_velocity_m_s).abs().powf(s.stribeck_exponent);
-        let excess_n = (s.static_force_n - s.coulomb_force_n) * (-ratio_pow).exp();
+        StribeckShape { ratio_pow, decay: (-ratio_pow).exp() }
+    }
+
+    /// q(v) and dq/dv from the shape at the same v (to the bit as [`Self::stribeck_and_slope`]).
+    pub fn stribeck_from_shape(&self, v_m_s: f64, shape: StribeckShape) -> (f64, f64) {
+        let s = self.set(v_m_s);
+        let excess_n = (s.static_force_n - s.coulomb_force_n) * shape.decay;
         // d/dv |v/v_s|^n = n |v/v_s|^n / v.
-        let slope = if v_m_s == 0.0 { 0.0 } else { -excess_n * s.stribeck_exponent * ratio_pow / v_m_s };
+        let slope = if v_m_s == 0.0 { 0.0 } else { -excess_n * s.stribeck_exponent * shape.ratio_pow / v_m_s };
         (s.coulomb_force_n + excess_n, slope)
+    }
+
+    /// Both directions have the same v_s and n as `other`: their shapes agree at every v.
+    pub fn same_stribeck_shape(&self, other: &LugreModel) -> bool {
+        let shape = |s: &LugreSet| (s.stribeck_velocity_m_s, s.stribeck_exponent);
+        shape(&self.extend) == shape(&other.extend) && shape(&self.retract) == shape(&other.retract)
     }
 
     /// Bristle dynamics ẇ = v - σ0 |v| w / q(v), m/s.
@@ -87,6 +105,13 @@ impl LugreModel {
     pub fn steady_force_n(&self, v_m_s: f64) -> f64 {
         v_m_s.signum() * self.stribeck_n(v_m_s) + self.set(v_m_s).viscous_n_s_per_m * v_m_s
     }
+}
+
+/// |v/v_s|^n and exp(−|v/v_s|^n) at a velocity, on its direction's branch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StribeckShape {
+    pub ratio_pow: f64,
+    pub decay: f64,
 }
 
 /// What the observer reports in a cycle.
