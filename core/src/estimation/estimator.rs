@@ -328,6 +328,25 @@ mod tests {
     use super::*;
 
     #[test]
+    fn only_the_bristle_state_filter_reports_its_friction() {
+        use crate::config::{params::Params, Config};
+        let estimate_with = |sets: &[&str]| {
+            let config = Config::default().with_overrides(&sets.iter().map(|s| s.to_string()).collect::<Vec<_>>()).expect("sets");
+            let p = Params::designed(&config).expect("valid");
+            let mut e = Estimator::new(&p.estimator, &p.rig, p.period.s);
+            let reading = SensorReading { position_m: 0.1, p1_pa: 3e5, p2_pa: 2.5e5, velocity_m_s: f64::NAN, supply_pa: f64::NAN };
+            (0..20).map(|_| e.step(&reading, 0.0)).last().expect("cycles")
+        };
+        let filtered = estimate_with(&["sensors.profile=rig"]).filter_friction.expect("auto on the rig runs the filter");
+        assert!(filtered.friction_n.is_finite() && filtered.bristle_m.is_finite() && filtered.bristle_rate_m_s.is_finite(), "{filtered:?}");
+        assert_eq!(estimate_with(&["sensors.profile=rig", "estimator.kalman_bristle_state=false"]).filter_friction, None);
+        assert_eq!(estimate_with(&[]).filter_friction, None, "ideal sensors: the measured velocity");
+        // A non-finite F_fr travels as no filter at all, in a sample as in the offline loop.
+        assert_eq!(FilterFriction::from_fields(FilterFriction::to_fields(Some(filtered))), Some(filtered));
+        assert_eq!(FilterFriction::from_fields([f64::NAN, 1e-5, 0.0]), None);
+    }
+
+    #[test]
     fn the_filter_follows_the_mass_estimate_only_beyond_its_band() {
         assert_eq!(filter_mass_for(0.3, 0.5), 0.5);
         assert_eq!(filter_mass_for(0.9, 0.5), 0.5);
