@@ -228,7 +228,9 @@ impl LugreKalman {
         // (I − K H) P with H = [1 0 0 0]: P − K P's first row.
         let next_p = p - gain * p.row(0);
         if next.iter().chain(next_p.iter()).all(|v| v.is_finite()) {
-            let w_bound = self.friction_bound_n / self.model.sigma0_n_per_m;
+            // LuGre keeps |w| <= max F_st / σ0 (the bristle's invariant set); the position
+            // innovation's correction of ŵ at a break-away otherwise pushed F_fr past it.
+            let w_bound = self.friction_bound_n.min(self.model.max_static_force_n()) / self.model.sigma0_n_per_m;
             self.state = next;
             self.state[2] = next[2].clamp(-w_bound, w_bound);
             // Kept symmetric, so rounding cannot grow an asymmetric part over a long run.
@@ -308,6 +310,21 @@ mod tests {
                     assert!((a - n).abs() <= 1e-6 * n.abs().max(1e-3), "v {v} w {w}: d{row}/d{column} {a} vs {n}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_bristle_state_stays_in_lugres_invariant_set_through_a_slip() {
+        // Creep against the map, then the position runs 3 mm ahead within 20 ms (a break-away the
+        // model did not predict): the corrections of ŵ must keep σ0 |ŵ| within max F_st.
+        let m = model();
+        let mut filter = LugreKalman::new(m, &TUNING, 1e-5, 0.5, 1e-3).with_bound(110.0);
+        let force_n = m.steady_force_n(0.002);
+        let mut x = 0.1;
+        for k in 0..3000 {
+            x += if (2000..2020).contains(&k) { 1.5e-4 } else { 2e-6 };
+            let e = filter.step(x, force_n);
+            assert!(m.sigma0_n_per_m * e.bristle_m.abs() <= m.max_static_force_n() * (1.0 + 1e-12), "cycle {k}: σ0 ŵ {}", m.sigma0_n_per_m * e.bristle_m);
         }
     }
 
