@@ -95,32 +95,40 @@ fn the_cycle_recovers_every_parameter_and_tracks_far_better_than_the_defaults() 
 /// friction"), on a 3 mm/s pass long enough to break away: (1) the loop is a soft spring, F =
 /// K_eff |s1| with K_eff = r1 r2 r3 / (r3 + r1 + r2/M), not r1 r2: plain MSS takes the
 /// friction-balancing force for acceleration (ẍ1 = x3/M in ẋ3d1) and s3 settles where that term
-/// cancels r3 s3; (2) the sensors' noise and 12-bit steps keep the piston dithering at the
-/// bristles' resonance faster than it creeps, which relaxes the bristles, so the creep's mean
-/// friction is far below the static curve at its mean speed (and its position, ±40 µm at
-/// ≈ 25 Hz, is below the ADC's 73 µm step: the log cannot tell).
+/// cancels r3 s3; (2) the creep's mean friction is below the static curve at its mean speed.
+/// With the linear Kalman filter its velocity noise fed back keeps the piston dithering faster
+/// than it creeps (26 mm/s RMS), which relaxes the bristles (25 % low); with the bristle-state
+/// filter, whose ŵ stays in LuGre's invariant set, the creep is smooth but still reads 10 % low.
 #[test]
-fn a_slow_creep_is_a_soft_spring_and_dithers_below_the_static_curve() {
-    let mut config = Config::from_toml_str(TRUTH).expect("truth config");
-    config.sensors.profile = SensorProfile::Rig;
-    experiment_controller(&mut config, ExperimentStage::PassesAndRamps);
-    let params = Params::designed(&config).expect("valid");
-    let run = simulate(&params, &Trajectory::parse("trapezoid:0.05,0.15,0.003").expect("spec"), None).expect("within the stroke");
-    let creep: Vec<_> = run.records.iter().filter(|r| (20.0..30.0).contains(&r.t_s)).collect();
-    let n = creep.len() as f64;
-    let mean = |f: &dyn Fn(&pneuservo_core::simulation::closed_loop::CycleRecord) -> f64| creep.iter().map(|r| f(r)).sum::<f64>() / n;
-    let r = params.controller.auto.expect("auto design").rates;
-    let k_eff = r.r1_per_s * r.r2_n_s_per_m * r.r3_per_s / (r.r3_per_s + r.r1_per_s + r.r2_n_s_per_m / params.rig.mass_kg);
-    let k_measured = mean(&|r| r.estimate.x3_n) / -mean(&|r| r.control.s1_m);
-    println!("stiffness: r1 r2 {:.0} N/m, K_eff {k_eff:.0} N/m, measured {k_measured:.0} N/m", r.r1_per_s * r.r2_n_s_per_m);
-    assert!((k_measured / k_eff - 1.0).abs() < 0.15, "{k_measured} vs {k_eff}");
-    let v = mean(&|r| r.truth.state.v_m_s);
-    let dither = mean(&|r| (r.truth.state.v_m_s - v).powi(2)).sqrt();
-    let friction = mean(&|r| r.truth.friction_n);
-    let curve = params.truth.friction.steady_force_n(v);
-    println!("creep {:.2} mm/s, dither {:.1} mm/s RMS, mean friction {friction:.1} N, static curve {curve:.1} N", v * 1e3, dither * 1e3);
-    assert!(v > 0.002 && dither > v, "v {v}, dither {dither}");
-    assert!(friction < 0.75 * curve, "{friction} vs {curve}");
+fn a_slow_creep_is_a_soft_spring_and_reads_below_the_static_curve() {
+    for bristle_state in [true, false] {
+        let mut config = Config::from_toml_str(TRUTH).expect("truth config");
+        config.sensors.profile = SensorProfile::Rig;
+        config.estimator.kalman_bristle_state = Some(bristle_state);
+        experiment_controller(&mut config, ExperimentStage::PassesAndRamps);
+        let params = Params::designed(&config).expect("valid");
+        let run = simulate(&params, &Trajectory::parse("trapezoid:0.05,0.15,0.003").expect("spec"), None).expect("within the stroke");
+        let creep: Vec<_> = run.records.iter().filter(|r| (20.0..30.0).contains(&r.t_s)).collect();
+        let n = creep.len() as f64;
+        let mean = |f: &dyn Fn(&pneuservo_core::simulation::closed_loop::CycleRecord) -> f64| creep.iter().map(|r| f(r)).sum::<f64>() / n;
+        let r = params.controller.auto.expect("auto design").rates;
+        let k_eff = r.r1_per_s * r.r2_n_s_per_m * r.r3_per_s / (r.r3_per_s + r.r1_per_s + r.r2_n_s_per_m / params.rig.mass_kg);
+        let k_measured = mean(&|r| r.estimate.x3_n) / -mean(&|r| r.control.s1_m);
+        println!("bristle state {bristle_state}: stiffness r1 r2 {:.0} N/m, K_eff {k_eff:.0} N/m, measured {k_measured:.0} N/m", r.r1_per_s * r.r2_n_s_per_m);
+        assert!((k_measured / k_eff - 1.0).abs() < 0.15, "{k_measured} vs {k_eff}");
+        let v = mean(&|r| r.truth.state.v_m_s);
+        let dither = mean(&|r| (r.truth.state.v_m_s - v).powi(2)).sqrt();
+        let friction = mean(&|r| r.truth.friction_n);
+        let curve = params.truth.friction.steady_force_n(v);
+        println!("creep {:.2} mm/s, dither {:.1} mm/s RMS, mean friction {friction:.1} N, static curve {curve:.1} N", v * 1e3, dither * 1e3);
+        assert!(v > 0.002, "v {v}");
+        if bristle_state {
+            assert!(friction < 0.95 * curve, "{friction} vs {curve}");
+        } else {
+            assert!(dither > v, "v {v}, dither {dither}");
+            assert!(friction < 0.8 * curve, "{friction} vs {curve}");
+        }
+    }
 }
 
 fn stage1(spec: &str) -> (Params, Vec<IdentSample>) {

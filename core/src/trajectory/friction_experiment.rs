@@ -64,7 +64,7 @@ fn log_spaced(lo: f64, hi: f64, n: i32) -> Vec<f64> {
 }
 
 /// Stage 1's passes: 5 log-spaced from 0.1 to 0.4 m/s, rounded to 3 significant digits (slower
-/// passes stick and slip under plain MSS and carry no information).
+/// passes read below the static curve under plain MSS: no usable point of it).
 pub fn default_speeds_m_s() -> Vec<f64> {
     log_spaced(0.1, 0.4, 5)
 }

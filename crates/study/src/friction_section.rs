@@ -120,7 +120,7 @@ pub fn markdown(s: &FrictionSection) -> String {
     }
     let _ = writeln!(
         out,
-        "\nWhy two stages: under plain MSS the delay-limited loop is a soft spring (≈ 0.9 kN/m) whose noise dithers the piston, so every pass on the falling Stribeck branch sticks and slips and F_st, v_s, n stay undetermined from passes alone. In LuGre the break-away force falls with the rate at which force is applied, and that dependence carries v_s and n; a slow force loop on the measured force (no position feedback) leaves the piston almost still until it slips. With a roughly right model in the compensator, MSS + LuGre then slides steadily down to ≈ 20 mm/s, where plain MSS cannot. The figure shows the static map (steady points filled, rejected hollow) and the break-away forces against the ramp rate, measured and fitted.\n\n![Identified friction]({FIGURE})\n"
+        "\nWhy two stages: under plain MSS the delay-limited loop is a soft spring (≈ 0.7 kN/m) whose slow passes read below the static curve (at 3 mm/s 10 % low; with the linear Kalman filter its velocity noise dithers the piston at 26 mm/s RMS and the pass reads 25 % low), so F_st, v_s, n stay undetermined from passes alone. In LuGre the break-away force falls with the rate at which force is applied, and that dependence carries v_s and n; a slow force loop on the measured force (no position feedback) leaves the piston almost still until it slips. With a roughly right model in the compensator, MSS + LuGre then slides steadily down to ≈ 20 mm/s, where plain MSS cannot. The figure shows the static map (steady points filled, rejected hollow) and the break-away forces against the ramp rate, measured and fitted.\n\n![Identified friction]({FIGURE})\n"
     );
     out
 }
