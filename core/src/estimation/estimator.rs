@@ -142,7 +142,7 @@ pub const FILTER_MASS_BAND: f64 = 1.0;
 
 /// The bristle-state filter of `setup`, if it asks for one (the Kalman estimator with its
 /// friction model and `estimator.kalman_bristle_state`).
-pub fn bristle_filter(setup: &EstimatorSetup, mass_kg: f64, ts_s: f64) -> Option<LugreKalman> {
+fn bristle_filter(setup: &EstimatorSetup, mass_kg: f64, ts_s: f64) -> Option<LugreKalman> {
     match (setup.kind, setup.kalman_friction, setup.bristle_noise_m_s) {
         (EstimatorKind::Kalman, Some(friction), Some(noise)) => {
             Some(LugreKalman::new(friction.model, &setup.kalman, noise, mass_kg, ts_s).with_bound(friction.bound_n))

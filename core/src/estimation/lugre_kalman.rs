@@ -51,14 +51,16 @@ pub struct LugreKalmanEstimate {
 #[derive(Debug, Clone, PartialEq)]
 pub struct LugreKalman {
     model: LugreModel,
-    tuning: KalmanTuning,
-    bristle_noise_m_s: f64,
     mass_kg: f64,
     ts_s: f64,
     state: Vector4<f64>,
     covariance: Matrix4<f64>,
     last_force_n: Option<f64>,
-    /// |F_fr| never exceeds this, N, nor ŵ this over σ0 (the observer's bound; infinite: none).
+    /// Q, the covariance the model's unmodelled parts add per period (fixed by the tuning).
+    process_noise: Matrix4<f64>,
+    /// R, the position measurement's variance, m².
+    position_variance_m2: f64,
+    /// |F_fr| never exceeds this, N (the observer's bound; infinite: none).
     friction_bound_n: f64,
     /// The Stribeck shape at the state's v̂ (None: not known): the next step starts there, and
     /// a scaled map keeps it (θ̂_F moves the map nearly every cycle).
@@ -74,22 +76,32 @@ fn initial_covariance() -> Matrix4<f64> {
 impl LugreKalman {
     /// `bristle_noise_m_s`: the bristle rate's unmodelled part, m/s per sqrt(Hz).
     pub fn new(model: LugreModel, tuning: &KalmanTuning, bristle_noise_m_s: f64, mass_kg: f64, ts_s: f64) -> LugreKalman {
+        let t = ts_s;
+        let qa = tuning.accel_noise_m_s2.powi(2);
+        let mut process_noise = Matrix4::zeros();
+        process_noise[(0, 0)] = qa * t.powi(3) / 3.0;
+        process_noise[(0, 1)] = qa * t * t / 2.0;
+        process_noise[(1, 0)] = qa * t * t / 2.0;
+        process_noise[(1, 1)] = qa * t;
+        process_noise[(2, 2)] = bristle_noise_m_s.powi(2) * t;
+        process_noise[(3, 3)] = tuning.disturbance_rate_n_per_s.powi(2) * t;
         LugreKalman {
             model,
-            tuning: *tuning,
-            bristle_noise_m_s,
             mass_kg,
             ts_s,
             state: Vector4::zeros(),
             covariance: initial_covariance(),
             last_force_n: None,
+            process_noise,
+            position_variance_m2: tuning.position_noise_m.powi(2),
             friction_bound_n: f64::INFINITY,
             shape_at_state: None,
         }
     }
 
-    /// Anti-windup as the observer's: F_fr is clamped to ±`friction_bound_n` and ŵ to
-    /// ±`friction_bound_n`/σ0, so a stuck piston or saturated valves cannot wind ŵ up.
+    /// Anti-windup as the observer's: F_fr is clamped to ±`friction_bound_n`, and ŵ to the
+    /// smaller of that and the map's max F_st, over σ0, so a stuck piston or saturated valves
+    /// cannot wind ŵ up.
     pub fn with_bound(mut self, friction_bound_n: f64) -> LugreKalman {
         self.friction_bound_n = friction_bound_n;
         self
@@ -172,7 +184,7 @@ impl LugreKalman {
         (next, jacobian)
     }
 
-    /// The report of the state; q(v̂) and its slope kept for the next step.
+    /// The report of the state; the Stribeck shape at v̂ kept for the next step.
     fn estimate(&mut self) -> LugreKalmanEstimate {
         let shape = self.model.stribeck_shape(self.state[1]);
         self.shape_at_state = Some(shape);
@@ -201,17 +213,8 @@ impl LugreKalman {
         let shape = self.shape_at_state.unwrap_or_else(|| self.model.stribeck_shape(s[1]));
         let stribeck = self.model.stribeck_from_shape(s[1], shape);
         let (predicted, jacobian) = self.propagate(&s, mean_force_n, stribeck);
-        let t = self.ts_s;
-        let qa = self.tuning.accel_noise_m_s2.powi(2);
-        let mut q = Matrix4::zeros();
-        q[(0, 0)] = qa * t.powi(3) / 3.0;
-        q[(0, 1)] = qa * t * t / 2.0;
-        q[(1, 0)] = qa * t * t / 2.0;
-        q[(1, 1)] = qa * t;
-        q[(2, 2)] = self.bristle_noise_m_s.powi(2) * t;
-        q[(3, 3)] = self.tuning.disturbance_rate_n_per_s.powi(2) * t;
-        let mut p = jacobian * self.covariance * jacobian.transpose() + q;
-        let r = self.tuning.position_noise_m.powi(2);
+        let mut p = jacobian * self.covariance * jacobian.transpose() + self.process_noise;
+        let r = self.position_variance_m2;
         let innovation_m = position_m - predicted[0];
         // A break-away the model did not see coming (its ŵ a few newtons off) is an innovation
         // far beyond the covariance: without this the filter kept trusting its model and its
@@ -298,8 +301,9 @@ mod tests {
         let filter = LugreKalman::new(model(), &TUNING, 1e-5, 0.5, 1.16e-3).with_bound(60.0);
         for (v, w) in [(0.002, 3e-5), (-0.002, -2e-5), (0.012, 1e-4), (-0.3, -1.5e-4), (4e-5, -1e-5), (0.5, 2e-4)] {
             let state = Vector4::new(0.1, v, w, 1.5);
-            let at = |s: &Vector4<f64>| filter.propagate(s, 12.0, filter.model.stribeck_and_slope(s[1])).0;
-            let jacobian = filter.propagate(&state, 12.0, filter.model.stribeck_and_slope(v)).1;
+            let stribeck = |v: f64| filter.model.stribeck_from_shape(v, filter.model.stribeck_shape(v));
+            let at = |s: &Vector4<f64>| filter.propagate(s, 12.0, stribeck(s[1])).0;
+            let jacobian = filter.propagate(&state, 12.0, stribeck(v)).1;
             for (column, step) in [(1, 1e-7), (2, 1e-9), (3, 1e-4)] {
                 let (mut up, mut down) = (state, state);
                 up[column] += step;

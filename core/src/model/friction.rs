@@ -58,14 +58,7 @@ impl LugreModel {
     /// Stribeck curve q(v) = F_cl + (F_st - F_cl) exp(-|v/v_s|^n), N.
     pub fn stribeck_n(&self, v_m_s: f64) -> f64 {
         let s = self.set(v_m_s);
-        s.coulomb_force_n
-            + (s.static_force_n - s.coulomb_force_n) * (-(v_m_s / s.stribeck_velocity_m_s).abs().powf(s.stribeck_exponent)).exp()
-    }
-
-    /// q(v) as [`Self::stribeck_n`] (to the bit) and its slope dq/dv on v's branch, N and N s/m
-    /// (0 at v = 0, where the two directions' branches meet).
-    pub fn stribeck_and_slope(&self, v_m_s: f64) -> (f64, f64) {
-        self.stribeck_from_shape(v_m_s, self.stribeck_shape(v_m_s))
+        s.coulomb_force_n + (s.static_force_n - s.coulomb_force_n) * self.stribeck_shape(v_m_s).decay
     }
 
     /// The part of q(v) that does not depend on F_st and F_cl, so a scaled map
@@ -76,7 +69,8 @@ impl LugreModel {
         StribeckShape { ratio_pow, decay: (-ratio_pow).exp() }
     }
 
-    /// q(v) and dq/dv from the shape at the same v (to the bit as [`Self::stribeck_and_slope`]).
+    /// q(v) (to the bit as [`Self::stribeck_n`]) and its slope dq/dv on v's branch (0 at v = 0,
+    /// where the two directions' branches meet), N and N s/m, from the shape at the same v.
     pub fn stribeck_from_shape(&self, v_m_s: f64, shape: StribeckShape) -> (f64, f64) {
         let s = self.set(v_m_s);
         let excess_n = (s.static_force_n - s.coulomb_force_n) * shape.decay;
