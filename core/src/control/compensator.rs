@@ -20,8 +20,9 @@ use crate::trajectory::ReferenceSample;
 pub enum Compensator {
     None,
     /// The observer, with the model its static map is scaled from, the scale in force and the
-    /// velocity it runs on.
-    Lugre { observer: LugreObserver, model: LugreModel, scale: f64, velocity: ObserverVelocity },
+    /// velocity it runs on; `filter_shares_shape`: the estimator's bristle-state filter runs a
+    /// model of the same Stribeck shape, so the shape it evaluated at v̂ is this model's too.
+    Lugre { observer: LugreObserver, model: LugreModel, scale: f64, velocity: ObserverVelocity, filter_shares_shape: bool },
 }
 
 impl Compensator {
@@ -33,6 +34,7 @@ impl Compensator {
                 model: params.friction,
                 scale: 1.0,
                 velocity: params.observer.velocity,
+                filter_shares_shape: params.estimator.kalman_friction.is_some_and(|f| f.model.same_stribeck_shape(&params.friction)),
             },
         }
     }
@@ -41,8 +43,8 @@ impl Compensator {
     /// run the observer: a new τz or bound acts on what was learnt, so F̂ does not jump.
     pub fn retuned(&self, params: &Params) -> Compensator {
         match (self, Compensator::new(params)) {
-            (Compensator::Lugre { observer: old, .. }, Compensator::Lugre { observer, model, scale, velocity }) => {
-                Compensator::Lugre { observer: observer.with_bristle_hat_m(old.bristle_hat_m()), model, scale, velocity }
+            (Compensator::Lugre { observer: old, .. }, Compensator::Lugre { observer, model, scale, velocity, filter_shares_shape }) => {
+                Compensator::Lugre { observer: observer.with_bristle_hat_m(old.bristle_hat_m()), model, scale, velocity, filter_shares_shape }
             }
             (_, new) => new,
         }
@@ -51,7 +53,7 @@ impl Compensator {
     pub fn step(&mut self, estimate: &StateEstimate, reference: &ReferenceSample, ts_s: f64) -> FrictionEstimate {
         match self {
             Compensator::None => FrictionEstimate::default(),
-            Compensator::Lugre { observer, model, scale, velocity } => {
+            Compensator::Lugre { observer, model, scale, velocity, filter_shares_shape } => {
                 // θ̂_F from the estimator scales the static map; ŵ is kept, so F̂ does not jump.
                 let wanted = estimate.friction_scale_hat;
                 // A sample without the field (zero) or a damaged one keeps the scale in force.
@@ -65,8 +67,22 @@ impl Compensator {
                     return observer.step(v_m_s, s1_m, ts_s);
                 };
                 // The weight once (two evaluations of the map), the observer's velocity from it.
-                let weight = velocity.desired_weight(estimate.x2_m_s, reference.v_m_s, observer.model());
-                let observed = observer.step(estimate.x2_m_s + weight * (reference.v_m_s - estimate.x2_m_s), s1_m, ts_s);
+                let known_at_estimate = filtered.shape_at_velocity.filter(|_| *filter_shares_shape);
+                let (weight, shapes) = velocity.desired_weight_and_shapes(estimate.x2_m_s, reference.v_m_s, observer.model(), known_at_estimate);
+                let observer_m_s = estimate.x2_m_s + weight * (reference.v_m_s - estimate.x2_m_s);
+                // A weight that rounds away (slow, or fast beyond the Stribeck part: about half
+                // the cycles of a sine) leaves one of the two velocities, whose curve is known.
+                let known = shapes.and_then(|[at_estimate, at_desired]| {
+                    if observer_m_s == estimate.x2_m_s {
+                        Some(at_estimate)
+                    } else {
+                        (observer_m_s == reference.v_m_s).then_some(at_desired)
+                    }
+                });
+                let observed = match known {
+                    Some(shape) => observer.step_with_shape(observer_m_s, s1_m, ts_s, shape),
+                    None => observer.step(observer_m_s, s1_m, ts_s),
+                };
                 let mix = |observed: f64, filtered: f64| weight * observed + (1.0 - weight) * filtered;
                 // Both parts are within the observer's bound, and so is their mix; a NaN weight
                 // (a non-finite velocity) must not reach the law either.
@@ -120,7 +136,7 @@ mod tests {
     #[test]
     fn the_filters_friction_is_taken_where_the_map_is_steep_and_the_observer_beyond() {
         let (_, p) = compensator(&["controller.kind=lugre", "sensors.profile=rig", "estimator.kalman_bristle_state=true"]);
-        let filtered = FilterFriction { friction_n: 17.0, bristle_m: 2e-5, bristle_rate_m_s: 1e-4 };
+        let filtered = FilterFriction { friction_n: 17.0, bristle_m: 2e-5, bristle_rate_m_s: 1e-4, shape_at_velocity: None };
         let at = |x2_m_s: f64, v_ref_m_s: f64, filter: Option<FilterFriction>| {
             let mut c = Compensator::new(&p);
             let estimate = StateEstimate { x1_m: 0.1, x2_m_s, filter_friction: filter, ..StateEstimate::default() };

@@ -8,26 +8,42 @@
 //! Stribeck part, where the map is steep, that difference is worth more than the noise.
 
 pub use crate::config::params::ObserverVelocity;
-use crate::model::friction::LugreModel;
+use crate::model::friction::{LugreModel, StribeckShape};
 
 impl ObserverVelocity {
     /// How much of the reference's velocity [`Self::velocity_m_s`] takes, 0 (the estimate) to 1
     /// (the reference's): where it is below 1 the map is steep, and a compensator that has the
     /// bristle-state filter's friction takes that instead, by the rest.
     pub fn desired_weight(self, estimate_m_s: f64, desired_m_s: f64, model: &LugreModel) -> f64 {
+        self.desired_weight_and_shapes(estimate_m_s, desired_m_s, model, None).0
+    }
+
+    /// [`Self::desired_weight`], with the Stribeck shapes it evaluated at the estimate and at the
+    /// reference's velocity, in that order (`beyond_stribeck` only): an observer whose velocity
+    /// is one of the two to the bit need not evaluate its curve again. `known_at_estimate`: the
+    /// model's shape at the estimate, where the caller has it.
+    pub fn desired_weight_and_shapes(
+        self,
+        estimate_m_s: f64,
+        desired_m_s: f64,
+        model: &LugreModel,
+        known_at_estimate: Option<StribeckShape>,
+    ) -> (f64, Option<[StribeckShape; 2]>) {
         match self {
             ObserverVelocity::BeyondStribeck { force_n } => {
                 if estimate_m_s * desired_m_s <= 0.0 {
-                    return 0.0;
+                    return (0.0, None);
                 }
-                let stribeck_n = |v: f64| model.stribeck_n(v) - model.set(v).coulomb_force_n;
-                (-(stribeck_n(desired_m_s) + stribeck_n(estimate_m_s)) / force_n).exp()
+                let at_estimate = known_at_estimate.unwrap_or_else(|| model.stribeck_shape(estimate_m_s));
+                let shapes = [at_estimate, model.stribeck_shape(desired_m_s)];
+                let stribeck_n = |v: f64, shape: StribeckShape| model.stribeck_from_shape(v, shape).0 - model.set(v).coulomb_force_n;
+                ((-(stribeck_n(desired_m_s, shapes[1]) + stribeck_n(estimate_m_s, shapes[0])) / force_n).exp(), Some(shapes))
             }
-            ObserverVelocity::Estimate => 0.0,
-            ObserverVelocity::Desired => 1.0,
+            ObserverVelocity::Estimate => (0.0, None),
+            ObserverVelocity::Desired => (1.0, None),
             ObserverVelocity::Blend { band_m_s } => {
                 let e = estimate_m_s - desired_m_s;
-                band_m_s * band_m_s / (e * e + band_m_s * band_m_s)
+                (band_m_s * band_m_s / (e * e + band_m_s * band_m_s), None)
             }
         }
     }

@@ -143,15 +143,10 @@ impl SupplyEstimator {
         SupplyEstimate { supply_hat_pa: self.supply_hat_pa, updates: self.updates }
     }
 
-    fn volume_m3(&self, chamber: usize, x_m: f64) -> f64 {
-        let (v1, v2) = self.chambers.volumes_m3(x_m);
-        if chamber == 0 { v1 } else { v2 }
-    }
-
     /// k R T ṁ / V, Pa/s: a chamber's pressure rate from the valve's flow at supply `ps`.
-    fn flow_rate_pa_s(&self, chamber: usize, valve_v: f64, p_pa: f64, x_m: f64, ps: f64) -> f64 {
+    fn flow_rate_pa_s(&self, valve_v: f64, p_pa: f64, volume_m3: f64, ps: f64) -> f64 {
         let valve = Valve { supply_pa: ps, ..self.valve };
-        self.gas.heat_ratio * self.gas.rt_j_per_kg * valve.mass_flow_kg_s(&self.gas, valve_v, p_pa) / self.volume_m3(chamber, x_m)
+        self.gas.heat_ratio * self.gas.rt_j_per_kg * valve.mass_flow_kg_s(&self.gas, valve_v, p_pa) / volume_m3
     }
 
     /// Every cycle, before the law: this cycle's measured position and pressures.
@@ -186,16 +181,16 @@ impl SupplyEstimator {
         let x_mid = 0.5 * (last.x_m + now.x_m);
         let dx = now.x_m - last.x_m;
         let valve_v = valve_pair_v(self.period_mean_u_v);
-        for chamber in 0..2 {
+        let (v1, v2) = self.chambers.volumes_m3(x_mid);
+        for (chamber, volume) in [(0, v1), (1, v2)] {
             let p_mid = 0.5 * (last.p_pa[chamber] + now.p_pa[chamber]);
-            let volume = self.volume_m3(chamber, x_mid);
             // Chamber 1 shrinks as x falls, chamber 2 as x rises.
             let compression = if chamber == 0 { -k * p_mid * self.area_m2[0] * dx / volume } else { k * p_mid * self.area_m2[1] * dx / volume };
-            let flow = self.flow_rate_pa_s(chamber, valve_v[chamber], p_mid, x_mid, self.supply_hat_pa);
+            let flow = self.flow_rate_pa_s(valve_v[chamber], p_mid, volume, self.supply_hat_pa);
             let step_pa = SENSITIVITY_STEP * self.supply_hat_pa;
             // A venting valve's flow does not depend on the supply: no second evaluation.
             let venting = valve_v[chamber] < VALVE_NEUTRAL_V;
-            let flow_up = if venting { flow } else { self.flow_rate_pa_s(chamber, valve_v[chamber], p_mid, x_mid, self.supply_hat_pa + step_pa) };
+            let flow_up = if venting { flow } else { self.flow_rate_pa_s(valve_v[chamber], p_mid, volume, self.supply_hat_pa + step_pa) };
             self.predicted_pa[chamber] += compression + ts * flow;
             self.sensitivity[chamber] += ts * (flow_up - flow) / step_pa;
         }

@@ -1,6 +1,6 @@
 //! State estimators: measured position and pressures → x1, x2, x3 = p1 A1 - p2 A2.
 
-use crate::model::friction::LugreObserver;
+use crate::model::friction::{LugreObserver, StribeckShape};
 use crate::estimation::friction_scale::{FrictionScaleEstimator, MIN_SPEED_M_S};
 use crate::estimation::kalman::KalmanVelocity;
 use crate::estimation::lugre_kalman::{LugreKalman, LugreKalmanEstimate};
@@ -44,6 +44,10 @@ pub struct FilterFriction {
     pub bristle_m: f64,
     /// dŵ/dt, m/s.
     pub bristle_rate_m_s: f64,
+    /// The Stribeck shape of the filter's model at v̂, as the estimator evaluated it: a cache the
+    /// compensator reuses in the offline loop. It does not travel in a sample (None after one),
+    /// and where it is None the compensator evaluates the curve itself, to the same bits.
+    pub shape_at_velocity: Option<StribeckShape>,
 }
 
 impl FilterFriction {
@@ -54,7 +58,7 @@ impl FilterFriction {
     }
 
     pub fn from_fields([friction_n, bristle_m, bristle_rate_m_s]: [f64; 3]) -> Option<FilterFriction> {
-        friction_n.is_finite().then_some(FilterFriction { friction_n, bristle_m, bristle_rate_m_s })
+        friction_n.is_finite().then_some(FilterFriction { friction_n, bristle_m, bristle_rate_m_s, shape_at_velocity: None })
     }
 }
 
@@ -222,11 +226,17 @@ impl Estimator {
         let ts_s = self.ts_s;
         let filter = self.bristle_filter.as_mut()?;
         let last_velocity_m_s = filter.velocity_m_s();
+        // The filter's model is the unscaled one with its map scaled: the two share the shape.
+        let last_shape = filter.stribeck_shape_at_velocity();
         let estimate = filter.step(position_m, x3_n);
         let clear_of_the_ends = clear_of_the_ends_at(position_m, self.stroke_m);
         if let Some((fit, unscaled)) = self.friction_scale.as_mut() {
             let viscous = |model: &crate::model::friction::LugreModel, v: f64| model.set(v).viscous_n_s_per_m * v;
-            let model_n = unscaled.step(last_velocity_m_s, 0.0, ts_s).friction_hat_n - viscous(unscaled.model(), last_velocity_m_s);
+            let unscaled_estimate = match last_shape.filter(|_| unscaled.model().same_stribeck_shape(filter.model())) {
+                Some(shape) => unscaled.step_with_shape(last_velocity_m_s, 0.0, ts_s, shape),
+                None => unscaled.step(last_velocity_m_s, 0.0, ts_s),
+            };
+            let model_n = unscaled_estimate.friction_hat_n - viscous(unscaled.model(), last_velocity_m_s);
             let scaled_n = estimate.friction_n - viscous(filter.model(), estimate.velocity_m_s);
             // A slow move's break-away is the Stribeck transient, not a scale: with the
             // filter's slower d̂ a fit on it took θ̂_F to 0.5 on a 1 mm/s trapezoid.
@@ -263,7 +273,9 @@ impl Estimator {
                 let filtered = self.step_bristle_filter(reading.position_m, x3_n, reference_velocity_m_s, &mut friction_scale_hat, &mut mass_hat_kg);
                 let filtered = filtered.unwrap_or_default();
                 disturbance_hat_n = filtered.disturbance_n;
-                filter_friction = FilterFriction::from_fields([filtered.friction_n, filtered.bristle_m, filtered.bristle_rate_m_s]);
+                let shape_at_velocity = self.bristle_filter.as_ref().and_then(LugreKalman::stribeck_shape_at_velocity);
+                filter_friction = FilterFriction::from_fields([filtered.friction_n, filtered.bristle_m, filtered.bristle_rate_m_s])
+                    .map(|f| FilterFriction { shape_at_velocity, ..f });
                 filtered.velocity_m_s
             }
             EstimatorKind::Kalman => {
@@ -342,7 +354,9 @@ mod tests {
         assert_eq!(estimate_with(&["sensors.profile=rig", "estimator.kalman_bristle_state=false"]).filter_friction, None);
         assert_eq!(estimate_with(&[]).filter_friction, None, "ideal sensors: the measured velocity");
         // A non-finite F_fr travels as no filter at all, in a sample as in the offline loop.
-        assert_eq!(FilterFriction::from_fields(FilterFriction::to_fields(Some(filtered))), Some(filtered));
+        assert!(filtered.shape_at_velocity.is_some(), "the offline loop keeps the filter's curve at v̂");
+        let travelled = FilterFriction { shape_at_velocity: None, ..filtered };
+        assert_eq!(FilterFriction::from_fields(FilterFriction::to_fields(Some(filtered))), Some(travelled));
         assert_eq!(FilterFriction::from_fields([f64::NAN, 1e-5, 0.0]), None);
     }
 

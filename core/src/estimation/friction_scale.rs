@@ -34,7 +34,8 @@ const PRIOR_FORCE_N: f64 = 6.0;
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrictionScaleEstimator {
     range: [f64; 2],
-    period_s: f64,
+    /// e^(−Ts / LAG_S): how much of d̂'s lag is left after a period.
+    lag: f64,
     lagged_model_n: f64,
     lagged_correction_n: f64,
     /// θ = [θ_F − 1, θ_0].
@@ -46,7 +47,7 @@ impl FrictionScaleEstimator {
     pub fn new(range: [f64; 2], period_s: f64) -> FrictionScaleEstimator {
         FrictionScaleEstimator {
             range,
-            period_s,
+            lag: (-period_s / LAG_S).exp(),
             lagged_model_n: 0.0,
             lagged_correction_n: 0.0,
             fit: ForgettingLeastSquares::new(PRIOR_S / period_s * PRIOR_FORCE_N * PRIOR_FORCE_N, MEMORY_S, period_s),
@@ -64,7 +65,7 @@ impl FrictionScaleEstimator {
         if ![velocity_hat_m_s, model_friction_n, scaled_friction_n, disturbance_hat_n].iter().all(|v| v.is_finite()) {
             return self.scale();
         }
-        let lag = (-self.period_s / LAG_S).exp();
+        let lag = self.lag;
         self.lagged_model_n = lag * self.lagged_model_n + (1.0 - lag) * model_friction_n;
         self.lagged_correction_n = lag * self.lagged_correction_n + (1.0 - lag) * (scaled_friction_n - model_friction_n);
         if velocity_hat_m_s.abs() < MIN_SPEED_M_S {

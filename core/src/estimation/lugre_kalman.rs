@@ -67,6 +67,28 @@ pub struct LugreKalman {
     shape_at_state: Option<StribeckShape>,
 }
 
+/// J P Jᵀ for a Jacobian of [`LugreKalman::propagate`]'s shape, with column 0 e0 (x enters only
+/// itself), row 3 e3ᵀ (d is a random walk) and J[2][3] = 0 (d does not drive ŵ): the zeros are
+/// skipped (72 products instead of a dense product's 128) and every sum is taken in the order
+/// the dense product takes it, so the result is the same to the bit.
+fn propagate_covariance(j: &Matrix4<f64>, p: &Matrix4<f64>) -> Matrix4<f64> {
+    let mut jp = Matrix4::zeros();
+    for c in 0..4 {
+        jp[(0, c)] = p[(0, c)] + j[(0, 1)] * p[(1, c)] + j[(0, 2)] * p[(2, c)] + j[(0, 3)] * p[(3, c)];
+        jp[(1, c)] = j[(1, 1)] * p[(1, c)] + j[(1, 2)] * p[(2, c)] + j[(1, 3)] * p[(3, c)];
+        jp[(2, c)] = j[(2, 1)] * p[(1, c)] + j[(2, 2)] * p[(2, c)];
+        jp[(3, c)] = p[(3, c)];
+    }
+    let mut jpj = Matrix4::zeros();
+    for r in 0..4 {
+        jpj[(r, 0)] = jp[(r, 0)] + jp[(r, 1)] * j[(0, 1)] + jp[(r, 2)] * j[(0, 2)] + jp[(r, 3)] * j[(0, 3)];
+        jpj[(r, 1)] = jp[(r, 1)] * j[(1, 1)] + jp[(r, 2)] * j[(1, 2)] + jp[(r, 3)] * j[(1, 3)];
+        jpj[(r, 2)] = jp[(r, 1)] * j[(2, 1)] + jp[(r, 2)] * j[(2, 2)];
+        jpj[(r, 3)] = jp[(r, 3)];
+    }
+    jpj
+}
+
 /// The covariance a filter starts from: the position to a few µm, the velocity to 10 mm/s, no
 /// bristle deflection to a tenth of a millimetre, the disturbance to 1 N.
 fn initial_covariance() -> Matrix4<f64> {
@@ -136,6 +158,12 @@ impl LugreKalman {
     /// v̂ of the last cycle, m/s (0 before the first).
     pub fn velocity_m_s(&self) -> f64 {
         self.state[1]
+    }
+
+    /// The Stribeck shape of the filter's model at [`Self::velocity_m_s`] (None before the
+    /// first cycle or after a model of another shape), which any model scaled from it shares.
+    pub fn stribeck_shape_at_velocity(&self) -> Option<StribeckShape> {
+        self.shape_at_state
     }
 
     /// F_fr and ẇ at state `s` with q(v) given.
@@ -213,7 +241,7 @@ impl LugreKalman {
         let shape = self.shape_at_state.unwrap_or_else(|| self.model.stribeck_shape(s[1]));
         let stribeck = self.model.stribeck_from_shape(s[1], shape);
         let (predicted, jacobian) = self.propagate(&s, mean_force_n, stribeck);
-        let mut p = jacobian * self.covariance * jacobian.transpose() + self.process_noise;
+        let mut p = propagate_covariance(&jacobian, &self.covariance) + self.process_noise;
         let r = self.position_variance_m2;
         let innovation_m = position_m - predicted[0];
         // A break-away the model did not see coming (its ŵ a few newtons off) is an innovation
@@ -230,7 +258,7 @@ impl LugreKalman {
         let next = predicted + gain * innovation_m;
         // (I − K H) P with H = [1 0 0 0]: P − K P's first row.
         let next_p = p - gain * p.row(0);
-        if next.iter().chain(next_p.iter()).all(|v| v.is_finite()) {
+        if next.iter().all(|v| v.is_finite()) && next_p.iter().all(|v| v.is_finite()) {
             // LuGre keeps |w| <= max F_st / σ0 (the bristle's invariant set); the position
             // innovation's correction of ŵ at a break-away otherwise pushed F_fr past it.
             let w_bound = self.friction_bound_n.min(self.model.max_static_force_n()) / self.model.sigma0_n_per_m;
@@ -314,6 +342,19 @@ mod tests {
                     assert!((a - n).abs() <= 1e-6 * n.abs().max(1e-3), "v {v} w {w}: d{row}/d{column} {a} vs {n}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn the_structured_covariance_step_is_the_dense_product_to_the_bit() {
+        let filter = LugreKalman::new(model(), &TUNING, 1e-5, 0.5, 1.16e-3).with_bound(60.0);
+        let mut covariance = Matrix4::from_fn(|r, c| 1e-3 * ((r * 7 + c * 3) % 5) as f64 - 1.7e-3 + 1e-4 * (r as f64).sin());
+        covariance = covariance * covariance.transpose() + initial_covariance();
+        for (v, w) in [(0.002, 3e-5), (-0.002, -2e-5), (0.3, 1.5e-4), (-4e-6, 0.0), (0.0, 0.0)] {
+            let (_, jacobian) = filter.propagate(&Vector4::new(0.1, v, w, 1.5), 12.0, filter.model.stribeck_from_shape(v, filter.model.stribeck_shape(v)));
+            let dense = jacobian * covariance * jacobian.transpose();
+            let structured = propagate_covariance(&jacobian, &covariance);
+            assert!(dense.iter().zip(structured.iter()).all(|(a, b)| a == b), "v {v}: {dense} vs {structured}");
         }
     }
 

@@ -41,6 +41,8 @@ pub struct MassEstimator {
     model_mass_kg: f64,
     range_kg: [f64; 2],
     period_s: f64,
+    /// e^(−Ts / LAG_S): how much of d̂'s lag is left after a period.
+    lag: f64,
     lagged_accel_m_s2: f64,
     lagged_sign: f64,
     /// (M_f − M_model) a through d̂'s lag: what the filter's own mass took out of d̂.
@@ -57,6 +59,7 @@ impl MassEstimator {
             model_mass_kg,
             range_kg,
             period_s,
+            lag: (-period_s / LAG_S).exp(),
             lagged_accel_m_s2: 0.0,
             lagged_sign: 0.0,
             lagged_mass_force_n: 0.0,
@@ -85,7 +88,7 @@ impl MassEstimator {
         };
         let accel_m_s2 = self.last_velocity_m_s.map_or(0.0, |last| (velocity_hat_m_s - last) / self.period_s);
         self.last_velocity_m_s = Some(velocity_hat_m_s);
-        let lag = (-self.period_s / LAG_S).exp();
+        let lag = self.lag;
         self.lagged_accel_m_s2 = lag * self.lagged_accel_m_s2 + (1.0 - lag) * accel_m_s2;
         let sign = if moving_m_s == 0.0 { 0.0 } else { moving_m_s.signum() };
         self.lagged_sign = lag * self.lagged_sign + (1.0 - lag) * sign;

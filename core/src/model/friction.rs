@@ -191,9 +191,22 @@ impl LugreObserver {
     /// exactly with x2 and s1 frozen over the period (forward Euler is unstable above
     /// |x2| ≈ 1.2 m/s at Ts = 1.16 ms).
     pub fn step(&mut self, x2_m_s: f64, s1_m: f64, ts_s: f64) -> FrictionEstimate {
+        let q = self.model.stribeck_n(x2_m_s);
+        self.step_on_curve(x2_m_s, s1_m, ts_s, q)
+    }
+
+    /// [`Self::step`] with the Stribeck shape at `x2_m_s` already known (from a model of the same
+    /// v_s and n, [`LugreModel::same_stribeck_shape`]): the same result to the bit, without the
+    /// `powf` and `exp` of the curve, which are most of a step's cost.
+    pub fn step_with_shape(&mut self, x2_m_s: f64, s1_m: f64, ts_s: f64, shape: StribeckShape) -> FrictionEstimate {
+        let (q, _) = self.model.stribeck_from_shape(x2_m_s, shape);
+        self.step_on_curve(x2_m_s, s1_m, ts_s, q)
+    }
+
+    /// The step with q(x2) given, N.
+    fn step_on_curve(&mut self, x2_m_s: f64, s1_m: f64, ts_s: f64, q: f64) -> FrictionEstimate {
         let m = &self.model;
         let w = self.bristle_hat_m;
-        let q = m.stribeck_n(x2_m_s);
         let decay_per_s = m.sigma0_n_per_m * x2_m_s.abs() / q;
         let drive_m_s = x2_m_s - self.tau_z_per_s * s1_m;
         let rate = drive_m_s - decay_per_s * w;
