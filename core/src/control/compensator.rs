@@ -8,7 +8,7 @@
 //! lives in the estimator.
 
 use crate::config::ControllerKind;
-use crate::control::observer_velocity::ObserverVelocity;
+use crate::control::observer_velocity::{weighted_m_s, ObserverVelocity};
 use crate::control::position_surface_m;
 use crate::estimation::estimator::StateEstimate;
 use crate::model::friction::{FrictionEstimate, LugreModel, LugreObserver};
@@ -69,7 +69,7 @@ impl Compensator {
                 // The weight once (two evaluations of the map), the observer's velocity from it.
                 let known_at_estimate = filtered.shape_at_velocity.filter(|_| *filter_shares_shape);
                 let (weight, shapes) = velocity.desired_weight_and_shapes(estimate.x2_m_s, reference.v_m_s, observer.model(), known_at_estimate);
-                let observer_m_s = estimate.x2_m_s + weight * (reference.v_m_s - estimate.x2_m_s);
+                let observer_m_s = weighted_m_s(estimate.x2_m_s, reference.v_m_s, weight);
                 // A weight that rounds away (slow, or fast beyond the Stribeck part: about half
                 // the cycles of a sine) leaves one of the two velocities, whose curve is known.
                 let known = shapes.and_then(|[at_estimate, at_desired]| {

@@ -10,6 +10,12 @@
 pub use crate::config::params::ObserverVelocity;
 use crate::model::friction::{LugreModel, StribeckShape};
 
+/// The velocity `weight` of the way from the estimate to the reference's, m/s (the estimate
+/// itself, to the bit, where the weight's share rounds away).
+pub fn weighted_m_s(estimate_m_s: f64, desired_m_s: f64, weight: f64) -> f64 {
+    estimate_m_s + weight * (desired_m_s - estimate_m_s)
+}
+
 impl ObserverVelocity {
     /// How much of the reference's velocity [`Self::velocity_m_s`] takes, 0 (the estimate) to 1
     /// (the reference's): where it is below 1 the map is steep, and a compensator that has the
@@ -57,7 +63,7 @@ impl ObserverVelocity {
                 if estimate_m_s * desired_m_s <= 0.0 {
                     return estimate_m_s;
                 }
-                estimate_m_s + self.desired_weight(estimate_m_s, desired_m_s, model) * (desired_m_s - estimate_m_s)
+                weighted_m_s(estimate_m_s, desired_m_s, self.desired_weight(estimate_m_s, desired_m_s, model))
             }
             ObserverVelocity::Estimate => estimate_m_s,
             ObserverVelocity::Desired => desired_m_s,

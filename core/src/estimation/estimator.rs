@@ -269,55 +269,56 @@ impl Estimator {
                 let raw = self.last_position_m.map_or(0.0, |last| (reading.position_m - last) / ts_s);
                 self.low_pass.filter(raw)
             }
-            EstimatorKind::Kalman if self.bristle_filter.is_some() => {
-                let filtered = self.step_bristle_filter(reading.position_m, x3_n, reference_velocity_m_s, &mut friction_scale_hat, &mut mass_hat_kg);
-                let filtered = filtered.unwrap_or_default();
-                disturbance_hat_n = filtered.disturbance_n;
-                let shape_at_velocity = self.bristle_filter.as_ref().and_then(LugreKalman::stribeck_shape_at_velocity);
-                filter_friction = FilterFriction::from_fields([filtered.friction_n, filtered.bristle_m, filtered.bristle_rate_m_s])
-                    .map(|f| FilterFriction { shape_at_velocity, ..f });
-                filtered.velocity_m_s
-            }
-            EstimatorKind::Kalman => {
-                // The friction of the last velocity estimate: the filter's prediction needs the
-                // force over the coming period before it has this cycle's velocity.
-                let last_velocity_m_s = self.kalman.velocity_m_s();
-                let friction_n = match self.kalman_friction.as_mut() {
-                    Some(model) => model.step(last_velocity_m_s, 0.0, ts_s).friction_hat_n,
-                    None => 0.0,
-                };
-                let x = reading.position_m;
-                let mut force_n = x3_n - friction_n;
-                // At an end stop the stop carries whatever pushes into it. Left in, d̂ would read
-                // the stop's reaction as a disturbance, the law would compensate it by pushing
-                // harder into the stop, and a target near an end would be a limit cycle.
-                if (x <= END_STOP_MARGIN_M && force_n < 0.0) || (x >= self.stroke_m - END_STOP_MARGIN_M && force_n > 0.0) {
-                    force_n = 0.0;
+            EstimatorKind::Kalman => match self.step_bristle_filter(reading.position_m, x3_n, reference_velocity_m_s, &mut friction_scale_hat, &mut mass_hat_kg) {
+                Some(filtered) => {
+                    disturbance_hat_n = filtered.disturbance_n;
+                    let shape_at_velocity = self.bristle_filter.as_ref().and_then(LugreKalman::stribeck_shape_at_velocity);
+                    filter_friction = FilterFriction::from_fields([filtered.friction_n, filtered.bristle_m, filtered.bristle_rate_m_s])
+                        .map(|f| FilterFriction { shape_at_velocity, ..f });
+                    filtered.velocity_m_s
                 }
-                let kalman = self.kalman.step(x, force_n);
-                disturbance_hat_n = kalman.disturbance_n;
-                let clear_of_the_ends = clear_of_the_ends_at(x, self.stroke_m);
-                if let (Some((estimate, unscaled)), Some(scaled)) = (self.friction_scale.as_mut(), self.kalman_friction.as_mut()) {
-                    // σ2 v is not scaled: the fit sees the part that is.
-                    let viscous_n = unscaled.model().set(last_velocity_m_s).viscous_n_s_per_m * last_velocity_m_s;
-                    let model_n = unscaled.step(last_velocity_m_s, 0.0, ts_s).friction_hat_n - viscous_n;
-                    // Near an end the fit only keeps its lags running (a zero speed is its dead zone).
-                    let fit_velocity_m_s = if clear_of_the_ends { last_velocity_m_s } else { 0.0 };
-                    friction_scale_hat = estimate.step(fit_velocity_m_s, model_n, friction_n - viscous_n, disturbance_hat_n);
-                    // The next cycle's prediction runs on the scaled map; ŵ is kept.
-                    scaled.set_model(unscaled.model().with_static_map_scaled(friction_scale_hat));
-                }
-                if let Some(mass) = self.mass.as_mut() {
-                    let filter_mass_kg = self.kalman.mass_kg();
-                    mass_hat_kg = mass.step(kalman.velocity_m_s, reference_velocity_m_s, disturbance_hat_n, filter_mass_kg, clear_of_the_ends);
-                    let wanted_kg = filter_mass_for(mass_hat_kg, self.model_mass_kg);
-                    // The gain is solved again for a new mass: only when it moved by a step.
-                    if (wanted_kg / filter_mass_kg - 1.0).abs() > MASS_STEP || (wanted_kg == self.model_mass_kg && filter_mass_kg != wanted_kg) {
-                        self.kalman.set_mass(wanted_kg);
+                // Without the bristle state: the linear filter, its friction model run on its v̂.
+                None => {
+                    // The friction of the last velocity estimate: the filter's prediction needs the
+                    // force over the coming period before it has this cycle's velocity.
+                    let last_velocity_m_s = self.kalman.velocity_m_s();
+                    let friction_n = match self.kalman_friction.as_mut() {
+                        Some(model) => model.step(last_velocity_m_s, 0.0, ts_s).friction_hat_n,
+                        None => 0.0,
+                    };
+                    let x = reading.position_m;
+                    let mut force_n = x3_n - friction_n;
+                    // At an end stop the stop carries whatever pushes into it. Left in, d̂ would read
+                    // the stop's reaction as a disturbance, the law would compensate it by pushing
+                    // harder into the stop, and a target near an end would be a limit cycle.
+                    if (x <= END_STOP_MARGIN_M && force_n < 0.0) || (x >= self.stroke_m - END_STOP_MARGIN_M && force_n > 0.0) {
+                        force_n = 0.0;
                     }
+                    let kalman = self.kalman.step(x, force_n);
+                    disturbance_hat_n = kalman.disturbance_n;
+                    let clear_of_the_ends = clear_of_the_ends_at(x, self.stroke_m);
+                    if let (Some((estimate, unscaled)), Some(scaled)) = (self.friction_scale.as_mut(), self.kalman_friction.as_mut()) {
+                        // σ2 v is not scaled: the fit sees the part that is.
+                        let viscous_n = unscaled.model().set(last_velocity_m_s).viscous_n_s_per_m * last_velocity_m_s;
+                        let model_n = unscaled.step(last_velocity_m_s, 0.0, ts_s).friction_hat_n - viscous_n;
+                        // Near an end the fit only keeps its lags running (a zero speed is its dead zone).
+                        let fit_velocity_m_s = if clear_of_the_ends { last_velocity_m_s } else { 0.0 };
+                        friction_scale_hat = estimate.step(fit_velocity_m_s, model_n, friction_n - viscous_n, disturbance_hat_n);
+                        // The next cycle's prediction runs on the scaled map; ŵ is kept.
+                        scaled.set_model(unscaled.model().with_static_map_scaled(friction_scale_hat));
+                    }
+                    if let Some(mass) = self.mass.as_mut() {
+                        let filter_mass_kg = self.kalman.mass_kg();
+                        mass_hat_kg = mass.step(kalman.velocity_m_s, reference_velocity_m_s, disturbance_hat_n, filter_mass_kg, clear_of_the_ends);
+                        let wanted_kg = filter_mass_for(mass_hat_kg, self.model_mass_kg);
+                        // The gain is solved again for a new mass: only when it moved by a step.
+                        if (wanted_kg / filter_mass_kg - 1.0).abs() > MASS_STEP || (wanted_kg == self.model_mass_kg && filter_mass_kg != wanted_kg) {
+                            self.kalman.set_mass(wanted_kg);
+                        }
+                    }
+                    kalman.velocity_m_s
                 }
-                kalman.velocity_m_s
-            }
+            },
         };
         self.last_position_m = Some(reading.position_m);
         StateEstimate {
