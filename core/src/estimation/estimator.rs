@@ -35,8 +35,9 @@ pub struct StateEstimate {
 }
 
 /// The friction of the estimator's bristle-state filter at its estimate, before this cycle's
-/// θ̂_F and M̂ are applied to it (they act from the next cycle on).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// θ̂_F and M̂ are applied to it (they act from the next cycle on). Two are equal when their
+/// values are: the cached shape is not compared.
+#[derive(Debug, Clone, Copy)]
 pub struct FilterFriction {
     /// F_fr(v̂, ŵ), N.
     pub friction_n: f64,
@@ -48,6 +49,12 @@ pub struct FilterFriction {
     /// compensator reuses in the offline loop. It does not travel in a sample (None after one),
     /// and where it is None the compensator evaluates the curve itself, to the same bits.
     pub shape_at_velocity: Option<StribeckShape>,
+}
+
+impl PartialEq for FilterFriction {
+    fn eq(&self, other: &FilterFriction) -> bool {
+        self.friction_n == other.friction_n && self.bristle_m == other.bristle_m && self.bristle_rate_m_s == other.bristle_rate_m_s
+    }
 }
 
 impl FilterFriction {
@@ -356,8 +363,9 @@ mod tests {
         assert_eq!(estimate_with(&[]).filter_friction, None, "ideal sensors: the measured velocity");
         // A non-finite F_fr travels as no filter at all, in a sample as in the offline loop.
         assert!(filtered.shape_at_velocity.is_some(), "the offline loop keeps the filter's curve at v̂");
-        let travelled = FilterFriction { shape_at_velocity: None, ..filtered };
-        assert_eq!(FilterFriction::from_fields(FilterFriction::to_fields(Some(filtered))), Some(travelled));
+        let travelled = FilterFriction::from_fields(FilterFriction::to_fields(Some(filtered))).expect("finite");
+        assert!(travelled.shape_at_velocity.is_none(), "a sample does not carry the cache");
+        assert_eq!(travelled, filtered, "the values travel; the cache is not compared");
         assert_eq!(FilterFriction::from_fields([f64::NAN, 1e-5, 0.0]), None);
     }
 

@@ -4,7 +4,7 @@
 use crate::control::compensator::Compensator;
 use crate::control::law::{law_for, ControlLaw};
 use crate::control::ControlOutput;
-use crate::estimation::estimator::{Estimator, StateEstimate};
+use crate::estimation::estimator::{Estimator, FilterFriction, StateEstimate};
 use crate::model::friction::FrictionEstimate;
 use crate::control::gains::MssGains;
 use crate::simulation::metrics::{self, MetricSample, Metrics};
@@ -53,6 +53,8 @@ impl CycleRecord {
             supply_hat_pa: self.control.supply_hat_pa,
             mass_hat_kg: self.control.mass_hat_kg,
             friction_scale_hat: self.estimate.friction_scale_hat,
+            disturbance_hat_n: self.estimate.disturbance_hat_n,
+            filter_friction_hat_n: FilterFriction::to_fields(self.estimate.filter_friction)[0],
         }
     }
 

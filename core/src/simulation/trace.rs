@@ -31,15 +31,20 @@ pub struct TraceRow {
     pub mass_hat_kg: f64,
     /// The scale of F_st and F_cl the LuGre models ran with (θ̂_F when `controller.adapt_friction`).
     pub friction_scale_hat: f64,
+    /// The Kalman filter's d̂, the force its model does not explain, N (0 from other estimators).
+    pub disturbance_hat_n: f64,
+    /// The bristle-state filter's friction F_fr(v̂, ŵ), which the compensator takes where the map
+    /// is steep, N (NaN without `estimator.kalman_bristle_state`).
+    pub filter_friction_hat_n: f64,
 }
 
 /// The CSV header, columns in the order [`TraceRow::write_csv`] writes them.
 pub const CSV_HEADER: &str =
-    "t_s,x_ref_m,x_m,v_m_s,p1_pa,p2_pa,u_v,friction_hat_n,x_true_m,v_true_m_s,friction_true_n,u1_v,u2_v,u_unsat_v,s1_m,s2_m_s,s3_n,supply_hat_pa,mass_hat_kg,friction_scale_hat";
+    "t_s,x_ref_m,x_m,v_m_s,p1_pa,p2_pa,u_v,friction_hat_n,x_true_m,v_true_m_s,friction_true_n,u1_v,u2_v,u_unsat_v,s1_m,s2_m_s,s3_n,supply_hat_pa,mass_hat_kg,friction_scale_hat,disturbance_hat_n,filter_friction_hat_n";
 
 /// The names of the columns of [`CSV_HEADER`], in the order of [`TraceRow::values`] (the
 /// Parquet export's float columns).
-pub const COLUMNS: [&str; 20] = [
+pub const COLUMNS: [&str; 22] = [
     "t_s",
     "x_ref_m",
     "x_m",
@@ -60,6 +65,8 @@ pub const COLUMNS: [&str; 20] = [
     "supply_hat_pa",
     "mass_hat_kg",
     "friction_scale_hat",
+    "disturbance_hat_n",
+    "filter_friction_hat_n",
 ];
 
 /// The CSV text of a run: the header, then one line per row. `pneuservo sim --csv` and
@@ -75,7 +82,7 @@ pub fn to_csv<'a>(rows: impl IntoIterator<Item = &'a TraceRow>) -> String {
 
 impl TraceRow {
     /// The row's values in the order of [`COLUMNS`].
-    pub fn values(&self) -> [f64; 20] {
+    pub fn values(&self) -> [f64; COLUMNS.len()] {
         [
             self.t_s,
             self.x_ref_m,
@@ -97,6 +104,8 @@ impl TraceRow {
             self.supply_hat_pa,
             self.mass_hat_kg,
             self.friction_scale_hat,
+            self.disturbance_hat_n,
+            self.filter_friction_hat_n,
         ]
     }
 
@@ -141,6 +150,8 @@ mod tests {
             supply_hat_pa: 5e5,
             mass_hat_kg: 0.5,
             friction_scale_hat: 1.0,
+            disturbance_hat_n: -2.5,
+            filter_friction_hat_n: f64::NAN,
         };
         let mut s = String::new();
         row.write_csv(&mut s);

@@ -50,6 +50,8 @@ impl JoinedCycle {
             supply_hat_pa: tr.supply_hat_pa,
             mass_hat_kg: tr.mass_hat_kg,
             friction_scale_hat: s.friction_scale_hat,
+            disturbance_hat_n: s.disturbance_hat_n,
+            filter_friction_hat_n: s.filter_friction_hat_n,
         })
     }
 
