@@ -251,8 +251,10 @@ fn a_second_command_changes_the_reference_of_a_running_set() {
 /// `log to-rrd`, and returns (report, live, to-rrd).
 fn viewer_run(name: &str, lockstep: bool, duration_s: f64) -> (UpReport, pneuservo_viewer::rrd::RrdContents, pneuservo_viewer::rrd::RrdContents) {
     let mut config = Config::from_toml_str(&config_toml(ControllerKind::Lugre)).expect("config");
-    // The simulated supply channel too, so that every series of the viewer has data.
+    // The simulated supply channel and the rig stand-in's bristle-state filter too, so that
+    // every series of the viewer has data.
     config.sensors.supply_measured = Some(true);
+    config.sensors.profile = pneuservo_core::config::SensorProfile::Rig;
     let toml = config.to_toml_string();
     let dir = temp_dir(name);
     let live_rrd = dir.join("live.rrd");

@@ -44,6 +44,12 @@ pub struct ViewerCycle {
     pub friction_hat_n: f64,
     /// True friction (simulator only), N; NaN if none.
     pub friction_true_n: f64,
+    /// The Kalman filter's d̂, the force its model does not explain, which the law adds to F̂, N;
+    /// NaN if not recorded.
+    pub disturbance_hat_n: f64,
+    /// The bristle-state filter's friction, which the compensator takes where the map is steep,
+    /// N; NaN without that filter.
+    pub filter_friction_hat_n: f64,
     /// The supply pressure the law's B used (p̂_s where adapted), Pa absolute; NaN if not recorded.
     pub supply_hat_pa: f64,
     /// The law's M (M̂ where adapted), kg; NaN if not recorded.
@@ -81,6 +87,8 @@ impl ViewerCycle {
             u2_v: f64::NAN,
             friction_hat_n: f64::NAN,
             friction_true_n: f64::NAN,
+            disturbance_hat_n: f64::NAN,
+            filter_friction_hat_n: f64::NAN,
             supply_hat_pa: f64::NAN,
             mass_hat_kg: f64::NAN,
             friction_scale_hat: f64::NAN,
@@ -103,6 +111,7 @@ impl ViewerCycle {
         }
         if let Some(s) = &c.state {
             (v.v_hat_m_s, v.friction_scale_hat) = (s.x2_m_s, s.friction_scale_hat);
+            (v.disturbance_hat_n, v.filter_friction_hat_n) = (s.disturbance_hat_n, s.filter_friction_hat_n);
         }
         if let Some(f) = &c.friction {
             v.friction_hat_n = f.friction_hat_n;

@@ -61,6 +61,8 @@ pub const SERIES: &[Series] = &[
     Series { path: "valve/u2", name: "u2 [V]", color: BLUE, unit: "V", aggregation: Aggregation::MinMax, peak_over_decimation: false, value: |c| c.u2_v },
     Series { path: "friction/estimated", name: "F_hat [N]", color: MAGENTA, unit: "N", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.friction_hat_n },
     Series { path: "friction/true", name: "F true [N]", color: GREEN, unit: "N", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.friction_true_n },
+    Series { path: "friction/filter", name: "F filter, bristle state [N]", color: CYAN, unit: "N", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.filter_friction_hat_n },
+    Series { path: "friction/disturbance", name: "d_hat, Kalman disturbance [N]", color: AMBER, unit: "N", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.disturbance_hat_n },
     Series { path: "adaptation/supply_hat", name: "p_s estimated [bar abs]", color: AMBER, unit: "bar", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.supply_hat_pa / PA_PER_BAR },
     Series { path: "adaptation/mass_hat", name: "M estimated [kg]", color: CYAN, unit: "kg", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.mass_hat_kg },
     Series { path: "adaptation/friction_scale", name: "F_st, F_cl scale estimated [x model]", color: MAGENTA, unit: "x model", aggregation: Aggregation::Average, peak_over_decimation: false, value: |c| c.friction_scale_hat },

@@ -42,6 +42,7 @@ const OFFLINE_SERIES: &[&str] = &[
     "adaptation/supply_hat",
     "error/measured",
     "error/true",
+    "friction/disturbance",
     "friction/estimated",
     "friction/true",
     "position/measured",
@@ -73,7 +74,8 @@ fn a_sine_run_saved_to_rrd_has_every_series_with_one_sample_per_cycle() {
     assert_eq!(contents.recording_ids, BTreeSet::from(["test-sine".to_owned()]));
     assert!(contents.application_ids.contains("pneuservo"));
     let paths: Vec<&str> = contents.series.keys().map(String::as_str).collect();
-    // An offline run has no loop latency: that series gets no samples at all.
+    // An offline run has no loop latency, and with ideal sensors no bristle-state filter: those
+    // series get no samples at all.
     assert_eq!(paths, OFFLINE_SERIES);
     assert_eq!(contents.rows_without_timelines, 0);
     let n = cycles.len();
